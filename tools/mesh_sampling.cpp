@@ -1,0 +1,411 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "mesh_sampling.h"
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include <Eigen/Geometry>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+
+namespace pcl_ext {
+namespace tools {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/** Uniform double in [0, 1) from two 32-bit outputs (53 random bits), fully specified. */
+double uniform01 (std::mt19937& rng)
+{
+  const std::uint32_t a = rng () >> 5; // 27 bits
+  const std::uint32_t b = rng () >> 6; // 26 bits
+  return (a * 67108864.0 + b) / 9007199254740992.0;
+}
+
+/** Standard normal by Box-Muller (one value per two uniforms, so the draw count is fixed). */
+double gaussian (std::mt19937& rng)
+{
+  const double u1 = 1.0 - uniform01 (rng); // (0, 1]: log stays finite
+  const double u2 = uniform01 (rng);
+  return std::sqrt (-2.0 * std::log (u1)) * std::cos (2.0 * kPi * u2);
+}
+
+/** Uniform direction on the unit sphere (Archimedes: z uniform in [-1, 1]). */
+Eigen::Vector3d randomDirection (std::mt19937& rng)
+{
+  const double z = 2.0 * uniform01 (rng) - 1.0;
+  const double phi = 2.0 * kPi * uniform01 (rng);
+  const double r = std::sqrt (std::max (0.0, 1.0 - z * z));
+  return {r * std::cos (phi), r * std::sin (phi), z};
+}
+
+/** Any unit vector orthogonal to the unit vector \a n (deterministic). */
+Eigen::Vector3d orthogonal (const Eigen::Vector3d& n)
+{
+  const Eigen::Vector3d axis = std::abs (n.x ()) < 0.9 ? Eigen::Vector3d::UnitX () : Eigen::Vector3d::UnitY ();
+  return n.cross (axis).normalized ();
+}
+
+bool isCommentOrBlank (const std::string& line)
+{
+  for (const char c : line)
+  {
+    if (c == '#')
+      return true;
+    if (!std::isspace (static_cast<unsigned char> (c)))
+      return false;
+  }
+  return true;
+}
+
+/** Next line that is neither blank nor a comment; false at end of file. */
+bool nextDataLine (std::istream& in, std::string& line, std::size_t& line_number)
+{
+  while (std::getline (in, line))
+  {
+    ++line_number;
+    if (!isCommentOrBlank (line))
+      return true;
+  }
+  return false;
+}
+
+std::string lowerExtension (const std::string& path)
+{
+  const std::size_t slash = path.find_last_of ('/');
+  const std::size_t dot = path.find_last_of ('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    return "";
+  std::string ext = path.substr (dot + 1);
+  std::transform (ext.begin (), ext.end (), ext.begin (),
+                  [] (unsigned char c) { return static_cast<char> (std::tolower (c)); });
+  return ext;
+}
+
+bool writeXYZ (const std::string& path, const SampledCloud& samples, bool with_normals)
+{
+  std::FILE* file = std::fopen (path.c_str (), "w");
+  if (!file)
+    return false;
+  bool ok = true;
+  for (std::size_t i = 0; i < samples.points.size () && ok; ++i)
+  {
+    const Eigen::Vector3f& p = samples.points[i];
+    if (with_normals)
+    {
+      const Eigen::Vector3f& n = samples.normals[i];
+      ok = std::fprintf (file, "%.9g %.9g %.9g %.9g %.9g %.9g\n", p.x (), p.y (), p.z (), n.x (),
+                         n.y (), n.z ()) > 0;
+    }
+    else
+      ok = std::fprintf (file, "%.9g %.9g %.9g\n", p.x (), p.y (), p.z ()) > 0;
+  }
+  ok = (std::fclose (file) == 0) && ok;
+  return ok;
+}
+
+} // namespace
+
+bool readOFF (const std::string& path, TriangleMesh& mesh, std::string& error)
+{
+  mesh = TriangleMesh ();
+  std::ifstream in (path);
+  if (!in)
+  {
+    error = "cannot open '" + path + "'";
+    return false;
+  }
+  std::string line;
+  std::size_t line_number = 0;
+  if (!nextDataLine (in, line, line_number))
+  {
+    error = "'" + path + "' is empty";
+    return false;
+  }
+  // Header: "OFF" (or COFF/NOFF/...), the counts may follow on the same line.
+  std::istringstream header (line);
+  std::string keyword;
+  header >> keyword;
+  if (keyword.size () < 3 || keyword.compare (keyword.size () - 3, 3, "OFF") != 0)
+  {
+    error = "'" + path + "' is not an OFF file (header '" + keyword + "')";
+    return false;
+  }
+  if (keyword.find ("BINARY") != std::string::npos || line.find ("BINARY") != std::string::npos)
+  {
+    error = "'" + path + "': binary OFF is not supported";
+    return false;
+  }
+  long long nv = -1, nf = -1, ne = 0;
+  if (!(header >> nv))
+  {
+    header.clear ();
+    if (!nextDataLine (in, line, line_number))
+    {
+      error = "'" + path + "': missing vertex/face counts";
+      return false;
+    }
+    header.str (line);
+    header >> nv;
+  }
+  header >> nf >> ne;
+  if (!header || nv <= 0 || nf <= 0)
+  {
+    error = "'" + path + "': bad vertex/face counts at line " + std::to_string (line_number);
+    return false;
+  }
+
+  mesh.vertices.reserve (static_cast<std::size_t> (nv));
+  for (long long i = 0; i < nv; ++i)
+  {
+    if (!nextDataLine (in, line, line_number))
+    {
+      error = "'" + path + "': file ends after " + std::to_string (i) + " of " + std::to_string (nv) + " vertices";
+      return false;
+    }
+    std::istringstream ls (line);
+    Eigen::Vector3d v;
+    if (!(ls >> v.x () >> v.y () >> v.z ()) || !v.allFinite ())
+    {
+      error = "'" + path + "': bad vertex at line " + std::to_string (line_number);
+      return false;
+    }
+    mesh.vertices.push_back (v);
+  }
+
+  mesh.triangles.reserve (static_cast<std::size_t> (nf));
+  std::vector<long long> ids;
+  for (long long f = 0; f < nf; ++f)
+  {
+    if (!nextDataLine (in, line, line_number))
+    {
+      error = "'" + path + "': file ends after " + std::to_string (f) + " of " + std::to_string (nf) + " faces";
+      return false;
+    }
+    std::istringstream ls (line);
+    long long n = 0;
+    if (!(ls >> n) || n < 3)
+    {
+      error = "'" + path + "': bad face at line " + std::to_string (line_number);
+      return false;
+    }
+    ids.assign (static_cast<std::size_t> (n), 0);
+    for (auto& id : ids)
+      if (!(ls >> id) || id < 0 || id >= nv)
+      {
+        error = "'" + path + "': bad vertex index in face at line " + std::to_string (line_number);
+        return false;
+      }
+    // Fan triangulation keeps the polygon's orientation.
+    for (std::size_t k = 1; k + 1 < ids.size (); ++k)
+      mesh.triangles.emplace_back (static_cast<int> (ids[0]), static_cast<int> (ids[k]),
+                                   static_cast<int> (ids[k + 1]));
+  }
+  return true;
+}
+
+double boundingBoxDiagonal (const TriangleMesh& mesh)
+{
+  if (mesh.vertices.empty ())
+    return 0.0;
+  Eigen::Vector3d lo = mesh.vertices.front (), hi = lo;
+  for (const auto& v : mesh.vertices)
+  {
+    lo = lo.cwiseMin (v);
+    hi = hi.cwiseMax (v);
+  }
+  return (hi - lo).norm ();
+}
+
+bool sampleMesh (const TriangleMesh& mesh, const SamplingOptions& options, SampledCloud& cloud,
+                 std::string& error)
+{
+  cloud = SampledCloud ();
+  if (options.num_points == 0)
+  {
+    error = "the number of points must be positive";
+    return false;
+  }
+  if (!(options.noise >= 0.0) || !(options.normal_noise_degrees >= 0.0 && options.normal_noise_degrees <= 180.0) ||
+      options.holes < 0 || !(options.hole_radius >= 0.0))
+  {
+    error = "noise, normal noise (degrees, [0, 180]), holes and hole radius must be non-negative";
+    return false;
+  }
+
+  // Face normals and the cumulative area table (area-weighted choice of the triangle).
+  const std::size_t num_faces = mesh.triangles.size ();
+  std::vector<double> cumulative (num_faces);
+  std::vector<Eigen::Vector3d> face_normals (num_faces);
+  double total = 0.0;
+  for (std::size_t f = 0; f < num_faces; ++f)
+  {
+    const Eigen::Vector3i& t = mesh.triangles[f];
+    const Eigen::Vector3d c = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross (mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const double twice_area = c.norm ();
+    face_normals[f] = twice_area > 0.0 ? Eigen::Vector3d (c / twice_area) : Eigen::Vector3d::Zero ();
+    total += 0.5 * twice_area;
+    cumulative[f] = total;
+  }
+  if (!(total > 0.0) || !std::isfinite (total))
+  {
+    error = "the mesh has no area";
+    return false;
+  }
+
+  std::mt19937 rng (options.seed);
+  const std::size_t n = options.num_points;
+  std::vector<Eigen::Vector3d> clean (n);
+  std::vector<Eigen::Vector3d> normals (n);
+
+  // Phase 1: 3 uniforms per point. Triangle by area; (1 - sqrt r1, sqrt r1 (1 - r2), sqrt r1 r2)
+  // is uniform over the triangle.
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double target = uniform01 (rng) * total;
+    std::size_t f = static_cast<std::size_t> (std::upper_bound (cumulative.begin (), cumulative.end (), target) - cumulative.begin ());
+    f = std::min (f, num_faces - 1);
+    while (face_normals[f].isZero () && f > 0) // only reachable by rounding at target == total
+      --f;
+    const double s = std::sqrt (uniform01 (rng));
+    const double r2 = uniform01 (rng);
+    const Eigen::Vector3i& t = mesh.triangles[f];
+    clean[i] = (1.0 - s) * mesh.vertices[t[0]] + s * (1.0 - r2) * mesh.vertices[t[1]] + s * r2 * mesh.vertices[t[2]];
+    normals[i] = face_normals[f];
+  }
+
+  const double diagonal = boundingBoxDiagonal (mesh);
+
+  // Phase 2: one uniform for the first hole seed, then farthest-point spreading (no randomness).
+  std::vector<char> keep (n, 1);
+  const std::size_t first_seed = std::min (n - 1, static_cast<std::size_t> (uniform01 (rng) * static_cast<double> (n)));
+  if (options.holes > 0)
+  {
+    std::vector<double> sq_to_seeds (n, std::numeric_limits<double>::infinity ());
+    std::size_t seed = first_seed;
+    for (int h = 0; h < options.holes; ++h)
+    {
+      cloud.hole_centers.push_back (clean[seed]);
+      std::size_t farthest = 0;
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        sq_to_seeds[i] = std::min (sq_to_seeds[i], (clean[i] - clean[seed]).squaredNorm ());
+        if (sq_to_seeds[i] > sq_to_seeds[farthest])
+          farthest = i;
+      }
+      seed = farthest;
+    }
+    const double r = options.hole_radius * diagonal;
+    for (std::size_t i = 0; i < n; ++i)
+      if (sq_to_seeds[i] <= r * r)
+        keep[i] = 0;
+  }
+
+  // Phase 3: 4 uniforms per point (direction, Gaussian magnitude).
+  const double sigma = options.noise * diagonal;
+  std::vector<Eigen::Vector3d> noisy (clean);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3d dir = randomDirection (rng);
+    const double g = gaussian (rng);
+    noisy[i] += sigma * g * dir;
+  }
+
+  // Phase 4: 2 uniforms per point: a direction uniform (by area) in the cap of half-angle max.
+  const double cos_max = std::cos (options.normal_noise_degrees * kPi / 180.0);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double cos_t = 1.0 - uniform01 (rng) * (1.0 - cos_max);
+    const double phi = 2.0 * kPi * uniform01 (rng);
+    if (options.normal_noise_degrees > 0.0)
+    {
+      const Eigen::Vector3d& nrm = normals[i];
+      const Eigen::Vector3d t1 = orthogonal (nrm);
+      const Eigen::Vector3d t2 = nrm.cross (t1);
+      const double sin_t = std::sqrt (std::max (0.0, 1.0 - cos_t * cos_t));
+      normals[i] = (cos_t * nrm + sin_t * (std::cos (phi) * t1 + std::sin (phi) * t2)).normalized ();
+    }
+  }
+
+  cloud.drawn = n;
+  for (std::size_t i = 0; i < n; ++i)
+    if (keep[i])
+    {
+      cloud.points.push_back (noisy[i].cast<float> ());
+      cloud.normals.push_back (normals[i].cast<float> ());
+    }
+  return true;
+}
+
+void toPointCloud (const SampledCloud& samples, pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  cloud.clear ();
+  cloud.reserve (samples.points.size ());
+  for (std::size_t i = 0; i < samples.points.size (); ++i)
+  {
+    pcl::PointNormal p;
+    p.getVector3fMap () = samples.points[i];
+    p.getNormalVector3fMap () = samples.normals[i];
+    p.curvature = 0.0f;
+    cloud.push_back (p);
+  }
+  cloud.width = static_cast<std::uint32_t> (cloud.size ());
+  cloud.height = 1;
+  cloud.is_dense = true;
+}
+
+void toPointCloud (const SampledCloud& samples, pcl::PointCloud<pcl::PointXYZ>& cloud)
+{
+  cloud.clear ();
+  cloud.reserve (samples.points.size ());
+  for (const auto& q : samples.points)
+    cloud.push_back (pcl::PointXYZ (q.x (), q.y (), q.z ()));
+  cloud.width = static_cast<std::uint32_t> (cloud.size ());
+  cloud.height = 1;
+  cloud.is_dense = true;
+}
+
+bool saveSamples (const std::string& path, const SampledCloud& samples, bool with_normals,
+                  std::string& error)
+{
+  const std::string ext = lowerExtension (path);
+  if (ext != "pcd" && ext != "ply" && ext != "xyz" && ext != "txt")
+  {
+    error = "unknown output extension of '" + path + "' (use .pcd, .ply, .xyz or .txt)";
+    return false;
+  }
+  const std::string tmp = path + ".tmp-" + std::to_string (static_cast<long> (::getpid ()));
+  bool ok = false;
+  if (ext == "xyz" || ext == "txt")
+    ok = writeXYZ (tmp, samples, with_normals);
+  else if (with_normals)
+  {
+    pcl::PointCloud<pcl::PointNormal> cloud;
+    toPointCloud (samples, cloud);
+    ok = (ext == "pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
+  }
+  else
+  {
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    toPointCloud (samples, cloud);
+    ok = (ext == "pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
+  }
+  if (ok && std::rename (tmp.c_str (), path.c_str ()) == 0)
+    return true;
+  std::remove (tmp.c_str ());
+  error = "cannot write '" + path + "'";
+  return false;
+}
+
+} // namespace tools
+} // namespace pcl_ext

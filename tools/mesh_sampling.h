@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file mesh_sampling.h
+  * \brief Reading OFF meshes and sampling reproducible point clouds from them (used by the
+  * `sample_mesh` tool and by the benchmark; library `pcl_ext_sampling`).
+  *
+  * Reproducibility: every random number comes from one std::mt19937 seeded with the user's seed
+  * and is turned into doubles by code in this file (not by std::*_distribution, whose output is
+  * implementation-defined), so the same arguments give the same points on every standard library.
+  * Every phase draws the same number of values whatever the options, so e.g. the clean positions
+  * and the hole locations do not change when only the noise level changes.
+  */
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace tools {
+
+/** \brief Triangle mesh as read from an OFF file.
+  * V  #V vertex positions;  T  #T triangles, indices into V (polygons are fan-triangulated). */
+struct TriangleMesh
+{
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+};
+
+/** \brief Read an ASCII OFF file ("OFF" header, optional '#' comments, polygons of any size).
+  * Vertex lines may carry extra values (colours, normals): only the first three are used.
+  * \return false with a one-line reason in \a error when the file is missing or malformed. */
+bool readOFF (const std::string& path, TriangleMesh& mesh, std::string& error);
+
+/** \brief Length of the diagonal of the axis-aligned bounding box of the mesh vertices. */
+double boundingBoxDiagonal (const TriangleMesh& mesh);
+
+/** \brief What to sample and how to perturb it. */
+struct SamplingOptions
+{
+  /** Points drawn before holes are cut (area-weighted, uniform barycentric). Must be > 0. */
+  std::size_t num_points = 10000;
+  /** Seed of the std::mt19937. */
+  std::uint32_t seed = 1;
+  /** Standard deviation of the position noise as a fraction of the bounding-box diagonal: each
+    * point moves by N(0, noise * diagonal) along a uniformly random direction. 0 = none. */
+  double noise = 0.0;
+  /** Normals are tilted uniformly within a spherical cap of this half-angle (degrees, [0, 180]).
+    * 0 = exact face normals. */
+  double normal_noise_degrees = 0.0;
+  /** Number of holes: all points within hole_radius of a seed are removed. Seeds are spread by
+    * farthest-point sampling from a random first sample, so holes do not overlap. */
+  int holes = 0;
+  /** Hole radius as a fraction of the bounding-box diagonal. */
+  double hole_radius = 0.06;
+};
+
+/** \brief Sampled points. P  #P positions;  N  #P unit normals (outward face normals, perturbed). */
+struct SampledCloud
+{
+  std::vector<Eigen::Vector3f> points;
+  std::vector<Eigen::Vector3f> normals;
+  /** Positions (before noise) of the hole seeds, for reports and tests. */
+  std::vector<Eigen::Vector3d> hole_centers;
+  /** Points drawn before the holes were cut. */
+  std::size_t drawn = 0;
+};
+
+/** \brief Sample \a options.num_points points from \a mesh (see the file comment for the
+  * reproducibility guarantees). \return false with a reason in \a error on a bad mesh/options. */
+bool sampleMesh (const TriangleMesh& mesh, const SamplingOptions& options, SampledCloud& cloud,
+                 std::string& error);
+
+/** \brief Copy into PCL clouds (curvature = 0; the cloud is unorganised, dense). */
+void toPointCloud (const SampledCloud& samples, pcl::PointCloud<pcl::PointNormal>& cloud);
+void toPointCloud (const SampledCloud& samples, pcl::PointCloud<pcl::PointXYZ>& cloud);
+
+/** \brief Write the samples by extension of \a path: .pcd (binary), .ply (binary), .xyz / .txt
+  * ("x y z [nx ny nz]" per line, 9 significant digits). Without \a with_normals the PCD/PLY hold
+  * pcl::PointXYZ. The file is written to a temporary name beside \a path and renamed, so a failed
+  * write leaves nothing behind. \return false with a reason in \a error. */
+bool saveSamples (const std::string& path, const SampledCloud& samples, bool with_normals,
+                  std::string& error);
+
+} // namespace tools
+} // namespace pcl_ext
