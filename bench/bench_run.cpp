@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// bench_run: one reconstruction per process, so that bench_all can measure its wall time, CPU time
+// and peak memory from outside (wait4). Prints "bench_run: key value" lines on stdout.
+
+#include "methods.h"
+
+#include <pcl/common/io.h>
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+
+namespace {
+
+using pcl_ext::bench::Method;
+using pcl_ext::bench::MethodOptions;
+using pcl_ext::bench::MethodReport;
+
+enum ExitCode { kOk = 0, kUsage = 1, kFailed = 2, kNeedsNormals = 3 };
+
+void
+printHelp (const char* argv0)
+{
+  std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D]\n"
+               "       %s -list\n\n"
+               "Runs one surface reconstruction and writes the mesh as binary PLY.\n"
+               "  -resolution N  levelset: cells along the longest side (default 256);\n"
+               "                 hoppe: grid cells per axis (default 128)\n"
+               "  -depth D       poisson: octree depth (default 8)\n"
+               "  -list          print the methods: name, needs_normals (0/1),\n"
+               "                 follows_resolution (0/1), description\n"
+               "Exit codes: 0 ok, 1 usage, 2 failed, 3 method needs normals the input lacks.\n"
+               "Methods:\n",
+               argv0, argv0);
+  for (const auto& m : pcl_ext::bench::methods ())
+    std::printf ("  %-10s %s%s\n", m.name, m.description, m.needs_normals ? " (needs normals)" : "");
+}
+
+/** Strict positive integer (PCL's parse_argument accepts "12abc" and cannot tell missing from bad). */
+bool
+parsePositive (const char* text, int& value)
+{
+  char* end = nullptr;
+  const long v = std::strtol (text, &end, 10);
+  if (end == text || *end != '\0' || v <= 0 || v > 1 << 20)
+    return false;
+  value = static_cast<int> (v);
+  return true;
+}
+
+bool
+hasNormals (const pcl::PCLPointCloud2& cloud)
+{
+  return pcl::getFieldIndex (cloud, "normal_x") >= 0 && pcl::getFieldIndex (cloud, "normal_y") >= 0 &&
+         pcl::getFieldIndex (cloud, "normal_z") >= 0;
+}
+
+int
+run (int argc, char** argv)
+{
+  if (argc >= 2 && (std::string (argv[1]) == "-h" || std::string (argv[1]) == "--help"))
+  {
+    printHelp (argv[0]);
+    return kOk;
+  }
+  if (argc == 2 && std::string (argv[1]) == "-list")
+  {
+    for (const auto& m : pcl_ext::bench::methods ())
+      std::printf ("%s %d %d %s\n", m.name, m.needs_normals ? 1 : 0, m.follows_resolution ? 1 : 0,
+                   m.description);
+    return kOk;
+  }
+  if (argc < 4)
+  {
+    printHelp (argv[0]);
+    return kUsage;
+  }
+  const Method* method = pcl_ext::bench::findMethod (argv[1]);
+  if (!method)
+  {
+    std::fprintf (stderr, "bench_run: unknown method '%s' (see -list)\n", argv[1]);
+    return kUsage;
+  }
+  const std::string input_path = argv[2], output_path = argv[3];
+  MethodOptions options;
+  for (int i = 4; i < argc; ++i)
+  {
+    const std::string flag = argv[i];
+    int* target = flag == "-resolution" ? &options.resolution : flag == "-depth" ? &options.depth : nullptr;
+    if (!target || i + 1 >= argc || !parsePositive (argv[i + 1], *target))
+    {
+      std::fprintf (stderr, "bench_run: bad argument '%s'%s\n", flag.c_str (),
+                    target ? " (needs a positive integer)" : "");
+      return kUsage;
+    }
+    ++i;
+  }
+
+  pcl::PCLPointCloud2 input;
+  if (pcl::io::loadPCDFile (input_path, input) < 0 || input.width * input.height == 0)
+  {
+    std::fprintf (stderr, "bench_run: cannot read a non-empty cloud from '%s'\n", input_path.c_str ());
+    return kFailed;
+  }
+  const bool normals = hasNormals (input);
+  std::printf ("bench_run: input_points %u\nbench_run: input_normals %d\n", input.width * input.height,
+               normals ? 1 : 0);
+  if (method->needs_normals && !normals)
+  {
+    std::printf ("bench_run: n/a (needs normals)\n");
+    return kNeedsNormals;
+  }
+
+  pcl::PolygonMesh mesh;
+  MethodReport report;
+  const auto start = std::chrono::steady_clock::now ();
+  method->run (input, normals, options, mesh, report);
+  const double seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - start).count ();
+  std::printf ("bench_run: settings %s\n", report.settings.c_str ());
+  std::printf ("bench_run: reconstruct_seconds %.6f\n", seconds);
+  for (const auto& kv : report.values)
+    std::printf ("bench_run: %s %.6f\n", kv.first.c_str (), kv.second);
+  std::printf ("bench_run: vertices %u\nbench_run: polygons %zu\n", mesh.cloud.width * mesh.cloud.height,
+               mesh.polygons.size ());
+  if (!report.error.empty () || mesh.polygons.empty ())
+  {
+    std::printf ("bench_run: error %s\n", report.error.empty () ? "empty mesh" : report.error.c_str ());
+    return kFailed;
+  }
+  if (pcl::io::savePLYFileBinary (output_path, mesh) < 0)
+  {
+    std::fprintf (stderr, "bench_run: cannot write '%s'\n", output_path.c_str ());
+    return kFailed;
+  }
+  return kOk;
+}
+
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  pcl::console::setVerbosityLevel (pcl::console::L_WARN);
+  try
+  {
+    const int code = run (argc, argv);
+    std::fflush (stdout);
+    return code;
+  }
+  catch (const std::exception& e)
+  {
+    // Includes std::bad_alloc; bench_all reports it as a failure with this message.
+    std::printf ("bench_run: error exception: %s\n", e.what ());
+    std::fflush (stdout);
+    return kFailed;
+  }
+}

@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "methods.h"
+
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/surface/marching_cubes_hoppe.h>
+#include <pcl/surface/poisson.h>
+
+#ifdef PCL_EXT_BENCH_HAVE_LEVELSET
+#include <pcl_ext/surface/level_set_pde.h>
+#endif
+
+#include <sstream>
+
+namespace pcl_ext {
+namespace bench {
+
+namespace {
+
+template <typename PointT>
+typename pcl::PointCloud<PointT>::Ptr
+convert (const pcl::PCLPointCloud2& input)
+{
+  typename pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
+  pcl::fromPCLPointCloud2 (input, *cloud);
+  return cloud;
+}
+
+// Poisson (Kazhdan et al. 2006) as shipped with PCL 1.13: every parameter at PCL's default except
+// the depth (8 = a 256^3 finest octree level, the resolution LevelSetPDE uses by default).
+void
+runPoisson (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options,
+            pcl::PolygonMesh& output, MethodReport& report)
+{
+  pcl::Poisson<pcl::PointNormal> poisson;
+  poisson.setDepth (options.depth > 0 ? options.depth : 8);
+  poisson.setInputCloud (convert<pcl::PointNormal> (input));
+  poisson.reconstruct (output);
+  std::ostringstream s;
+  s << "depth " << poisson.getDepth () << ", PCL defaults otherwise (min depth "
+    << poisson.getMinDepth () << ", point weight " << poisson.getPointWeight () << ", samples/node "
+    << poisson.getSamplesPerNode () << ", manifold " << poisson.getManifold () << ", threads "
+    << poisson.getThreads () << ")";
+  report.settings = s.str ();
+}
+
+// Hoppe et al. 1992 signed distance to the tangent plane of the nearest sample, polygonised by
+// PCL's marching cubes on a 128^3 grid over the bounding box (PCL's defaults: iso 0, grid not
+// extended, no distance cut-off).
+void
+runHoppe (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options,
+          pcl::PolygonMesh& output, MethodReport& report)
+{
+  const int r = options.resolution > 0 ? options.resolution : 128;
+  pcl::MarchingCubesHoppe<pcl::PointNormal> hoppe;
+  hoppe.setGridResolution (r, r, r);
+  hoppe.setIsoLevel (0.0f);
+  auto cloud = convert<pcl::PointNormal> (input);
+  pcl::search::KdTree<pcl::PointNormal>::Ptr tree (new pcl::search::KdTree<pcl::PointNormal>);
+  tree->setInputCloud (cloud);
+  hoppe.setSearchMethod (tree);
+  hoppe.setInputCloud (cloud);
+  hoppe.reconstruct (output);
+  std::ostringstream s;
+  s << "grid " << r << "^3 over the bounding box, iso 0, extend " << hoppe.getPercentageExtendGrid ()
+    << ", dist_ignore " << hoppe.getDistanceIgnore ();
+  report.settings = s.str ();
+}
+
+#ifdef PCL_EXT_BENCH_HAVE_LEVELSET
+template <typename PointT>
+void
+runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options,
+                  pcl::PolygonMesh& output, MethodReport& report)
+{
+  pcl::LevelSetPDE<PointT> ls;
+  if (options.resolution > 0)
+    ls.setResolution (options.resolution);
+  auto cloud = convert<PointT> (input);
+  typename pcl::search::KdTree<PointT>::Ptr tree (new pcl::search::KdTree<PointT>);
+  tree->setInputCloud (cloud);
+  ls.setSearchMethod (tree);
+  ls.setInputCloud (cloud);
+  ls.reconstruct (output);
+  if (!ls.getLastError ().empty ())
+    report.error = ls.getLastError ();
+  const auto& r = ls.getLastResult ();
+  report.values = {{"phase_rbf_seconds", r.rbf_seconds},
+                   {"phase_flow_seconds", r.flow_seconds},
+                   {"phase_mesh_seconds", r.mesh_seconds},
+                   {"phase_projection_seconds", r.projection_seconds}};
+  std::ostringstream s;
+  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", "
+    << pcl::getFieldsList (input) << " input, class defaults otherwise";
+  report.settings = s.str ();
+}
+
+void
+runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+             pcl::PolygonMesh& output, MethodReport& report)
+{
+  if (has_normals)
+    runLevelSetTyped<pcl::PointNormal> (input, options, output, report);
+  else
+    runLevelSetTyped<pcl::PointXYZ> (input, options, output, report);
+}
+#endif
+
+} // namespace
+
+const std::vector<Method>&
+methods ()
+{
+  static const std::vector<Method> table = {
+#ifdef PCL_EXT_BENCH_HAVE_LEVELSET
+    {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), resolution 256",
+     runLevelSet},
+#endif
+    {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
+    {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},
+  };
+  return table;
+}
+
+const Method*
+findMethod (const std::string& name)
+{
+  for (const auto& m : methods ())
+    if (name == m.name)
+      return &m;
+  return nullptr;
+}
+
+} // namespace bench
+} // namespace pcl_ext

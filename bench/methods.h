@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file methods.h
+  * \brief The reconstruction methods the benchmark knows. Adding a method = one entry in the
+  * table of methods.cpp; bench_all asks `bench_run -list` for the table, so nothing else changes.
+  */
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/PolygonMesh.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace pcl_ext {
+namespace bench {
+
+/** \brief Command-line settings; a negative value means "the method's default". */
+struct MethodOptions
+{
+  int resolution = -1; ///< grid cells along the longest side (levelset) / per axis (hoppe)
+  int depth = -1;      ///< octree depth (poisson)
+};
+
+/** \brief What a run reports besides its mesh ("key value" lines on stdout). */
+struct MethodReport
+{
+  std::string error;                                   ///< non-empty: the run failed
+  std::vector<std::pair<std::string, double>> values;  ///< e.g. phase times in seconds
+  std::string settings;                                ///< the parameters actually used
+};
+
+/** \brief One reconstruction method. \a run gets the input as loaded from the PCD file and
+  * whether it carries normals (normal_x/y/z fields). */
+struct Method
+{
+  const char* name;
+  bool needs_normals; ///< false: also runs on pcl::PointXYZ input
+  /** true: bench_all passes its -resolution (default 256, 128 with -quick) to this method;
+    * false: the method keeps its fixed benchmark setting (the PCL peers). */
+  bool follows_resolution;
+  const char* description;
+  void (*run) (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+               pcl::PolygonMesh& output, MethodReport& report);
+};
+
+/** \brief All methods built into this bench_run, in table order. */
+const std::vector<Method>& methods ();
+
+/** \brief The method called \a name, or nullptr. */
+const Method* findMethod (const std::string& name);
+
+} // namespace bench
+} // namespace pcl_ext
