@@ -1,0 +1,704 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// bench_all: sample the benchmark inputs, run every method on every input as its own child process
+// (fork + exec, wait4 for peak RSS and CPU time, steady_clock for wall time), then score each mesh
+// against its ground truth (mesh_metrics.h) and print one markdown table.
+//
+// Order matters for the memory figures: Linux reports a child's ru_maxrss as at least the resident
+// size of the forked copy of the parent, so every child is started while this process is still
+// small (before any ground-truth mesh or metric structure is loaded).
+
+#include "mesh_metrics.h"
+
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/time.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using pcl_ext::bench::GroundTruth;
+using pcl_ext::bench::MeshMetrics;
+
+/** One benchmark condition (QUALITY.md "Inputs"). Same sampler seed for all, so e.g. "noisy"
+  * perturbs exactly the points of "clean". */
+struct InputSpec
+{
+  const char* name;
+  const char* shape;        ///< ground-truth file <data>/<shape>.off
+  std::size_t points;       ///< drawn before holes are cut
+  std::size_t quick_points; ///< the same with -quick
+  double noise;             ///< fraction of the diagonal
+  double normal_noise;      ///< degrees
+  int holes;
+  bool normals;
+  const char* description;
+};
+
+const InputSpec kInputs[] = {
+  {"clean", "bunny00", 50000, 10000, 0.0, 0.0, 0, true, "bunny, 50 000 points with exact face normals"},
+  {"noisy", "bunny00", 50000, 10000, 0.005, 15.0, 0, true,
+   "bunny, 50 000 points, Gaussian noise sigma = 0.5 % of the diagonal (along random directions), "
+   "normals tilted uniformly within a 15 degree cap"},
+  {"holes", "bunny00", 50000, 10000, 0.0, 0.0, 6, true,
+   "bunny, 50 000 points drawn, then six holes of radius 6 % of the diagonal cut out"},
+  {"sparse", "bunny00", 3000, 1000, 0.0, 0.0, 0, true, "bunny, 3 000 points with normals"},
+  {"nonormals", "bunny00", 50000, 10000, 0.0, 0.0, 0, false, "bunny, 50 000 points, no normals (pcl::PointXYZ)"},
+  {"elephant", "elephant", 50000, 10000, 0.0, 0.0, 0, true, "elephant (genus 3), 50 000 points with normals"},
+};
+constexpr std::uint32_t kSampleSeed = 1;
+
+struct MethodInfo
+{
+  std::string name;
+  bool needs_normals = true;
+  bool follows_resolution = false;
+  std::string description;
+};
+
+struct Options
+{
+  std::vector<std::string> inputs, methods; // empty: all
+  int resolution = -1;                      // -1: 256, or 128 with -quick
+  bool quick = false;
+  std::size_t samples = 0;                  // 0: MetricParameters default
+  double timeout = 3600.0;
+  std::string data_dir = PCL_EXT_BENCH_DATA_DIR;
+  std::string tmp_dir = std::string (PCL_EXT_BENCH_RESULTS_DIR) + "/tmp";
+  std::string output;                       // "": results/latest.md, or tmp/quick.md with -quick
+  std::string bench_run = PCL_EXT_BENCH_RUN;
+  std::string sample_mesh = PCL_EXT_SAMPLE_MESH;
+};
+
+/** What wait4 and the clock said about one child. */
+struct ChildResult
+{
+  bool started = false;
+  bool timed_out = false;
+  int status = 0;
+  double wall = 0.0, user = 0.0, sys = 0.0;
+  long maxrss_kb = 0;
+  double load_before = 0.0; ///< 1-minute load average when the child started
+
+  bool exitedOk () const { return started && !timed_out && WIFEXITED (status) && WEXITSTATUS (status) == 0; }
+  std::string describe () const
+  {
+    if (!started)
+      return "could not start";
+    if (timed_out)
+      return "timeout";
+    if (WIFSIGNALED (status))
+      return std::string ("killed by signal ") + std::to_string (WTERMSIG (status)) + " (" +
+             strsignal (WTERMSIG (status)) + ")";
+    return "exit code " + std::to_string (WEXITSTATUS (status));
+  }
+};
+
+/** Run \a args (args[0] is the executable path) with stdout+stderr appended to \a log_path. */
+ChildResult
+runChild (const std::vector<std::string>& args, const std::string& log_path, double timeout_seconds)
+{
+  ChildResult r;
+  double load[1] = {0.0};
+  if (getloadavg (load, 1) == 1)
+    r.load_before = load[0];
+  std::vector<char*> argv;
+  for (const auto& a : args)
+    argv.push_back (const_cast<char*> (a.c_str ()));
+  argv.push_back (nullptr);
+  std::fflush (stdout);
+  std::fflush (stderr);
+  const auto start = std::chrono::steady_clock::now ();
+  const pid_t pid = fork ();
+  if (pid < 0)
+    return r;
+  if (pid == 0)
+  {
+    const int fd = open (log_path.c_str (), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0)
+    {
+      dup2 (fd, 1);
+      dup2 (fd, 2);
+      close (fd);
+    }
+    execv (argv[0], argv.data ());
+    std::fprintf (stderr, "bench_all: cannot execute %s: %s\n", argv[0], std::strerror (errno));
+    _exit (127);
+  }
+  r.started = true;
+  struct rusage ru;
+  std::memset (&ru, 0, sizeof (ru));
+  for (;;)
+  {
+    const pid_t w = wait4 (pid, &r.status, WNOHANG, &ru);
+    if (w == pid)
+      break;
+    if (w < 0 && errno != EINTR)
+    {
+      r.started = false;
+      return r;
+    }
+    const double elapsed = std::chrono::duration<double> (std::chrono::steady_clock::now () - start).count ();
+    if (elapsed > timeout_seconds && !r.timed_out)
+    {
+      r.timed_out = true;
+      kill (pid, SIGKILL);
+      wait4 (pid, &r.status, 0, &ru);
+      break;
+    }
+    std::this_thread::sleep_for (std::chrono::milliseconds (5));
+  }
+  r.wall = std::chrono::duration<double> (std::chrono::steady_clock::now () - start).count ();
+  r.user = ru.ru_utime.tv_sec + 1e-6 * ru.ru_utime.tv_usec;
+  r.sys = ru.ru_stime.tv_sec + 1e-6 * ru.ru_stime.tv_usec;
+  r.maxrss_kb = ru.ru_maxrss; // kilobytes on Linux
+  return r;
+}
+
+/** "bench_run: key value" lines of a log. */
+std::map<std::string, std::string>
+readReport (const std::string& log_path)
+{
+  std::map<std::string, std::string> values;
+  std::ifstream in (log_path);
+  std::string line;
+  const std::string prefix = "bench_run: ";
+  while (std::getline (in, line))
+  {
+    if (line.compare (0, prefix.size (), prefix) != 0)
+      continue;
+    const std::string rest = line.substr (prefix.size ());
+    const std::size_t sp = rest.find (' ');
+    values[rest.substr (0, sp)] = sp == std::string::npos ? "" : rest.substr (sp + 1);
+  }
+  return values;
+}
+
+std::vector<std::string>
+splitList (const std::string& s)
+{
+  std::vector<std::string> out;
+  std::stringstream ss (s);
+  std::string item;
+  while (std::getline (ss, item, ','))
+    if (!item.empty ())
+      out.push_back (item);
+  return out;
+}
+
+bool
+contains (const std::vector<std::string>& v, const std::string& s)
+{
+  return std::find (v.begin (), v.end (), s) != v.end ();
+}
+
+bool
+fileExists (const std::string& path)
+{
+  struct stat st;
+  return stat (path.c_str (), &st) == 0;
+}
+
+bool
+makeDirectories (const std::string& path)
+{
+  std::string partial;
+  std::stringstream ss (path);
+  std::string part;
+  if (!path.empty () && path[0] == '/')
+    partial = "/";
+  while (std::getline (ss, part, '/'))
+  {
+    if (part.empty ())
+      continue;
+    partial += part + "/";
+    if (mkdir (partial.c_str (), 0755) != 0 && errno != EEXIST)
+      return false;
+  }
+  return true;
+}
+
+std::string
+format (const char* fmt, double v)
+{
+  char buf[64];
+  std::snprintf (buf, sizeof (buf), fmt, v);
+  return buf;
+}
+
+/** Method table of bench_run (-list), the single source of truth. */
+bool
+listMethods (const std::string& bench_run, std::vector<MethodInfo>& methods, std::string& error)
+{
+  const std::string cmd = "'" + bench_run + "' -list";
+  FILE* pipe = popen (cmd.c_str (), "r");
+  if (!pipe)
+  {
+    error = "cannot run " + cmd;
+    return false;
+  }
+  char line[1024];
+  while (std::fgets (line, sizeof (line), pipe))
+  {
+    std::istringstream ls (line);
+    MethodInfo m;
+    int nn = 1, fr = 0;
+    if (!(ls >> m.name >> nn >> fr))
+      continue;
+    std::getline (ls, m.description);
+    if (!m.description.empty () && m.description[0] == ' ')
+      m.description.erase (0, 1);
+    m.needs_normals = nn != 0;
+    m.follows_resolution = fr != 0;
+    methods.push_back (m);
+  }
+  const int status = pclose (pipe);
+  if (status != 0 || methods.empty ())
+  {
+    error = cmd + " failed";
+    return false;
+  }
+  return true;
+}
+
+void
+printHelp (const char* argv0)
+{
+  std::printf (
+    "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N] [-quick] [-samples N]\n"
+    "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n\n"
+    "Generates the inputs, runs every method on every input in its own process and prints a\n"
+    "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
+    "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all)\n"
+    "  -methods     subset of the methods of 'bench_run -list' (default all)\n"
+    "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick)\n"
+    "  -quick       smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples\n"
+    "  -samples     metric samples per side (default 200 000; QUALITY.md asks >= 1e5)\n"
+    "  -timeout     seconds per reconstruction before it is killed (default 3600)\n"
+    "  -data        ground-truth directory (default %s)\n"
+    "  -tmp         inputs, meshes and logs (default %s)\n"
+    "  -o           table file (default bench/results/latest.md; with -quick <tmp>/quick.md)\n",
+    argv0, PCL_EXT_BENCH_DATA_DIR, (std::string (PCL_EXT_BENCH_RESULTS_DIR) + "/tmp").c_str ());
+}
+
+bool
+parseOptions (int argc, char** argv, Options& o)
+{
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string flag = argv[i];
+    if (flag == "-h" || flag == "--help")
+    {
+      printHelp (argv[0]);
+      std::exit (0);
+    }
+    if (flag == "-quick")
+    {
+      o.quick = true;
+      continue;
+    }
+    if (i + 1 >= argc)
+    {
+      std::fprintf (stderr, "bench_all: '%s' needs a value (or is unknown; see -h)\n", flag.c_str ());
+      return false;
+    }
+    const std::string value = argv[++i];
+    char* end = nullptr;
+    if (flag == "-inputs")
+      o.inputs = splitList (value);
+    else if (flag == "-methods")
+      o.methods = splitList (value);
+    else if (flag == "-resolution" || flag == "-samples")
+    {
+      const long v = std::strtol (value.c_str (), &end, 10);
+      if (end == value.c_str () || *end != '\0' || v <= 0)
+      {
+        std::fprintf (stderr, "bench_all: %s needs a positive integer, got '%s'\n", flag.c_str (), value.c_str ());
+        return false;
+      }
+      if (flag == "-resolution")
+        o.resolution = static_cast<int> (v);
+      else
+        o.samples = static_cast<std::size_t> (v);
+    }
+    else if (flag == "-timeout")
+    {
+      o.timeout = std::strtod (value.c_str (), &end);
+      if (end == value.c_str () || *end != '\0' || !(o.timeout > 0.0))
+      {
+        std::fprintf (stderr, "bench_all: -timeout needs a positive number of seconds\n");
+        return false;
+      }
+    }
+    else if (flag == "-data")
+      o.data_dir = value;
+    else if (flag == "-tmp")
+      o.tmp_dir = value;
+    else if (flag == "-o")
+      o.output = value;
+    else if (flag == "-bench_run")
+      o.bench_run = value;
+    else if (flag == "-sample_mesh")
+      o.sample_mesh = value;
+    else
+    {
+      std::fprintf (stderr, "bench_all: unknown flag '%s' (see -h)\n", flag.c_str ());
+      return false;
+    }
+  }
+  for (const auto& name : o.inputs)
+  {
+    bool known = false;
+    for (const auto& in : kInputs)
+      known = known || name == in.name;
+    if (!known)
+    {
+      std::fprintf (stderr, "bench_all: unknown input '%s' (see -h)\n", name.c_str ());
+      return false;
+    }
+  }
+  return true;
+}
+
+/** One cell of the table: a method on an input. */
+struct Run
+{
+  const InputSpec* input = nullptr;
+  const MethodInfo* method = nullptr;
+  std::string mesh_path, log_path;
+  bool not_applicable = false;
+  ChildResult child;
+  std::map<std::string, std::string> report;
+  std::string failure; ///< non-empty: no mesh to score
+  MeshMetrics metrics;
+};
+
+std::string
+cell (bool have, const std::string& text)
+{
+  return have ? text : "–";
+}
+
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  pcl::console::setVerbosityLevel (pcl::console::L_ERROR);
+  Options opt;
+  if (!parseOptions (argc, argv, opt))
+    return 1;
+  const int resolution = opt.resolution > 0 ? opt.resolution : (opt.quick ? 128 : 256);
+  pcl_ext::bench::MetricParameters metric_params;
+  if (opt.samples > 0)
+    metric_params.samples = opt.samples;
+  else if (opt.quick)
+    metric_params.samples = 100000;
+  if (opt.output.empty ())
+    opt.output = opt.quick ? opt.tmp_dir + "/quick.md" : std::string (PCL_EXT_BENCH_RESULTS_DIR) + "/latest.md";
+  if (!makeDirectories (opt.tmp_dir))
+  {
+    std::fprintf (stderr, "bench_all: cannot create %s\n", opt.tmp_dir.c_str ());
+    return 1;
+  }
+
+  std::vector<MethodInfo> all_methods, methods;
+  std::string error;
+  if (!listMethods (opt.bench_run, all_methods, error))
+  {
+    std::fprintf (stderr, "bench_all: %s\n", error.c_str ());
+    return 1;
+  }
+  for (const auto& name : opt.methods)
+    if (std::none_of (all_methods.begin (), all_methods.end (), [&] (const MethodInfo& m) { return m.name == name; }))
+    {
+      std::fprintf (stderr, "bench_all: method '%s' is not in this bench_run (has:", name.c_str ());
+      for (const auto& m : all_methods)
+        std::fprintf (stderr, " %s", m.name.c_str ());
+      std::fprintf (stderr, ")\n");
+      return 1;
+    }
+  for (const auto& m : all_methods)
+    if (opt.methods.empty () || contains (opt.methods, m.name))
+      methods.push_back (m);
+  std::vector<const InputSpec*> inputs;
+  for (const auto& in : kInputs)
+    if (opt.inputs.empty () || contains (opt.inputs, in.name))
+      inputs.push_back (&in);
+
+  const auto t_start = std::chrono::steady_clock::now ();
+  const std::time_t started_at = std::time (nullptr);
+
+  // Floor of the memory figure: a bench_run that loads its libraries and exits.
+  const ChildResult floor = runChild ({opt.bench_run, "-list"}, opt.tmp_dir + "/floor.log", 60.0);
+
+  // ---- 1. inputs ----
+  std::map<std::string, std::string> input_path;
+  std::map<std::string, std::size_t> input_points;
+  for (const InputSpec* in : inputs)
+  {
+    const std::string off = opt.data_dir + "/" + in->shape + ".off";
+    const std::string pcd = opt.tmp_dir + "/" + in->name + (opt.quick ? "-quick" : "") + ".pcd";
+    const std::size_t n = opt.quick ? in->quick_points : in->points;
+    std::vector<std::string> args = {opt.sample_mesh, off, pcd, "-n", std::to_string (n), "-seed",
+                                     std::to_string (kSampleSeed)};
+    if (in->noise > 0.0)
+      args.insert (args.end (), {"-noise", format ("%g", in->noise)});
+    if (in->normal_noise > 0.0)
+      args.insert (args.end (), {"-normal_noise", format ("%g", in->normal_noise)});
+    if (in->holes > 0)
+      args.insert (args.end (), {"-holes", std::to_string (in->holes)});
+    if (!in->normals)
+      args.push_back ("-no_normals");
+    const std::string log = opt.tmp_dir + "/" + in->name + ".sample.log";
+    std::remove (log.c_str ());
+    std::remove (pcd.c_str ());
+    const ChildResult r = runChild (args, log, 600.0);
+    if (!r.exitedOk () || !fileExists (pcd))
+    {
+      std::fprintf (stderr, "bench_all: sample_mesh failed for '%s' (%s), see %s\n", in->name,
+                    r.describe ().c_str (), log.c_str ());
+      return 1;
+    }
+    input_path[in->name] = pcd;
+    // The header is enough for the count (holes remove points); the parent stays small.
+    pcl::PCLPointCloud2 header;
+    Eigen::Vector4f origin;
+    Eigen::Quaternionf orientation;
+    int version = 0, data_type = 0;
+    unsigned int data_idx = 0;
+    if (pcl::PCDReader ().readHeader (pcd, header, origin, orientation, version, data_type, data_idx) == 0)
+      input_points[in->name] = static_cast<std::size_t> (header.width) * header.height;
+    std::fprintf (stderr, "[input] %-10s %s, %zu points (%.1f s)\n", in->name, pcd.c_str (),
+                  input_points[in->name], r.wall);
+  }
+
+  // ---- 2. reconstructions, one process each, one at a time ----
+  std::vector<Run> runs;
+  for (const InputSpec* in : inputs)
+    for (const MethodInfo& m : methods)
+    {
+      Run run;
+      run.input = in;
+      run.method = &m;
+      const std::string stem = opt.tmp_dir + "/" + in->name + (opt.quick ? "-quick" : "") + "." + m.name;
+      run.mesh_path = stem + ".ply";
+      run.log_path = stem + ".log";
+      std::remove (run.mesh_path.c_str ());
+      std::remove (run.log_path.c_str ());
+      if (m.needs_normals && !in->normals)
+      {
+        run.not_applicable = true;
+        runs.push_back (run);
+        continue;
+      }
+      std::vector<std::string> args = {opt.bench_run, m.name, input_path[in->name], run.mesh_path};
+      if (m.follows_resolution)
+        args.insert (args.end (), {"-resolution", std::to_string (resolution)});
+      std::fprintf (stderr, "[run]   %-10s %-9s ... ", in->name, m.name.c_str ());
+      run.child = runChild (args, run.log_path, opt.timeout);
+      run.report = readReport (run.log_path);
+      if (!run.child.exitedOk ())
+      {
+        run.failure = run.child.describe ();
+        if (run.report.count ("error"))
+          run.failure += ": " + run.report["error"];
+      }
+      else if (!fileExists (run.mesh_path))
+        run.failure = "no mesh written";
+      std::fprintf (stderr, "%.1f s, %.0f MB%s%s\n", run.child.wall, run.child.maxrss_kb / 1024.0,
+                    run.failure.empty () ? "" : ", FAILED: ", run.failure.c_str ());
+      runs.push_back (run);
+    }
+
+  // ---- 3. metrics (after all children: this process grows here) ----
+  std::map<std::string, std::unique_ptr<GroundTruth>> truths;
+  std::map<std::string, MeshMetrics> self_check;
+  for (const InputSpec* in : inputs)
+  {
+    if (truths.count (in->shape))
+      continue;
+    pcl_ext::bench::Mesh gt;
+    const std::string off = opt.data_dir + "/" + in->shape + ".off";
+    if (!pcl_ext::bench::loadMesh (off, gt, error))
+    {
+      std::fprintf (stderr, "bench_all: %s\n", error.c_str ());
+      return 1;
+    }
+    truths[in->shape].reset (new GroundTruth (gt, metric_params));
+    if (!truths[in->shape]->ok ())
+    {
+      std::fprintf (stderr, "bench_all: %s: %s\n", off.c_str (), truths[in->shape]->error ().c_str ());
+      return 1;
+    }
+    self_check[in->shape] = truths[in->shape]->compare (gt);
+  }
+  for (Run& run : runs)
+  {
+    if (run.not_applicable || !run.failure.empty ())
+      continue;
+    pcl_ext::bench::Mesh mesh;
+    if (!pcl_ext::bench::loadMesh (run.mesh_path, mesh, error))
+    {
+      run.failure = error;
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now ();
+    run.metrics = truths[run.input->shape]->compare (mesh);
+    if (!run.metrics.valid)
+      run.failure = run.metrics.error;
+    std::fprintf (stderr, "[score] %-10s %-9s %.1f s\n", run.input->name, run.method->name.c_str (),
+                  std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ());
+  }
+
+  // ---- 4. the table ----
+  std::ostringstream md;
+  char when[64];
+  std::strftime (when, sizeof (when), "%Y-%m-%d %H:%M", std::localtime (&started_at));
+  md << "# Benchmark results" << (opt.quick ? " (-quick smoke run)" : "") << "\n\n"
+     << "Generated by `bench_all";
+  for (int i = 1; i < argc; ++i)
+    md << " " << argv[i];
+  md << "` on " << when << ", " << std::thread::hardware_concurrency ()
+     << " hardware threads. Levelset resolution " << resolution << ". Metric samples per side: "
+     << metric_params.samples << ". Distances are fractions of the ground-truth bounding-box diagonal.\n\n";
+  md << "| input | method | status | wall s | CPU s | peak MB | time / Poisson | mem / Poisson | "
+        "Chamfer-L1 ‰ | Hausdorff ‰ | F@0.2% | F@0.5% | F@1% | normal cons. | spurious % | "
+        "missing % | components | boundary edges | non-manifold edges | χ |\n";
+  md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const Run& run : runs)
+  {
+    const Run* poisson = nullptr;
+    for (const Run& p : runs)
+      if (p.input == run.input && p.method->name == "poisson" && !p.not_applicable && p.child.exitedOk ())
+        poisson = &p;
+    md << "| " << run.input->name << " | " << run.method->name << " | ";
+    if (run.not_applicable)
+    {
+      md << "n/a (needs normals) |";
+      for (int k = 0; k < 17; ++k)
+        md << " – |";
+      md << "\n";
+      continue;
+    }
+    const bool ran = run.child.started;
+    const bool scored = run.failure.empty () && run.metrics.valid;
+    const double mb = run.child.maxrss_kb / 1024.0;
+    md << (run.failure.empty () ? "ok" : "failed: " + run.failure) << " | "
+       << cell (ran, format ("%.2f", run.child.wall)) << " | "
+       << cell (ran, format ("%.2f", run.child.user + run.child.sys)) << " | "
+       << cell (ran, format ("%.0f", mb)) << " | "
+       << cell (ran && poisson, poisson ? format ("%.2f", run.child.wall / poisson->child.wall) : "") << " | "
+       << cell (ran && poisson, poisson ? format ("%.2f", run.child.maxrss_kb / double (poisson->child.maxrss_kb)) : "") << " | ";
+    if (!scored)
+    {
+      for (int k = 0; k < 12; ++k)
+        md << "– | ";
+      md << "\n";
+      continue;
+    }
+    const MeshMetrics& m = run.metrics;
+    auto f_at = [&m] (double tau) {
+      for (std::size_t k = 0; k < m.f_thresholds.size (); ++k)
+        if (std::abs (m.f_thresholds[k] - tau) < 1e-12)
+          return format ("%.3f", m.fscore[k]);
+      return std::string ("–");
+    };
+    md << format ("%.3f", 1e3 * m.chamfer_l1) << " | " << format ("%.2f", 1e3 * m.hausdorff) << " | "
+       << f_at (0.002) << " | " << f_at (0.005) << " | " << f_at (0.01) << " | "
+       << format ("%.4f", m.normal_consistency) << " | " << format ("%.2f", 100.0 * m.spurious_area) << " | "
+       << format ("%.2f", 100.0 * m.missing_area) << " | " << m.topology.components << " | "
+       << m.topology.boundary_edges << " | " << m.topology.non_manifold_edges << " | "
+       << m.topology.euler << " |\n";
+  }
+
+  md << "\n## Notes\n\n";
+  md << "- Inputs (sample_mesh, seed " << kSampleSeed << (opt.quick ? ", -quick point counts" : "") << "):\n";
+  for (const InputSpec* in : inputs)
+  {
+    md << "  - `" << in->name << "`: " << in->description << " (" << input_points[in->name]
+       << " points in the file)\n";
+  }
+  md << "- Methods:\n";
+  for (const MethodInfo& m : methods)
+  {
+    std::string settings;
+    for (const Run& run : runs)
+      if (run.method == &m && run.report.count ("settings"))
+        settings = run.report.at ("settings");
+    md << "  - `" << m.name << "`: " << (settings.empty () ? m.description : settings) << "\n";
+  }
+  md << "- Wall time, CPU time (user + system) and peak resident memory (ru_maxrss, MiB) are of the "
+        "whole `bench_run` process: loading the PCD, reconstructing, writing the PLY. A `bench_run` "
+        "that only loads its libraries peaks at "
+     << format ("%.0f", floor.maxrss_kb / 1024.0) << " MiB. Runs are sequential; the machine is shared, so "
+        "the 1-minute load average at the start of the runs is given below.\n";
+  md << "- Topology is counted after merging bit-identical vertices (PCL's marching cubes returns one "
+        "vertex per triangle corner); Hausdorff is the maximum over the metric samples.\n";
+  md << "- Metric self-check (ground truth against itself):";
+  for (const auto& kv : self_check)
+  {
+    const MeshMetrics& m = kv.second;
+    md << " " << kv.first << ": Chamfer " << format ("%.2e", 1e3 * m.chamfer_l1) << " ‰, F@0.5% "
+       << format ("%.4f", m.fscore.size () > 1 ? m.fscore[1] : 0.0) << ", normal cons. "
+       << format ("%.4f", m.normal_consistency) << ", " << m.topology.components << " component(s), "
+       << m.topology.boundary_edges << " boundary edges, χ = " << m.topology.euler << ";";
+  }
+  md << "\n\n### Per run\n\n| input | method | in-process reconstruct s | details | load avg at start |\n|---|---|---:|---|---:|\n";
+  for (const Run& run : runs)
+  {
+    if (run.not_applicable)
+      continue;
+    std::ostringstream details;
+    for (const auto& kv : run.report)
+      if (kv.first.compare (0, 6, "phase_") == 0)
+        details << kv.first.substr (6, kv.first.size () - 6 - 8) << " " << format ("%.2f", std::atof (kv.second.c_str ())) << " s, ";
+    if (run.report.count ("vertices"))
+      details << run.report.at ("vertices") << " vertices, " << run.report.at ("polygons") << " polygons";
+    if (run.metrics.valid && run.metrics.welded_vertices > 0)
+      details << " (" << run.metrics.welded_vertices << " duplicate vertices merged)";
+    if (run.metrics.valid && run.metrics.topology.non_manifold_vertices > 0)
+      details << ", " << run.metrics.topology.non_manifold_vertices << " non-manifold vertices";
+    if (!run.failure.empty ())
+      details << " — " << run.failure << " (log: " << run.log_path << ")";
+    md << "| " << run.input->name << " | " << run.method->name << " | "
+       << (run.report.count ("reconstruct_seconds") ? format ("%.2f", std::atof (run.report.at ("reconstruct_seconds").c_str ())) : "–")
+       << " | " << details.str () << " | " << format ("%.2f", run.child.load_before) << " |\n";
+  }
+  const double total = std::chrono::duration<double> (std::chrono::steady_clock::now () - t_start).count ();
+  md << "\nTotal bench_all time: " << format ("%.0f", total) << " s.\n";
+
+  std::fputs (md.str ().c_str (), stdout);
+  std::fflush (stdout);
+  std::ofstream out (opt.output);
+  out << md.str ();
+  if (!out)
+  {
+    std::fprintf (stderr, "bench_all: cannot write %s\n", opt.output.c_str ());
+    return 1;
+  }
+  std::fprintf (stderr, "bench_all: table written to %s\n", opt.output.c_str ());
+  return 0;
+}
