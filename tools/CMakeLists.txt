@@ -12,4 +12,14 @@ add_executable(sample_mesh sample_mesh.cpp)
 target_link_libraries(sample_mesh PRIVATE pcl_ext_sampling)
 target_compile_options(sample_mesh PRIVATE ${PCL_EXT_WARNINGS})
 
-install(TARGETS sample_mesh RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# ---- pcd_to_mesh: the reconstruction CLI ----
+add_executable(pcd_to_mesh pcd_to_mesh.cpp)
+target_link_libraries(pcd_to_mesh PRIVATE pcl_ext::surface pcl_io)
+target_compile_options(pcd_to_mesh PRIVATE ${PCL_EXT_WARNINGS})
+# The demo input (no arguments) is found in the source tree, or relative to the executable.
+target_compile_definitions(pcd_to_mesh PRIVATE
+  PCL_EXT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PCL_EXT_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}/pcl_ext")
+
+install(TARGETS pcd_to_mesh sample_mesh RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/data/bunny_sample.pcd DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_ext)

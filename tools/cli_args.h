@@ -123,7 +123,7 @@ public:
         it->second.set ("");
         continue;
       }
-      if (i + 1 >= argc)
+      if (i + 1 >= argc || flags_.count (argv[i + 1]) != 0)
       {
         error = "option '" + token + "' needs a value (" + it->second.expected + ")";
         return false;

@@ -1,0 +1,646 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// pcd_to_mesh: watertight mesh from a point cloud with pcl::LevelSetPDE.
+//
+// Exit codes: 0 success, 1 error (bad arguments, unreadable input, reconstruction failed, write
+// failed), 130 interrupted. On any error a single line "pcd_to_mesh: error: ..." goes to stderr
+// and no output file is created: the mesh is written to OUTPUT.tmp-<pid> and renamed at the end.
+
+#include "cli_args.h"
+
+#include <pcl_ext/surface/level_set_pde.h>
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/console/print.h>
+#include <pcl/io/obj_io.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/io/vtk_io.h>
+#include <pcl/io/vtk_lib_io.h>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Parameters = pcl_ext::numerics::LevelSetPDEParameters;
+
+constexpr const char* kDemoInput = "bunny_sample.pcd";
+constexpr const char* kDemoOutput = "bunny_mesh.ply";
+
+/** Every failure is thrown as this and turned into one stderr line and exit code 1 by main. */
+struct Failure : std::runtime_error
+{
+  explicit Failure (const std::string& what) : std::runtime_error (what) {}
+};
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void onInterrupt (int) { g_interrupted = 1; }
+
+struct Options
+{
+  std::string input, output;
+  Parameters params;
+  bool use_normals = true;
+  bool quiet = false;
+  bool demo = false;
+};
+
+struct Timings
+{
+  double load = 0, reconstruct = 0, rbf = 0, flow = 0, mesh = 0, projection = 0, save = 0;
+};
+
+double secondsSince (std::chrono::steady_clock::time_point start)
+{
+  return std::chrono::duration<double> (std::chrono::steady_clock::now () - start).count ();
+}
+
+std::string lowerExtension (const std::string& path)
+{
+  std::string ext = fs::path (path).extension ().string ();
+  std::transform (ext.begin (), ext.end (), ext.begin (),
+                  [] (unsigned char c) { return static_cast<char> (std::tolower (c)); });
+  return ext;
+}
+
+std::string onOff (bool b) { return b ? "on" : "off"; }
+
+void printHelp (const char* name)
+{
+  // Defaults come from the class (which takes them from LevelSetPDEParameters), never from here.
+  const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
+  const Parameters& d = defaults.getParameters ();
+  std::ostringstream o;
+  o << "Usage: " << name << " [INPUT OUTPUT] [options]\n\n"
+    << "Reconstructs a watertight triangle mesh from a point cloud.\n"
+    << "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
+    << "          used when present, finite and non-zero (else PCA normals inside the library)\n"
+    << "  OUTPUT  .ply (binary), .obj, .vtk or .stl (binary), chosen by the extension\n"
+    << "Without INPUT and OUTPUT it runs the demo: data/" << kDemoInput << " -> ./" << kDemoOutput << "\n\n"
+    << "Options (defaults from pcl::LevelSetPDE):\n"
+    << "  -method M             reconstruction method: levelset (TVSpline is planned)\n"
+    << "  -resolution N         cells along the longest side of the bounding box (default " << d.resolution << ")\n"
+    << "  -levels N             coarse-to-fine levels (default " << d.levels << ")\n"
+    << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
+    << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
+    << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
+    << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
+    << "  -tolerance T          stop a level below this relative change per step (default " << d.tolerance << ")\n"
+    << "  -band_width B         narrow-band half width in voxels (default " << d.band_width << ")\n"
+    << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
+    << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
+    << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
+    << "  -no_normals           ignore the input's normals\n"
+    << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation) << ")\n"
+    << "  -no_projection        no final projection of the vertices (default " << onOff (d.project_vertices) << ")\n"
+    << "  -quiet                print errors only\n"
+    << "  -h                    this help\n\n"
+    << "Exit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n";
+  std::cout << o.str ();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Arguments
+
+/** Locate the demo cloud: the source tree baked in at configure time, then beside the executable
+  * (build tree: <build>/tools/pcd_to_mesh; install tree: <prefix>/bin/pcd_to_mesh). */
+std::string findDemoInput ()
+{
+  std::vector<fs::path> candidates = {fs::path (PCL_EXT_SOURCE_DIR) / "data" / kDemoInput};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink ("/proc/self/exe", ec);
+  if (!ec)
+  {
+    const fs::path dir = exe.parent_path ();
+    candidates.push_back (dir / ".." / ".." / "data" / kDemoInput);
+    candidates.push_back (dir / ".." / PCL_EXT_INSTALL_DATADIR / kDemoInput);
+  }
+  std::string looked;
+  for (const auto& c : candidates)
+  {
+    if (fs::is_regular_file (c, ec))
+      return c.lexically_normal ().string ();
+    looked += (looked.empty () ? "" : ", ") + c.lexically_normal ().string ();
+  }
+  throw Failure ("demo input " + std::string (kDemoInput) + " not found (looked in " + looked + ")");
+}
+
+/** Returns false when -h was given (help printed). */
+bool parseArguments (int argc, char** argv, Options& opt)
+{
+  const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
+  opt.params = defaults.getParameters ();
+  opt.use_normals = defaults.getUseNormals ();
+  Parameters& p = opt.params;
+
+  std::string method = "levelset";
+  bool no_normals = false, no_curvature = false, no_projection = false;
+  pcl_ext::tools::ArgParser parser;
+  parser.addString ("-method", method);
+  parser.addInt ("-resolution", p.resolution);
+  parser.addInt ("-levels", p.levels);
+  parser.addDouble ("-epsilon", p.epsilon);
+  parser.addDouble ("-time_step", p.time_step);
+  parser.addCustom ("-max_steps", [&p] (const std::string& v) {
+                      const std::size_t comma = v.find (',');
+                      return comma != std::string::npos &&
+                             pcl_ext::tools::parseInt (v.substr (0, comma), p.max_steps_coarse) &&
+                             pcl_ext::tools::parseInt (v.substr (comma + 1), p.max_steps_fine); },
+                    "two integers C,F");
+  parser.addDouble ("-tolerance", p.tolerance);
+  parser.addDouble ("-band_width", p.band_width);
+  parser.addDouble ("-max_hole_fill", p.max_hole_fill);
+  parser.addInt ("-max_hole_size", p.max_hole_size);
+  parser.addInt ("-k", p.rbf.k_neighbors);
+  parser.addSwitch ("-no_normals", no_normals);
+  parser.addSwitch ("-no_curvature", no_curvature);
+  parser.addSwitch ("-no_projection", no_projection);
+  parser.addSwitch ("-quiet", opt.quiet);
+
+  std::vector<std::string> files;
+  std::string error;
+  if (!parser.parse (argc, argv, files, error))
+    throw Failure (error);
+  if (parser.help ())
+  {
+    printHelp (argv[0]);
+    return false;
+  }
+  if (method != "levelset")
+    throw Failure (method == "tvspline" ? "method 'tvspline' is not implemented yet (use levelset)"
+                                        : "unknown method '" + method + "' (use levelset)");
+  if (no_normals)
+    opt.use_normals = false;
+  if (no_curvature)
+    p.curvature_compensation = false;
+  if (no_projection)
+    p.project_vertices = false;
+  const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
+  if (!status.ok)
+    throw Failure ("invalid parameters: " + status.message);
+
+  if (files.empty ())
+  {
+    opt.demo = true;
+    opt.input = findDemoInput ();
+    opt.output = kDemoOutput;
+  }
+  else if (files.size () == 2)
+  {
+    opt.input = files[0];
+    opt.output = files[1];
+  }
+  else
+    throw Failure ("expected INPUT and OUTPUT, got " + std::to_string (files.size ()) +
+                   " file argument(s) (see -h)");
+
+  const std::string ext = lowerExtension (opt.output);
+  if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
+    throw Failure ("unknown output extension '" + ext + "' of '" + opt.output + "' (use .ply, .obj, .vtk or .stl)");
+  std::error_code ec;
+  if (fs::exists (opt.output, ec) && fs::equivalent (opt.input, opt.output, ec))
+    throw Failure ("output '" + opt.output + "' is the input file");
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input
+
+/** The input in the point type the reconstruction will use. */
+struct LoadedCloud
+{
+  pcl::PointCloud<pcl::PointNormal>::Ptr with_normals; ///< set when usable normals were found
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;             ///< set otherwise
+  std::size_t points = 0, finite_points = 0, valid_normals = 0;
+  bool normal_fields = false;
+};
+
+bool validNormal (float nx, float ny, float nz)
+{
+  return std::isfinite (nx) && std::isfinite (ny) && std::isfinite (nz) && (nx * nx + ny * ny + nz * nz) > 1e-20f;
+}
+
+/** Parse "x y z" or "x y z nx ny nz" lines ('#' comments and blank lines skipped, ',' allowed as a
+  * separator; "nan" is accepted and treated as a missing value later). */
+void readXYZ (const std::string& path, pcl::PointCloud<pcl::PointNormal>& cloud, bool& has_normals)
+{
+  std::ifstream in (path);
+  if (!in)
+    throw Failure ("cannot read input '" + path + "'");
+  std::string line;
+  std::size_t line_number = 0;
+  int columns = 0;
+  std::vector<double> values;
+  while (std::getline (in, line))
+  {
+    ++line_number;
+    const std::size_t hash = line.find ('#');
+    if (hash != std::string::npos)
+      line.erase (hash);
+    std::replace (line.begin (), line.end (), ',', ' ');
+    std::istringstream ls (line);
+    values.clear ();
+    std::string token;
+    while (ls >> token)
+    {
+      char* end = nullptr;
+      const double v = std::strtod (token.c_str (), &end);
+      if (end != token.c_str () + token.size ())
+        throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": '" + token + "' is not a number");
+      values.push_back (v);
+    }
+    if (values.empty ())
+      continue;
+    const int n = static_cast<int> (values.size ());
+    if (n != 3 && n != 6)
+      throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": expected 3 or 6 values, got " + std::to_string (n));
+    if (columns == 0)
+      columns = n;
+    else if (n != columns)
+      throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": " + std::to_string (n) +
+                     " values where earlier lines have " + std::to_string (columns));
+    pcl::PointNormal q;
+    q.x = static_cast<float> (values[0]);
+    q.y = static_cast<float> (values[1]);
+    q.z = static_cast<float> (values[2]);
+    q.normal_x = n == 6 ? static_cast<float> (values[3]) : 0.0f;
+    q.normal_y = n == 6 ? static_cast<float> (values[4]) : 0.0f;
+    q.normal_z = n == 6 ? static_cast<float> (values[5]) : 0.0f;
+    q.curvature = 0.0f;
+    cloud.push_back (q);
+  }
+  if (in.bad ())
+    throw Failure ("error while reading input '" + path + "'");
+  has_normals = columns == 6;
+}
+
+bool hasField (const pcl::PCLPointCloud2& blob, const std::string& name)
+{
+  return std::any_of (blob.fields.begin (), blob.fields.end (),
+                      [&name] (const pcl::PCLPointField& f) { return f.name == name; });
+}
+
+LoadedCloud loadCloud (const std::string& path, bool use_normals)
+{
+  std::error_code ec;
+  if (!fs::exists (path, ec))
+    throw Failure ("input '" + path + "' does not exist");
+  if (!fs::is_regular_file (path, ec))
+    throw Failure ("input '" + path + "' is not a regular file");
+  if (fs::file_size (path, ec) == 0)
+    throw Failure ("input '" + path + "' is empty");
+
+  const std::string ext = lowerExtension (path);
+  pcl::PointCloud<pcl::PointNormal> cloud;
+  bool has_normals = false;
+  if (ext == ".pcd" || ext == ".ply")
+  {
+    pcl::PCLPointCloud2 blob;
+    int rc = -1;
+    {
+      // The readers print their own errors; we report one line instead.
+      const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
+      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+      if (ext == ".pcd")
+      {
+        // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
+        // file that is not a PCD): its readHeader accepts such a file, so check the header first.
+        pcl::PCDReader reader;
+        Eigen::Vector4f origin;
+        Eigen::Quaternionf orientation;
+        int version = 0, data_type = 0;
+        unsigned int data_index = 0;
+        rc = reader.readHeader (path, blob, origin, orientation, version, data_type, data_index);
+        if (rc >= 0 && (blob.fields.empty () || data_index == 0))
+          rc = -1;
+        if (rc >= 0)
+          rc = reader.read (path, blob);
+      }
+      else
+        rc = pcl::PLYReader ().read (path, blob);
+      has_normals = hasField (blob, "normal_x") && hasField (blob, "normal_y") && hasField (blob, "normal_z");
+      // fromPCLPointCloud2 warns about every field the file lacks (curvature, normals).
+      if (rc >= 0 && hasField (blob, "x") && hasField (blob, "y") && hasField (blob, "z"))
+        pcl::fromPCLPointCloud2 (blob, cloud);
+      pcl::console::setVerbosityLevel (level);
+    }
+    if (rc < 0)
+      throw Failure ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");
+    if (!hasField (blob, "x") || !hasField (blob, "y") || !hasField (blob, "z"))
+      throw Failure ("input '" + path + "' has no x, y, z fields");
+    if (!has_normals)
+      for (auto& q : cloud)
+        q.normal_x = q.normal_y = q.normal_z = 0.0f;
+  }
+  else if (ext == ".xyz" || ext == ".txt")
+    readXYZ (path, cloud, has_normals);
+  else
+    throw Failure ("unknown input extension '" + ext + "' of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
+
+  LoadedCloud out;
+  out.points = cloud.size ();
+  out.normal_fields = has_normals;
+  for (const auto& q : cloud)
+  {
+    if (!std::isfinite (q.x) || !std::isfinite (q.y) || !std::isfinite (q.z))
+      continue;
+    ++out.finite_points;
+    if (has_normals && validNormal (q.normal_x, q.normal_y, q.normal_z))
+      ++out.valid_normals;
+  }
+  if (out.points == 0)
+    throw Failure ("input '" + path + "' contains no points");
+  if (out.finite_points == 0)
+    throw Failure ("input '" + path + "' contains no finite points");
+
+  if (use_normals && out.valid_normals > 0)
+  {
+    out.with_normals.reset (new pcl::PointCloud<pcl::PointNormal> (std::move (cloud)));
+    out.with_normals->width = static_cast<std::uint32_t> (out.with_normals->size ());
+    out.with_normals->height = 1;
+  }
+  else
+  {
+    out.xyz.reset (new pcl::PointCloud<pcl::PointXYZ>);
+    pcl::copyPointCloud (cloud, *out.xyz);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reconstruction
+
+/** Progress on stderr: a redrawn bar on a terminal, one line per phase (and per 25%) otherwise. */
+class ProgressBar
+{
+public:
+  explicit ProgressBar (bool enabled) : enabled_ (enabled), tty_ (::isatty (STDERR_FILENO) != 0) {}
+
+  void update (double fraction, const std::string& phase)
+  {
+    if (!enabled_)
+      return;
+    const int percent = static_cast<int> (std::lround (100.0 * std::clamp (fraction, 0.0, 1.0)));
+    if (tty_)
+    {
+      if (percent == percent_ && phase == phase_)
+        return;
+      constexpr int width = 40;
+      const int filled = percent * width / 100;
+      std::fprintf (stderr, "\r  %-12.12s [%s%s] %3d%%", phase.c_str (), std::string (filled, '#').c_str (),
+                    std::string (width - filled, '.').c_str (), percent);
+      open_line_ = true;
+    }
+    else if (phase != phase_ || percent / 25 != percent_ / 25)
+      std::fprintf (stderr, "  progress: %-12s %3d%%\n", phase.c_str (), percent);
+    std::fflush (stderr);
+    percent_ = percent;
+    phase_ = phase;
+  }
+
+  /** End the bar's line so that what follows starts in column 0. */
+  void finish ()
+  {
+    if (open_line_)
+      std::fputc ('\n', stderr);
+    open_line_ = false;
+  }
+
+private:
+  bool enabled_, tty_;
+  bool open_line_ = false;
+  int percent_ = -1;
+  std::string phase_;
+};
+
+void printParameters (const Options& opt, const LoadedCloud& in)
+{
+  const Parameters& p = opt.params;
+  std::ostringstream o;
+  o << "input:      " << opt.input << (opt.demo ? " (demo)" : "") << ": " << in.points << " points, "
+    << in.finite_points << " finite, normals: ";
+  if (in.with_normals)
+    o << in.valid_normals << " valid (pcl::PointNormal)";
+  else
+    o << (in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none") << " -> PCA (pcl::PointXYZ)";
+  o << "\noutput:     " << opt.output << "\n"
+    << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
+    << ", epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
+    << "," << p.max_steps_fine << ", tolerance " << p.tolerance << "\n"
+    << "            band_width " << p.band_width << ", max_hole_fill " << p.max_hole_fill
+    << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
+    << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
+    << ", projection " << onOff (p.project_vertices) << "\n"
+    << "            solver_tolerance " << p.solver_tolerance << ", solver_max_iterations "
+    << p.solver_max_iterations << ", redistance_interval " << p.redistance_interval << "\n";
+  std::cout << o.str () << std::flush;
+}
+
+void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>& levels)
+{
+  std::ostringstream o;
+  o << "levels:\n"
+    << "  level  res  steps  converged  pcg_its  max_residual  rel_change  band_voxels  closing  seconds\n";
+  for (std::size_t i = 0; i < levels.size (); ++i)
+  {
+    const auto& s = levels[i];
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (7) << s.steps
+      << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
+      << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
+      << std::setw (12) << s.relative_change << std::defaultfloat << std::setw (13) << s.band_voxels
+      << std::setw (9) << (i == 0 ? std::to_string (s.closing_radius) : std::string ("-"))
+      << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
+  }
+  std::cout << o.str () << std::flush;
+}
+
+template <typename PointT>
+pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, const Options& opt, Timings& t)
+{
+  pcl::LevelSetPDE<PointT> lsp;
+  lsp.setParameters (opt.params);
+  lsp.setUseNormals (opt.use_normals);
+  lsp.setInputCloud (cloud);
+  ProgressBar bar (!opt.quiet);
+  lsp.setProgressCallback ([&bar] (double fraction, const std::string& phase) {
+    bar.update (fraction, phase);
+    return g_interrupted == 0;
+  });
+
+  pcl::PolygonMesh mesh;
+  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
+  if (opt.quiet)
+    pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  const auto start = std::chrono::steady_clock::now ();
+  lsp.reconstruct (mesh);
+  t.reconstruct = secondsSince (start);
+  pcl::console::setVerbosityLevel (level);
+  bar.finish ();
+
+  const auto& r = lsp.getLastResult ();
+  t.rbf = r.rbf_seconds;
+  t.flow = r.flow_seconds;
+  t.mesh = r.mesh_seconds;
+  t.projection = r.projection_seconds;
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (mesh.polygons.empty () || mesh.cloud.width * mesh.cloud.height == 0)
+  {
+    const std::string why = lsp.getLastError ();
+    throw Failure ("reconstruction produced an empty mesh" + (why.empty () ? std::string () : ": " + why));
+  }
+  if (!opt.quiet)
+    printLevelStatistics (lsp.getLevelStatistics ());
+  return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output
+
+/** OUTPUT.tmp-<pid> beside the output (same file system, so the final rename is atomic); removed
+  * on destruction unless commit() renamed it onto OUTPUT. (PCL's OBJ writer records this name in
+  * its header comment.) */
+class TemporaryOutput
+{
+public:
+  explicit TemporaryOutput (const std::string& final_path)
+    : final_ (final_path), path_ (final_path + ".tmp-" + std::to_string (static_cast<long> (::getpid ())))
+  {
+    // Create it now: fails early (before a long run) when the directory is not writable.
+    std::FILE* f = std::fopen (path_.c_str (), "wb");
+    if (!f)
+      throw Failure ("cannot write output '" + final_ + "': " + std::strerror (errno));
+    std::fclose (f);
+  }
+  ~TemporaryOutput ()
+  {
+    if (!committed_)
+      std::remove (path_.c_str ());
+  }
+  TemporaryOutput (const TemporaryOutput&) = delete;
+  TemporaryOutput& operator= (const TemporaryOutput&) = delete;
+
+  const std::string& path () const { return path_; }
+
+  void commit ()
+  {
+    if (std::rename (path_.c_str (), final_.c_str ()) != 0)
+      throw Failure ("cannot rename '" + path_ + "' to '" + final_ + "': " + std::strerror (errno));
+    committed_ = true;
+  }
+
+private:
+  std::string final_, path_;
+  bool committed_ = false;
+};
+
+void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output)
+{
+  TemporaryOutput tmp (output);
+  const std::string ext = lowerExtension (output);
+  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
+  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  bool ok = false;
+  if (ext == ".ply")
+    ok = pcl::io::savePLYFileBinary (tmp.path (), mesh) == 0;
+  else if (ext == ".obj")
+    ok = pcl::io::saveOBJFile (tmp.path (), mesh) == 0;
+  else if (ext == ".vtk")
+    ok = pcl::io::saveVTKFile (tmp.path (), mesh) == 0;
+  else if (ext == ".stl")
+    ok = pcl::io::savePolygonFileSTL (tmp.path (), mesh, true);
+  pcl::console::setVerbosityLevel (level);
+  std::error_code ec;
+  if (!ok || !fs::is_regular_file (tmp.path (), ec) || fs::file_size (tmp.path (), ec) == 0)
+    throw Failure ("writing '" + output + "' failed");
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  tmp.commit ();
+}
+
+int run (int argc, char** argv)
+{
+  Options opt;
+  if (!parseArguments (argc, argv, opt))
+    return 0;
+  {
+    const TemporaryOutput probe (opt.output); // fail before a long run if we cannot write there
+  }
+
+  struct sigaction action = {};
+  action.sa_handler = onInterrupt;
+  sigemptyset (&action.sa_mask);
+  sigaction (SIGINT, &action, nullptr);
+  sigaction (SIGTERM, &action, nullptr);
+
+  Timings t;
+  auto start = std::chrono::steady_clock::now ();
+  const LoadedCloud in = loadCloud (opt.input, opt.use_normals);
+  t.load = secondsSince (start);
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (!opt.quiet)
+    printParameters (opt, in);
+
+  const pcl::PolygonMesh mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t)
+                                                : compute<pcl::PointXYZ> (in.xyz, opt, t);
+  start = std::chrono::steady_clock::now ();
+  saveMesh (mesh, opt.output);
+  t.save = secondsSince (start);
+
+  if (!opt.quiet)
+  {
+    std::ostringstream o;
+    o << std::fixed << std::setprecision (3) << "time [s]:   load " << t.load << ", rbf " << t.rbf
+      << ", flow " << t.flow << ", mesh " << t.mesh << ", projection " << t.projection << ", save "
+      << t.save << " (reconstruct " << t.reconstruct << ", total " << t.load + t.reconstruct + t.save << ")\n"
+      << "wrote:      " << opt.output << ": " << mesh.cloud.width * mesh.cloud.height << " vertices, "
+      << mesh.polygons.size () << " triangles\n";
+    std::cout << o.str () << std::flush;
+  }
+  return 0;
+}
+
+} // namespace
+
+int main (int argc, char** argv)
+{
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const Failure& e)
+  {
+    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
+    return g_interrupted ? 130 : 1;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
+  }
+  catch (...)
+  {
+    std::cerr << "pcd_to_mesh: error: unknown exception" << std::endl;
+  }
+  return 1;
+}
