@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: BSD-3-Clause
+cmake_minimum_required(VERSION 3.16)
+project(pcl_ext VERSION 0.1.0 LANGUAGES C CXX)  # C: Debian's VTK pulls in MPI::MPI_C
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(PCL_EXT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCL_EXT_BUILD_TOOLS "Build pcd_to_mesh" ON)
+option(PCL_EXT_BUILD_BENCH "Build the benchmark harness" ON)
+
+# Order matters: TBB before OpenVDB, and both before PCL/VTK (see ARCHITECTURE.md).
+find_package(TBB CONFIG REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PCL 1.13 REQUIRED COMPONENTS common search kdtree features io surface)
+
+include(GNUInstallDirs)
+set(PCL_EXT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# ---- numerics: PCL-free building blocks (no PCL include path on purpose) ----
+add_library(pcl_ext_numerics
+  src/numerics/rbf_distance.cpp
+  src/numerics/co_volume.cpp
+  src/numerics/level_set_pde_solver.cpp
+  src/numerics/implicit_field.cpp
+  src/numerics/mesh_topology.cpp
+)
+add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
+set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)
+target_include_directories(pcl_ext_numerics PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb
+                                       PRIVATE OpenMP::OpenMP_CXX)
+target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
+
+# ---- surface: the PCL glue, templates instantiated once here ----
+add_library(pcl_ext_surface
+  src/surface/level_set_pde.cpp
+  src/surface/pcl_mesh.cpp
+)
+add_library(pcl_ext::surface ALIAS pcl_ext_surface)
+set_target_properties(pcl_ext_surface PROPERTIES EXPORT_NAME surface)
+target_include_directories(pcl_ext_surface PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(pcl_ext_surface SYSTEM PUBLIC
+  $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
+target_link_libraries(pcl_ext_surface PUBLIC pcl_ext_numerics pcl_common pcl_search pcl_kdtree
+                                      pcl_features pcl_surface
+                                      PRIVATE OpenMP::OpenMP_CXX)
+target_compile_options(pcl_ext_surface PRIVATE ${PCL_EXT_WARNINGS})
+
+if(PCL_EXT_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(PCL_EXT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()
+if(PCL_EXT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+# ---- install / export: find_package(pcl_ext) gives pcl_ext::surface ----
+include(CMakePackageConfigHelpers)
+install(TARGETS pcl_ext_numerics pcl_ext_surface EXPORT pcl_extTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/pcl_ext DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT pcl_extTargets NAMESPACE pcl_ext::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_ext)
+configure_package_config_file(cmake/pcl_extConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pcl_extConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_ext)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pcl_extConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_extConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/pcl_extConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_ext)

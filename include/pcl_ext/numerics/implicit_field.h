@@ -1,0 +1,44 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/numerics/types.h>
+
+#include <openvdb/openvdb.h>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief A signed implicit field on a sparse narrow band: negative inside, positive outside.
+  *
+  * The grid lives in the unit frame (openvdb::FloatGrid, level-set class, background = band half
+  * width); the frame maps it to world coordinates. Outside the band the value is clamped to
+  * +-background (the sign is still right).
+  */
+class ImplicitField
+{
+public:
+  ImplicitField () = default;
+  ImplicitField (openvdb::FloatGrid::Ptr grid, Frame frame) : grid_ (std::move (grid)), frame_ (frame) {}
+
+  bool empty () const { return !grid_; }
+  /** \brief Signed distance at a world point, in world units (trilinear interpolation). */
+  double signedDistance (const Eigen::Vector3d& world) const;
+  /** \brief Band half width in world units. */
+  double bandWidth () const;
+
+  const openvdb::FloatGrid::Ptr& grid () const { return grid_; }
+  const Frame& frame () const { return frame_; }
+  void setFrame (const Frame& frame) { frame_ = frame; }
+
+private:
+  openvdb::FloatGrid::Ptr grid_;
+  Frame frame_;
+};
+
+/** \brief Mesh the zero level set of \a grid (unit frame) into an indexed, outward-oriented
+  * triangle mesh with shared vertices (quads split along the shorter diagonal).
+  * Uses openvdb::tools::volumeToMesh. */
+void meshNarrowBand (const openvdb::FloatGrid& grid, IndexedMesh& mesh);
+
+} // namespace numerics
+} // namespace pcl_ext

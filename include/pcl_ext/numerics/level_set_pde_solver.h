@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/numerics/implicit_field.h>
+#include <pcl_ext/numerics/rbf_distance.h>
+#include <pcl_ext/numerics/types.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief Every parameter of LevelSetPDE, with its default (the single place defaults live).
+  * Lengths in "voxels" are multiples of the voxel size h of the level concerned. */
+struct LevelSetPDEParameters
+{
+  /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
+  int resolution = 256;
+  /** Number of coarse-to-fine levels (resolution / 2^(levels-1) at the coarsest). Default 4, [1, 6]. */
+  int levels = 4;
+  /** Coarse levels below this resolution are skipped: thin parts must survive the tagging and the
+    * first flow. Default 32, range [8, 256]. */
+  int min_coarse_resolution = 32;
+  /** epsilon of |grad u|_eps = sqrt(eps^2 + |grad u|^2) (dimensionless, |grad u| ~ 1). Default 0.05. */
+  double epsilon = 0.05;
+  /** Time step in voxels (tau = time_step * h). Default 1.0, range (0, 10]. */
+  double time_step = 1.0;
+  /** Maximum flow steps at the coarsest level. Default 20. */
+  int max_steps_coarse = 20;
+  /** Maximum flow steps at every finer level. Default 6. */
+  int max_steps_fine = 6;
+  /** Stop a level when the zero level set moves less than this per step (RMS, voxels). Default
+    * 0.02. (Our choice: the paper's ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band is dominated by
+    * the level sets compressing around the data, which re-distancing resets: it never settles.) */
+  double tolerance = 0.02;
+  /** Relative residual of the inner PCG solve. Default 1e-4, range [1e-8, 1e-2]. */
+  double solver_tolerance = 1e-4;
+  /** Maximum PCG iterations per step. Default 200. */
+  int solver_max_iterations = 200;
+  /** Narrow-band half width in voxels (unknowns: |u| < band_width h). Default 3, range [2, 8]. */
+  double band_width = 3.0;
+  /** Re-distance the band every this many steps. Default 4. */
+  int redistance_interval = 4;
+  /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
+    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 3, range [1, 20]. */
+  double max_hole_fill = 3.0;
+  /** Floor g_min of the weight in voxels. Default 1e-3. */
+  double min_weight = 1e-3;
+  /** Flood threshold c of the tagging initialisation, in coarsest voxels. Default 1.5. */
+  double tag_threshold = 1.5;
+  /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
+    * an interior with real volume (automatic). Default -1. */
+  int max_hole_size = -1;
+  /** Largest R tried by the automatic choice (coarsest voxels). Default 8. */
+  int max_closing_radius = 8;
+  /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
+  bool curvature_compensation = true;
+  /** Newton-project the final vertices onto the RBF zero set. Default true. */
+  bool project_vertices = true;
+  /** Newton iterations of the projection. Default 3. */
+  int projection_iterations = 3;
+  /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
+  double max_projection = 1.5;
+  /** The local RBF interpolants. */
+  RbfDistanceParameters rbf;
+};
+
+/** \brief What one level did. */
+struct LevelStatistics
+{
+  int resolution = 0;            ///< cells along the longest side
+  int steps = 0;                 ///< flow steps taken
+  int solver_iterations = 0;     ///< PCG iterations summed over the steps
+  double max_solver_residual = 0.0; ///< worst final relative residual of the steps' solves
+  double relative_change = 0.0;  ///< RMS motion of the zero level set at the last step, voxels
+  bool converged = false;        ///< stopped by the tolerance (false: step limit)
+  std::size_t band_voxels = 0;   ///< unknowns at the last step
+  int closing_radius = 0;        ///< coarsest level only: R used before the flood
+  double seconds = 0.0;          ///< wall time of the level
+  std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
+};
+
+/** \brief Progress report: fraction in [0, 1] and phase name; return false to cancel. */
+using ProgressCallback = std::function<bool (double fraction, const std::string& phase)>;
+
+/** \brief Output of solveLevelSetPDE. */
+struct LevelSetPDEResult
+{
+  ImplicitField field;             ///< final u (unit frame; frame set by the caller)
+  IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
+  std::vector<LevelStatistics> levels;
+  double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  bool cancelled = false;
+};
+
+/** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
+  * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see LEVEL_SET_PDE.md. */
+Status solveLevelSetPDE (const RbfDistance& distance, const LevelSetPDEParameters& params,
+                         LevelSetPDEResult& result, const ProgressCallback& progress = {});
+
+/** \brief Check \a params (returns the first problem found). */
+Status validate (const LevelSetPDEParameters& params);
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief Indexed triangle mesh with shared vertices.
+  *
+  * V  #V 3D vertex positions;  T  #T triangles, each three indices into V, counter-clockwise seen
+  * from outside (outward normals) for the meshes this library produces.
+  */
+struct IndexedMesh
+{
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+
+  bool empty () const { return triangles.empty (); }
+  void clear () { vertices.clear (); triangles.clear (); }
+};
+
+/** \brief Similarity map between world coordinates and the normalised unit frame.
+  *
+  * unit = (world - center) / scale. All numerics run in the unit frame, where the bounding box of
+  * the finite input points is centred at the origin and its longest side has length 1.
+  */
+struct Frame
+{
+  Eigen::Vector3d center = Eigen::Vector3d::Zero ();
+  double scale = 1.0;
+
+  Eigen::Vector3d toUnit (const Eigen::Vector3d& world) const { return (world - center) / scale; }
+  Eigen::Vector3d toWorld (const Eigen::Vector3d& unit) const { return unit * scale + center; }
+
+  /** \brief Frame of the bounding box of \a points (longest side -> 1). scale is 1 if degenerate. */
+  static Frame fromBoundingBox (const std::vector<Eigen::Vector3d>& points);
+};
+
+/** \brief Outcome of a numerics routine (the numerics never log; the glue turns this into PCL_ERROR). */
+struct Status
+{
+  bool ok = true;
+  std::string message;
+
+  static Status success () { return {}; }
+  static Status failure (std::string msg) { return {false, std::move (msg)}; }
+};
+
+/** \brief Neighbour queries on the input points, in the unit frame.
+  *
+  * The PCL glue implements it with the user's pcl::search object, so every neighbour query of the
+  * library goes through that object. Implementations must be safe to call from several threads.
+  */
+class NeighborSearch
+{
+public:
+  virtual ~NeighborSearch () = default;
+  /** \brief k nearest input points to \a query (unit frame). Fills \a indices (into the point
+    * arrays given to the numerics) nearest first, and \a sq_dist (unit frame, squared). */
+  virtual void knn (const Eigen::Vector3d& query, int k, std::vector<int>& indices,
+                    std::vector<double>& sq_dist) const = 0;
+};
+
+} // namespace numerics
+} // namespace pcl_ext

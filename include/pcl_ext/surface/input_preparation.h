@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/numerics/types.h>
+
+#include <pcl/common/point_tests.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_traits.h>
+#include <pcl/search/search.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace detail {
+
+/** \brief The finite input points in the unit frame, as the numerics want them.
+  * points  #P unit-frame positions;  normals  #P normals or empty;  original  #P index into the
+  * user's cloud;  compact  size of the cloud, index into points or -1 for dropped points. */
+struct PreparedInput
+{
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<int> original;
+  std::vector<int> compact;
+  numerics::Frame frame;
+};
+
+/** \brief Reject input that encloses no volume: fewer than \a min_points, all points coincident,
+  * collinear or coplanar (relative thickness below 1e-6). Points in the unit frame. */
+numerics::Status checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_points);
+
+/** \brief Copy the finite points of \a cloud (restricted to \a indices) into the unit frame;
+  * normals are copied when \a use_normals and the type has them (non-finite ones become zero,
+  * which the numerics replace by PCA normals). */
+template <typename PointT> void
+prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, bool use_normals,
+              PreparedInput& out)
+{
+  std::vector<Eigen::Vector3d> world;
+  out.original.clear ();
+  out.compact.assign (cloud.size (), -1);
+  world.reserve (indices.size ());
+  for (const auto i : indices)
+  {
+    const PointT& p = cloud[i];
+    if (!pcl::isXYZFinite (p))
+      continue;
+    out.compact[i] = static_cast<int> (world.size ());
+    out.original.push_back (static_cast<int> (i));
+    world.emplace_back (p.x, p.y, p.z);
+  }
+  out.frame = numerics::Frame::fromBoundingBox (world);
+  out.points.resize (world.size ());
+  for (std::size_t i = 0; i < world.size (); ++i)
+    out.points[i] = out.frame.toUnit (world[i]);
+  out.normals.clear ();
+  if constexpr (pcl::traits::has_normal_v<PointT>)
+  {
+    if (use_normals)
+    {
+      out.normals.resize (world.size ());
+      for (std::size_t i = 0; i < world.size (); ++i)
+      {
+        const PointT& p = cloud[out.original[i]];
+        const Eigen::Vector3d n (p.normal_x, p.normal_y, p.normal_z);
+        out.normals[i] = n.allFinite () ? n : Eigen::Vector3d::Zero ();
+      }
+    }
+  }
+}
+
+/** \brief numerics::NeighborSearch on the user's pcl::search object (world coordinates). */
+template <typename PointT>
+class PclNeighborSearch : public numerics::NeighborSearch
+{
+public:
+  PclNeighborSearch (const pcl::search::Search<PointT>& tree, const PreparedInput& input)
+    : tree_ (tree), input_ (input)
+  {}
+
+  void knn (const Eigen::Vector3d& query, int k, std::vector<int>& indices,
+            std::vector<double>& sq_dist) const override
+  {
+    thread_local pcl::Indices idx;
+    thread_local std::vector<float> d2;
+    PointT q;
+    const Eigen::Vector3d w = input_.frame.toWorld (query);
+    q.x = static_cast<float> (w.x ());
+    q.y = static_cast<float> (w.y ());
+    q.z = static_cast<float> (w.z ());
+    indices.clear ();
+    sq_dist.clear ();
+    if (tree_.nearestKSearch (q, k, idx, d2) <= 0)
+      return;
+    for (std::size_t a = 0; a < idx.size (); ++a)
+    {
+      const int c = input_.compact[idx[a]];
+      if (c < 0)
+        continue;
+      indices.push_back (c);
+      // Recompute in double in the unit frame: the tree's float distances lose precision far from
+      // the origin.
+      sq_dist.push_back ((input_.points[c] - query).squaredNorm ());
+    }
+  }
+
+private:
+  const pcl::search::Search<PointT>& tree_;
+  const PreparedInput& input_;
+};
+
+} // namespace detail
+} // namespace pcl_ext

@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/numerics/level_set_pde_solver.h>
+
+#include <pcl/point_types.h>
+#include <pcl/surface/reconstruction.h>
+
+#include <string>
+#include <vector>
+
+namespace pcl {
+
+/** \brief Watertight surface reconstruction by a PDE-deformed level set.
+  *
+  * An enclosing surface is deformed by a semi-implicit finite co-volume discretisation of the
+  * distance-weighted curvature flow u_t = |grad u|_eps div(g grad u / |grad u|_eps), g the capped
+  * smooth distance to the data from local RBF interpolants, on a sparse narrow band, coarse to fine.
+  * Normals are optional: they are used when the point type has them (finite, non-zero), otherwise
+  * PCA normals, consistent only inside each local patch, are enough.
+  *
+  * \code
+  * pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  * lsp.setInputCloud (cloud);
+  * lsp.setResolution (256);
+  * pcl::PolygonMesh mesh;
+  * lsp.reconstruct (mesh);       // empty mesh + PCL_ERROR on bad input
+  * \endcode
+  * \note Based on Franchini, Morigi, Sgallari, "Implicit Shape Reconstruction of Unorganized Points
+  * Using PDE-Based Deformable 3D Manifolds", Numer. Math. Theor. Meth. Appl. 3(4) (2010).
+  */
+template <typename PointT>
+class LevelSetPDE : public SurfaceReconstruction<PointT>
+{
+public:
+  using Ptr = shared_ptr<LevelSetPDE<PointT>>;
+  using ConstPtr = shared_ptr<const LevelSetPDE<PointT>>;
+  using Parameters = pcl_ext::numerics::LevelSetPDEParameters;
+  using LevelStatistics = pcl_ext::numerics::LevelStatistics;
+  using ProgressCallback = pcl_ext::numerics::ProgressCallback;
+
+  using SurfaceReconstruction<PointT>::input_;
+  using SurfaceReconstruction<PointT>::indices_;
+  using SurfaceReconstruction<PointT>::tree_;
+
+  LevelSetPDE ();
+  ~LevelSetPDE () override = default;
+
+  /** \brief Run the reconstruction. Never throws: on bad input it reports with PCL_ERROR and
+    * leaves \a output empty (no vertices, no polygons). */
+  void reconstruct (pcl::PolygonMesh& output) override;
+  using SurfaceReconstruction<PointT>::reconstruct;
+
+  /** \brief Cells along the longest side of the bounding box (like Poisson's 2^depth).
+    * Default 256, range [16, 1024]. */
+  void setResolution (int n) { params_.resolution = n; }
+  int getResolution () const { return params_.resolution; }
+
+  /** \brief Coarse-to-fine levels. Default 4, range [1, 6]. */
+  void setLevels (int n) { params_.levels = n; }
+  int getLevels () const { return params_.levels; }
+
+  /** \brief epsilon in |grad u|_eps (dimensionless). Default 0.05, range (0, 1]. */
+  void setEpsilon (double eps) { params_.epsilon = eps; }
+  double getEpsilon () const { return params_.epsilon; }
+
+  /** \brief Time step in voxels of the current level. Default 1, range (0, 10]. */
+  void setTimeStep (double tau) { params_.time_step = tau; }
+  double getTimeStep () const { return params_.time_step; }
+
+  /** \brief Step limits: at the coarsest level (default 20) and at each finer level (default 6). */
+  void setMaxSteps (int coarse, int fine) { params_.max_steps_coarse = coarse; params_.max_steps_fine = fine; }
+  int getMaxStepsCoarse () const { return params_.max_steps_coarse; }
+  int getMaxStepsFine () const { return params_.max_steps_fine; }
+
+  /** \brief Stop a level when u moves less than this near the surface per step (RMS, voxels). Default 0.02. */
+  void setTolerance (double tol) { params_.tolerance = tol; }
+  double getTolerance () const { return params_.tolerance; }
+
+  /** \brief Relative residual of the inner PCG solve. Default 1e-4, range [1e-8, 1e-2]. */
+  void setSolverTolerance (double tol) { params_.solver_tolerance = tol; }
+  double getSolverTolerance () const { return params_.solver_tolerance; }
+
+  /** \brief Narrow-band half width in voxels. Default 3, range [2, 8]. */
+  void setBandWidth (double voxels) { params_.band_width = voxels; }
+  double getBandWidth () const { return params_.band_width; }
+
+  /** \brief Cap of the edge weight in voxels (hole-fill cap d_max). Default 3, range [1, 20]. */
+  void setMaxHoleFill (double voxels) { params_.max_hole_fill = voxels; }
+  double getMaxHoleFill () const { return params_.max_hole_fill; }
+
+  /** \brief Closing radius before the flood, in coarsest-level voxels; -1 = automatic (default). */
+  void setMaxHoleSize (int voxels) { params_.max_hole_size = voxels; }
+  int getMaxHoleSize () const { return params_.max_hole_size; }
+
+  /** \brief Neighbours per local RBF patch. Default 12, range [4, 64]. */
+  void setKNeighbors (int k) { params_.rbf.k_neighbors = k; }
+  int getKNeighbors () const { return params_.rbf.k_neighbors; }
+
+  /** \brief Use the point type's normals when it has them (default true). */
+  void setUseNormals (bool use) { use_normals_ = use; }
+  bool getUseNormals () const { return use_normals_; }
+
+  /** \brief Curvature compensation (default true) and final projection (default true). */
+  void setCurvatureCompensation (bool on) { params_.curvature_compensation = on; }
+  bool getCurvatureCompensation () const { return params_.curvature_compensation; }
+  void setProjectVertices (bool on) { params_.project_vertices = on; }
+  bool getProjectVertices () const { return params_.project_vertices; }
+
+  /** \brief All parameters at once (the CLI reads its defaults from here). */
+  void setParameters (const Parameters& p) { params_ = p; }
+  const Parameters& getParameters () const { return params_; }
+
+  /** \brief Called with (fraction, phase); returning false cancels (empty mesh, PCL_WARN). */
+  void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
+
+  /** \brief Final implicit field of the last run: signedDistance(world point) in world units,
+    * negative inside. Empty before a successful run. */
+  const pcl_ext::numerics::ImplicitField& getImplicitField () const { return result_.field; }
+  /** \brief Per-level statistics of the last run, coarsest first. */
+  const std::vector<LevelStatistics>& getLevelStatistics () const { return result_.levels; }
+  /** \brief Everything the last run produced: mesh (unit frame), field, statistics, phase times (s). */
+  const pcl_ext::numerics::LevelSetPDEResult& getLastResult () const { return result_; }
+  /** \brief Why the last run produced no mesh ("" if it did). */
+  const std::string& getLastError () const { return last_error_; }
+
+protected:
+  std::string getClassName () const override { return "LevelSetPDE"; }
+  void performReconstruction (pcl::PolygonMesh& output) override;
+  void performReconstruction (pcl::PointCloud<PointT>& points,
+                              std::vector<pcl::Vertices>& polygons) override;
+
+private:
+  bool run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame);
+  void fail (const std::string& message);
+
+  Parameters params_;
+  bool use_normals_ = true;
+  ProgressCallback progress_;
+  pcl_ext::numerics::LevelSetPDEResult result_;
+  std::string last_error_;
+};
+
+} // namespace pcl
+
+#ifndef PCL_EXT_NO_PRECOMPILE
+extern template class pcl::LevelSetPDE<pcl::PointXYZ>;
+extern template class pcl::LevelSetPDE<pcl::PointNormal>;
+extern template class pcl::LevelSetPDE<pcl::PointXYZRGBNormal>;
+#endif
+
+#include <pcl_ext/surface/impl/level_set_pde.hpp>

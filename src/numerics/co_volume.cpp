@@ -1,0 +1,183 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/numerics/co_volume.h>
+
+#include <cmath>
+
+namespace pcl_ext {
+namespace numerics {
+
+const int kFaceOffsets[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+namespace {
+
+inline int
+stencilIndex (int i, int j, int k)
+{
+  return (i + 1) + 3 * (j + 1) + 9 * (k + 1);
+}
+
+} // namespace
+
+namespace {
+
+void
+faceCornersImpl (int face, int l, int& c0, int& c1)
+{
+  // The face lies at +-h/2 along axis a; its four corners are visited cyclically in the two other
+  // axes (b, c) as (-,-), (+,-), (+,+), (-,+), so consecutive corners differ along one face edge.
+  static const int cyc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const int a = face / 2;
+  const int positive = face % 2;
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  auto corner = [&] (int m) {
+    return (positive << a) | (cyc[m][0] << b) | (cyc[m][1] << c);
+  };
+  c0 = corner (l);
+  c1 = corner ((l + 1) % 4);
+}
+
+struct CornerTable
+{
+  int c[6][4][2];
+  CornerTable ()
+  {
+    for (int z = 0; z < 6; ++z)
+      for (int l = 0; l < 4; ++l)
+        faceCornersImpl (z, l, c[z][l][0], c[z][l][1]);
+  }
+};
+
+const CornerTable kCorners;
+
+} // namespace
+
+void
+faceCorners (int face, int l, int& c0, int& c1)
+{
+  c0 = kCorners.c[face][l][0];
+  c1 = kCorners.c[face][l][1];
+}
+
+double
+cornerValue (const double u[27], int c)
+{
+  // Corner c sits at (+-1/2, +-1/2, +-1/2) voxels; bit set means the + side, so the voxels around
+  // it have offsets {0, 1} on that axis and {-1, 0} otherwise.
+  const int x0 = (c & 1) ? 0 : -1, y0 = (c & 2) ? 0 : -1, z0 = (c & 4) ? 0 : -1;
+  double s = 0.0;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        s += u[stencilIndex (x0 + i, y0 + j, z0 + k)];
+  return 0.125 * s;
+}
+
+void
+computeStencil (const double u[27], double h, double eps, CoVolumeStencil& out)
+{
+  double corners[8];
+  for (int c = 0; c < 8; ++c)
+    corners[c] = cornerValue (u, c);
+  const double up = u[13];
+  const double inv_h2 = 1.0 / (h * h);
+  const double eps2 = eps * eps;
+  double sum_grad = 0.0;
+  for (int z = 0; z < 6; ++z)
+  {
+    const double uq = u[stencilIndex (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2])];
+    for (int l = 0; l < 4; ++l)
+    {
+      int c0, c1;
+      faceCorners (z, l, c0, c1);
+      const double s0 = corners[c0], s1 = corners[c1];
+      const double d_normal = uq - up;
+      const double d_edge = s1 - s0;
+      const double d_cross = s0 + s1 - up - uq;
+      const double G = (d_normal * d_normal + d_edge * d_edge + d_cross * d_cross) * inv_h2;
+      out.grad[z][l] = std::sqrt (G);
+      out.grad_eps[z][l] = std::sqrt (eps2 + G);
+      sum_grad += out.grad[z][l];
+    }
+  }
+  const double mean = sum_grad / 24.0;
+  out.m = 1.0 / std::sqrt (eps2 + mean * mean);
+}
+
+void
+BandSystem::multiply (const std::vector<double>& x, std::vector<double>& y) const
+{
+  const long n = static_cast<long> (diag.size ());
+  y.resize (n);
+#pragma omp parallel for schedule(static)
+  for (long r = 0; r < n; ++r)
+  {
+    double s = diag[r] * x[r];
+    for (int z = 0; z < 6; ++z)
+    {
+      const int32_t q = nbr[6 * r + z];
+      if (q >= 0)
+        s -= off[6 * r + z] * x[q];
+    }
+    y[r] = s;
+  }
+}
+
+SolverReport
+solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max_iterations)
+{
+  SolverReport report;
+  const long n = static_cast<long> (A.size ());
+  x.resize (n, 0.0);
+  std::vector<double> r (n), z (n), p (n), q (n);
+  A.multiply (x, q);
+  double bnorm2 = 0.0, rz = 0.0, rnorm2 = 0.0;
+#pragma omp parallel for reduction(+ : bnorm2, rz, rnorm2) schedule(static)
+  for (long i = 0; i < n; ++i)
+  {
+    r[i] = A.rhs[i] - q[i];
+    z[i] = r[i] / A.diag[i];
+    p[i] = z[i];
+    bnorm2 += A.rhs[i] * A.rhs[i];
+    rz += r[i] * z[i];
+    rnorm2 += r[i] * r[i];
+  }
+  if (bnorm2 == 0.0)
+    bnorm2 = 1.0;
+  const double target = tolerance * tolerance * bnorm2;
+  int it = 0;
+  while (rnorm2 > target && it < max_iterations)
+  {
+    A.multiply (p, q);
+    double pq = 0.0;
+#pragma omp parallel for reduction(+ : pq) schedule(static)
+    for (long i = 0; i < n; ++i)
+      pq += p[i] * q[i];
+    if (pq <= 0.0)
+      break;
+    const double alpha = rz / pq;
+    double rz_new = 0.0;
+    rnorm2 = 0.0;
+#pragma omp parallel for reduction(+ : rz_new, rnorm2) schedule(static)
+    for (long i = 0; i < n; ++i)
+    {
+      x[i] += alpha * p[i];
+      r[i] -= alpha * q[i];
+      z[i] = r[i] / A.diag[i];
+      rz_new += r[i] * z[i];
+      rnorm2 += r[i] * r[i];
+    }
+    const double beta = rz_new / rz;
+    rz = rz_new;
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < n; ++i)
+      p[i] = z[i] + beta * p[i];
+    ++it;
+  }
+  report.iterations = it;
+  report.relative_residual = std::sqrt (rnorm2 / bnorm2);
+  report.converged = rnorm2 <= target;
+  return report;
+}
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,577 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//
+// LevelSetPDE driver: tagging initialisation with closing, coarse-to-fine semi-implicit co-volume
+// flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md sections 1-4 and 7).
+#include <pcl_ext/numerics/co_volume.h>
+#include <pcl_ext/numerics/level_set_pde_solver.h>
+
+#include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/TopologyToLevelSet.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+
+namespace pcl_ext {
+namespace numerics {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::FloatGrid;
+using openvdb::Int32Grid;
+using Clock = std::chrono::steady_clock;
+
+double
+secondsSince (Clock::time_point t0)
+{
+  return std::chrono::duration<double> (Clock::now () - t0).count ();
+}
+
+Eigen::Vector3d
+centre (const openvdb::math::Transform& xform, const Coord& c)
+{
+  const openvdb::Vec3d w = xform.indexToWorld (c);
+  return {w.x (), w.y (), w.z ()};
+}
+
+/// Lazily evaluated RBF distance d and oriented curvature kappa on the voxels of one level.
+class DistanceCache
+{
+public:
+  DistanceCache (const RbfDistance& rbf, openvdb::math::Transform::Ptr xform)
+    : rbf_ (rbf), xform_ (std::move (xform)), d_ (FloatGrid::create (-1.f)), k_ (FloatGrid::create (0.f))
+  {}
+
+  /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
+  void ensure (const FloatGrid& u)
+  {
+    openvdb::MaskGrid mask;
+    mask.tree ().topologyUnion (u.tree ());
+    openvdb::tools::dilateActiveValues (mask.tree (), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                        openvdb::tools::IGNORE_TILES);
+    std::vector<Coord> todo;
+    {
+      auto acc = d_->getConstAccessor ();
+      for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
+        if (acc.getValue (it.getCoord ()) < 0.f)
+          todo.push_back (it.getCoord ());
+    }
+    std::vector<float> d (todo.size ()), k (todo.size ());
+    const double h = xform_->voxelSize ()[0];
+    const long n = static_cast<long> (todo.size ());
+#pragma omp parallel
+    {
+      auto uacc = u.getConstAccessor ();
+#pragma omp for schedule(dynamic, 512)
+      for (long i = 0; i < n; ++i)
+      {
+        const Coord& c = todo[i];
+        // grad u by central differences orients the curvature outward (u < 0 inside).
+        const Eigen::Vector3d grad (
+            uacc.getValue (c.offsetBy (1, 0, 0)) - uacc.getValue (c.offsetBy (-1, 0, 0)),
+            uacc.getValue (c.offsetBy (0, 1, 0)) - uacc.getValue (c.offsetBy (0, -1, 0)),
+            uacc.getValue (c.offsetBy (0, 0, 1)) - uacc.getValue (c.offsetBy (0, 0, -1)));
+        const RbfSample s = rbf_.evaluate (centre (*xform_, c), grad, true);
+        d[i] = static_cast<float> (std::min (s.distance, 1e6 * h));
+        // Curvature is only trusted where the RBF supports it and u has a direction.
+        // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches, not
+        // from the data: clamp them.
+        k[i] = (s.supported && grad.squaredNorm () > 1e-12 * h * h)
+                   ? static_cast<float> (std::clamp (s.curvature, -1.0 / h, 1.0 / h))
+                   : 0.f;
+      }
+    }
+    auto dacc = d_->getAccessor ();
+    auto kacc = k_->getAccessor ();
+    for (long i = 0; i < n; ++i)
+    {
+      dacc.setValue (todo[i], d[i]);
+      kacc.setValue (todo[i], k[i]);
+    }
+    evaluations_ += todo.size ();
+  }
+
+  const FloatGrid& distance () const { return *d_; }
+  const FloatGrid& curvature () const { return *k_; }
+  std::size_t evaluations () const { return evaluations_; }
+
+private:
+  const RbfDistance& rbf_;
+  openvdb::math::Transform::Ptr xform_;
+  FloatGrid::Ptr d_, k_;
+  std::size_t evaluations_ = 0;
+};
+
+/// The unknowns of one step: the active voxels of u, numbered in tree order.
+struct Band
+{
+  std::vector<Coord> coords;
+  Int32Grid::Ptr index;
+
+  explicit Band (const FloatGrid& u)
+  {
+    index = Int32Grid::create (-1);
+    index->tree ().topologyUnion (u.tree ());
+    index->tree ().voxelizeActiveTiles ();
+    int32_t id = 0;
+    for (auto it = index->tree ().beginValueOn (); it; ++it)
+    {
+      it.setValue (id++);
+      coords.push_back (it.getCoord ());
+    }
+  }
+};
+
+struct StepSettings
+{
+  double h, tau, eps, g_min, g_max;
+  bool compensate;
+};
+
+/// Assemble the semi-implicit system of one step (LEVEL_SET_PDE.md section 3) and return the
+/// discrete energy sum_T g_T |grad u_T|_eps |T| of the current u.
+double
+assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& s,
+          BandSystem& sys, std::vector<double>& x0)
+{
+  const long n = static_cast<long> (band.coords.size ());
+  sys.diag.assign (n, 0.0);
+  sys.rhs.assign (n, 0.0);
+  sys.off.assign (6 * n, 0.0);
+  sys.nbr.assign (6 * n, -1);
+  x0.resize (n);
+  const double h2 = s.h * s.h;
+  const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
+  double energy = 0.0;
+#pragma omp parallel reduction(+ : energy)
+  {
+    auto uacc = u.getConstAccessor ();
+    auto dacc = cache.distance ().getConstAccessor ();
+    auto kacc = cache.curvature ().getConstAccessor ();
+    auto iacc = band.index->getConstAccessor ();
+    double uu[27], gg[27];
+    CoVolumeStencil st;
+#pragma omp for schedule(static)
+    for (long r = 0; r < n; ++r)
+    {
+      const Coord& p = band.coords[r];
+      for (int k = -1, m = 0; k <= 1; ++k)
+        for (int j = -1; j <= 1; ++j)
+          for (int i = -1; i <= 1; ++i, ++m)
+          {
+            const Coord c = p.offsetBy (i, j, k);
+            uu[m] = uacc.getValue (c);
+            const float d = dacc.getValue (c);
+            gg[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
+          }
+      computeStencil (uu, s.h, s.eps, st);
+      double gc[8];
+      for (int c = 0; c < 8; ++c)
+        gc[c] = cornerValue (gg, c);
+      double diag = 0.0, rhs = 0.0;
+      for (int z = 0; z < 6; ++z)
+      {
+        const int qi = 13 + kFaceOffsets[z][0] + 3 * kFaceOffsets[z][1] + 9 * kFaceOffsets[z][2];
+        double a = 0.0, e = 0.0;
+        for (int l = 0; l < 4; ++l)
+        {
+          int c0, c1;
+          faceCorners (z, l, c0, c1);
+          const double gT = 0.25 * (gg[13] + gg[qi] + gc[c0] + gc[c1]);
+          a += gT / st.grad_eps[z][l];
+          e += gT * st.grad_eps[z][l];
+        }
+        a *= 0.25 * s.tau;
+        const int32_t q = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+        // Each face once: the + faces of every band voxel, and - faces towards Dirichlet voxels.
+        if ((z % 2) == 1 || q < 0)
+          energy += e * tet_volume;
+        diag += a;
+        if (q >= 0)
+        {
+          sys.off[6 * r + z] = a;
+          sys.nbr[6 * r + z] = q;
+        }
+        else
+          rhs += a * uu[qi];
+      }
+      const double mh2 = st.m * h2;
+      sys.diag[r] = diag + mh2;
+      rhs += mh2 * uu[13];
+      if (s.compensate)
+        rhs -= s.tau * h2 * gg[13] * kacc.getValue (p);
+      sys.rhs[r] = rhs;
+      x0[r] = uu[13];
+    }
+  }
+  return energy;
+}
+
+/// RMS motion of the zero level set in one step, in voxels: the distance to the surface
+/// u / |grad u| before and after, at band voxels within one voxel of it. (Our convergence measure:
+/// the flow keeps compressing the level sets around the data and re-distancing resets them, so the
+/// plain ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band never settles even when the surface has.)
+double
+interfaceMotion (const BandSystem& sys, const std::vector<double>& before, const std::vector<double>& after,
+                 double h)
+{
+  double sum = 0.0;
+  std::size_t count = 0;
+  auto distance = [&] (const std::vector<double>& u, std::size_t r) {
+    const int32_t* nb = &sys.nbr[6 * r];
+    const Eigen::Vector3d g (u[nb[1]] - u[nb[0]], u[nb[3]] - u[nb[2]], u[nb[5]] - u[nb[4]]);
+    return u[r] / std::max (0.5 * g.norm () / h, 0.1);
+  };
+  for (std::size_t r = 0; r < before.size (); ++r)
+  {
+    if (std::abs (before[r]) >= h)
+      continue;
+    const int32_t* nb = &sys.nbr[6 * r];
+    if (std::min ({nb[0], nb[1], nb[2], nb[3], nb[4], nb[5]}) < 0)
+      continue;
+    const double d = distance (after, r) - distance (before, r);
+    sum += d * d;
+    ++count;
+  }
+  return count > 0 ? std::sqrt (sum / count) / h : 0.0;
+}
+
+/// Dense tagging on the coarsest level: flood the exterior over voxels farther than
+/// (c + R) h from the data, grow it back by R (morphological closing of the data), and return the
+/// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
+openvdb::MaskGrid::Ptr
+tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, const LevelSetPDEParameters& p,
+             const openvdb::math::Transform::Ptr& xform, int& radius_used)
+{
+  const double h = xform->voxelSize ()[0];
+  const int r_max = p.max_hole_size >= 0 ? p.max_hole_size : p.max_closing_radius;
+  const int pad = r_max + static_cast<int> (std::ceil (p.tag_threshold)) + static_cast<int> (std::ceil (p.band_width)) + 3;
+  Coord lo, hi;
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = static_cast<int> (std::floor (bbox[0][a] / h)) - pad;
+    hi[a] = static_cast<int> (std::ceil (bbox[1][a] / h)) + pad;
+  }
+  const int nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
+  const long total = static_cast<long> (nx) * ny * nz;
+  auto lin = [&] (int i, int j, int k) { return (static_cast<long> (k) * ny + j) * nx + i; };
+  std::vector<float> dist (total);
+#pragma omp parallel for schedule(dynamic, 1024)
+  for (long m = 0; m < total; ++m)
+  {
+    const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
+    dist[m] = static_cast<float> (rbf.distance (centre (*xform, Coord (lo[0] + i, lo[1] + j, lo[2] + k))) / h);
+  }
+  long shell = 0;
+  for (float d : dist)
+    shell += d <= p.tag_threshold;
+
+  std::vector<char> exterior (total);
+  auto flood = [&] (double threshold) {
+    std::fill (exterior.begin (), exterior.end (), 0);
+    std::deque<long> queue;
+    auto push = [&] (int i, int j, int k) {
+      const long m = lin (i, j, k);
+      if (!exterior[m] && dist[m] > threshold)
+      {
+        exterior[m] = 1;
+        queue.push_back (m);
+      }
+    };
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i)
+          if (i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1)
+            push (i, j, k);
+    while (!queue.empty ())
+    {
+      const long m = queue.front ();
+      queue.pop_front ();
+      const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
+      if (i > 0) push (i - 1, j, k);
+      if (i < nx - 1) push (i + 1, j, k);
+      if (j > 0) push (i, j - 1, k);
+      if (j < ny - 1) push (i, j + 1, k);
+      if (k > 0) push (i, j, k - 1);
+      if (k < nz - 1) push (i, j, k + 1);
+    }
+  };
+  auto grow = [&] (int steps) {
+    // Alternate face and full neighbourhoods: a cheap approximation of a Euclidean ball.
+    std::vector<char> next (total);
+    for (int s = 0; s < steps; ++s)
+    {
+      const bool full = (s % 2) == 1;
+      next = exterior;
+#pragma omp parallel for schedule(static)
+      for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+          for (int i = 0; i < nx; ++i)
+          {
+            const long m = lin (i, j, k);
+            if (exterior[m])
+              continue;
+            bool hit = false;
+            for (int dk = -1; dk <= 1 && !hit; ++dk)
+              for (int dj = -1; dj <= 1 && !hit; ++dj)
+                for (int di = -1; di <= 1 && !hit; ++di)
+                {
+                  if (!full && std::abs (di) + std::abs (dj) + std::abs (dk) != 1)
+                    continue;
+                  const int a = i + di, b = j + dj, c = k + dk;
+                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
+                    continue;
+                  hit = exterior[lin (a, b, c)] != 0;
+                }
+            next[m] = hit;
+          }
+      exterior.swap (next);
+    }
+  };
+
+  const int r_first = p.max_hole_size >= 0 ? p.max_hole_size : 0;
+  radius_used = r_first;
+  for (int R = r_first; R <= r_max; ++R)
+  {
+    flood (p.tag_threshold + R);
+    grow (R);
+    long free_interior = 0;
+    for (long m = 0; m < total; ++m)
+      free_interior += !exterior[m] && dist[m] > p.tag_threshold;
+    radius_used = R;
+    // "Real volume": enclosed voxels away from the data, a few percent of the shell at least.
+    if (p.max_hole_size >= 0 || free_interior >= 0.02 * static_cast<double> (shell))
+      break;
+    if (R == r_max)
+    {
+      // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
+      flood (p.tag_threshold);
+      radius_used = 0;
+    }
+  }
+
+  auto mask = openvdb::MaskGrid::create ();
+  mask->setTransform (xform->copy ());
+  auto acc = mask->getAccessor ();
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (!exterior[lin (i, j, k)])
+          acc.setValueOn (Coord (lo[0] + i, lo[1] + j, lo[2] + k));
+  return mask;
+}
+
+std::vector<int>
+levelResolutions (const LevelSetPDEParameters& p)
+{
+  std::vector<int> res;
+  for (int l = p.levels - 1; l >= 0; --l)
+  {
+    const int n = p.resolution >> l;
+    if (n >= p.min_coarse_resolution || l == 0)
+      res.push_back (n);
+  }
+  return res;
+}
+
+} // namespace
+
+Status
+validate (const LevelSetPDEParameters& p)
+{
+  if (p.resolution < 16 || p.resolution > 1024)
+    return Status::failure ("resolution must be in [16, 1024]");
+  if (p.levels < 1 || p.levels > 6)
+    return Status::failure ("levels must be in [1, 6]");
+  if (p.min_coarse_resolution < 8 || p.min_coarse_resolution > 256)
+    return Status::failure ("minimum coarse resolution must be in [8, 256]");
+  if (!(p.epsilon > 0.0 && p.epsilon <= 1.0))
+    return Status::failure ("epsilon must be in (0, 1]");
+  if (!(p.time_step > 0.0 && p.time_step <= 10.0))
+    return Status::failure ("time step must be in (0, 10]");
+  if (p.max_steps_coarse < 0 || p.max_steps_fine < 0)
+    return Status::failure ("step limits must be >= 0");
+  if (!(p.tolerance >= 0.0))
+    return Status::failure ("tolerance must be >= 0");
+  if (!(p.solver_tolerance >= 1e-12 && p.solver_tolerance <= 1e-1))
+    return Status::failure ("solver tolerance must be in [1e-12, 1e-1]");
+  if (p.solver_max_iterations < 1)
+    return Status::failure ("solver iterations must be >= 1");
+  if (!(p.band_width >= 2.0 && p.band_width <= 8.0))
+    return Status::failure ("band width must be in [2, 8] voxels");
+  if (p.redistance_interval < 1)
+    return Status::failure ("redistance interval must be >= 1");
+  if (!(p.max_hole_fill >= 1.0 && p.max_hole_fill <= 20.0))
+    return Status::failure ("max hole fill must be in [1, 20] voxels");
+  if (!(p.min_weight > 0.0 && p.min_weight < p.max_hole_fill))
+    return Status::failure ("min weight must be in (0, max hole fill)");
+  if (!(p.tag_threshold > 0.0))
+    return Status::failure ("tag threshold must be > 0");
+  if (p.max_hole_size > 64 || p.max_closing_radius < 0 || p.max_closing_radius > 64)
+    return Status::failure ("closing radius must be <= 64 voxels");
+  if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
+    return Status::failure ("projection settings must be >= 0");
+  return Status::success ();
+}
+
+Status
+solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
+                  const ProgressCallback& progress)
+{
+  openvdb::initialize ();
+  result.levels.clear ();
+  result.mesh.clear ();
+  result.cancelled = false;
+  if (Status s = validate (p); !s.ok)
+    return s;
+
+  const std::vector<int> res = levelResolutions (p);
+  // Progress weight of a level ~ its band size ~ resolution^2.
+  std::vector<double> weight (res.size ());
+  double wsum = 0.0;
+  for (std::size_t l = 0; l < res.size (); ++l)
+    wsum += (weight[l] = static_cast<double> (res[l]) * res[l]);
+  double done = 0.0;
+  auto report = [&] (double fraction, const std::string& phase) {
+    if (progress && !progress (std::clamp (fraction, 0.0, 1.0), phase))
+    {
+      result.cancelled = true;
+      return false;
+    }
+    return true;
+  };
+
+  // Bounding box of the data in the unit frame (from the patch centres' own points).
+  std::vector<Eigen::Vector3d> bbox = {Eigen::Vector3d::Constant (-0.5), Eigen::Vector3d::Constant (0.5)};
+
+  const auto t_flow = Clock::now ();
+  FloatGrid::Ptr u;
+  for (std::size_t l = 0; l < res.size (); ++l)
+  {
+    const auto t_level = Clock::now ();
+    LevelStatistics stats;
+    stats.resolution = res[l];
+    const double h = 1.0 / res[l];
+    auto xform = openvdb::math::Transform::createLinearTransform (h);
+    const std::string phase = "flow " + std::to_string (res[l]);
+    if (!report (done / wsum * 0.9, phase))
+      return Status::failure ("cancelled");
+
+    if (l == 0)
+    {
+      auto mask = tagInterior (rbf, bbox, p, xform, stats.closing_radius);
+      if (mask->activeVoxelCount () == 0)
+        return Status::failure ("the tagging initialisation found no interior");
+      u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (p.band_width)), 0, 0, 0);
+    }
+    else
+      u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
+                                           static_cast<float> (p.band_width), xform.get ());
+    if (!u || u->activeVoxelCount () == 0)
+      return Status::failure ("the level set vanished at resolution " + std::to_string (res[l]));
+
+    DistanceCache cache (rbf, xform);
+    const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
+                                p.curvature_compensation};
+    const int max_steps = l == 0 ? p.max_steps_coarse : p.max_steps_fine;
+    std::unique_ptr<Band> band;
+    BandSystem sys;
+    std::vector<double> x, x_old;
+    for (int step = 0; step < max_steps; ++step)
+    {
+      if (!band)
+      {
+        band = std::make_unique<Band> (*u);
+        cache.ensure (*u);
+      }
+      stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
+      x_old = x;
+      const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+      stats.solver_iterations += rep.iterations;
+      stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
+      stats.relative_change = interfaceMotion (sys, x_old, x, h);
+      {
+        auto acc = u->getAccessor ();
+        for (std::size_t i = 0; i < x.size (); ++i)
+          acc.setValueOnly (band->coords[i], static_cast<float> (x[i]));
+      }
+      stats.steps = step + 1;
+      stats.band_voxels = x.size ();
+      if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
+      {
+        u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
+                                             static_cast<float> (p.band_width));
+        if (!u || u->activeVoxelCount () == 0)
+          return Status::failure ("the level set vanished at resolution " + std::to_string (res[l]));
+        band.reset ();
+      }
+      if (!report ((done + weight[l] * (step + 1) / std::max (1, max_steps)) / wsum * 0.9, phase))
+        return Status::failure ("cancelled");
+      if (stats.relative_change < p.tolerance)
+      {
+        stats.converged = true;
+        break;
+      }
+    }
+    if (stats.steps > 0)
+    {
+      if (!band)
+      {
+        band = std::make_unique<Band> (*u);
+        cache.ensure (*u);
+      }
+      stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
+    }
+    done += weight[l];
+    stats.seconds = secondsSince (t_level);
+    result.levels.push_back (stats);
+  }
+  // Leave a clean signed distance behind for meshing and for users querying the field.
+  u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width), static_cast<float> (p.band_width));
+  result.flow_seconds = secondsSince (t_flow);
+
+  if (!report (0.9, "mesh"))
+    return Status::failure ("cancelled");
+  const auto t_mesh = Clock::now ();
+  meshNarrowBand (*u, result.mesh);
+  result.mesh_seconds = secondsSince (t_mesh);
+  if (result.mesh.empty ())
+    return Status::failure ("the zero level set is empty");
+
+  if (p.project_vertices && p.projection_iterations > 0)
+  {
+    if (!report (0.95, "project"))
+      return Status::failure ("cancelled");
+    const auto t_proj = Clock::now ();
+    const double limit = p.max_projection / res.back ();
+    const long nv = static_cast<long> (result.mesh.vertices.size ());
+#pragma omp parallel for schedule(dynamic, 256)
+    for (long i = 0; i < nv; ++i)
+    {
+      const Eigen::Vector3d x0 = result.mesh.vertices[i];
+      Eigen::Vector3d x = x0;
+      for (int it = 0; it < p.projection_iterations; ++it)
+      {
+        const RbfSample s = rbf.evaluate (x, Eigen::Vector3d::Zero (), false);
+        if (!s.supported)
+          break;
+        x += s.projection_step;
+      }
+      const Eigen::Vector3d d = x - x0;
+      const double dn = d.norm ();
+      // Vertices without data support (holes) stay where the flow put them; large jumps mean the
+      // Newton iteration left the patch and are clamped.
+      result.mesh.vertices[i] = dn > limit ? Eigen::Vector3d (x0 + d * (limit / dn)) : x;
+    }
+    result.projection_seconds = secondsSince (t_proj);
+  }
+  result.field = ImplicitField (u, Frame{});
+  report (1.0, "done");
+  return Status::success ();
+}
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Eigenvalues>
+
+namespace pcl_ext {
+
+void
+toPolygonMesh (const numerics::IndexedMesh& mesh, const numerics::Frame& frame,
+               pcl::PolygonMesh& output, bool with_normals)
+{
+  const std::size_t nv = mesh.vertices.size ();
+  output.polygons.resize (mesh.triangles.size ());
+  std::vector<Eigen::Vector3d> normals (with_normals ? nv : 0, Eigen::Vector3d::Zero ());
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+  {
+    const auto& tri = mesh.triangles[t];
+    output.polygons[t].vertices = {static_cast<pcl::index_t> (tri[0]), static_cast<pcl::index_t> (tri[1]),
+                                   static_cast<pcl::index_t> (tri[2])};
+    if (with_normals)
+    {
+      // Area-weighted face normals (the cross product's length is twice the area).
+      const Eigen::Vector3d n = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
+                                    .cross (mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+      for (int k = 0; k < 3; ++k)
+        normals[tri[k]] += n;
+    }
+  }
+  if (with_normals)
+  {
+    pcl::PointCloud<pcl::PointNormal> cloud;
+    cloud.resize (nv);
+    for (std::size_t i = 0; i < nv; ++i)
+    {
+      const Eigen::Vector3d w = frame.toWorld (mesh.vertices[i]);
+      const Eigen::Vector3d n = normals[i].normalized ();
+      cloud[i].getVector3fMap () = w.cast<float> ();
+      cloud[i].getNormalVector3fMap () = n.cast<float> ();
+      cloud[i].curvature = 0.f;
+    }
+    pcl::toPCLPointCloud2 (cloud, output.cloud);
+  }
+  else
+  {
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    cloud.resize (nv);
+    for (std::size_t i = 0; i < nv; ++i)
+      cloud[i].getVector3fMap () = frame.toWorld (mesh.vertices[i]).cast<float> ();
+    pcl::toPCLPointCloud2 (cloud, output.cloud);
+  }
+}
+
+void
+fromPolygonMesh (const pcl::PolygonMesh& input, numerics::IndexedMesh& mesh)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (input.cloud, cloud);
+  mesh.vertices.resize (cloud.size ());
+  for (std::size_t i = 0; i < cloud.size (); ++i)
+    mesh.vertices[i] = cloud[i].getVector3fMap ().cast<double> ();
+  mesh.triangles.clear ();
+  for (const auto& poly : input.polygons)
+    for (std::size_t k = 2; k < poly.vertices.size (); ++k)
+      mesh.triangles.emplace_back (poly.vertices[0], poly.vertices[k - 1], poly.vertices[k]);
+}
+
+namespace detail {
+
+numerics::Status
+checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_points)
+{
+  if (points.size () < min_points)
+    return numerics::Status::failure ("the input has " + std::to_string (points.size ()) +
+                                      " finite points; at least " + std::to_string (min_points) + " are needed");
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (const auto& p : points)
+    mean += p;
+  mean /= static_cast<double> (points.size ());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+  for (const auto& p : points)
+    cov += (p - mean) * (p - mean).transpose ();
+  cov /= static_cast<double> (points.size ());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es (cov);
+  const Eigen::Vector3d ev = es.eigenvalues (); // ascending
+  if (!(ev[2] > 1e-18))
+    return numerics::Status::failure ("all input points coincide");
+  if (ev[1] < 1e-12 * ev[2])
+    return numerics::Status::failure ("the input points are collinear: they enclose no volume");
+  if (ev[0] < 1e-12 * ev[2])
+    return numerics::Status::failure ("the input points are coplanar: they enclose no volume");
+  return numerics::Status::success ();
+}
+
+} // namespace detail
+} // namespace pcl_ext

@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "shapes.h"
+
+#include <cmath>
+#include <random>
+
+namespace pcl_ext {
+namespace test {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+pcl::PointNormal
+makePoint (const Eigen::Vector3d& p, const Eigen::Vector3d& n)
+{
+  pcl::PointNormal q;
+  q.getVector3fMap () = p.cast<float> ();
+  q.getNormalVector3fMap () = n.normalized ().cast<float> ();
+  q.curvature = 0.f;
+  return q;
+}
+
+Eigen::Vector3d
+randomDirection (std::mt19937& rng)
+{
+  std::normal_distribution<double> g;
+  Eigen::Vector3d d (g (rng), g (rng), g (rng));
+  return d.normalized ();
+}
+
+double
+torusSdf (const Eigen::Vector3d& x, const Eigen::Vector3d& c, double R, double r)
+{
+  const Eigen::Vector3d p = x - c;
+  const double q = std::hypot (p.x (), p.y ()) - R;
+  return std::hypot (q, p.z ()) - r;
+}
+
+/// Area-weighted torus sample (axis z): theta around the tube by rejection on (R + r cos theta).
+void
+sampleTorus (std::mt19937& rng, const Eigen::Vector3d& c, double R, double r, Eigen::Vector3d& p, Eigen::Vector3d& n)
+{
+  std::uniform_real_distribution<double> u (0.0, 1.0);
+  double theta;
+  do
+    theta = 2.0 * kPi * u (rng);
+  while (u (rng) * (R + r) > R + r * std::cos (theta));
+  const double phi = 2.0 * kPi * u (rng);
+  n = Eigen::Vector3d (std::cos (theta) * std::cos (phi), std::cos (theta) * std::sin (phi), std::sin (theta));
+  p = c + Eigen::Vector3d (R * std::cos (phi), R * std::sin (phi), 0.0) + r * n;
+}
+
+} // namespace
+
+Shape
+sphere (double radius)
+{
+  Shape s;
+  s.name = "sphere";
+  s.volume = 4.0 / 3.0 * kPi * radius * radius * radius;
+  s.sdf = [radius] (const Eigen::Vector3d& x) { return x.norm () - radius; };
+  s.sample = [radius] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    for (int i = 0; i < n; ++i)
+    {
+      const Eigen::Vector3d d = randomDirection (rng);
+      cloud->push_back (makePoint (radius * d, d));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+Shape
+torus (double R, double r)
+{
+  Shape s;
+  s.name = "torus";
+  s.genus = 1;
+  s.volume = 2.0 * kPi * kPi * R * r * r;
+  s.sdf = [R, r] (const Eigen::Vector3d& x) { return torusSdf (x, Eigen::Vector3d::Zero (), R, r); };
+  s.sample = [R, r] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    Eigen::Vector3d p, nn;
+    for (int i = 0; i < n; ++i)
+    {
+      sampleTorus (rng, Eigen::Vector3d::Zero (), R, r, p, nn);
+      cloud->push_back (makePoint (p, nn));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+Shape
+twoSpheres ()
+{
+  Shape s;
+  s.name = "two_spheres";
+  const Eigen::Vector3d a (-0.6, 0, 0), b (0.6, 0, 0);
+  // Union of two unit spheres at distance 1.2: 2 * sphere - lens, lens = pi (4 + d)(2 - d)^2 / 12.
+  const double d = 1.2;
+  s.volume = 2.0 * 4.0 / 3.0 * kPi - kPi * (4.0 + d) * (2.0 - d) * (2.0 - d) / 12.0;
+  s.sdf = [a, b] (const Eigen::Vector3d& x) { return std::min ((x - a).norm () - 1.0, (x - b).norm () - 1.0); };
+  s.sample = [a, b] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    std::uniform_int_distribution<int> pick (0, 1);
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    while (static_cast<int> (cloud->size ()) < n)
+    {
+      const bool first = pick (rng) == 0;
+      const Eigen::Vector3d dir = randomDirection (rng);
+      const Eigen::Vector3d p = (first ? a : b) + dir;
+      if (((first ? b : a) - p).norm () < 1.0)
+        continue; // inside the other sphere
+      cloud->push_back (makePoint (p, dir));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+Shape
+genusTwo ()
+{
+  Shape s;
+  s.name = "genus_two";
+  s.genus = 2;
+  const double R = 1.0, r = 0.35, off = 1.15;
+  const Eigen::Vector3d a (-off, 0, 0), b (off, 0, 0);
+  s.volume = 0.0; // not used: the overlap has no closed form
+  s.sdf = [=] (const Eigen::Vector3d& x) { return std::min (torusSdf (x, a, R, r), torusSdf (x, b, R, r)); };
+  s.sample = [=] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    std::uniform_int_distribution<int> pick (0, 1);
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    Eigen::Vector3d p, nn;
+    while (static_cast<int> (cloud->size ()) < n)
+    {
+      const bool first = pick (rng) == 0;
+      sampleTorus (rng, first ? a : b, R, r, p, nn);
+      if (torusSdf (p, first ? b : a, R, r) < 0.0)
+        continue;
+      cloud->push_back (makePoint (p, nn));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+Shape
+sphereWithoutCaps (double cut)
+{
+  Shape s = sphere (1.0);
+  s.name = "sphere_without_caps";
+  s.sample = [cut] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    while (static_cast<int> (cloud->size ()) < n)
+    {
+      const Eigen::Vector3d d = randomDirection (rng);
+      if (std::abs (d.z ()) > cut)
+        continue;
+      cloud->push_back (makePoint (d, d));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  for (const auto& p : cloud)
+    out->emplace_back (p.x, p.y, p.z);
+  return out;
+}
+
+pcl::PointCloud<pcl::PointNormal>::Ptr
+scrambleOrientation (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
+  for (std::size_t i = 1; i < out->size (); i += 2)
+    (*out)[i].getNormalVector3fMap () *= -1.f;
+  return out;
+}
+
+pcl::PointCloud<pcl::PointNormal>::Ptr
+addNoise (const pcl::PointCloud<pcl::PointNormal>& cloud, double sigma, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  std::normal_distribution<double> g (0.0, sigma);
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
+  for (auto& p : *out)
+    p.getVector3fMap () += (g (rng) * randomDirection (rng)).cast<float> ();
+  return out;
+}
+
+SurfaceError
+surfaceError (const numerics::IndexedMesh& mesh, const Shape& shape)
+{
+  SurfaceError e;
+  if (mesh.vertices.empty ())
+  {
+    e.mean = e.max = std::numeric_limits<double>::infinity ();
+    return e;
+  }
+  double sum = 0.0;
+  for (const auto& v : mesh.vertices)
+  {
+    const double d = std::abs (shape.sdf (v));
+    sum += d;
+    e.max = std::max (e.max, d);
+  }
+  e.mean = sum / static_cast<double> (mesh.vertices.size ());
+  return e;
+}
+
+} // namespace test
+} // namespace pcl_ext

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Shared test fixtures: analytic shapes with a signed distance (negative inside) and area-weighted
+// samples with outward normals, built with fixed seeds.
+#pragma once
+
+#include <pcl_ext/numerics/types.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace pcl_ext {
+namespace test {
+
+struct Shape
+{
+  std::string name;
+  int genus = 0;
+  double volume = 0.0;                                    ///< analytic enclosed volume
+  std::function<double (const Eigen::Vector3d&)> sdf;     ///< signed distance (exact near the surface)
+  /** n samples, area-weighted, outward normals, fixed seed. */
+  std::function<pcl::PointCloud<pcl::PointNormal>::Ptr (int n, std::uint32_t seed)> sample;
+};
+
+Shape sphere (double radius = 1.0);
+Shape torus (double major = 1.0, double minor = 0.4);
+Shape twoSpheres ();          ///< two overlapping unit spheres, centres 1.2 apart (genus 0)
+Shape genusTwo ();            ///< two tori whose tubes overlap in one region (genus 2)
+/** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
+Shape sphereWithoutCaps (double cut = 0.85);
+
+/** Copy xyz only. */
+pcl::PointCloud<pcl::PointXYZ>::Ptr dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud);
+/** Flip the normal of every other point (unoriented input). */
+pcl::PointCloud<pcl::PointNormal>::Ptr scrambleOrientation (const pcl::PointCloud<pcl::PointNormal>& cloud);
+/** Gaussian noise of \a sigma along random directions (fixed seed). */
+pcl::PointCloud<pcl::PointNormal>::Ptr addNoise (const pcl::PointCloud<pcl::PointNormal>& cloud, double sigma,
+                                                 std::uint32_t seed);
+
+/** Distances of mesh vertices and of area samples to the analytic surface |sdf|. */
+struct SurfaceError
+{
+  double mean = 0.0;
+  double max = 0.0;
+};
+SurfaceError surfaceError (const numerics::IndexedMesh& mesh, const Shape& shape);
+
+} // namespace test
+} // namespace pcl_ext
