@@ -655,8 +655,10 @@ main (int argc, char** argv)
         "that only loads its libraries peaks at "
      << format ("%.0f", floor.maxrss_kb / 1024.0) << " MiB. Runs are sequential; the machine is shared, so "
         "the 1-minute load average at the start of the runs is given below.\n";
-  md << "- Topology is counted after merging bit-identical vertices (PCL's marching cubes returns one "
-        "vertex per triangle corner); Hausdorff is the maximum over the metric samples.\n";
+  md << "- Topology is counted after merging vertices closer than " << format ("%g", metric_params.weld_tolerance)
+     << " of the diagonal (PCL's marching cubes returns one vertex per triangle corner, and the copies "
+        "of a vertex differ in the last bits); the per-run notes give the topology as returned when "
+        "the merge changes it. Hausdorff is the maximum over the metric samples.\n";
   md << "- Metric self-check (ground truth against itself):";
   for (const auto& kv : self_check)
   {
@@ -678,7 +680,17 @@ main (int argc, char** argv)
     if (run.report.count ("vertices"))
       details << run.report.at ("vertices") << " vertices, " << run.report.at ("polygons") << " polygons";
     if (run.metrics.valid && run.metrics.welded_vertices > 0)
-      details << " (" << run.metrics.welded_vertices << " duplicate vertices merged)";
+    {
+      const auto& a = run.metrics.topology_as_returned;
+      const auto& w = run.metrics.topology;
+      details << "; welding merged " << run.metrics.welded_vertices << " vertices";
+      if (a.components != w.components || a.boundary_edges != w.boundary_edges ||
+          a.non_manifold_edges != w.non_manifold_edges || a.euler != w.euler)
+        details << "; as returned (unwelded): " << a.components << " components, " << a.boundary_edges
+                << " boundary edges, " << a.non_manifold_edges << " non-manifold edges, χ = " << a.euler;
+      else
+        details << " (topology unchanged)";
+    }
     if (run.metrics.valid && run.metrics.topology.non_manifold_vertices > 0)
       details << ", " << run.metrics.topology.non_manifold_vertices << " non-manifold vertices";
     if (!run.failure.empty ())

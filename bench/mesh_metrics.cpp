@@ -404,6 +404,7 @@ GroundTruth::compare (const Mesh& reconstruction) const
       }
   const Mesh welded = weldVertices (reconstruction, params_.weld_tolerance * diagonal_, &m.welded_vertices);
   m.topology = numerics::analyzeMesh (welded);
+  m.topology_as_returned = numerics::analyzeMesh (reconstruction);
   if (welded.triangles.empty ())
   {
     m.error = "empty reconstruction";

@@ -119,6 +119,7 @@ struct MeshMetrics
   double missing_area = 0.0;     ///< fraction of GT samples farther than area_threshold from rec
   std::size_t welded_vertices = 0; ///< vertices merged (weld_tolerance) before the topology count
   numerics::MeshTopology topology; ///< of the welded reconstruction
+  numerics::MeshTopology topology_as_returned; ///< of the reconstruction's own indices (no weld)
 };
 
 /** \brief A ground-truth mesh with its distance structure and samples, built once. */

@@ -4,7 +4,6 @@
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
 #include <pcl/surface/marching_cubes_hoppe.h>
 #include <pcl/surface/poisson.h>
 
@@ -57,11 +56,8 @@ runHoppe (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options,
   pcl::MarchingCubesHoppe<pcl::PointNormal> hoppe;
   hoppe.setGridResolution (r, r, r);
   hoppe.setIsoLevel (0.0f);
-  auto cloud = convert<pcl::PointNormal> (input);
-  pcl::search::KdTree<pcl::PointNormal>::Ptr tree (new pcl::search::KdTree<pcl::PointNormal>);
-  tree->setInputCloud (cloud);
-  hoppe.setSearchMethod (tree);
-  hoppe.setInputCloud (cloud);
+  // No setSearchMethod: reconstruct() builds a KdTree itself (a tree given here would be rebuilt).
+  hoppe.setInputCloud (convert<pcl::PointNormal> (input));
   hoppe.reconstruct (output);
   std::ostringstream s;
   s << "grid " << r << "^3 over the bounding box, iso 0, extend " << hoppe.getPercentageExtendGrid ()
@@ -78,11 +74,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   pcl::LevelSetPDE<PointT> ls;
   if (options.resolution > 0)
     ls.setResolution (options.resolution);
-  auto cloud = convert<PointT> (input);
-  typename pcl::search::KdTree<PointT>::Ptr tree (new pcl::search::KdTree<PointT>);
-  tree->setInputCloud (cloud);
-  ls.setSearchMethod (tree);
-  ls.setInputCloud (cloud);
+  // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
+  ls.setInputCloud (convert<PointT> (input));
   ls.reconstruct (output);
   if (!ls.getLastError ().empty ())
     report.error = ls.getLastError ();
