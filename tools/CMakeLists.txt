@@ -21,5 +21,7 @@ target_compile_definitions(pcd_to_mesh PRIVATE
   PCL_EXT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PCL_EXT_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}/pcl_ext")
 
+# If the pcl_ext libraries are shared, the installed tools find them in <prefix>/lib.
+set_target_properties(pcd_to_mesh PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS pcd_to_mesh sample_mesh RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/data/bunny_sample.pcd DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_ext)

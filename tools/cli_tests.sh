@@ -1,0 +1,216 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# Command-line tests of pcd_to_mesh and sample_mesh, one case per ctest test.
+#
+# usage: tools/cli_tests.sh CASE PCD_TO_MESH SAMPLE_MESH DATA_DIR
+#   CASE         one of the functions case_* below (without the prefix), or "all"
+#   DATA_DIR     the repository's data/ (holds bunny_sample.pcd); nothing outside the repository
+#                is used, the other inputs are written by the tests themselves
+# Every case runs in its own temporary directory, removed afterwards.
+set -euo pipefail
+
+if [[ $# -ne 4 ]]; then
+  echo "usage: $0 CASE PCD_TO_MESH SAMPLE_MESH DATA_DIR" >&2
+  exit 2
+fi
+case_name=$1
+pcd_to_mesh=$(realpath "$2")
+sample_mesh=$(realpath "$3")
+data_dir=$(realpath "$4")
+
+fail() { echo "FAIL [$case_name]: $*" >&2; exit 1; }
+
+# run_tool TOOL ARGS...: sets rc, leaves stdout/stderr in out.txt/err.txt
+run_tool() {
+  set +e
+  "$@" >out.txt 2>err.txt
+  rc=$?
+  set -e
+}
+
+# Analytic unit sphere without normals: N points on a Fibonacci spiral (x y z per line).
+write_sphere_xyz() {
+  awk -v n="$2" 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5));
+    for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z);
+      printf "%.7f %.7f %.7f\n", r * cos(g * i), r * sin(g * i), z } }' >"$1"
+}
+
+# Octahedron as an OFF mesh (outward faces).
+write_octahedron_off() {
+  cat >"$1" <<'END_OFF'
+OFF
+# octahedron
+6 8 0
+1 0 0
+-1 0 0
+0 1 0
+0 -1 0
+0 0 1
+0 0 -1
+3 0 2 4
+3 2 1 4
+3 1 3 4
+3 3 0 4
+3 2 0 5
+3 1 2 5
+3 3 1 5
+3 0 3 5
+END_OFF
+}
+
+# A failed run: exit code != 0, exactly one stderr line with the prefix, no output, no temp file.
+expect_error() {
+  local output=$1
+  shift
+  run_tool "$pcd_to_mesh" "$@"
+  [[ $rc -ne 0 ]] || fail "exit code 0 for: $*"
+  [[ $(wc -l <err.txt) -eq 1 ]] || { cat err.txt >&2; fail "expected one stderr line for: $*"; }
+  grep -q '^pcd_to_mesh: error: ' err.txt || { cat err.txt >&2; fail "no error prefix for: $*"; }
+  [[ ! -e $output ]] || fail "output '$output' exists after: $*"
+  ! compgen -G "$output.tmp-*" >/dev/null || fail "temporary file left after: $*"
+  echo "ok: $* -> rc $rc: $(cat err.txt)"
+}
+
+# A binary or ASCII PLY with at least one vertex and one face.
+expect_nonempty_ply() {
+  [[ -s $1 ]] || fail "'$1' missing or empty"
+  [[ $(head -n 1 "$1" | tr -d '\r') == ply ]] || fail "'$1' is not a PLY file"
+  local header vertices faces
+  header=$(sed -n '1,/^end_header/p' "$1" | tr -d '\r')
+  vertices=$(awk '$1 == "element" && $2 == "vertex" { print $3 }' <<<"$header")
+  faces=$(awk '$1 == "element" && $2 == "face" { print $3 }' <<<"$header")
+  [[ ${vertices:-0} -gt 0 && ${faces:-0} -gt 0 ]] || fail "'$1' has $vertices vertices, $faces faces"
+  echo "ok: $1: $vertices vertices, $faces faces"
+}
+
+expect_success() {
+  local output=$1
+  shift
+  run_tool "$pcd_to_mesh" "$@"
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "exit code $rc for: $*"; }
+  ! compgen -G "$output.tmp-*" >/dev/null || fail "temporary file left after: $*"
+}
+
+# ---- cases ----------------------------------------------------------------------------------
+
+case_help() {
+  run_tool "$pcd_to_mesh" -h
+  [[ $rc -eq 0 ]] || fail "-h exit code $rc"
+  grep -q '^Usage:' out.txt || fail "-h prints no usage"
+  grep -q -- '-resolution' out.txt || fail "-h does not list -resolution"
+  [[ ! -e bunny_mesh.ply ]] || fail "-h ran the demo"
+  echo "ok: -h"
+}
+
+case_bad_flag() {
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -bogus
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 64 -resolution 64
+}
+
+case_bad_value() {
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 12x
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -epsilon 0.1x
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -max_steps 40
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 4   # out of range
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -method nosuch
+}
+
+case_empty_input() {
+  : >empty.pcd
+  : >empty.xyz
+  printf '# comments only\n\n' >blank.xyz
+  printf 'not a pcd file\n' >garbage.pcd
+  expect_error out.ply empty.pcd out.ply
+  expect_error out.ply empty.xyz out.ply
+  expect_error out.ply blank.xyz out.ply
+  expect_error out.ply garbage.pcd out.ply
+}
+
+case_missing_input() {
+  expect_error out.ply does_not_exist.pcd out.ply
+  expect_error out.ply "$data_dir/bunny_sample.pcd"     # only one file
+}
+
+case_unknown_extension() {
+  expect_error out.xyz "$data_dir/bunny_sample.pcd" out.xyz
+  expect_error out "$data_dir/bunny_sample.pcd" out
+  cp "$data_dir/bunny_sample.pcd" cloud.las
+  expect_error out.ply cloud.las out.ply
+}
+
+case_valid_sphere() {
+  write_sphere_xyz sphere.xyz 3000
+  expect_success sphere.ply sphere.xyz sphere.ply -resolution 32
+  expect_nonempty_ply sphere.ply
+  grep -q 'pcl::PointXYZ' out.txt || fail "xyz without normals not loaded as pcl::PointXYZ"
+}
+
+case_valid_bunny() {
+  expect_success bunny.ply "$data_dir/bunny_sample.pcd" bunny.ply -resolution 32 -quiet
+  expect_nonempty_ply bunny.ply
+  [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
+}
+
+case_output_formats() {
+  write_sphere_xyz sphere.xyz 3000
+  local ext
+  for ext in obj vtk stl; do
+    expect_success "sphere.$ext" sphere.xyz "sphere.$ext" -resolution 32 -quiet
+    [[ -s sphere.$ext ]] || fail "sphere.$ext missing or empty"
+    echo "ok: sphere.$ext ($(wc -c <"sphere.$ext") bytes)"
+  done
+}
+
+case_normals_input() {
+  # sample_mesh output with normals (PCD, PLY, xyz) is read as pcl::PointNormal.
+  write_octahedron_off octa.off
+  local ext
+  for ext in pcd ply xyz; do
+    run_tool "$sample_mesh" octa.off "octa.$ext" -n 3000 -seed 3
+    [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh -> .$ext: exit code $rc"; }
+    expect_success octa_mesh.ply "octa.$ext" octa_mesh.ply -resolution 32
+    grep -q 'pcl::PointNormal' out.txt || fail ".$ext with normals not loaded as pcl::PointNormal"
+    expect_nonempty_ply octa_mesh.ply
+    rm -f octa_mesh.ply
+  done
+}
+
+case_sample_mesh() {
+  write_octahedron_off octa.off
+  run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
+  run_tool "$sample_mesh" octa.off b.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
+  cmp -s a.pcd b.pcd || fail "same arguments gave different bytes"
+  run_tool "$sample_mesh" octa.off c.pcd -n 2000 -seed 8 -noise 0.01 -normal_noise 5 -holes 2
+  ! cmp -s a.pcd c.pcd || fail "different seeds gave the same bytes"
+  run_tool "$sample_mesh" octa.off p.xyz -n 500 -no_normals
+  [[ $(wc -l <p.xyz) -eq 500 && $(awk 'NF != 3' p.xyz | wc -l) -eq 0 ]] || fail "-no_normals xyz is not 500 lines of x y z"
+  # every point lies on the octahedron |x| + |y| + |z| = 1
+  awk '{ s = ($1 < 0 ? -$1 : $1) + ($2 < 0 ? -$2 : $2) + ($3 < 0 ? -$3 : $3);
+         if (s < 0.9999 || s > 1.0001) bad++ } END { exit bad > 0 }' p.xyz || fail "points off the mesh"
+  run_tool "$sample_mesh" octa.off z.pcd -n 10x
+  [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted -n 10x"
+  run_tool "$sample_mesh" missing.off z.pcd -n 10
+  [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted a missing mesh"
+  echo "ok: sample_mesh deterministic, on the surface, strict"
+}
+
+# ---- driver ---------------------------------------------------------------------------------
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/pcl_ext_cli.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+
+run_case() {
+  declare -F "case_$1" >/dev/null || { echo "unknown case '$1'" >&2; exit 2; }
+  mkdir "$work/$1"
+  (cd "$work/$1" && case_name=$1 && "case_$1")
+}
+
+if [[ $case_name == all ]]; then
+  for c in $(declare -F | awk '$3 ~ /^case_/ { sub("case_", "", $3); print $3 }'); do
+    run_case "$c"
+  done
+else
+  run_case "$case_name"
+fi
