@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Benchmark harness (bench/README.md). Included by the top level with add_subdirectory(bench),
-# which has already found TBB, OpenVDB, Eigen3, OpenMP and PCL (common search kdtree features io
+# which has already found TBB, OpenVDB, Eigen3 and PCL (common search kdtree features io
 # surface) and defined pcl_ext_numerics, pcl_ext_surface and (tools/) pcl_ext_sampling, sample_mesh.
 
 set(PCL_EXT_BENCH_DATA_DIR "/work/shared/data" CACHE PATH
@@ -11,13 +11,18 @@ if(NOT TARGET pcl_ext_sampling OR NOT TARGET pcl_ext_numerics)
   return()
 endif()
 
+# OpenMP only parallelises the metric queries (optional: without it they run serially).
+find_package(OpenMP COMPONENTS CXX QUIET)
+
 # ---- metrics: exact mesh-to-mesh distances, F-score, normals, topology (QUALITY.md) ----
 add_library(pcl_ext_bench_metrics STATIC mesh_metrics.cpp)
 target_include_directories(pcl_ext_bench_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(pcl_ext_bench_metrics SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_ext_bench_metrics
-  PUBLIC pcl_ext_numerics pcl_ext_sampling pcl_common pcl_io Eigen3::Eigen
-  PRIVATE OpenMP::OpenMP_CXX)
+  PUBLIC pcl_ext_numerics pcl_ext_sampling pcl_common pcl_io Eigen3::Eigen)
+if(TARGET OpenMP::OpenMP_CXX)
+  target_link_libraries(pcl_ext_bench_metrics PUBLIC OpenMP::OpenMP_CXX)
+endif()
 target_compile_options(pcl_ext_bench_metrics PRIVATE ${PCL_EXT_WARNINGS})
 
 # ---- bench_run: one reconstruction per process (methods.cpp holds the table of methods) ----
@@ -34,7 +39,7 @@ target_compile_options(bench_run PRIVATE ${PCL_EXT_WARNINGS})
 
 # ---- bench_all: inputs -> child processes -> metrics -> markdown table ----
 add_executable(bench_all bench_all.cpp)
-target_link_libraries(bench_all PRIVATE pcl_ext_bench_metrics OpenMP::OpenMP_CXX)
+target_link_libraries(bench_all PRIVATE pcl_ext_bench_metrics)
 target_compile_definitions(bench_all PRIVATE
   PCL_EXT_BENCH_RUN="$<TARGET_FILE:bench_run>"
   PCL_EXT_SAMPLE_MESH="$<TARGET_FILE:sample_mesh>"

@@ -655,7 +655,7 @@ main (int argc, char** argv)
         "that only loads its libraries peaks at "
      << format ("%.0f", floor.maxrss_kb / 1024.0) << " MiB. Runs are sequential; the machine is shared, so "
         "the 1-minute load average at the start of the runs is given below.\n";
-  md << "- Topology is counted after merging vertices closer than " << format ("%g", metric_params.weld_tolerance)
+  md << "- Topology is counted after merging boundary vertices closer than " << format ("%g", metric_params.weld_tolerance)
      << " of the diagonal (PCL's marching cubes returns one vertex per triangle corner, and the copies "
         "of a vertex differ in the last bits); the per-run notes give the topology as returned when "
         "the merge changes it. Hausdorff is the maximum over the metric samples.\n";

@@ -233,6 +233,26 @@ weldVertices (const Mesh& mesh, double tolerance, std::size_t* merged)
 {
   Mesh out;
   std::vector<int> remap (mesh.vertices.size ());
+  // Boundary vertices: on an edge used by exactly one triangle (undirected count).
+  std::vector<char> boundary (mesh.vertices.size (), 0);
+  {
+    std::unordered_map<std::uint64_t, int> uses;
+    uses.reserve (3 * mesh.triangles.size ());
+    auto key = [] (int a, int b) {
+      return (static_cast<std::uint64_t> (std::min (a, b)) << 32) | static_cast<std::uint32_t> (std::max (a, b));
+    };
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k)
+        if (t[k] != t[(k + 1) % 3])
+          ++uses[key (t[k], t[(k + 1) % 3])];
+    for (const auto& kv : uses)
+      if (kv.second == 1)
+        boundary[kv.first >> 32] = boundary[kv.first & 0xffffffffu] = 1;
+  }
+  auto keep = [&] (std::size_t v) {
+    remap[v] = static_cast<int> (out.vertices.size ());
+    out.vertices.push_back (mesh.vertices[v]);
+  };
   if (!(tolerance > 0.0))
   {
     struct KeyHash
@@ -247,6 +267,11 @@ weldVertices (const Mesh& mesh, double tolerance, std::size_t* merged)
     index.reserve (mesh.vertices.size ());
     for (std::size_t v = 0; v < mesh.vertices.size (); ++v)
     {
+      if (!boundary[v])
+      {
+        keep (v);
+        continue;
+      }
       std::array<std::uint64_t, 3> key;
       for (int k = 0; k < 3; ++k)
       {
@@ -283,6 +308,11 @@ weldVertices (const Mesh& mesh, double tolerance, std::size_t* merged)
     const double t2 = tolerance * tolerance;
     for (std::size_t v = 0; v < mesh.vertices.size (); ++v)
     {
+      if (!boundary[v])
+      {
+        keep (v);
+        continue;
+      }
       const Eigen::Vector3d& p = mesh.vertices[v];
       const Eigen::Array3i c = ((p - lo) / tolerance).array ().floor ().cast<int> ();
       int found = -1;

@@ -71,8 +71,11 @@ private:
   *
   * PCL's MarchingCubes returns a triangle soup, one vertex per corner, and interpolates a shared
   * cube edge from either end in the two cubes, so its copies of one vertex differ in the last bits.
-  * Greedy in vertex order: a vertex joins the first kept vertex within \a tolerance (grid hashing
-  * with cells of that size, so the search is exact). \a merged counts removed vertices. */
+  * Only vertices on boundary edges of \a mesh (edges with one triangle) are merged: a vertex
+  * inside the connectivity is never a copy, and merging it with a close neighbour would collapse
+  * an edge and could create non-manifold edges. Greedy in vertex order: a boundary vertex joins
+  * the first kept boundary vertex within \a tolerance (grid hashing with cells of that size, so
+  * the search is exact). \a merged counts removed vertices. */
 Mesh weldVertices (const Mesh& mesh, double tolerance = 0.0, std::size_t* merged = nullptr);
 
 /** \brief Length of the bounding-box diagonal of the vertices referenced by triangles. */

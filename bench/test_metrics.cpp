@@ -286,6 +286,7 @@ TEST_F (Shapes, TriangleSoupIsWeldedAndDegenerateTrianglesIgnored)
 TEST (Weld, ExactAndTolerance)
 {
   Mesh m;
+  // Three open triangles: every vertex is on a boundary edge, so every one may be merged.
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1e-9, 0, 0}, {1, 1e-9, 0}, {0, 1, 0}, {-0.0, 0, 0}};
   m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 1, 2}};
   std::size_t merged = 0;
@@ -296,6 +297,22 @@ TEST (Weld, ExactAndTolerance)
   EXPECT_EQ (loose.vertices.size (), 3u);
   for (const auto& t : loose.triangles)
     EXPECT_EQ (t, Eigen::Vector3i (0, 1, 2));
+}
+
+TEST_F (Shapes, WeldLeavesInteriorVerticesAlone)
+{
+  // A closed mesh with two vertices 1e-9 apart (a sliver, not a crack): merging them would
+  // collapse their edge; the weld only touches boundary vertices, so the topology stays.
+  Mesh m = sphere ();
+  const Eigen::Vector3i t = m.triangles[0];
+  m.vertices[t[1]] = m.vertices[t[0]] + 1e-9 * (m.vertices[t[1]] - m.vertices[t[0]]).normalized ();
+  const GroundTruth gt (sphere (), params (20000));
+  const MeshMetrics r = gt.compare (m);
+  ASSERT_TRUE (r.valid) << r.error;
+  EXPECT_EQ (r.welded_vertices, 0u);
+  EXPECT_EQ (r.topology.boundary_edges, 0u);
+  EXPECT_EQ (r.topology.non_manifold_edges, 0u);
+  EXPECT_EQ (r.topology.euler, 2);
 }
 
 TEST_F (Shapes, TwoSpheresCountTwoComponentsAndSpuriousArea)
