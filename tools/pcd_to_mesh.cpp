@@ -105,7 +105,8 @@ void printHelp (const char* name)
     << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
     << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
     << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
-    << "  -tolerance T          stop a level below this relative change per step (default " << d.tolerance << ")\n"
+    << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
+    << "                        (RMS; default " << d.tolerance << ")\n"
     << "  -band_width B         narrow-band half width in voxels (default " << d.band_width << ")\n"
     << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
     << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
@@ -451,8 +452,9 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
     << ", projection " << onOff (p.project_vertices) << "\n"
-    << "            solver_tolerance " << p.solver_tolerance << ", solver_max_iterations "
-    << p.solver_max_iterations << ", redistance_interval " << p.redistance_interval << "\n";
+    << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
+    << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
+    << ", redistance_interval " << p.redistance_interval << "\n";
   std::cout << o.str () << std::flush;
 }
 
@@ -460,14 +462,15 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
 {
   std::ostringstream o;
   o << "levels:\n"
-    << "  level  res  steps  converged  pcg_its  max_residual  rel_change  band_voxels  closing  seconds\n";
+    << "  level  res  steps  converged  pcg_its  max_residual  motion_vox  band_voxels  closing  seconds\n";
   for (std::size_t i = 0; i < levels.size (); ++i)
   {
     const auto& s = levels[i];
     o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (7) << s.steps
       << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
       << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
-      << std::setw (12) << s.relative_change << std::defaultfloat << std::setw (13) << s.band_voxels
+      << std::fixed << std::setprecision (4) << std::setw (12) << s.relative_change
+      << std::defaultfloat << std::setw (13) << s.band_voxels
       << std::setw (9) << (i == 0 ? std::to_string (s.closing_radius) : std::string ("-"))
       << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
   }
