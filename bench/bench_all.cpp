@@ -76,12 +76,14 @@ struct MethodInfo
   bool needs_normals = true;
   bool follows_resolution = false;
   std::string description;
+  std::string label;   ///< name in the table: name, or name@resolution in a sweep
+  int resolution = -1; ///< passed as -resolution when follows_resolution
 };
 
 struct Options
 {
   std::vector<std::string> inputs, methods; // empty: all
-  int resolution = -1;                      // -1: 256, or 128 with -quick
+  std::vector<int> resolutions;             // empty: 256, or 128 with -quick
   bool quick = false;
   std::size_t samples = 0;                  // 0: MetricParameters default
   double timeout = 3600.0;
@@ -248,6 +250,36 @@ format (const char* fmt, double v)
   return buf;
 }
 
+/** First line printed by \a cmd ("" on failure). */
+std::string
+commandOutput (const std::string& cmd)
+{
+  std::string out;
+  if (FILE* pipe = popen (cmd.c_str (), "r"))
+  {
+    char line[512];
+    if (std::fgets (line, sizeof (line), pipe))
+      out = line;
+    pclose (pipe);
+  }
+  while (!out.empty () && (out.back () == '\n' || out.back () == '\r'))
+    out.pop_back ();
+  return out;
+}
+
+/** Commit of the source tree the binaries were built from, "+ uncommitted changes" if dirty. */
+std::string
+sourceRevision ()
+{
+  const std::string src = std::string (PCL_EXT_BENCH_RESULTS_DIR) + "/../..";
+  const std::string head = commandOutput ("git -C '" + src + "' rev-parse --short HEAD 2>/dev/null");
+  if (head.empty ())
+    return "unknown revision";
+  const std::string dirty =
+    commandOutput ("git -C '" + src + "' status --porcelain --untracked-files=no 2>/dev/null | head -1");
+  return "commit " + head + (dirty.empty () ? "" : " + uncommitted changes");
+}
+
 /** Method table of bench_run (-list), the single source of truth. */
 bool
 listMethods (const std::string& bench_run, std::vector<MethodInfo>& methods, std::string& error)
@@ -287,13 +319,14 @@ void
 printHelp (const char* argv0)
 {
   std::printf (
-    "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N] [-quick] [-samples N]\n"
+    "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N[,N...]] [-quick] [-samples N]\n"
     "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n\n"
     "Generates the inputs, runs every method on every input in its own process and prints a\n"
     "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
     "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all)\n"
     "  -methods     subset of the methods of 'bench_run -list' (default all)\n"
-    "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick)\n"
+    "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
+    "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
     "  -quick       smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples\n"
     "  -samples     metric samples per side (default 200 000; QUALITY.md asks >= 1e5)\n"
     "  -timeout     seconds per reconstruction before it is killed (default 3600)\n"
@@ -332,16 +365,25 @@ parseOptions (int argc, char** argv, Options& o)
       o.methods = splitList (value);
     else if (flag == "-resolution" || flag == "-samples")
     {
-      const long v = std::strtol (value.c_str (), &end, 10);
-      if (end == value.c_str () || *end != '\0' || v <= 0)
+      const std::vector<std::string> items = flag == "-resolution" ? splitList (value) : std::vector<std::string>{value};
+      if (items.empty ())
       {
-        std::fprintf (stderr, "bench_all: %s needs a positive integer, got '%s'\n", flag.c_str (), value.c_str ());
+        std::fprintf (stderr, "bench_all: %s needs a value\n", flag.c_str ());
         return false;
       }
-      if (flag == "-resolution")
-        o.resolution = static_cast<int> (v);
-      else
-        o.samples = static_cast<std::size_t> (v);
+      for (const std::string& item : items)
+      {
+        const long v = std::strtol (item.c_str (), &end, 10);
+        if (end == item.c_str () || *end != '\0' || v <= 0 || v > 1 << 20)
+        {
+          std::fprintf (stderr, "bench_all: %s needs positive integers, got '%s'\n", flag.c_str (), value.c_str ());
+          return false;
+        }
+        if (flag == "-resolution")
+          o.resolutions.push_back (static_cast<int> (v));
+        else
+          o.samples = static_cast<std::size_t> (v);
+      }
     }
     else if (flag == "-timeout")
     {
@@ -410,7 +452,8 @@ main (int argc, char** argv)
   Options opt;
   if (!parseOptions (argc, argv, opt))
     return 1;
-  const int resolution = opt.resolution > 0 ? opt.resolution : (opt.quick ? 128 : 256);
+  if (opt.resolutions.empty ())
+    opt.resolutions.push_back (opt.quick ? 128 : 256);
   pcl_ext::bench::MetricParameters metric_params;
   if (opt.samples > 0)
     metric_params.samples = opt.samples;
@@ -442,7 +485,22 @@ main (int argc, char** argv)
     }
   for (const auto& m : all_methods)
     if (opt.methods.empty () || contains (opt.methods, m.name))
-      methods.push_back (m);
+    {
+      if (!m.follows_resolution)
+      {
+        MethodInfo fixed = m;
+        fixed.label = m.name;
+        methods.push_back (fixed);
+        continue;
+      }
+      for (int r : opt.resolutions)
+      {
+        MethodInfo at = m;
+        at.resolution = r;
+        at.label = opt.resolutions.size () > 1 ? m.name + "@" + std::to_string (r) : m.name;
+        methods.push_back (at);
+      }
+    }
   std::vector<const InputSpec*> inputs;
   for (const auto& in : kInputs)
     if (opt.inputs.empty () || contains (opt.inputs, in.name))
@@ -503,7 +561,7 @@ main (int argc, char** argv)
       Run run;
       run.input = in;
       run.method = &m;
-      const std::string stem = opt.tmp_dir + "/" + in->name + (opt.quick ? "-quick" : "") + "." + m.name;
+      const std::string stem = opt.tmp_dir + "/" + in->name + (opt.quick ? "-quick" : "") + "." + m.label;
       run.mesh_path = stem + ".ply";
       run.log_path = stem + ".log";
       std::remove (run.mesh_path.c_str ());
@@ -516,8 +574,8 @@ main (int argc, char** argv)
       }
       std::vector<std::string> args = {opt.bench_run, m.name, input_path[in->name], run.mesh_path};
       if (m.follows_resolution)
-        args.insert (args.end (), {"-resolution", std::to_string (resolution)});
-      std::fprintf (stderr, "[run]   %-10s %-9s ... ", in->name, m.name.c_str ());
+        args.insert (args.end (), {"-resolution", std::to_string (m.resolution)});
+      std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name, m.label.c_str ());
       run.child = runChild (args, run.log_path, opt.timeout);
       run.report = readReport (run.log_path);
       if (!run.child.exitedOk ())
@@ -569,11 +627,14 @@ main (int argc, char** argv)
     run.metrics = truths[run.input->shape]->compare (mesh);
     if (!run.metrics.valid)
       run.failure = run.metrics.error;
-    std::fprintf (stderr, "[score] %-10s %-9s %.1f s\n", run.input->name, run.method->name.c_str (),
+    std::fprintf (stderr, "[score] %-10s %-12s %.1f s\n", run.input->name, run.method->label.c_str (),
                   std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ());
   }
 
   // ---- 4. the table ----
+  std::string resolutionList;
+  for (int r : opt.resolutions)
+    resolutionList += (resolutionList.empty () ? "" : ", ") + std::to_string (r);
   std::ostringstream md;
   char when[64];
   std::strftime (when, sizeof (when), "%Y-%m-%d %H:%M", std::localtime (&started_at));
@@ -581,8 +642,8 @@ main (int argc, char** argv)
      << "Generated by `bench_all";
   for (int i = 1; i < argc; ++i)
     md << " " << argv[i];
-  md << "` on " << when << ", " << std::thread::hardware_concurrency ()
-     << " hardware threads. Levelset resolution " << resolution << ". Metric samples per side: "
+  md << "` on " << when << " (source " << sourceRevision () << "), " << std::thread::hardware_concurrency ()
+     << " hardware threads. Levelset resolution " << resolutionList << ". Metric samples per side: "
      << metric_params.samples << ". Distances are fractions of the ground-truth bounding-box diagonal.\n\n";
   md << "| input | method | status | wall s | CPU s | peak MB | time / Poisson | mem / Poisson | "
         "Chamfer-L1 ‰ | Hausdorff ‰ | F@0.2% | F@0.5% | F@1% | normal cons. | spurious % | "
@@ -594,7 +655,7 @@ main (int argc, char** argv)
     for (const Run& p : runs)
       if (p.input == run.input && p.method->name == "poisson" && !p.not_applicable && p.child.exitedOk ())
         poisson = &p;
-    md << "| " << run.input->name << " | " << run.method->name << " | ";
+    md << "| " << run.input->name << " | " << run.method->label << " | ";
     if (run.not_applicable)
     {
       md << "n/a (needs normals) |";
@@ -648,7 +709,7 @@ main (int argc, char** argv)
     for (const Run& run : runs)
       if (run.method == &m && run.report.count ("settings"))
         settings = run.report.at ("settings");
-    md << "  - `" << m.name << "`: " << (settings.empty () ? m.description : settings) << "\n";
+    md << "  - `" << m.label << "`: " << (settings.empty () ? m.description : settings) << "\n";
   }
   md << "- Wall time, CPU time (user + system) and peak resident memory (ru_maxrss, MiB) are of the "
         "whole `bench_run` process: loading the PCD, reconstructing, writing the PLY. A `bench_run` "
@@ -695,7 +756,7 @@ main (int argc, char** argv)
       details << ", " << run.metrics.topology.non_manifold_vertices << " non-manifold vertices";
     if (!run.failure.empty ())
       details << " — " << run.failure << " (log: " << run.log_path << ")";
-    md << "| " << run.input->name << " | " << run.method->name << " | "
+    md << "| " << run.input->name << " | " << run.method->label << " | "
        << (run.report.count ("reconstruct_seconds") ? format ("%.2f", std::atof (run.report.at ("reconstruct_seconds").c_str ())) : "–")
        << " | " << details.str () << " | " << format ("%.2f", run.child.load_before) << " |\n";
   }
