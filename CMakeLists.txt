@@ -16,9 +16,11 @@ option(PCL_EXT_BUILD_BENCH "Build the benchmark harness" ON)
 # Order matters: TBB before OpenVDB, and both before PCL/VTK (see ARCHITECTURE.md).
 find_package(TBB CONFIG REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# Debian's FindOpenVDB.cmake sets BUILD_SHARED_LIBS ON in the caller's scope: keep ours.
+set(_pcl_ext_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${_pcl_ext_shared_libs})
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PCL 1.13 REQUIRED COMPONENTS common search kdtree features io surface)
 
 include(GNUInstallDirs)
@@ -38,7 +40,7 @@ target_include_directories(pcl_ext_numerics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb
-                                       PRIVATE OpenMP::OpenMP_CXX)
+                                       )
 target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
 
 # ---- surface: the PCL glue, templates instantiated once here ----
@@ -55,7 +57,7 @@ target_include_directories(pcl_ext_surface SYSTEM PUBLIC
   $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 target_link_libraries(pcl_ext_surface PUBLIC pcl_ext_numerics pcl_common pcl_search pcl_kdtree
                                       pcl_features pcl_surface
-                                      PRIVATE OpenMP::OpenMP_CXX)
+                                      )
 target_compile_options(pcl_ext_surface PRIVATE ${PCL_EXT_WARNINGS})
 
 if(PCL_EXT_BUILD_TOOLS)

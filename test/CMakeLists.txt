@@ -17,6 +17,20 @@ pcl_ext_add_test(test_co_volume pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(test_mesh_topology pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(test_rbf_distance pcl_ext_test_common)
 pcl_ext_add_test(test_level_set_pde pcl_ext_test_common)
+
+# Command-line tool and installed-package tests (shell drivers).
+if(TARGET pcd_to_mesh AND TARGET sample_mesh)
+  foreach(case help bad_flag bad_value empty_input missing_input unknown_extension
+               valid_sphere valid_bunny output_formats normals_input sample_mesh)
+    add_test(NAME cli.${case}
+             COMMAND ${PROJECT_SOURCE_DIR}/tools/cli_tests.sh ${case}
+                     $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)
+    set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
+  endforeach()
+endif()
+add_test(NAME consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(consumer PROPERTIES TIMEOUT 900)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/exp_scratch.cpp)
   add_executable(exp_scratch exp_scratch.cpp)
   target_link_libraries(exp_scratch PRIVATE pcl_ext_test_common)

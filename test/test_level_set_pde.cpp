@@ -5,11 +5,12 @@
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
-#include <pcl/console/print.h>
+#include <pcl/common/io.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 using pcl_ext::numerics::IndexedMesh;
 using pcl_ext::numerics::MeshTopology;
@@ -18,19 +19,20 @@ namespace t = pcl_ext::test;
 
 namespace {
 
-// Named tolerances, in voxels of the finest level (h = bbox side / resolution).
-constexpr double kMeanErrorVoxels = 0.15;  ///< mean |sdf| of the vertices
-constexpr double kMaxErrorVoxels = 1.0;    ///< max |sdf| of the vertices
-constexpr double kVolumeRelTol = 0.03;     ///< |V - V_analytic| / V_analytic
+// Named tolerances. Lengths in voxels of the finest level (h = longest bbox side / resolution), so
+// the bounds in world units halve when the resolution doubles.
+constexpr double kMeanErrorVoxels = 0.1;   ///< mean |sdf| of the vertices, smooth shapes
+constexpr double kMaxErrorVoxels = 0.5;    ///< max |sdf| of the vertices, smooth shapes
+constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic surfaces meet in a crease
+constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
+constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
+constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
 template <typename PointT> IndexedMesh
-reconstruct (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution,
-             pcl::LevelSetPDE<PointT>* configured = nullptr)
+run (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution, pcl::LevelSetPDE<PointT>& lsp)
 {
-  pcl::LevelSetPDE<PointT> local;
-  pcl::LevelSetPDE<PointT>& lsp = configured ? *configured : local;
   lsp.setInputCloud (cloud);
   lsp.setResolution (resolution);
   pcl::PolygonMesh mesh;
@@ -40,8 +42,15 @@ reconstruct (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution,
   return out;
 }
 
-double
-voxel (const t::Shape& shape, const pcl::PointCloud<pcl::PointNormal>& cloud, int resolution)
+template <typename PointT> IndexedMesh
+run (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution)
+{
+  pcl::LevelSetPDE<PointT> lsp;
+  return run<PointT> (cloud, resolution, lsp);
+}
+
+template <typename CloudT> double
+voxel (const CloudT& cloud, int resolution)
 {
   Eigen::Vector3f lo = cloud[0].getVector3fMap (), hi = lo;
   for (const auto& p : cloud)
@@ -65,22 +74,311 @@ expectClosedManifold (const MeshTopology& topo, int genus)
   EXPECT_GT (topo.signed_volume, 0.0) << "normals must point outward";
 }
 
+/// Largest |phi_b(v + shift)| over the vertices v of \a a: how far a's surface strays from the
+/// zero set of another reconstruction's field (vertex positions themselves differ by sampling).
+double
+surfaceGap (const IndexedMesh& a, const pcl_ext::numerics::ImplicitField& b,
+            const Eigen::Vector3d& shift = Eigen::Vector3d::Zero ())
+{
+  if (a.vertices.empty () || b.empty ())
+    return std::numeric_limits<double>::infinity ();
+  double worst = 0.0;
+  for (const auto& v : a.vertices)
+    worst = std::max (worst, std::abs (b.signedDistance (v + shift)));
+  return worst;
+}
+
 } // namespace
 
-TEST (LevelSetPDE, SphereClosedAccurateOutward)
+// ---- point types ------------------------------------------------------------------------------
+
+template <typename PointT>
+class LevelSetPDETyped : public ::testing::Test
+{};
+using PointTypes = ::testing::Types<pcl::PointXYZ, pcl::PointNormal, pcl::PointXYZRGBNormal>;
+TYPED_TEST_SUITE (LevelSetPDETyped, PointTypes);
+
+TYPED_TEST (LevelSetPDETyped, SphereIsClosedAndOnTheSurface)
+{
+  const t::Shape shape = t::sphere ();
+  const auto source = shape.sample (kPoints, kSeed);
+  auto cloud = std::make_shared<pcl::PointCloud<TypeParam>> ();
+  pcl::copyPointCloud (*source, *cloud);
+  const int res = 32;
+  const IndexedMesh mesh = run<TypeParam> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  EXPECT_LT (err.mean, kMeanErrorVoxels * voxel (*source, res));
+}
+
+// ---- analytic shapes --------------------------------------------------------------------------
+
+TEST (LevelSetPDE, SphereErrorShrinksWithResolution)
 {
   const t::Shape shape = t::sphere ();
   const auto cloud = shape.sample (kPoints, kSeed);
   for (int res : {32, 64})
   {
-    const IndexedMesh mesh = reconstruct<pcl::PointNormal> (cloud, res);
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
     const MeshTopology topo = analyzeMesh (mesh);
     expectClosedManifold (topo, 0);
     const t::SurfaceError err = t::surfaceError (mesh, shape);
-    const double h = voxel (shape, *cloud, res);
-    EXPECT_LT (err.mean, kMeanErrorVoxels * h) << "res " << res;
-    EXPECT_LT (err.max, kMaxErrorVoxels * h) << "res " << res;
+    const double h = voxel (*cloud, res);
+    EXPECT_LT (err.mean, kMeanErrorVoxels * h) << "resolution " << res;
+    EXPECT_LT (err.max, kMaxErrorVoxels * h) << "resolution " << res;
     EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
-    std::printf ("res %d: V=%zu mean=%.3g max=%.3g (h=%.3g) vol=%.4f/%.4f\n", res, topo.vertices, err.mean, err.max, h, topo.signed_volume, shape.volume);
+    // Statistics: one entry per level, finest last, every level took steps and solved.
+    const auto& stats = lsp.getLevelStatistics ();
+    ASSERT_FALSE (stats.empty ());
+    EXPECT_EQ (stats.back ().resolution, res);
+    for (const auto& s : stats)
+    {
+      EXPECT_GT (s.steps, 0);
+      EXPECT_GT (s.solver_iterations, 0);
+      EXPECT_LE (s.max_solver_residual, lsp.getSolverTolerance ());
+      EXPECT_GT (s.band_voxels, 0u);
+    }
   }
+}
+
+TEST (LevelSetPDE, TorusHasGenusOne)
+{
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 1);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = voxel (*cloud, res);
+  EXPECT_LT (err.mean, kMeanErrorVoxels * h);
+  EXPECT_LT (err.max, kMaxErrorVoxels * h);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+}
+
+TEST (LevelSetPDE, TwoOverlappingSpheresAreOneSolid)
+{
+  const t::Shape shape = t::twoSpheres ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 0);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = voxel (*cloud, res);
+  EXPECT_LT (err.mean, kMeanErrorVoxels * h);
+  EXPECT_LT (err.max, kCreaseMaxVoxels * h) << "the concave crease is rounded by the RBF patches";
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+}
+
+TEST (LevelSetPDE, GenusTwoShape)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto cloud = shape.sample (6000, kSeed);
+  const int res = 64;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 2);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = voxel (*cloud, res);
+  EXPECT_LT (err.mean, 2.0 * kMeanErrorVoxels * h);
+  EXPECT_LT (err.max, kCreaseMaxVoxels * h);
+}
+
+TEST (LevelSetPDE, RemovedCapsAreClosed)
+{
+  const double cut = 0.92; // holes of radius sqrt(1 - cut^2) = 0.39 around both poles
+  const t::Shape shape = t::sphereWithoutCaps (cut);
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 0);
+  EXPECT_GT (lsp.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
+  // Every vertex lies between the cut plane's flat patch and the sphere: the holes are spanned.
+  const double cap_height = 1.0 - cut, h = voxel (*cloud, res);
+  for (const auto& v : mesh.vertices)
+  {
+    ASSERT_LT (std::abs (shape.sdf (v)), cap_height + kMaxErrorVoxels * h);
+    ASSERT_LT (std::abs (v.z ()), 1.0 + kMaxErrorVoxels * h);
+  }
+  // Volume between the sphere cut flat at both holes and the full sphere.
+  const double pi = 3.14159265358979323846;
+  const double flat = shape.volume - 2.0 * pi * cap_height * cap_height * (3.0 - cap_height) / 3.0;
+  EXPECT_GT (topo.signed_volume, flat * (1.0 - kVolumeRelTol));
+  EXPECT_LT (topo.signed_volume, shape.volume * (1.0 + kVolumeRelTol));
+}
+
+// ---- invariances ------------------------------------------------------------------------------
+
+TEST (LevelSetPDE, UnorientedAndMissingNormalsGiveTheSameSurface)
+{
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 32;
+  const double h = voxel (*cloud, res);
+  pcl::LevelSetPDE<pcl::PointNormal> reference;
+  const IndexedMesh oriented = run<pcl::PointNormal> (cloud, res, reference);
+  const IndexedMesh scrambled = run<pcl::PointNormal> (t::scrambleOrientation (*cloud), res);
+  const IndexedMesh none = run<pcl::PointXYZ> (t::dropNormals (*cloud), res);
+  for (const IndexedMesh* m : {&oriented, &scrambled, &none})
+    expectClosedManifold (analyzeMesh (*m), 1);
+  EXPECT_LT (surfaceGap (scrambled, reference.getImplicitField ()), kSameSurfaceVoxels * h);
+  EXPECT_LT (surfaceGap (none, reference.getImplicitField ()), kSameSurfaceVoxels * h);
+}
+
+TEST (LevelSetPDE, FarFromTheOriginGivesTheSameMesh)
+{
+  // Radius 100 so that float coordinates near 1e6 (spacing 0.0625) still resolve the shape.
+  const double radius = 100.0;
+  const t::Shape shape = t::sphere (radius);
+  const auto near = shape.sample (kPoints, kSeed);
+  auto far = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*near);
+  const Eigen::Vector3d shift (1e6, -2e6, 1e6);
+  for (auto& p : *far)
+    p.getVector3fMap () = (p.getVector3fMap ().cast<double> () + shift).cast<float> ();
+  const int res = 32;
+  pcl::LevelSetPDE<pcl::PointNormal> lsp_far;
+  const IndexedMesh a = run<pcl::PointNormal> (near, res);
+  const IndexedMesh b = run<pcl::PointNormal> (far, res, lsp_far);
+  expectClosedManifold (analyzeMesh (b), 0);
+  EXPECT_EQ (a.triangles.size (), b.triangles.size ());
+  EXPECT_LT (surfaceGap (a, lsp_far.getImplicitField (), shift), kSameSurfaceVoxels * voxel (*near, res));
+  // The field answers in world coordinates: inside, outside, and zero on the surface.
+  const auto& field = lsp_far.getImplicitField ();
+  ASSERT_FALSE (field.empty ());
+  EXPECT_LT (field.signedDistance (shift), 0.0);
+  EXPECT_GT (field.signedDistance (shift + Eigen::Vector3d (1.2 * radius, 0, 0)), 0.0);
+  EXPECT_NEAR (field.signedDistance (shift + Eigen::Vector3d (0, radius, 0)), 0.0, voxel (*near, res));
+}
+
+// ---- the flow ---------------------------------------------------------------------------------
+
+TEST (LevelSetPDE, DiscreteEnergyDoesNotIncrease)
+{
+  // The plain model (no curvature compensation, no re-distancing inside a level) is the gradient
+  // flow of E(u) = sum_T g_T |grad u_T|_eps |T|.
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  auto p = lsp.getParameters ();
+  p.curvature_compensation = false;
+  p.redistance_interval = 1000;
+  p.tolerance = 0.0;
+  p.max_steps_coarse = 10;
+  p.max_steps_fine = 5;
+  lsp.setParameters (p);
+  run<pcl::PointNormal> (cloud, 64, lsp);
+  const auto& stats = lsp.getLevelStatistics ();
+  ASSERT_EQ (stats.size (), 2u);
+  for (const auto& level : stats)
+  {
+    ASSERT_GE (level.energy.size (), 2u);
+    for (std::size_t s = 1; s < level.energy.size (); ++s)
+      EXPECT_LE (level.energy[s], level.energy[s - 1] * (1.0 + kEnergyRelTol))
+          << "resolution " << level.resolution << " step " << s;
+  }
+}
+
+TEST (LevelSetPDE, ProgressIsMonotoneAndCancelReturnsEmpty)
+{
+  const auto cloud = t::sphere ().sample (2000, kSeed);
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  std::vector<double> fractions;
+  lsp.setProgressCallback ([&] (double f, const std::string&) {
+    fractions.push_back (f);
+    return true;
+  });
+  const IndexedMesh full = run<pcl::PointXYZ> (t::dropNormals (*cloud), 32, lsp);
+  EXPECT_FALSE (full.empty ());
+  ASSERT_GE (fractions.size (), 3u);
+  for (std::size_t i = 1; i < fractions.size (); ++i)
+    EXPECT_GE (fractions[i], fractions[i - 1]);
+  EXPECT_DOUBLE_EQ (fractions.back (), 1.0);
+
+  int calls = 0;
+  lsp.setProgressCallback ([&] (double, const std::string&) { return ++calls < 3; });
+  const IndexedMesh cancelled = run<pcl::PointXYZ> (t::dropNormals (*cloud), 32, lsp);
+  EXPECT_TRUE (cancelled.empty ());
+  EXPECT_TRUE (cancelled.vertices.empty ());
+  EXPECT_EQ (calls, 3);
+  EXPECT_NE (lsp.getLastError ().find ("cancel"), std::string::npos);
+}
+
+// ---- bad input --------------------------------------------------------------------------------
+
+namespace {
+
+/// Reconstruct and expect an empty mesh plus a reason.
+void
+expectRejected (const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const std::string& why)
+{
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (32);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ()) << why;
+  EXPECT_EQ (mesh.cloud.width * mesh.cloud.height, 0u) << why;
+  EXPECT_FALSE (lsp.getLastError ().empty ()) << why;
+}
+
+} // namespace
+
+TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
+{
+  using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+  expectRejected (std::make_shared<Cloud> (), "empty cloud");
+
+  auto one = std::make_shared<Cloud> ();
+  one->emplace_back (1.f, 2.f, 3.f);
+  expectRejected (one, "one point");
+
+  auto same = std::make_shared<Cloud> ();
+  for (int i = 0; i < 100; ++i)
+    same->emplace_back (1.f, 2.f, 3.f);
+  expectRejected (same, "all points coincide");
+
+  auto plane = std::make_shared<Cloud> ();
+  auto line = std::make_shared<Cloud> ();
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j)
+    {
+      plane->emplace_back (0.1f * i, 0.1f * j, 5.f);
+      line->emplace_back (0.1f * i, 0.2f * i, 0.3f * i + 0.01f * j);
+    }
+  expectRejected (plane, "coplanar");
+  expectRejected (line, "collinear");
+
+  auto nan = std::make_shared<Cloud> ();
+  for (int i = 0; i < 100; ++i)
+    nan->emplace_back (std::numeric_limits<float>::quiet_NaN (), 0.f, std::numeric_limits<float>::infinity ());
+  expectRejected (nan, "no finite point");
+
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh); // no input at all
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_FALSE (lsp.getLastError ().empty ());
+
+  lsp.setInputCloud (t::dropNormals (*t::sphere ().sample (1000, kSeed)));
+  lsp.setResolution (5); // out of range: rejected at compute time, setting kept
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_EQ (lsp.getResolution (), 5);
+}
+
+TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
+{
+  const t::Shape shape = t::sphere ();
+  auto cloud = t::dropNormals (*shape.sample (kPoints, kSeed));
+  const std::size_t n = cloud->size ();
+  for (std::size_t i = 0; i < n; i += 3)
+    cloud->push_back ((*cloud)[i]); // duplicates
+  for (int i = 0; i < 50; ++i)
+    cloud->emplace_back (std::numeric_limits<float>::quiet_NaN (), 1.f, -std::numeric_limits<float>::infinity ());
+  const int res = 32;
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  EXPECT_LT (t::surfaceError (mesh, shape).mean, kMeanErrorVoxels * voxel (*shape.sample (kPoints, kSeed), res));
 }

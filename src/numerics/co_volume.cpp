@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/numerics/co_volume.h>
 
+#include "parallel.h"
+
 #include <cmath>
 
 namespace pcl_ext {
@@ -106,11 +108,8 @@ computeStencil (const double u[27], double h, double eps, CoVolumeStencil& out)
 void
 BandSystem::multiply (const std::vector<double>& x, std::vector<double>& y) const
 {
-  const long n = static_cast<long> (diag.size ());
-  y.resize (n);
-#pragma omp parallel for schedule(static)
-  for (long r = 0; r < n; ++r)
-  {
+  y.resize (diag.size ());
+  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) {
     double s = diag[r] * x[r];
     for (int z = 0; z < 6; ++z)
     {
@@ -119,8 +118,20 @@ BandSystem::multiply (const std::vector<double>& x, std::vector<double>& y) cons
         s -= off[6 * r + z] * x[q];
     }
     y[r] = s;
-  }
+  });
 }
+
+namespace {
+
+struct Sums
+{
+  double a = 0.0, b = 0.0, c = 0.0;
+  Sums operator+ (const Sums& o) const { return {a + o.a, b + o.b, c + o.c}; }
+};
+
+constexpr long kGrain = 4096;
+
+} // namespace
 
 SolverReport
 solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max_iterations)
@@ -130,47 +141,62 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
   x.resize (n, 0.0);
   std::vector<double> r (n), z (n), p (n), q (n);
   A.multiply (x, q);
-  double bnorm2 = 0.0, rz = 0.0, rnorm2 = 0.0;
-#pragma omp parallel for reduction(+ : bnorm2, rz, rnorm2) schedule(static)
-  for (long i = 0; i < n; ++i)
-  {
-    r[i] = A.rhs[i] - q[i];
-    z[i] = r[i] / A.diag[i];
-    p[i] = z[i];
-    bnorm2 += A.rhs[i] * A.rhs[i];
-    rz += r[i] * z[i];
-    rnorm2 += r[i] * r[i];
-  }
-  if (bnorm2 == 0.0)
-    bnorm2 = 1.0;
+  // a: |b|^2, b: r.z, c: |r|^2
+  const Sums s0 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
+    Sums s;
+    for (long i = b; i < e; ++i)
+    {
+      r[i] = A.rhs[i] - q[i];
+      z[i] = r[i] / A.diag[i];
+      p[i] = z[i];
+      s.a += A.rhs[i] * A.rhs[i];
+      s.b += r[i] * z[i];
+      s.c += r[i] * r[i];
+    }
+    return s;
+  });
+  const double bnorm2 = s0.a > 0.0 ? s0.a : 1.0;
+  double rz = s0.b, rnorm2 = s0.c;
   const double target = tolerance * tolerance * bnorm2;
   int it = 0;
   while (rnorm2 > target && it < max_iterations)
   {
-    A.multiply (p, q);
-    double pq = 0.0;
-#pragma omp parallel for reduction(+ : pq) schedule(static)
-    for (long i = 0; i < n; ++i)
-      pq += p[i] * q[i];
+    // q = A p and p.q in one pass.
+    const double pq = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
+      double acc = 0.0;
+      for (long i = b; i < e; ++i)
+      {
+        double s = A.diag[i] * p[i];
+        for (int zf = 0; zf < 6; ++zf)
+        {
+          const int32_t j = A.nbr[6 * i + zf];
+          if (j >= 0)
+            s -= A.off[6 * i + zf] * p[j];
+        }
+        q[i] = s;
+        acc += p[i] * s;
+      }
+      return acc;
+    });
     if (pq <= 0.0)
       break;
     const double alpha = rz / pq;
-    double rz_new = 0.0;
-    rnorm2 = 0.0;
-#pragma omp parallel for reduction(+ : rz_new, rnorm2) schedule(static)
-    for (long i = 0; i < n; ++i)
-    {
-      x[i] += alpha * p[i];
-      r[i] -= alpha * q[i];
-      z[i] = r[i] / A.diag[i];
-      rz_new += r[i] * z[i];
-      rnorm2 += r[i] * r[i];
-    }
-    const double beta = rz_new / rz;
-    rz = rz_new;
-#pragma omp parallel for schedule(static)
-    for (long i = 0; i < n; ++i)
-      p[i] = z[i] + beta * p[i];
+    const Sums s1 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
+      Sums s;
+      for (long i = b; i < e; ++i)
+      {
+        x[i] += alpha * p[i];
+        r[i] -= alpha * q[i];
+        z[i] = r[i] / A.diag[i];
+        s.b += r[i] * z[i];
+        s.c += r[i] * r[i];
+      }
+      return s;
+    });
+    const double beta = s1.b / rz;
+    rz = s1.b;
+    rnorm2 = s1.c;
+    detail::parallelFor (n, [&] (long i) { p[i] = z[i] + beta * p[i]; }, kGrain);
     ++it;
   }
   report.iterations = it;

@@ -5,7 +5,10 @@
 #include <pcl_ext/numerics/co_volume.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
 
+#include "parallel.h"
+
 #include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/TopologyToLevelSet.h>
 
@@ -23,6 +26,9 @@ using openvdb::Coord;
 using openvdb::FloatGrid;
 using openvdb::Int32Grid;
 using Clock = std::chrono::steady_clock;
+
+/// Side, in voxels, of the cubes whose points share one neighbour query (RbfDistance::evaluateBatch).
+constexpr double kBatchBlockVoxels = 8.0;
 
 double
 secondsSince (Clock::time_point t0)
@@ -59,31 +65,34 @@ public:
         if (acc.getValue (it.getCoord ()) < 0.f)
           todo.push_back (it.getCoord ());
     }
-    std::vector<float> d (todo.size ()), k (todo.size ());
     const double h = xform_->voxelSize ()[0];
     const long n = static_cast<long> (todo.size ());
-#pragma omp parallel
-    {
+    std::vector<Eigen::Vector3d> x (n), grad (n);
+    detail::parallelChunks (n, 1024, [&] (long begin, long end) {
       auto uacc = u.getConstAccessor ();
-#pragma omp for schedule(dynamic, 512)
-      for (long i = 0; i < n; ++i)
+      for (long i = begin; i < end; ++i)
       {
         const Coord& c = todo[i];
+        x[i] = centre (*xform_, c);
         // grad u by central differences orients the curvature outward (u < 0 inside).
-        const Eigen::Vector3d grad (
+        grad[i] = Eigen::Vector3d (
             uacc.getValue (c.offsetBy (1, 0, 0)) - uacc.getValue (c.offsetBy (-1, 0, 0)),
             uacc.getValue (c.offsetBy (0, 1, 0)) - uacc.getValue (c.offsetBy (0, -1, 0)),
             uacc.getValue (c.offsetBy (0, 0, 1)) - uacc.getValue (c.offsetBy (0, 0, -1)));
-        const RbfSample s = rbf_.evaluate (centre (*xform_, c), grad, true);
-        d[i] = static_cast<float> (std::min (s.distance, 1e6 * h));
-        // Curvature is only trusted where the RBF supports it and u has a direction.
-        // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches, not
-        // from the data: clamp them.
-        k[i] = (s.supported && grad.squaredNorm () > 1e-12 * h * h)
-                   ? static_cast<float> (std::clamp (s.curvature, -1.0 / h, 1.0 / h))
-                   : 0.f;
       }
-    }
+    });
+    std::vector<RbfSample> samples;
+    rbf_.evaluateBatch (x, grad, true, kBatchBlockVoxels * h, samples);
+    std::vector<float> d (n), k (n);
+    detail::parallelFor (n, [&] (long i) {
+      const RbfSample& s = samples[i];
+      d[i] = static_cast<float> (std::min (s.distance, 1e6 * h));
+      // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches, not
+      // from the data: clamp them. Only trusted where the RBF supports it and u has a direction.
+      k[i] = (s.supported && grad[i].squaredNorm () > 1e-12 * h * h)
+                 ? static_cast<float> (std::clamp (s.curvature, -1.0 / h, 1.0 / h))
+                 : 0.f;
+    });
     auto dacc = d_->getAccessor ();
     auto kacc = k_->getAccessor ();
     for (long i = 0; i < n; ++i)
@@ -145,17 +154,15 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   x0.resize (n);
   const double h2 = s.h * s.h;
   const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
-  double energy = 0.0;
-#pragma omp parallel reduction(+ : energy)
-  {
+  return detail::parallelSum<double> (n, 2048, [&] (long begin, long end) {
+    double energy = 0.0;
     auto uacc = u.getConstAccessor ();
     auto dacc = cache.distance ().getConstAccessor ();
     auto kacc = cache.curvature ().getConstAccessor ();
     auto iacc = band.index->getConstAccessor ();
     double uu[27], gg[27];
     CoVolumeStencil st;
-#pragma omp for schedule(static)
-    for (long r = 0; r < n; ++r)
+    for (long r = begin; r < end; ++r)
     {
       const Coord& p = band.coords[r];
       for (int k = -1, m = 0; k <= 1; ++k)
@@ -206,8 +213,8 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
       sys.rhs[r] = rhs;
       x0[r] = uu[13];
     }
-  }
-  return energy;
+    return energy;
+  });
 }
 
 /// RMS motion of the zero level set in one step, in voxels: the distance to the surface
@@ -258,12 +265,61 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
   const int nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const long total = static_cast<long> (nx) * ny * nz;
   auto lin = [&] (int i, int j, int k) { return (static_cast<long> (k) * ny + j) * nx + i; };
-  std::vector<float> dist (total);
-#pragma omp parallel for schedule(dynamic, 1024)
-  for (long m = 0; m < total; ++m)
+  // Distance in voxels: the RBF distance on the voxels next to a sample, a chamfer distance
+  // transform (weights = Euclidean length of the step) elsewhere; the thresholds it is compared to
+  // are a few voxels, where the chamfer error (a few percent) does not matter.
+  std::vector<float> dist (total, std::numeric_limits<float>::max ());
   {
-    const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
-    dist[m] = static_cast<float> (rbf.distance (centre (*xform, Coord (lo[0] + i, lo[1] + j, lo[2] + k))) / h);
+    std::vector<char> seed (total, 0);
+    for (const Eigen::Vector3d& pt : rbf.points ())
+    {
+      const Coord c = xform->worldToIndexCellCentered (openvdb::Vec3d (pt.x (), pt.y (), pt.z ()));
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di)
+          {
+            const int i = c[0] + di - lo[0], j = c[1] + dj - lo[1], k = c[2] + dk - lo[2];
+            if (i >= 0 && j >= 0 && k >= 0 && i < nx && j < ny && k < nz)
+              seed[lin (i, j, k)] = 1;
+          }
+    }
+    std::vector<long> ids;
+    std::vector<Eigen::Vector3d> xs;
+    for (long m = 0; m < total; ++m)
+      if (seed[m])
+      {
+        ids.push_back (m);
+        const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
+        xs.push_back (centre (*xform, Coord (lo[0] + i, lo[1] + j, lo[2] + k)));
+      }
+    std::vector<RbfSample> samples;
+    rbf.evaluateBatch (xs, {}, false, kBatchBlockVoxels * h, samples);
+    for (std::size_t a = 0; a < ids.size (); ++a)
+      dist[ids[a]] = static_cast<float> (samples[a].distance / h);
+    for (int pass = 0; pass < 2; ++pass)
+    {
+      const int dir = pass == 0 ? 1 : -1;
+      for (int k = dir > 0 ? 0 : nz - 1; k >= 0 && k < nz; k += dir)
+        for (int j = dir > 0 ? 0 : ny - 1; j >= 0 && j < ny; j += dir)
+          for (int i = dir > 0 ? 0 : nx - 1; i >= 0 && i < nx; i += dir)
+          {
+            float best = dist[lin (i, j, k)];
+            // The 13 neighbours already visited in this sweep direction.
+            for (int dk = -1; dk <= 0; ++dk)
+              for (int dj = -1; dj <= 1; ++dj)
+                for (int di = -1; di <= 1; ++di)
+                {
+                  if (dk == 0 && (dj > 0 || (dj == 0 && di >= 0)))
+                    continue;
+                  const int a = i + dir * di, b = j + dir * dj, c = k + dir * dk;
+                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
+                    continue;
+                  const float w = std::sqrt (static_cast<float> (di * di + dj * dj + dk * dk));
+                  best = std::min (best, dist[lin (a, b, c)] + w);
+                }
+            dist[lin (i, j, k)] = best;
+          }
+    }
   }
   long shell = 0;
   for (float d : dist)
@@ -306,12 +362,11 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
     {
       const bool full = (s % 2) == 1;
       next = exterior;
-#pragma omp parallel for schedule(static)
-      for (int k = 0; k < nz; ++k)
+      detail::parallelFor (nz, [&] (long k) {
         for (int j = 0; j < ny; ++j)
           for (int i = 0; i < nx; ++i)
           {
-            const long m = lin (i, j, k);
+            const long m = lin (i, j, static_cast<int> (k));
             if (exterior[m])
               continue;
             bool hit = false;
@@ -321,13 +376,14 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
                 {
                   if (!full && std::abs (di) + std::abs (dj) + std::abs (dk) != 1)
                     continue;
-                  const int a = i + di, b = j + dj, c = k + dk;
+                  const int a = i + di, b = j + dj, c = static_cast<int> (k) + dk;
                   if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
                     continue;
                   hit = exterior[lin (a, b, c)] != 0;
                 }
             next[m] = hit;
           }
+      }, 1);
       exterior.swap (next);
     }
   };
@@ -338,11 +394,12 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
   {
     flood (p.tag_threshold + R);
     grow (R);
+    // "Real volume": enclosed voxels the flood could have reached (farther than c + R from the
+    // data, so not a leftover of the shell), a few percent of the shell at least.
     long free_interior = 0;
     for (long m = 0; m < total; ++m)
-      free_interior += !exterior[m] && dist[m] > p.tag_threshold;
+      free_interior += !exterior[m] && dist[m] > p.tag_threshold + R;
     radius_used = R;
-    // "Real volume": enclosed voxels away from the data, a few percent of the shell at least.
     if (p.max_hole_size >= 0 || free_interior >= 0.02 * static_cast<double> (shell))
       break;
     if (R == r_max)
@@ -362,6 +419,16 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
         if (!exterior[lin (i, j, k)])
           acc.setValueOn (Coord (lo[0] + i, lo[1] + j, lo[2] + k));
   return mask;
+}
+
+std::string
+vanished (int resolution, bool coarsest)
+{
+  std::string msg = "the surface vanished during the flow at resolution " + std::to_string (resolution);
+  if (coarsest)
+    msg += " (the data enclose no volume at this resolution: holes wider than the closing radius, "
+           "or parts thinner than a few voxels; raise the maximum hole size or the resolution)";
+  return msg;
 }
 
 std::vector<int>
@@ -471,7 +538,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
                                            static_cast<float> (p.band_width), xform.get ());
     if (!u || u->activeVoxelCount () == 0)
-      return Status::failure ("the level set vanished at resolution " + std::to_string (res[l]));
+      return Status::failure (vanished (res[l], l == 0));
 
     DistanceCache cache (rbf, xform);
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
@@ -505,7 +572,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
         u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
                                              static_cast<float> (p.band_width));
         if (!u || u->activeVoxelCount () == 0)
-          return Status::failure ("the level set vanished at resolution " + std::to_string (res[l]));
+          return Status::failure (vanished (res[l], l == 0));
         band.reset ();
       }
       if (!report ((done + weight[l] * (step + 1) / std::max (1, max_steps)) / wsum * 0.9, phase))
@@ -529,8 +596,6 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     stats.seconds = secondsSince (t_level);
     result.levels.push_back (stats);
   }
-  // Leave a clean signed distance behind for meshing and for users querying the field.
-  u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width), static_cast<float> (p.band_width));
   result.flow_seconds = secondsSince (t_flow);
 
   if (!report (0.9, "mesh"))
@@ -546,29 +611,50 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     if (!report (0.95, "project"))
       return Status::failure ("cancelled");
     const auto t_proj = Clock::now ();
-    const double limit = p.max_projection / res.back ();
-    const long nv = static_cast<long> (result.mesh.vertices.size ());
-#pragma omp parallel for schedule(dynamic, 256)
-    for (long i = 0; i < nv; ++i)
+    const double h = 1.0 / res.back ();
+    const double limit = p.max_projection * h;
+    std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
+    const std::vector<Eigen::Vector3d> start = v;
+    std::vector<RbfSample> samples;
+    std::vector<char> active (v.size (), 1);
+    for (int it = 0; it < p.projection_iterations; ++it)
     {
-      const Eigen::Vector3d x0 = result.mesh.vertices[i];
-      Eigen::Vector3d x = x0;
-      for (int it = 0; it < p.projection_iterations; ++it)
-      {
-        const RbfSample s = rbf.evaluate (x, Eigen::Vector3d::Zero (), false);
-        if (!s.supported)
-          break;
-        x += s.projection_step;
-      }
-      const Eigen::Vector3d d = x - x0;
-      const double dn = d.norm ();
-      // Vertices without data support (holes) stay where the flow put them; large jumps mean the
-      // Newton iteration left the patch and are clamped.
-      result.mesh.vertices[i] = dn > limit ? Eigen::Vector3d (x0 + d * (limit / dn)) : x;
+      rbf.evaluateBatch (v, {}, false, kBatchBlockVoxels * h, samples);
+      detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
+        // Vertices without data support (holes) stay where the flow put them.
+        if (!active[i] || !samples[i].supported)
+        {
+          active[i] = 0;
+          return;
+        }
+        v[i] += samples[i].projection_step;
+        // Large jumps mean the Newton iteration left the patch: clamp them.
+        const Eigen::Vector3d d = v[i] - start[i];
+        const double dn = d.norm ();
+        if (dn > limit)
+        {
+          v[i] = start[i] + d * (limit / dn);
+          active[i] = 0;
+        }
+      });
     }
     result.projection_seconds = secondsSince (t_proj);
   }
-  result.field = ImplicitField (u, Frame{});
+  // The field users query is the signed distance to the final (projected) mesh, so that its zero
+  // set is the surface returned, not the flow's pre-projection level set.
+  {
+    const auto t_field = Clock::now ();
+    std::vector<openvdb::Vec3s> pts (result.mesh.vertices.size ());
+    std::vector<openvdb::Vec3I> tris (result.mesh.triangles.size ());
+    for (std::size_t i = 0; i < pts.size (); ++i)
+      pts[i] = openvdb::Vec3s (static_cast<float> (result.mesh.vertices[i].x ()), static_cast<float> (result.mesh.vertices[i].y ()),
+                               static_cast<float> (result.mesh.vertices[i].z ()));
+    for (std::size_t t = 0; t < tris.size (); ++t)
+      tris[t] = openvdb::Vec3I (result.mesh.triangles[t][0], result.mesh.triangles[t][1], result.mesh.triangles[t][2]);
+    FloatGrid::Ptr sdf = openvdb::tools::meshToLevelSet<FloatGrid> (u->transform (), pts, tris, static_cast<float> (p.band_width));
+    result.field = ImplicitField (sdf ? sdf : u, Frame{});
+    result.mesh_seconds += secondsSince (t_field);
+  }
   report (1.0, "done");
   return Status::success ();
 }

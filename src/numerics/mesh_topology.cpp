@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/numerics/mesh_topology.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cstdint>
 #include <numeric>

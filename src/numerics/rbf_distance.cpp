@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/numerics/rbf_distance.h>
 
+#include "parallel.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -62,14 +65,12 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   std::vector<int> nbr_count (n, 0);
   normals_.assign (n, Eigen::Vector3d::UnitZ ());
   const bool have_normals = normals.size () == points.size ();
-  double spacing_sum = 0.0;
-#pragma omp parallel reduction(+ : spacing_sum)
-  {
+  const double spacing_sum = detail::parallelSum<double> (n, 256, [&] (long begin, long end) {
+    double spacing_sum = 0.0;
     std::vector<int> idx;
     std::vector<double> sqd;
     std::vector<int> kept;
-#pragma omp for schedule(dynamic, 256)
-    for (long i = 0; i < n; ++i)
+    for (long i = begin; i < end; ++i)
     {
       search.knn (points[i], k, idx, sqd);
       // Drop exact duplicates of points already in the patch: they make the RBF system singular.
@@ -102,7 +103,8 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       else if (kept.size () >= 3)
         normals_[i] = pcaNormal (points, kept);
     }
-  }
+    return spacing_sum;
+  });
   mean_spacing_ = spacing_sum / static_cast<double> (n);
 
   // Pass 2: one local interpolant per point.
@@ -111,13 +113,10 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   nodes_.assign (static_cast<std::size_t> (n) * max_nodes, Eigen::Vector3d::Zero ());
   weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.0);
   std::atomic<long> failed{0};
-  double max_radius = 0.0;
-#pragma omp parallel reduction(max : max_radius)
-  {
+  detail::parallelChunks (n, 256, [&] (long begin, long end) {
     Eigen::MatrixXd A;
     Eigen::VectorXd rhs;
-#pragma omp for schedule(dynamic, 256)
-    for (long i = 0; i < n; ++i)
+    for (long i = begin; i < end; ++i)
     {
       Patch& patch = patches_[i];
       patch.first = static_cast<int> (i * max_nodes);
@@ -136,7 +135,6 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       const double eta = params.offset_factor * spacing;
       patch.delta = params.support_factor * radius;
       patch.radius = params.blend_factor * radius;
-      max_radius = std::max (max_radius, patch.radius);
       const Eigen::Vector3d& nc = normals_[i];
       const int count = 3 * m;
       Eigen::Vector3d* node = &nodes_[patch.first];
@@ -175,9 +173,25 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       const Eigen::VectorXd lambda = llt.solve (rhs);
       std::copy (lambda.data (), lambda.data () + count, weights_.begin () + patch.first);
       patch.count = count;
+      // Mean curvature of the patch's zero set at its centre, for the normal n_c (F grows along
+      // n_c by construction of the off-surface constraints).
+      double f;
+      Eigen::Vector3d g;
+      Eigen::Matrix3d H;
+      evalPatch (patch, points[i], f, g, &H);
+      const double g2 = g.squaredNorm ();
+      patch.curvature = g2 > 1e-24 ? (g2 * H.trace () - g.dot (H * g)) / (g2 * std::sqrt (g2)) : 0.0;
+      if (g.dot (nc) < 0.0)
+        patch.curvature = -patch.curvature;
     }
-  }
-  max_radius_ = max_radius;
+  });
+  std::vector<double> radii;
+  radii.reserve (patches_.size ());
+  for (const Patch& patch : patches_)
+    radii.push_back (patch.radius);
+  max_radius_ = *std::max_element (radii.begin (), radii.end ());
+  std::nth_element (radii.begin (), radii.begin () + radii.size () * 9 / 10, radii.end ());
+  typical_radius_ = radii[radii.size () * 9 / 10];
   if (failed.load () == n)
     return Status::failure ("no local RBF system could be solved");
   return Status::success ();
@@ -240,23 +254,29 @@ RbfSample
 RbfDistance::evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& reference,
                        bool want_curvature) const
 {
-  RbfSample out;
   thread_local std::vector<int> idx;
   thread_local std::vector<double> sqd;
   search_->knn (x, params_.blend_patches, idx, sqd);
-  if (idx.empty ())
+  return blend (x, reference, want_curvature, idx.data (), sqd.data (), idx.size ());
+}
+
+RbfSample
+RbfDistance::blend (const Eigen::Vector3d& x, const Eigen::Vector3d& reference, bool want_curvature,
+                    const int* idx, const double* sqd, std::size_t count) const
+{
+  RbfSample out;
+  if (count == 0)
   {
     out.distance = std::numeric_limits<double>::infinity ();
     return out;
   }
-  const double euclid = std::sqrt (sqd.front ());
+  const double euclid = std::sqrt (sqd[0]);
   out.distance = euclid;
   if (euclid > max_radius_)
     return out;
   double wsum = 0.0, dsum = 0.0, ksum = 0.0;
   Eigen::Vector3d step = Eigen::Vector3d::Zero ();
-  Eigen::Matrix3d H;
-  for (std::size_t a = 0; a < idx.size (); ++a)
+  for (std::size_t a = 0; a < count; ++a)
   {
     const Patch& patch = patches_[idx[a]];
     if (patch.count == 0)
@@ -266,7 +286,7 @@ RbfDistance::evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& referenc
       continue;
     double f;
     Eigen::Vector3d g;
-    evalPatch (patch, x, f, g, want_curvature ? &H : nullptr);
+    evalPatch (patch, x, f, g, nullptr);
     const double g2 = g.squaredNorm ();
     if (!(g2 > 1e-24))
       continue;
@@ -274,13 +294,10 @@ RbfDistance::evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& referenc
     wsum += w;
     dsum += w * std::abs (f) / gn;
     step -= w * (f / g2) * g;
+    // The data's curvature, from the patch centre: off the surface the interpolant's level sets
+    // are no longer those of a distance and their curvature is meaningless.
     if (want_curvature)
-    {
-      double kappa = (g2 * H.trace () - g.dot (H * g)) / (g2 * gn);
-      if (g.dot (reference) < 0.0)
-        kappa = -kappa;
-      ksum += w * kappa;
-    }
+      ksum += w * (normals_[idx[a]].dot (reference) < 0.0 ? -patch.curvature : patch.curvature);
   }
   if (wsum <= 0.0)
     return out;
@@ -289,6 +306,66 @@ RbfDistance::evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& referenc
   out.projection_step = step / wsum;
   out.curvature = ksum / wsum;
   return out;
+}
+
+void
+RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& reference,
+                            bool want_curvature, double block, std::vector<RbfSample>& out) const
+{
+  const long n = static_cast<long> (x.size ());
+  out.assign (n, RbfSample{});
+  if (n == 0)
+    return;
+  // Sort the points by cube so that every cube is one contiguous run.
+  std::vector<std::pair<std::array<int, 3>, long>> keyed (n);
+  for (long i = 0; i < n; ++i)
+    keyed[i] = {{static_cast<int> (std::floor (x[i].x () / block)), static_cast<int> (std::floor (x[i].y () / block)),
+                 static_cast<int> (std::floor (x[i].z () / block))}, i};
+  std::sort (keyed.begin (), keyed.end ());
+  std::vector<long> starts;
+  for (long i = 0; i < n; ++i)
+    if (i == 0 || keyed[i].first != keyed[i - 1].first)
+      starts.push_back (i);
+  starts.push_back (n);
+  const double half_diagonal = 0.5 * std::sqrt (3.0) * block;
+  const double reach = std::min (max_radius_, 2.0 * typical_radius_);
+  const double radius = half_diagonal + reach;
+  const int k = params_.blend_patches;
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero ();
+  detail::parallelFor (static_cast<long> (starts.size ()) - 1, [&] (long b) {
+    thread_local std::vector<int> cand;
+    thread_local std::vector<double> cand_d2;
+    thread_local std::vector<std::pair<double, int>> local;
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> sqd;
+    const auto& key = keyed[starts[b]].first;
+    const Eigen::Vector3d centre ((key[0] + 0.5) * block, (key[1] + 0.5) * block, (key[2] + 0.5) * block);
+    search_->radius (centre, radius, cand, cand_d2);
+    for (long m = starts[b]; m < starts[b + 1]; ++m)
+    {
+      const long i = keyed[m].second;
+      const Eigen::Vector3d& ref = reference.empty () ? zero : reference[i];
+      local.clear ();
+      for (std::size_t a = 0; a < cand.size (); ++a)
+        local.emplace_back (((*points_)[cand[a]] - x[i]).squaredNorm (), cand[a]);
+      const std::size_t take = std::min<std::size_t> (k, local.size ());
+      std::partial_sort (local.begin (), local.begin () + take, local.end ());
+      // Every sample nearer than `reach` to x is a candidate; beyond it the answer could be wrong.
+      if (take == 0 || std::sqrt (local[0].first) > reach)
+      {
+        out[i] = evaluate (x[i], ref, want_curvature);
+        continue;
+      }
+      idx.resize (take);
+      sqd.resize (take);
+      for (std::size_t a = 0; a < take; ++a)
+      {
+        sqd[a] = local[a].first;
+        idx[a] = local[a].second;
+      }
+      out[i] = blend (x[i], ref, want_curvature, idx.data (), sqd.data (), take);
+    }
+  }, 1);
 }
 
 double

@@ -129,7 +129,7 @@ genusTwo ()
   Shape s;
   s.name = "genus_two";
   s.genus = 2;
-  const double R = 1.0, r = 0.35, off = 1.15;
+  const double R = 1.0, r = 0.5, off = 1.3; // tubes overlap once (2R < 2 off < 2(R + r))
   const Eigen::Vector3d a (-off, 0, 0), b (off, 0, 0);
   s.volume = 0.0; // not used: the overlap has no closed form
   s.sdf = [=] (const Eigen::Vector3d& x) { return std::min (torusSdf (x, a, R, r), torusSdf (x, b, R, r)); };

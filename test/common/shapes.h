@@ -30,7 +30,7 @@ Shape torus (double major = 1.0, double minor = 0.4);
 Shape twoSpheres ();          ///< two overlapping unit spheres, centres 1.2 apart (genus 0)
 Shape genusTwo ();            ///< two tori whose tubes overlap in one region (genus 2)
 /** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
-Shape sphereWithoutCaps (double cut = 0.85);
+Shape sphereWithoutCaps (double cut = 0.92);
 
 /** Copy xyz only. */
 pcl::PointCloud<pcl::PointXYZ>::Ptr dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud);

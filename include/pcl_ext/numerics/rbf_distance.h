@@ -38,8 +38,9 @@ struct RbfSample
 {
   /** Smooth unsigned distance to the underlying surface (unit frame). */
   double distance = 0.0;
-  /** Mean curvature (sum of principal curvatures, 1/length) of the blended interpolant, oriented so
-    * that the normal points along the reference direction passed to evaluate(); 0 if unsupported. */
+  /** Mean curvature (sum of principal curvatures, 1/length) of the data: the blend of the patches'
+    * zero-set curvatures at their centres, each oriented so that the normal points along the
+    * reference direction passed to evaluate(); 0 if unsupported. */
   double curvature = 0.0;
   /** Newton step x <- x + step onto the zero set of the local interpolants (orientation free). */
   Eigen::Vector3d projection_step = Eigen::Vector3d::Zero ();
@@ -78,12 +79,22 @@ public:
   RbfSample evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& reference,
                       bool want_curvature) const;
 
+  /** \brief evaluate() at many points. Points are grouped in cubes of side \a block and each cube
+    * asks the search once for its candidate points (radius query) instead of one kNN query per
+    * point; results are identical to evaluate() except where a point's nearest sample lies outside
+    * the cube's candidate radius, where it falls back to evaluate().
+    * \param[in] x  #X points;  reference  #X orientations or empty;  out  #X samples. */
+  void evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& reference,
+                      bool want_curvature, double block, std::vector<RbfSample>& out) const;
+
   /** \brief Distance only (cheaper). */
   double distance (const Eigen::Vector3d& x) const;
 
   /** \brief Value and gradient of patch \a i at \a x (for tests of the interpolation conditions). */
   double patchValue (std::size_t i, const Eigen::Vector3d& x, Eigen::Vector3d* gradient = nullptr) const;
 
+  /** \brief The samples the field was built on (unit frame). */
+  const std::vector<Eigen::Vector3d>& points () const { return *points_; }
   /** \brief Mean spacing between neighbouring samples (unit frame). */
   double meanSpacing () const { return mean_spacing_; }
   std::size_t numPatches () const { return patches_.size (); }
@@ -97,8 +108,12 @@ private:
     int count = 0;       ///< number of points in the patch
     double delta = 0.0;  ///< kernel support radius
     double radius = 0.0; ///< partition-of-unity support radius
+    double curvature = 0.0; ///< mean curvature of the zero set at the centre, w.r.t. its normal
   };
 
+  /** Blend the patches of the candidate points \a idx (nearest first, squared distances \a sqd). */
+  RbfSample blend (const Eigen::Vector3d& x, const Eigen::Vector3d& reference, bool want_curvature,
+                   const int* idx, const double* sqd, std::size_t count) const;
   void evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f, Eigen::Vector3d& grad,
                   Eigen::Matrix3d* hessian) const;
 
@@ -110,7 +125,8 @@ private:
   std::vector<double> weights_;          ///< lambda per node
   std::vector<Eigen::Vector3d> normals_; ///< normal used at each point
   double mean_spacing_ = 0.0;
-  double max_radius_ = 0.0;
+  double max_radius_ = 0.0;     ///< largest partition-of-unity radius
+  double typical_radius_ = 0.0; ///< 90th percentile of the radii (sizes the batch candidate radius)
 };
 
 } // namespace numerics

@@ -63,6 +63,9 @@ public:
     * arrays given to the numerics) nearest first, and \a sq_dist (unit frame, squared). */
   virtual void knn (const Eigen::Vector3d& query, int k, std::vector<int>& indices,
                     std::vector<double>& sq_dist) const = 0;
+  /** \brief All input points within \a radius (unit frame) of \a query, in any order. */
+  virtual void radius (const Eigen::Vector3d& query, double radius, std::vector<int>& indices,
+                       std::vector<double>& sq_dist) const = 0;
 };
 
 } // namespace numerics

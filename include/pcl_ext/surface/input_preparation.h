@@ -5,7 +5,6 @@
 
 #include <pcl/common/point_tests.h>
 #include <pcl/point_cloud.h>
-#include <pcl/point_traits.h>
 #include <pcl/search/search.h>
 #include <pcl/point_types.h>
 
@@ -86,14 +85,9 @@ public:
   {
     thread_local pcl::Indices idx;
     thread_local std::vector<float> d2;
-    PointT q;
-    const Eigen::Vector3d w = input_.frame.toWorld (query);
-    q.x = static_cast<float> (w.x ());
-    q.y = static_cast<float> (w.y ());
-    q.z = static_cast<float> (w.z ());
     indices.clear ();
     sq_dist.clear ();
-    if (tree_.nearestKSearch (q, k, idx, d2) <= 0)
+    if (tree_.nearestKSearch (toPoint (query), k, idx, d2) <= 0)
       return;
     for (std::size_t a = 0; a < idx.size (); ++a)
     {
@@ -107,7 +101,36 @@ public:
     }
   }
 
+  void radius (const Eigen::Vector3d& query, double radius, std::vector<int>& indices,
+               std::vector<double>& sq_dist) const override
+  {
+    thread_local pcl::Indices idx;
+    thread_local std::vector<float> d2;
+    indices.clear ();
+    sq_dist.clear ();
+    if (tree_.radiusSearch (toPoint (query), radius * input_.frame.scale, idx, d2) <= 0)
+      return;
+    for (const auto i : idx)
+    {
+      const int c = input_.compact[i];
+      if (c < 0)
+        continue;
+      indices.push_back (c);
+      sq_dist.push_back ((input_.points[c] - query).squaredNorm ());
+    }
+  }
+
 private:
+  PointT toPoint (const Eigen::Vector3d& query) const
+  {
+    PointT q;
+    const Eigen::Vector3d w = input_.frame.toWorld (query);
+    q.x = static_cast<float> (w.x ());
+    q.y = static_cast<float> (w.y ());
+    q.z = static_cast<float> (w.z ());
+    return q;
+  }
+
   const pcl::search::Search<PointT>& tree_;
   const PreparedInput& input_;
 };

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/numerics/mesh_topology.h>
+
+#include <gtest/gtest.h>
+
+using namespace pcl_ext::numerics;
+
+namespace {
+
+constexpr double kExact = 1e-12;
+
+IndexedMesh
+tetrahedron (const Eigen::Vector3d& offset = Eigen::Vector3d::Zero ())
+{
+  IndexedMesh m;
+  m.vertices = {offset, offset + Eigen::Vector3d (1, 0, 0), offset + Eigen::Vector3d (0, 1, 0),
+                offset + Eigen::Vector3d (0, 0, 1)};
+  // Counter-clockwise seen from outside.
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  return m;
+}
+
+} // namespace
+
+TEST (MeshTopology, ClosedTetrahedron)
+{
+  const MeshTopology t = analyzeMesh (tetrahedron ());
+  EXPECT_EQ (t.vertices, 4u);
+  EXPECT_EQ (t.edges, 6u);
+  EXPECT_EQ (t.faces, 4u);
+  EXPECT_TRUE (t.closed ());
+  EXPECT_TRUE (t.manifold ());
+  EXPECT_EQ (t.inconsistent_edges, 0u);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.euler, 2);
+  EXPECT_NEAR (t.signed_volume, 1.0 / 6.0, kExact);
+}
+
+TEST (MeshTopology, OpenFlippedAndSeparateParts)
+{
+  IndexedMesh open = tetrahedron ();
+  open.triangles.pop_back ();
+  EXPECT_EQ (analyzeMesh (open).boundary_edges, 3u);
+
+  IndexedMesh flipped = tetrahedron ();
+  std::swap (flipped.triangles[0][1], flipped.triangles[0][2]);
+  EXPECT_EQ (analyzeMesh (flipped).inconsistent_edges, 3u);
+
+  IndexedMesh two = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (5, 0, 0));
+  for (const auto& t : other.triangles)
+    two.triangles.emplace_back (t + Eigen::Vector3i::Constant (4));
+  two.vertices.insert (two.vertices.end (), other.vertices.begin (), other.vertices.end ());
+  const MeshTopology t = analyzeMesh (two);
+  EXPECT_EQ (t.components, 2u);
+  EXPECT_EQ (t.euler, 4);
+  EXPECT_NEAR (t.signed_volume, 2.0 / 6.0, kExact);
+}
+
+TEST (MeshTopology, NonManifoldEdgeAndVertex)
+{
+  // Three triangles on one edge.
+  IndexedMesh fan;
+  fan.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  fan.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  EXPECT_EQ (analyzeMesh (fan).non_manifold_edges, 1u);
+
+  // Two tetrahedra sharing only vertex 0: a pinched vertex.
+  IndexedMesh pinch = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (-1, -1, -1));
+  pinch.vertices.insert (pinch.vertices.end (), other.vertices.begin () + 1, other.vertices.end ());
+  pinch.vertices[0] = Eigen::Vector3d::Zero ();
+  for (auto t : other.triangles)
+  {
+    for (int k = 0; k < 3; ++k)
+      t[k] = t[k] == 0 ? 0 : t[k] + 3;
+    pinch.triangles.push_back (t);
+  }
+  const MeshTopology t = analyzeMesh (pinch);
+  EXPECT_EQ (t.non_manifold_vertices, 1u);
+  EXPECT_EQ (t.non_manifold_edges, 0u);
+}
