@@ -26,6 +26,7 @@ constexpr double kMaxErrorVoxels = 0.5;    ///< max |sdf| of the vertices, smoot
 constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic surfaces meet in a crease
 constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
+constexpr double kFarFloatRounding = 0.5;  ///< two float ulps at |x| = 2e6, world units
 constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
@@ -233,18 +234,28 @@ TEST (LevelSetPDE, FarFromTheOriginGivesTheSameMesh)
   // Radius 100 so that float coordinates near 1e6 (spacing 0.0625) still resolve the shape.
   const double radius = 100.0;
   const t::Shape shape = t::sphere (radius);
-  const auto near = shape.sample (kPoints, kSeed);
-  auto far = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*near);
   const Eigen::Vector3d shift (1e6, -2e6, 1e6);
+  auto far = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*shape.sample (kPoints, kSeed));
   for (auto& p : *far)
     p.getVector3fMap () = (p.getVector3fMap ().cast<double> () + shift).cast<float> ();
+  // The same points near the origin: far - shift is exact in float, so both clouds describe the
+  // same geometry and any difference comes from the pipeline, not from the input's rounding.
+  auto near = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*far);
+  for (auto& p : *near)
+    p.getVector3fMap () = (p.getVector3fMap ().cast<double> () - shift).cast<float> ();
   const int res = 32;
   pcl::LevelSetPDE<pcl::PointNormal> lsp_far;
   const IndexedMesh a = run<pcl::PointNormal> (near, res);
   const IndexedMesh b = run<pcl::PointNormal> (far, res, lsp_far);
   expectClosedManifold (analyzeMesh (b), 0);
-  EXPECT_EQ (a.triangles.size (), b.triangles.size ());
-  EXPECT_LT (surfaceGap (a, lsp_far.getImplicitField (), shift), kSameSurfaceVoxels * voxel (*near, res));
+  // Same mesh: same triangles, vertices equal up to the shift and the float rounding of the
+  // output cloud at 2e6 (one ulp = 0.25).
+  ASSERT_EQ (a.vertices.size (), b.vertices.size ());
+  EXPECT_EQ (a.triangles, b.triangles);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.vertices.size (); ++i)
+    worst = std::max (worst, (b.vertices[i] - shift - a.vertices[i]).norm ());
+  EXPECT_LT (worst, kFarFloatRounding);
   // The field answers in world coordinates: inside, outside, and zero on the surface.
   const auto& field = lsp_far.getImplicitField ();
   ASSERT_FALSE (field.empty ());

@@ -139,7 +139,8 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
   SolverReport report;
   const long n = static_cast<long> (A.size ());
   x.resize (n, 0.0);
-  std::vector<double> r (n), z (n), p (n), q (n);
+  // z = D^-1 r is recomputed where needed instead of stored: one band-sized vector less.
+  std::vector<double> r (n), p (n), q (n);
   A.multiply (x, q);
   // a: |b|^2, b: r.z, c: |r|^2
   const Sums s0 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
@@ -147,10 +148,9 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
     for (long i = b; i < e; ++i)
     {
       r[i] = A.rhs[i] - q[i];
-      z[i] = r[i] / A.diag[i];
-      p[i] = z[i];
+      p[i] = r[i] / A.diag[i];
       s.a += A.rhs[i] * A.rhs[i];
-      s.b += r[i] * z[i];
+      s.b += r[i] * p[i];
       s.c += r[i] * r[i];
     }
     return s;
@@ -187,8 +187,7 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
       {
         x[i] += alpha * p[i];
         r[i] -= alpha * q[i];
-        z[i] = r[i] / A.diag[i];
-        s.b += r[i] * z[i];
+        s.b += r[i] * r[i] / A.diag[i];
         s.c += r[i] * r[i];
       }
       return s;
@@ -196,7 +195,7 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
     const double beta = s1.b / rz;
     rz = s1.b;
     rnorm2 = s1.c;
-    detail::parallelFor (n, [&] (long i) { p[i] = z[i] + beta * p[i]; }, kGrain);
+    detail::parallelFor (n, [&] (long i) { p[i] = r[i] / A.diag[i] + beta * p[i]; }, kGrain);
     ++it;
   }
   report.iterations = it;

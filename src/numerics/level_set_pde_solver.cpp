@@ -27,8 +27,22 @@ using openvdb::FloatGrid;
 using openvdb::Int32Grid;
 using Clock = std::chrono::steady_clock;
 
+/// Euclidean length of the 26 unit steps, indexed [dk + 1][dj + 1][di + 1].
+const struct ChamferSteps
+{
+  float w[3][3][3];
+  ChamferSteps ()
+  {
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i)
+          w[k][j][i] = std::sqrt (static_cast<float> ((k - 1) * (k - 1) + (j - 1) * (j - 1) + (i - 1) * (i - 1)));
+  }
+  const float (&operator[] (int k) const)[3][3] { return w[k]; }
+} kChamferStep;
+
 /// Side, in voxels, of the cubes whose points share one neighbour query (RbfDistance::evaluateBatch).
-constexpr double kBatchBlockVoxels = 8.0;
+constexpr double kBatchBlockVoxels = 4.0;
 
 double
 secondsSince (Clock::time_point t0)
@@ -66,39 +80,41 @@ public:
           todo.push_back (it.getCoord ());
     }
     const double h = xform_->voxelSize ()[0];
-    const long n = static_cast<long> (todo.size ());
-    std::vector<Eigen::Vector3d> x (n), grad (n);
-    detail::parallelChunks (n, 1024, [&] (long begin, long end) {
-      auto uacc = u.getConstAccessor ();
-      for (long i = begin; i < end; ++i)
-      {
-        const Coord& c = todo[i];
-        x[i] = centre (*xform_, c);
-        // grad u by central differences orients the curvature outward (u < 0 inside).
-        grad[i] = Eigen::Vector3d (
-            uacc.getValue (c.offsetBy (1, 0, 0)) - uacc.getValue (c.offsetBy (-1, 0, 0)),
-            uacc.getValue (c.offsetBy (0, 1, 0)) - uacc.getValue (c.offsetBy (0, -1, 0)),
-            uacc.getValue (c.offsetBy (0, 0, 1)) - uacc.getValue (c.offsetBy (0, 0, -1)));
-      }
-    });
-    std::vector<RbfSample> samples;
-    rbf_.evaluateBatch (x, grad, true, kBatchBlockVoxels * h, samples);
-    std::vector<float> d (n), k (n);
-    detail::parallelFor (n, [&] (long i) {
-      const RbfSample& s = samples[i];
-      d[i] = static_cast<float> (std::min (s.distance, 1e6 * h));
-      // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches, not
-      // from the data: clamp them. Only trusted where the RBF supports it and u has a direction.
-      k[i] = (s.supported && grad[i].squaredNorm () > 1e-12 * h * h)
-                 ? static_cast<float> (std::clamp (s.curvature, -1.0 / h, 1.0 / h))
-                 : 0.f;
-    });
     auto dacc = d_->getAccessor ();
     auto kacc = k_->getAccessor ();
-    for (long i = 0; i < n; ++i)
+    // In chunks (tree order keeps them compact in space) so the temporaries stay small.
+    constexpr long kChunk = 1 << 16;
+    std::vector<Eigen::Vector3d> x, grad;
+    std::vector<RbfSample> samples;
+    for (long first = 0; first < static_cast<long> (todo.size ()); first += kChunk)
     {
-      dacc.setValue (todo[i], d[i]);
-      kacc.setValue (todo[i], k[i]);
+      const long n = std::min<long> (kChunk, static_cast<long> (todo.size ()) - first);
+      x.resize (n);
+      grad.resize (n);
+      detail::parallelChunks (n, 1024, [&] (long begin, long end) {
+        auto uacc = u.getConstAccessor ();
+        for (long i = begin; i < end; ++i)
+        {
+          const Coord& c = todo[first + i];
+          x[i] = centre (*xform_, c);
+          // grad u by central differences orients the curvature outward (u < 0 inside).
+          grad[i] = Eigen::Vector3d (
+              uacc.getValue (c.offsetBy (1, 0, 0)) - uacc.getValue (c.offsetBy (-1, 0, 0)),
+              uacc.getValue (c.offsetBy (0, 1, 0)) - uacc.getValue (c.offsetBy (0, -1, 0)),
+              uacc.getValue (c.offsetBy (0, 0, 1)) - uacc.getValue (c.offsetBy (0, 0, -1)));
+        }
+      });
+      rbf_.evaluateBatch (x, grad, true, kBatchBlockVoxels * h, samples);
+      for (long i = 0; i < n; ++i)
+      {
+        const RbfSample& smp = samples[i];
+        dacc.setValue (todo[first + i], static_cast<float> (std::min (smp.distance, 1e6 * h)));
+        // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches,
+        // not from the data: clamp them. Only trusted where the RBF supports it.
+        kacc.setValue (todo[first + i], (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
+                                            ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
+                                            : 0.f);
+      }
     }
     evaluations_ += todo.size ();
   }
@@ -149,7 +165,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   const long n = static_cast<long> (band.coords.size ());
   sys.diag.assign (n, 0.0);
   sys.rhs.assign (n, 0.0);
-  sys.off.assign (6 * n, 0.0);
+  sys.off.assign (6 * n, 0.f);
   sys.nbr.assign (6 * n, -1);
   x0.resize (n);
   const double h2 = s.h * s.h;
@@ -199,7 +215,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
         diag += a;
         if (q >= 0)
         {
-          sys.off[6 * r + z] = a;
+          sys.off[6 * r + z] = static_cast<float> (a);
           sys.nbr[6 * r + z] = q;
         }
         else
@@ -265,9 +281,36 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
   const int nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const long total = static_cast<long> (nx) * ny * nz;
   auto lin = [&] (int i, int j, int k) { return (static_cast<long> (k) * ny + j) * nx + i; };
-  // Distance in voxels: the RBF distance on the voxels next to a sample, a chamfer distance
-  // transform (weights = Euclidean length of the step) elsewhere; the thresholds it is compared to
-  // are a few voxels, where the chamfer error (a few percent) does not matter.
+  // Two-pass chamfer distance transform in place (weights = Euclidean length of the 26 steps):
+  // within a few percent of the Euclidean distance, which is all thresholds of a few voxels need.
+  auto chamfer = [&] (std::vector<float>& dist) {
+    for (int pass = 0; pass < 2; ++pass)
+    {
+      const int dir = pass == 0 ? 1 : -1;
+      for (int k = dir > 0 ? 0 : nz - 1; k >= 0 && k < nz; k += dir)
+        for (int j = dir > 0 ? 0 : ny - 1; j >= 0 && j < ny; j += dir)
+          for (int i = dir > 0 ? 0 : nx - 1; i >= 0 && i < nx; i += dir)
+          {
+            float best = dist[lin (i, j, k)];
+            // The 13 neighbours already visited in this sweep direction.
+            for (int dk = -1; dk <= 0; ++dk)
+              for (int dj = -1; dj <= 1; ++dj)
+                for (int di = -1; di <= 1; ++di)
+                {
+                  if (dk == 0 && (dj > 0 || (dj == 0 && di >= 0)))
+                    continue;
+                  const int a = i + dir * di, b = j + dir * dj, c = k + dir * dk;
+                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
+                    continue;
+                  best = std::min (best, dist[lin (a, b, c)] + kChamferStep[dk + 1][dj + 1][di + 1]);
+                }
+            dist[lin (i, j, k)] = best;
+          }
+    }
+  };
+
+  // Distance in voxels: the RBF distance on the voxels next to a sample, the chamfer transform
+  // elsewhere.
   std::vector<float> dist (total, std::numeric_limits<float>::max ());
   {
     std::vector<char> seed (total, 0);
@@ -296,30 +339,7 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
     rbf.evaluateBatch (xs, {}, false, kBatchBlockVoxels * h, samples);
     for (std::size_t a = 0; a < ids.size (); ++a)
       dist[ids[a]] = static_cast<float> (samples[a].distance / h);
-    for (int pass = 0; pass < 2; ++pass)
-    {
-      const int dir = pass == 0 ? 1 : -1;
-      for (int k = dir > 0 ? 0 : nz - 1; k >= 0 && k < nz; k += dir)
-        for (int j = dir > 0 ? 0 : ny - 1; j >= 0 && j < ny; j += dir)
-          for (int i = dir > 0 ? 0 : nx - 1; i >= 0 && i < nx; i += dir)
-          {
-            float best = dist[lin (i, j, k)];
-            // The 13 neighbours already visited in this sweep direction.
-            for (int dk = -1; dk <= 0; ++dk)
-              for (int dj = -1; dj <= 1; ++dj)
-                for (int di = -1; di <= 1; ++di)
-                {
-                  if (dk == 0 && (dj > 0 || (dj == 0 && di >= 0)))
-                    continue;
-                  const int a = i + dir * di, b = j + dir * dj, c = k + dir * dk;
-                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
-                    continue;
-                  const float w = std::sqrt (static_cast<float> (di * di + dj * dj + dk * dk));
-                  best = std::min (best, dist[lin (a, b, c)] + w);
-                }
-            dist[lin (i, j, k)] = best;
-          }
-    }
+    chamfer (dist);
   }
   long shell = 0;
   for (float d : dist)
@@ -355,42 +375,27 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
       if (k < nz - 1) push (i, j, k + 1);
     }
   };
-  auto grow = [&] (int steps) {
-    // Alternate face and full neighbourhoods: a cheap approximation of a Euclidean ball.
-    std::vector<char> next (total);
-    for (int s = 0; s < steps; ++s)
-    {
-      const bool full = (s % 2) == 1;
-      next = exterior;
-      detail::parallelFor (nz, [&] (long k) {
-        for (int j = 0; j < ny; ++j)
-          for (int i = 0; i < nx; ++i)
-          {
-            const long m = lin (i, j, static_cast<int> (k));
-            if (exterior[m])
-              continue;
-            bool hit = false;
-            for (int dk = -1; dk <= 1 && !hit; ++dk)
-              for (int dj = -1; dj <= 1 && !hit; ++dj)
-                for (int di = -1; di <= 1 && !hit; ++di)
-                {
-                  if (!full && std::abs (di) + std::abs (dj) + std::abs (dk) != 1)
-                    continue;
-                  const int a = i + di, b = j + dj, c = static_cast<int> (k) + dk;
-                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
-                    continue;
-                  hit = exterior[lin (a, b, c)] != 0;
-                }
-            next[m] = hit;
-          }
-      }, 1);
-      exterior.swap (next);
-    }
+  // Grow the exterior by R voxels (the erosion half of the closing): distance to the exterior.
+  std::vector<float> to_exterior (total);
+  auto grow = [&] (int R) {
+    if (R <= 0)
+      return;
+    for (long m = 0; m < total; ++m)
+      to_exterior[m] = exterior[m] ? 0.f : std::numeric_limits<float>::max ();
+    chamfer (to_exterior);
+    for (long m = 0; m < total; ++m)
+      exterior[m] = to_exterior[m] <= R;
   };
 
-  const int r_first = p.max_hole_size >= 0 ? p.max_hole_size : 0;
-  radius_used = r_first;
-  for (int R = r_first; R <= r_max; ++R)
+  // Closing radii to try: the user's, or 0 then geometrically growing up to the maximum.
+  std::vector<int> radii;
+  if (p.max_hole_size >= 0)
+    radii.push_back (p.max_hole_size);
+  else
+    for (int R = 0; R <= r_max; R = std::max (R + 1, static_cast<int> (std::lround (R * 1.4))))
+      radii.push_back (R);
+  radius_used = radii.front ();
+  for (const int R : radii)
   {
     flood (p.tag_threshold + R);
     grow (R);
@@ -402,7 +407,7 @@ tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, c
     radius_used = R;
     if (p.max_hole_size >= 0 || free_interior >= 0.02 * static_cast<double> (shell))
       break;
-    if (R == r_max)
+    if (R == radii.back ())
     {
       // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
       flood (p.tag_threshold);

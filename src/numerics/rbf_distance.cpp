@@ -110,7 +110,7 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   // Pass 2: one local interpolant per point.
   const int max_nodes = 3 * k;
   patches_.assign (n, Patch{});
-  nodes_.assign (static_cast<std::size_t> (n) * max_nodes, Eigen::Vector3d::Zero ());
+  nodes_.assign (static_cast<std::size_t> (n) * max_nodes, Eigen::Vector3f::Zero ());
   weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.0);
   std::atomic<long> failed{0};
   detail::parallelChunks (n, 256, [&] (long begin, long end) {
@@ -137,16 +137,19 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       patch.radius = params.blend_factor * radius;
       const Eigen::Vector3d& nc = normals_[i];
       const int count = 3 * m;
-      Eigen::Vector3d* node = &nodes_[patch.first];
+      // Nodes are stored in float (unit frame: 1e-7 relative is ample).
+      thread_local std::vector<Eigen::Vector3d> node;
+      node.resize (count);
       rhs.resize (count);
       for (int a = 0; a < m; ++a)
       {
         Eigen::Vector3d nj = normals_[nb[a]];
         if (nj.dot (nc) < 0.0)
           nj = -nj; // consistent inside the patch only
-        node[3 * a] = points[nb[a]];
-        node[3 * a + 1] = points[nb[a]] + eta * nj;
-        node[3 * a + 2] = points[nb[a]] - eta * nj;
+        // Rounded to float first: the system is then exact for the nodes as stored.
+        node[3 * a] = points[nb[a]].cast<float> ().cast<double> ();
+        node[3 * a + 1] = (points[nb[a]] + eta * nj).cast<float> ().cast<double> ();
+        node[3 * a + 2] = (points[nb[a]] - eta * nj).cast<float> ().cast<double> ();
         rhs[3 * a] = 0.0;
         rhs[3 * a + 1] = eta;
         rhs[3 * a + 2] = -eta;
@@ -170,6 +173,8 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
           continue;
         }
       }
+      for (int a = 0; a < count; ++a)
+        nodes_[patch.first + a] = node[a].cast<float> ();
       const Eigen::VectorXd lambda = llt.solve (rhs);
       std::copy (lambda.data (), lambda.data () + count, weights_.begin () + patch.first);
       patch.count = count;
@@ -207,11 +212,11 @@ RbfDistance::evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f,
     hessian->setZero ();
   const double inv_delta = 1.0 / patch.delta;
   const double c = 20.0 * inv_delta * inv_delta;
-  const Eigen::Vector3d* node = &nodes_[patch.first];
+  const Eigen::Vector3f* node = &nodes_[patch.first];
   const double* lambda = &weights_[patch.first];
   for (int a = 0; a < patch.count; ++a)
   {
-    const Eigen::Vector3d d = x - node[a];
+    const Eigen::Vector3d d = x - node[a].cast<double> ();
     const double dist = d.norm ();
     const double r = dist * inv_delta;
     if (r >= 1.0)

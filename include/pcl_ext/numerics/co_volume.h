@@ -55,7 +55,7 @@ double cornerValue (const double u[27], int c);
 struct BandSystem
 {
   std::vector<double> diag;
-  std::vector<double> off;
+  std::vector<float> off; ///< float: coefficients need no more, and the band is the memory peak
   std::vector<int32_t> nbr;
   std::vector<double> rhs;
   std::size_t size () const { return diag.size (); }

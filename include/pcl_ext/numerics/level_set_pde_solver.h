@@ -18,8 +18,10 @@ struct LevelSetPDEParameters
 {
   /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
   int resolution = 256;
-  /** Number of coarse-to-fine levels (resolution / 2^(levels-1) at the coarsest). Default 4, [1, 6]. */
-  int levels = 4;
+  /** Number of coarse-to-fine levels (resolution / 2^(levels-1) at the coarsest). Default 2, [1, 6].
+    * (Our choice, measured: starting the flow at n/8 loses thin parts - the bunny's ears - and
+    * closes handles - the elephant's - that finer levels cannot bring back.) */
+  int levels = 2;
   /** Coarse levels below this resolution are skipped: thin parts must survive the tagging and the
     * first flow. Default 32, range [8, 256]. */
   int min_coarse_resolution = 32;
@@ -27,10 +29,12 @@ struct LevelSetPDEParameters
   double epsilon = 0.05;
   /** Time step in voxels (tau = time_step * h). Default 1.0, range (0, 10]. */
   double time_step = 1.0;
-  /** Maximum flow steps at the coarsest level. Default 20. */
-  int max_steps_coarse = 20;
-  /** Maximum flow steps at every finer level. Default 6. */
-  int max_steps_fine = 6;
+  /** Maximum flow steps at the coarsest level (it starts tag_threshold voxels from the data).
+    * Default 8. */
+  int max_steps_coarse = 8;
+  /** Maximum flow steps at every finer level. Default 4 (a finer level starts from the upsampled
+    * coarser surface, within a coarse voxel of the data; the projection does the last fraction). */
+  int max_steps_fine = 4;
   /** Stop a level when the zero level set moves less than this per step (RMS, voxels). Default
     * 0.02. (Our choice: the paper's ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band is dominated by
     * the level sets compressing around the data, which re-distancing resets: it never settles.) */
@@ -53,8 +57,8 @@ struct LevelSetPDEParameters
   /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
     * an interior with real volume (automatic). Default -1. */
   int max_hole_size = -1;
-  /** Largest R tried by the automatic choice (coarsest voxels). Default 8. */
-  int max_closing_radius = 8;
+  /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/8 of the box at 128). */
+  int max_closing_radius = 16;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Newton-project the final vertices onto the RBF zero set. Default true. */

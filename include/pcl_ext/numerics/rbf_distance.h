@@ -121,7 +121,7 @@ private:
   const NeighborSearch* search_ = nullptr;
   RbfDistanceParameters params_;
   std::vector<Patch> patches_;
-  std::vector<Eigen::Vector3d> nodes_;   ///< RBF centres of all patches (points and off-surface)
+  std::vector<Eigen::Vector3f> nodes_;   ///< RBF centres of all patches (points and off-surface), unit frame
   std::vector<double> weights_;          ///< lambda per node
   std::vector<Eigen::Vector3d> normals_; ///< normal used at each point
   double mean_spacing_ = 0.0;

@@ -56,7 +56,7 @@ public:
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
 
-  /** \brief Coarse-to-fine levels. Default 4, range [1, 6]. */
+  /** \brief Coarse-to-fine levels. Default 2, range [1, 6]. */
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
 
@@ -68,7 +68,7 @@ public:
   void setTimeStep (double tau) { params_.time_step = tau; }
   double getTimeStep () const { return params_.time_step; }
 
-  /** \brief Step limits: at the coarsest level (default 20) and at each finer level (default 6). */
+  /** \brief Step limits: at the coarsest level and at each finer level (defaults in Parameters). */
   void setMaxSteps (int coarse, int fine) { params_.max_steps_coarse = coarse; params_.max_steps_fine = fine; }
   int getMaxStepsCoarse () const { return params_.max_steps_coarse; }
   int getMaxStepsFine () const { return params_.max_steps_fine; }
