@@ -48,12 +48,15 @@ struct LevelSetPDEParameters
   /** Re-distance the band every this many steps. Default 4. */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
-    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 3, range [1, 20]. */
+    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 3, range [1, 20].
+    * Measured (50 000-point bunny and elephant, resolution 256): 6 with 12 coarse steps takes the
+    * six-hole bunny from Chamfer 1.19 to 0.82 per mille but the clean bunny from 0.027 to 0.083
+    * and closes a handle of the elephant (chi -2 -> 2): larger caps smooth more. */
   double max_hole_fill = 3.0;
   /** Floor g_min of the weight in voxels. Default 1e-3. */
   double min_weight = 1e-3;
-  /** Flood threshold c of the tagging initialisation, in coarsest voxels. Default 1.5. */
-  double tag_threshold = 1.5;
+  /** Flood threshold c of the tagging initialisation, in coarsest voxels. Default 1.0 (a 6-connected flood cannot cross a surface for c >= 0.5; smaller c lets narrower gaps - the elephant's handles at 128 - stay open). */
+  double tag_threshold = 1.0;
   /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
     * an interior with real volume (automatic). Default -1. */
   int max_hole_size = -1;
