@@ -23,6 +23,7 @@ namespace {
 // the bounds in world units halve when the resolution doubles.
 constexpr double kMeanErrorVoxels = 0.1;   ///< mean |sdf| of the vertices, smooth shapes
 constexpr double kMaxErrorVoxels = 0.5;    ///< max |sdf| of the vertices, smooth shapes
+constexpr double kHolePatchVoxels = 1.0;   ///< how far a patch over a hole may bulge past the shape
 constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic surfaces meet in a crease
 constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
@@ -201,8 +202,8 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   const double cap_height = 1.0 - cut, h = voxel (*cloud, res);
   for (const auto& v : mesh.vertices)
   {
-    ASSERT_LT (std::abs (shape.sdf (v)), cap_height + kMaxErrorVoxels * h);
-    ASSERT_LT (std::abs (v.z ()), 1.0 + kMaxErrorVoxels * h);
+    ASSERT_LT (std::abs (shape.sdf (v)), cap_height + kHolePatchVoxels * h);
+    ASSERT_LT (std::abs (v.z ()), 1.0 + kHolePatchVoxels * h);
   }
   // Volume between the sphere cut flat at both holes and the full sphere.
   const double pi = 3.14159265358979323846;
