@@ -30,8 +30,3 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
 endif()
 add_test(NAME consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(consumer PROPERTIES TIMEOUT 900)
-
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/exp_scratch.cpp)
-  add_executable(exp_scratch exp_scratch.cpp)
-  target_link_libraries(exp_scratch PRIVATE pcl_ext_test_common)
-endif()

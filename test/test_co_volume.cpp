@@ -86,14 +86,14 @@ TEST (CoVolume, PcgSolvesBandSystemToTolerance)
   const int n = 500;
   BandSystem sys;
   sys.diag.assign (n, 0.0);
-  sys.off.assign (6 * n, 0.0);
+  sys.off.assign (6 * n, 0.f);
   sys.nbr.assign (6 * n, -1);
   sys.rhs.assign (n, 0.0);
   std::mt19937 rng (3);
   std::uniform_real_distribution<double> U (0.1, 1.0);
   for (int r = 0; r + 1 < n; ++r)
   {
-    const double a = U (rng);
+    const double a = static_cast<float> (U (rng));
     sys.off[6 * r + 1] = a;
     sys.nbr[6 * r + 1] = r + 1;
     sys.off[6 * (r + 1) + 0] = a;
