@@ -29,6 +29,8 @@ constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
 constexpr double kFarFloatRounding = 0.5;  ///< two float ulps at |x| = 2e6, world units
 constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
+constexpr double kNoiseSigma = 0.03;        ///< noise of the noisy sphere (radius 1, spacing ~0.056)
+constexpr double kNoisyMeanErrorSigma = 0.5; ///< mean |sdf| after smoothing, in units of the noise
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -210,6 +212,34 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   const double flat = shape.volume - 2.0 * pi * cap_height * cap_height * (3.0 - cap_height) / 3.0;
   EXPECT_GT (topo.signed_volume, flat * (1.0 - kVolumeRelTol));
   EXPECT_LT (topo.signed_volume, shape.volume * (1.0 + kVolumeRelTol));
+}
+
+TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
+{
+  // Noise of half the sample spacing: detected, smoothed by MLS, and the surface lands on the
+  // shape instead of on the noise's outer layer (which the same run without smoothing shows).
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::addNoise (*shape.sample (kPoints, kSeed), kNoiseSigma, kSeed + 1);
+  const int res = 32;
+  pcl::LevelSetPDE<pcl::PointNormal> smooth, raw;
+  raw.setSmoothing (0);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, res, smooth);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, res, raw);
+  EXPECT_TRUE (smooth.getLastSmoothed ());
+  EXPECT_GT (smooth.getLastNoise ().ratio (), smooth.getParameters ().noise_ratio);
+  EXPECT_FALSE (raw.getLastSmoothed ());
+  expectClosedManifold (analyzeMesh (a), 0);
+  const double ea = t::surfaceError (a, shape).mean, eb = t::surfaceError (b, shape).mean;
+  EXPECT_LT (ea, kNoisyMeanErrorSigma * kNoiseSigma);
+  EXPECT_LT (ea, 0.5 * eb) << "smoothing must at least halve the error";
+}
+
+TEST (LevelSetPDE, CleanInputIsNotSmoothed)
+{
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  run<pcl::PointNormal> (t::torus ().sample (kPoints, kSeed), 32, lsp);
+  EXPECT_FALSE (lsp.getLastSmoothed ());
+  EXPECT_LT (lsp.getLastNoise ().ratio (), lsp.getParameters ().noise_ratio);
 }
 
 // ---- invariances ------------------------------------------------------------------------------

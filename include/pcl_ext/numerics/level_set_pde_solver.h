@@ -70,6 +70,15 @@ struct LevelSetPDEParameters
   int projection_iterations = 3;
   /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
   double max_projection = 1.5;
+  /** Smoothing of noisy input before the RBF by PCL's MovingLeastSquares (in the PCL glue):
+    * -1 automatic (when estimateNoise's sigma / spacing exceeds noise_ratio), 0 off, 1 always.
+    * Default -1. */
+  int smoothing = -1;
+  /** sigma / spacing above which the automatic smoothing starts. Default 0.15 (smooth clean
+    * samples measure a few hundredths). */
+  double noise_ratio = 0.15;
+  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. */
+  double smoothing_radius = 2.5;
   /** The local RBF interpolants. */
   RbfDistanceParameters rbf;
 };

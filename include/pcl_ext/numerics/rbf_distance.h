@@ -49,6 +49,20 @@ struct RbfSample
   bool supported = false;
 };
 
+/** \brief Sample spacing and noise of a point set, from the PCA of neighbourhoods. */
+struct NoiseEstimate
+{
+  double spacing = 0.0; ///< median distance to the neighbours (unit frame)
+  double sigma = 0.0;   ///< median RMS distance of the neighbours to their PCA plane (unit frame)
+  double ratio () const { return spacing > 0.0 ? sigma / spacing : 0.0; }
+};
+
+/** \brief Estimate spacing and noise on up to \a samples evenly spread points, k neighbours each.
+  * On a smooth clean surface sigma / spacing is a few hundredths (curvature only); noise of the
+  * order of the spacing gives a ratio of the order of 0.5. */
+NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
+                             int k = 16, int samples = 2000);
+
 /** \brief Smooth distance to the data from local RBF interpolants blended by a partition of unity.
   *
   * Every input point is the centre of a patch made of its k nearest neighbours p_j. On each patch

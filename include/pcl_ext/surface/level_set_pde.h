@@ -2,10 +2,12 @@
 #pragma once
 
 #include <pcl_ext/numerics/level_set_pde_solver.h>
+#include <pcl_ext/surface/input_preparation.h>
 
 #include <pcl/point_types.h>
 #include <pcl/surface/reconstruction.h>
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -101,6 +103,14 @@ public:
   void setUseNormals (bool use) { use_normals_ = use; }
   bool getUseNormals () const { return use_normals_; }
 
+  /** \brief Smoothing of noisy input by PCL's MovingLeastSquares: -1 automatic (default), 0 off,
+    * 1 always. */
+  void setSmoothing (int mode) { params_.smoothing = mode; }
+  int getSmoothing () const { return params_.smoothing; }
+  /** \brief Whether the last run smoothed the input, and the noise it measured. */
+  bool getLastSmoothed () const { return smoothed_; }
+  const pcl_ext::numerics::NoiseEstimate& getLastNoise () const { return noise_; }
+
   /** \brief Curvature compensation (default true) and final projection (default true). */
   void setCurvatureCompensation (bool on) { params_.curvature_compensation = on; }
   bool getCurvatureCompensation () const { return params_.curvature_compensation; }
@@ -132,6 +142,9 @@ protected:
 
 private:
   bool run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame);
+  bool solve (const pcl_ext::detail::PreparedInput& in, const pcl_ext::numerics::NeighborSearch& search,
+              std::chrono::steady_clock::time_point t0, pcl_ext::numerics::IndexedMesh& mesh,
+              pcl_ext::numerics::Frame& frame);
   void fail (const std::string& message);
 
   Parameters params_;
@@ -139,6 +152,8 @@ private:
   ProgressCallback progress_;
   pcl_ext::numerics::LevelSetPDEResult result_;
   std::string last_error_;
+  bool smoothed_ = false;
+  pcl_ext::numerics::NoiseEstimate noise_;
 };
 
 } // namespace pcl

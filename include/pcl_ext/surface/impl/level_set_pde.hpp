@@ -9,6 +9,7 @@
 #include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/search/kdtree.h>
+#include <pcl/surface/mls.h>
 
 #include <chrono>
 
@@ -32,6 +33,8 @@ pcl::LevelSetPDE<PointT>::reconstruct (pcl::PolygonMesh& output)
   output = pcl::PolygonMesh ();
   result_ = pcl_ext::numerics::LevelSetPDEResult ();
   last_error_.clear ();
+  smoothed_ = false;
+  noise_ = pcl_ext::numerics::NoiseEstimate ();
   if (!input_)
   {
     fail ("no input cloud was given");
@@ -71,6 +74,45 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     tree_->setInputCloud (input_, finite);
   }
   pcl_ext::detail::PclNeighborSearch<PointT> search (*tree_, in);
+  const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
+  noise_ = noise;
+  smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
+  if (!smoothed_)
+    return solve (in, search, t0, mesh, frame);
+
+  // Noise of the order of the spacing: the interpolating RBF would follow it (the surface settles
+  // on the noise's outer layer), so the points are first projected by PCL's MLS.
+  pcl::MovingLeastSquares<PointT, pcl::PointNormal> mls;
+  mls.setInputCloud (input_);
+  mls.setIndices (std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ()));
+  mls.setSearchMethod (tree_);
+  mls.setComputeNormals (true);
+  mls.setPolynomialOrder (2);
+  mls.setSearchRadius (params_.smoothing_radius * std::max (noise.spacing, 3.0 * noise.sigma) * in.frame.scale);
+  auto smooth = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  mls.process (*smooth);
+  pcl_ext::detail::PreparedInput sin;
+  pcl::Indices all (smooth->size ());
+  for (std::size_t i = 0; i < all.size (); ++i)
+    all[i] = static_cast<pcl::index_t> (i);
+  pcl_ext::detail::prepareInput (*smooth, all, true, sin);
+  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin.points, 10); !s.ok)
+  {
+    fail ("after smoothing: " + s.message);
+    return false;
+  }
+  pcl::search::KdTree<pcl::PointNormal> smooth_tree (false);
+  smooth_tree.setInputCloud (smooth);
+  pcl_ext::detail::PclNeighborSearch<pcl::PointNormal> smooth_search (smooth_tree, sin);
+  return solve (sin, smooth_search, t0, mesh, frame);
+}
+
+template <typename PointT> bool
+pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
+                                 const pcl_ext::numerics::NeighborSearch& search,
+                                 std::chrono::steady_clock::time_point t0,
+                                 pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
+{
   pcl_ext::numerics::RbfDistance rbf;
   if (pcl_ext::numerics::Status s = rbf.build (in.points, in.normals, search, params_.rbf); !s.ok)
   {
