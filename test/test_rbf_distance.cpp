@@ -46,7 +46,16 @@ struct Fixture
     tree.reset (new pcl::search::KdTree<pcl::PointNormal> (false));
     tree->setInputCloud (cloud);
     search = std::make_unique<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> (*tree, input);
-    status = rbf.build (input.points, input.normals, *search, RbfDistanceParameters{});
+    status = rbf.build (input.points, input.normals, *search, params ());
+  }
+  // The tolerances below were measured with 12-point patches blended 6 at a time (the library's
+  // defaults, 10 and 4, trade some of this local accuracy for speed; the mesh tests cover them).
+  static RbfDistanceParameters params ()
+  {
+    RbfDistanceParameters p;
+    p.k_neighbors = 12;
+    p.blend_patches = 6;
+    return p;
   }
   // Unit sphere in world coordinates -> radius in the unit frame.
   double radius () const { return 1.0 / input.frame.scale; }
@@ -58,7 +67,7 @@ TEST (RbfDistance, PatchesInterpolateTheirConstraints)
 {
   Fixture f (true, 2000);
   ASSERT_TRUE (f.status.ok) << f.status.message;
-  RbfDistanceParameters params;
+  const RbfDistanceParameters params = Fixture::params ();
   pcl::Indices idx;
   std::vector<float> d2;
   for (std::size_t i = 0; i < f.rbf.numPatches (); i += 97)

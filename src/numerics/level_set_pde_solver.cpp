@@ -648,20 +648,8 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     result.projection_seconds = secondsSince (t_proj);
   }
   // The field users query is the signed distance to the final (projected) mesh, so that its zero
-  // set is the surface returned, not the flow's pre-projection level set.
-  {
-    const auto t_field = Clock::now ();
-    std::vector<openvdb::Vec3s> pts (result.mesh.vertices.size ());
-    std::vector<openvdb::Vec3I> tris (result.mesh.triangles.size ());
-    for (std::size_t i = 0; i < pts.size (); ++i)
-      pts[i] = openvdb::Vec3s (static_cast<float> (result.mesh.vertices[i].x ()), static_cast<float> (result.mesh.vertices[i].y ()),
-                               static_cast<float> (result.mesh.vertices[i].z ()));
-    for (std::size_t t = 0; t < tris.size (); ++t)
-      tris[t] = openvdb::Vec3I (result.mesh.triangles[t][0], result.mesh.triangles[t][1], result.mesh.triangles[t][2]);
-    FloatGrid::Ptr sdf = openvdb::tools::meshToLevelSet<FloatGrid> (u->transform (), pts, tris, static_cast<float> (p.band_width));
-    result.field = ImplicitField (sdf ? sdf : u, Frame{});
-    result.mesh_seconds += secondsSince (t_field);
-  }
+  // set is the surface returned; it is built at the first query.
+  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), static_cast<float> (p.band_width), Frame{});
   report (1.0, "done");
   return Status::success ();
 }

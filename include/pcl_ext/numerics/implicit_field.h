@@ -5,6 +5,8 @@
 
 #include <openvdb/openvdb.h>
 
+#include <memory>
+
 namespace pcl_ext {
 namespace numerics {
 
@@ -18,20 +20,27 @@ class ImplicitField
 {
 public:
   ImplicitField () = default;
-  ImplicitField (openvdb::FloatGrid::Ptr grid, Frame frame) : grid_ (std::move (grid)), frame_ (frame) {}
+  /** \brief A field given as a grid (unit frame). */
+  ImplicitField (openvdb::FloatGrid::Ptr grid, Frame frame);
+  /** \brief The signed distance to \a mesh (unit frame, closed), on a band of \a half_width voxels
+    * of \a xform, built at the first query (reconstruct() does not pay for it). Thread safe. */
+  static ImplicitField fromMesh (IndexedMesh mesh, openvdb::math::Transform::Ptr xform, float half_width,
+                                 Frame frame);
 
-  bool empty () const { return !grid_; }
+  bool empty () const { return !state_; }
   /** \brief Signed distance at a world point, in world units (trilinear interpolation). */
   double signedDistance (const Eigen::Vector3d& world) const;
   /** \brief Band half width in world units. */
   double bandWidth () const;
 
-  const openvdb::FloatGrid::Ptr& grid () const { return grid_; }
+  /** \brief The grid (unit frame), built now if it was deferred. */
+  const openvdb::FloatGrid::Ptr& grid () const;
   const Frame& frame () const { return frame_; }
   void setFrame (const Frame& frame) { frame_ = frame; }
 
 private:
-  openvdb::FloatGrid::Ptr grid_;
+  struct State;
+  std::shared_ptr<State> state_;
   Frame frame_;
 };
 
