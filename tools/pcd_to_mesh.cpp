@@ -111,6 +111,7 @@ void printHelp (const char* name)
     << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
     << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
     << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
+    << "  -smoothing M          MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " << d.smoothing << ")\n"
     << "  -no_normals           ignore the input's normals\n"
     << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation) << ")\n"
     << "  -no_projection        no final projection of the vertices (default " << onOff (d.project_vertices) << ")\n"
@@ -173,6 +174,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addDouble ("-max_hole_fill", p.max_hole_fill);
   parser.addInt ("-max_hole_size", p.max_hole_size);
   parser.addInt ("-k", p.rbf.k_neighbors);
+  parser.addInt ("-smoothing", p.smoothing);
   parser.addSwitch ("-no_normals", no_normals);
   parser.addSwitch ("-no_curvature", no_curvature);
   parser.addSwitch ("-no_projection", no_projection);
@@ -451,7 +453,8 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << "            band_width " << p.band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
-    << ", projection " << onOff (p.project_vertices) << "\n"
+    << ", projection " << onOff (p.project_vertices) << ", smoothing "
+    << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
     << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
     << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
     << ", redistance_interval " << p.redistance_interval << "\n";

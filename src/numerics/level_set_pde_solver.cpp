@@ -141,6 +141,7 @@ struct Band
     index = Int32Grid::create (-1);
     index->tree ().topologyUnion (u.tree ());
     index->tree ().voxelizeActiveTiles ();
+    coords.reserve (index->activeVoxelCount ());
     int32_t id = 0;
     for (auto it = index->tree ().beginValueOn (); it; ++it)
     {
