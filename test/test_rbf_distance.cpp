@@ -48,15 +48,7 @@ struct Fixture
     search = std::make_unique<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> (*tree, input);
     status = rbf.build (input.points, input.normals, *search, params ());
   }
-  // The tolerances below were measured with 12-point patches blended 6 at a time (the library's
-  // defaults, 10 and 4, trade some of this local accuracy for speed; the mesh tests cover them).
-  static RbfDistanceParameters params ()
-  {
-    RbfDistanceParameters p;
-    p.k_neighbors = 12;
-    p.blend_patches = 6;
-    return p;
-  }
+  static RbfDistanceParameters params () { return RbfDistanceParameters{}; }
   // Unit sphere in world coordinates -> radius in the unit frame.
   double radius () const { return 1.0 / input.frame.scale; }
 };

@@ -16,8 +16,8 @@ inline double wendlandC2 (double r) { if (r >= 1.0) return 0.0; const double a =
 /** \brief Parameters of the local RBF distance (LEVEL_SET_PDE.md section 2). */
 struct RbfDistanceParameters
 {
-  /** Neighbours per local patch, including the centre. Default 10, range [4, 64]. */
-  int k_neighbors = 10;
+  /** Neighbours per local patch, including the centre. Default 12, range [4, 64]. */
+  int k_neighbors = 12;
   /** Kernel support delta as a multiple of the patch radius (distance to the farthest neighbour).
     * Default 2.0, range [1.2, 4]. */
   double support_factor = 2.0;
@@ -27,9 +27,10 @@ struct RbfDistanceParameters
   /** Radius of the partition-of-unity weight of a patch, as a multiple of its radius.
     * Default 1.5, must stay below support_factor. */
   double blend_factor = 1.5;
-  /** Number of nearest patches blended at a query point. Default 4, range [1, 16] (measured on the
-    * 50 000-point bunny at 256: 6 -> 4 and k 12 -> 10 cost no accuracy, 8 % less time). */
-  int blend_patches = 4;
+  /** Number of nearest patches blended at a query point. Default 6, range [1, 16]. (Measured at
+    * 256 on the 50 000-point inputs: 4 with k = 10 is 8 % faster and as accurate on the clean
+    * bunny, but noisy bunny Chamfer 0.52 -> 0.83 per mille and the elephant loses a handle.) */
+  int blend_patches = 6;
   /** Tikhonov regularisation of the local systems, relative to the diagonal. Default 1e-9. */
   double regularization = 1e-9;
 };

@@ -95,7 +95,7 @@ public:
   void setMaxHoleSize (int voxels) { params_.max_hole_size = voxels; }
   int getMaxHoleSize () const { return params_.max_hole_size; }
 
-  /** \brief Neighbours per local RBF patch. Default 10, range [4, 64]. */
+  /** \brief Neighbours per local RBF patch. Default 12, range [4, 64]. */
   void setKNeighbors (int k) { params_.rbf.k_neighbors = k; }
   int getKNeighbors () const { return params_.rbf.k_neighbors; }
 
