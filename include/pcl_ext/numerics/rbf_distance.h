@@ -42,7 +42,8 @@ struct RbfSample
   double distance = 0.0;
   /** Mean curvature (sum of principal curvatures, 1/length) of the data: the blend of the patches'
     * zero-set curvatures at their centres, each oriented so that the normal points along the
-    * reference direction passed to evaluate(); 0 if unsupported. */
+    * reference direction passed to evaluate(); where no patch covers the point, the curvature of
+    * the nearest sample's patch. */
   double curvature = 0.0;
   /** Newton step x <- x + step onto the zero set of the local interpolants (orientation free). */
   Eigen::Vector3d projection_step = Eigen::Vector3d::Zero ();
