@@ -85,20 +85,9 @@ public:
   {
     thread_local pcl::Indices idx;
     thread_local std::vector<float> d2;
-    indices.clear ();
-    sq_dist.clear ();
-    if (tree_.nearestKSearch (toPoint (query), k, idx, d2) <= 0)
-      return;
-    for (std::size_t a = 0; a < idx.size (); ++a)
-    {
-      const int c = input_.compact[idx[a]];
-      if (c < 0)
-        continue;
-      indices.push_back (c);
-      // Recompute in double in the unit frame: the tree's float distances lose precision far from
-      // the origin.
-      sq_dist.push_back ((input_.points[c] - query).squaredNorm ());
-    }
+    idx.clear ();
+    tree_.nearestKSearch (toPoint (query), k, idx, d2);
+    toCompact (query, idx, indices, sq_dist);
   }
 
   void radius (const Eigen::Vector3d& query, double radius, std::vector<int>& indices,
@@ -106,10 +95,19 @@ public:
   {
     thread_local pcl::Indices idx;
     thread_local std::vector<float> d2;
+    idx.clear ();
+    tree_.radiusSearch (toPoint (query), radius * input_.frame.scale, idx, d2);
+    toCompact (query, idx, indices, sq_dist);
+  }
+
+private:
+  /// Tree indices -> indices of the finite points; squared distances recomputed in double in the
+  /// unit frame (the tree's float distances lose precision far from the origin). Order is kept.
+  void toCompact (const Eigen::Vector3d& query, const pcl::Indices& idx, std::vector<int>& indices,
+                  std::vector<double>& sq_dist) const
+  {
     indices.clear ();
     sq_dist.clear ();
-    if (tree_.radiusSearch (toPoint (query), radius * input_.frame.scale, idx, d2) <= 0)
-      return;
     for (const auto i : idx)
     {
       const int c = input_.compact[i];
@@ -120,7 +118,6 @@ public:
     }
   }
 
-private:
   PointT toPoint (const Eigen::Vector3d& query) const
   {
     PointT q;
