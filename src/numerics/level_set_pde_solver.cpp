@@ -110,8 +110,8 @@ public:
         const RbfSample& smp = samples[i];
         dacc.setValue (todo[first + i], static_cast<float> (std::min (smp.distance, 1e6 * h)));
         // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches,
-        // not from the data: clamp them.
-        kacc.setValue (todo[first + i], (grad[i].squaredNorm () > 1e-12 * h * h)
+        // not from the data: clamp them. Only trusted where the RBF supports it.
+        kacc.setValue (todo[first + i], (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
                                             ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
                                             : 0.f);
       }

@@ -317,13 +317,6 @@ RbfDistance::blend (const Eigen::Vector3d& x, const Eigen::Vector3d& reference, 
   }
   const double euclid = std::sqrt (sqd[0]);
   out.distance = euclid;
-  // Where no patch covers x (over a hole), the curvature is that of the nearest sample's patch:
-  // the compensation then makes the patch over a hole continue the curvature of its rim (a
-  // constant-mean-curvature cap) instead of flattening into a minimal surface.
-  // Only well inside a hole (farther than twice a typical patch radius from every sample): narrow
-  // gaps between parts of the object must not be pushed shut.
-  if (want_curvature && patches_[idx[0]].count > 0 && euclid > 2.0 * typical_radius_)
-    out.curvature = normals_[idx[0]].dot (reference) < 0.0 ? -patches_[idx[0]].curvature : patches_[idx[0]].curvature;
   if (euclid > max_radius_)
     return out;
   double wsum = 0.0, dsum = 0.0, ksum = 0.0;

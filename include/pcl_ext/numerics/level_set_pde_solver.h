@@ -49,9 +49,10 @@ struct LevelSetPDEParameters
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
     * flow is pure minimal-surface flow, so holes get a smooth patch. Default 3, range [1, 20].
-    * Measured (50 000-point bunny and elephant, resolution 256): 6 with 12 coarse steps takes the
-    * six-hole bunny from Chamfer 1.19 to 0.82 per mille but the clean bunny from 0.027 to 0.083
-    * and closes a handle of the elephant (chi -2 -> 2): larger caps smooth more. */
+    * Measured (50 000-point bunny and elephant, resolution 256, Chamfer in per mille of the
+    * diagonal as the benchmark reports it): 6 with 12 coarse steps takes the six-hole bunny from
+    * 1.9 to 1.3 but the clean bunny from 0.043 to 0.13 and closes a handle of the elephant
+    * (chi -2 -> 2): larger caps smooth more. */
   double max_hole_fill = 3.0;
   /** Floor g_min of the weight in voxels. Default 1e-3. */
   double min_weight = 1e-3;

@@ -27,9 +27,9 @@ struct RbfDistanceParameters
   /** Radius of the partition-of-unity weight of a patch, as a multiple of its radius.
     * Default 1.5, must stay below support_factor. */
   double blend_factor = 1.5;
-  /** Number of nearest patches blended at a query point. Default 6, range [1, 16]. (Measured at
-    * 256 on the 50 000-point inputs: 4 with k = 10 is 8 % faster and as accurate on the clean
-    * bunny, but noisy bunny Chamfer 0.52 -> 0.83 per mille and the elephant loses a handle.) */
+  /** Number of nearest patches blended at a query point. Default 6, range [1, 16]. (Measured by
+    * the benchmark at 256: 4 with k = 10 is about 8 % faster with the same Chamfer on the bunny
+    * inputs, but the elephant loses one more handle: chi 0 instead of -2.) */
   int blend_patches = 6;
   /** Tikhonov regularisation of the local systems, relative to the diagonal. Default 1e-9. */
   double regularization = 1e-9;
@@ -42,8 +42,7 @@ struct RbfSample
   double distance = 0.0;
   /** Mean curvature (sum of principal curvatures, 1/length) of the data: the blend of the patches'
     * zero-set curvatures at their centres, each oriented so that the normal points along the
-    * reference direction passed to evaluate(); where no patch covers the point, the curvature of
-    * the nearest sample's patch. */
+    * reference direction passed to evaluate(); 0 if unsupported. */
   double curvature = 0.0;
   /** Newton step x <- x + step onto the zero set of the local interpolants (orientation free). */
   Eigen::Vector3d projection_step = Eigen::Vector3d::Zero ();
