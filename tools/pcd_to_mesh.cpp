@@ -472,7 +472,7 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
     o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (7) << s.steps
       << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
       << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
-      << std::fixed << std::setprecision (4) << std::setw (12) << s.relative_change
+      << std::fixed << std::setprecision (4) << std::setw (12) << s.interface_motion
       << std::defaultfloat << std::setw (13) << s.band_voxels
       << std::setw (9) << (i == 0 ? std::to_string (s.closing_radius) : std::string ("-"))
       << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";

@@ -567,7 +567,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
       stats.solver_iterations += rep.iterations;
       stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
-      stats.relative_change = interfaceMotion (sys, x_old, x, h);
+      stats.interface_motion = interfaceMotion (sys, x_old, x, h);
       {
         auto acc = u->getAccessor ();
         for (std::size_t i = 0; i < x.size (); ++i)
@@ -585,7 +585,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       }
       if (!report ((done + weight[l] * (step + 1) / std::max (1, max_steps)) / wsum * 0.9, phase))
         return Status::failure ("cancelled");
-      if (stats.relative_change < p.tolerance)
+      if (stats.interface_motion < p.tolerance)
       {
         stats.converged = true;
         break;

@@ -91,7 +91,7 @@ struct LevelStatistics
   int steps = 0;                 ///< flow steps taken
   int solver_iterations = 0;     ///< PCG iterations summed over the steps
   double max_solver_residual = 0.0; ///< worst final relative residual of the steps' solves
-  double relative_change = 0.0;  ///< RMS motion of the zero level set at the last step, voxels
+  double interface_motion = 0.0; ///< RMS motion of the zero level set at the last step, voxels
   bool converged = false;        ///< stopped by the tolerance (false: step limit)
   std::size_t band_voxels = 0;   ///< unknowns at the last step
   int closing_radius = 0;        ///< coarsest level only: R used before the flood
