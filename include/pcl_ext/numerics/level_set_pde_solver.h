@@ -78,7 +78,9 @@ struct LevelSetPDEParameters
   /** sigma / spacing above which the automatic smoothing starts. Default 0.15 (smooth clean
     * samples measure a few hundredths). */
   double noise_ratio = 0.15;
-  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. */
+  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. (Noisy 50 000-point
+    * bunny at 256, Chamfer in per mille of the diagonal: 1.5 -> 10.8, 2 -> 2.16, 2.5 -> 0.83,
+    * 3 -> 0.85, 3.5 -> 0.93, 5 -> 1.17; below 2 the fit follows the noise.) */
   double smoothing_radius = 2.5;
   /** The local RBF interpolants. */
   RbfDistanceParameters rbf;
