@@ -116,18 +116,15 @@ public:
                                             : 0.f);
       }
     }
-    evaluations_ += todo.size ();
   }
 
   const FloatGrid& distance () const { return *d_; }
   const FloatGrid& curvature () const { return *k_; }
-  std::size_t evaluations () const { return evaluations_; }
 
 private:
   const RbfDistance& rbf_;
   openvdb::math::Transform::Ptr xform_;
   FloatGrid::Ptr d_, k_;
-  std::size_t evaluations_ = 0;
 };
 
 /// The unknowns of one step: the active voxels of u, numbered in tree order.
@@ -267,17 +264,24 @@ interfaceMotion (const BandSystem& sys, const std::vector<double>& before, const
 /// (c + R) h from the data, grow it back by R (morphological closing of the data), and return the
 /// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
 openvdb::MaskGrid::Ptr
-tagInterior (const RbfDistance& rbf, const std::vector<Eigen::Vector3d>& bbox, const LevelSetPDEParameters& p,
+tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
              const openvdb::math::Transform::Ptr& xform, int& radius_used)
 {
   const double h = xform->voxelSize ()[0];
   const int r_max = p.max_hole_size >= 0 ? p.max_hole_size : p.max_closing_radius;
   const int pad = r_max + static_cast<int> (std::ceil (p.tag_threshold)) + static_cast<int> (std::ceil (p.band_width)) + 3;
+  // The dense box: the samples' bounding box plus the padding.
+  Eigen::Vector3d bmin = rbf.points ().front (), bmax = bmin;
+  for (const Eigen::Vector3d& pt : rbf.points ())
+  {
+    bmin = bmin.cwiseMin (pt);
+    bmax = bmax.cwiseMax (pt);
+  }
   Coord lo, hi;
   for (int a = 0; a < 3; ++a)
   {
-    lo[a] = static_cast<int> (std::floor (bbox[0][a] / h)) - pad;
-    hi[a] = static_cast<int> (std::ceil (bbox[1][a] / h)) + pad;
+    lo[a] = static_cast<int> (std::floor (bmin[a] / h)) - pad;
+    hi[a] = static_cast<int> (std::ceil (bmax[a] / h)) + pad;
   }
   const int nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const long total = static_cast<long> (nx) * ny * nz;
@@ -519,8 +523,6 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     return true;
   };
 
-  // Bounding box of the data in the unit frame (from the patch centres' own points).
-  std::vector<Eigen::Vector3d> bbox = {Eigen::Vector3d::Constant (-0.5), Eigen::Vector3d::Constant (0.5)};
 
   const auto t_flow = Clock::now ();
   FloatGrid::Ptr u;
@@ -537,7 +539,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
 
     if (l == 0)
     {
-      auto mask = tagInterior (rbf, bbox, p, xform, stats.closing_radius);
+      auto mask = tagInterior (rbf, p, xform, stats.closing_radius);
       if (mask->activeVoxelCount () == 0)
         return Status::failure ("the tagging initialisation found no interior");
       u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (p.band_width)), 0, 0, 0);
