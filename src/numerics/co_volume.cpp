@@ -105,20 +105,29 @@ computeStencil (const double u[27], double h, double eps, CoVolumeStencil& out)
   out.m = 1.0 / std::sqrt (eps2 + mean * mean);
 }
 
+namespace {
+
+/// Row r of A x.
+inline double
+rowProduct (const BandSystem& A, const std::vector<double>& x, long r)
+{
+  double s = A.diag[r] * x[r];
+  for (int z = 0; z < 6; ++z)
+  {
+    const int32_t q = A.nbr[6 * r + z];
+    if (q >= 0)
+      s -= A.off[6 * r + z] * x[q];
+  }
+  return s;
+}
+
+} // namespace
+
 void
 BandSystem::multiply (const std::vector<double>& x, std::vector<double>& y) const
 {
   y.resize (diag.size ());
-  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) {
-    double s = diag[r] * x[r];
-    for (int z = 0; z < 6; ++z)
-    {
-      const int32_t q = nbr[6 * r + z];
-      if (q >= 0)
-        s -= off[6 * r + z] * x[q];
-    }
-    y[r] = s;
-  });
+  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) { y[r] = rowProduct (*this, x, r); });
 }
 
 namespace {
@@ -166,15 +175,8 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
       double acc = 0.0;
       for (long i = b; i < e; ++i)
       {
-        double s = A.diag[i] * p[i];
-        for (int zf = 0; zf < 6; ++zf)
-        {
-          const int32_t j = A.nbr[6 * i + zf];
-          if (j >= 0)
-            s -= A.off[6 * i + zf] * p[j];
-        }
-        q[i] = s;
-        acc += p[i] * s;
+        q[i] = rowProduct (A, p, i);
+        acc += p[i] * q[i];
       }
       return acc;
     });
