@@ -47,6 +47,7 @@ target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
 add_library(pcl_ext_surface
   src/surface/level_set_pde.cpp
   src/surface/pcl_mesh.cpp
+  src/surface/input_preparation.cpp
 )
 add_library(pcl_ext::surface ALIAS pcl_ext_surface)
 set_target_properties(pcl_ext_surface PROPERTIES EXPORT_NAME surface)
