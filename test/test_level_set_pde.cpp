@@ -176,6 +176,29 @@ TEST (LevelSetPDE, TwoOverlappingSpheresAreOneSolid)
   EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
 }
 
+TEST (LevelSetPDE, PartsCloseTogetherStaySeparate)
+{
+  // Two unit spheres kGapVoxels finest voxels apart: the coarse level must not fuse them.
+  // (Measured at 128: with the default level ratio 0.625 they stay apart from a gap of 6 voxels;
+  // with 0.5 they fuse at 6 and stay apart at 8.)
+  constexpr double kGapVoxels = 6.0;
+  constexpr int kRes = 128;
+  const double gap = kGapVoxels * 4.0 / (kRes - kGapVoxels); // h = (4 + gap) / kRes
+  const auto a = t::sphere ().sample (kPoints, kSeed);
+  const auto b = t::sphere ().sample (kPoints, kSeed + 1);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*a);
+  for (pcl::PointNormal q : *b)
+  {
+    q.x += static_cast<float> (2.0 + gap);
+    cloud->push_back (q);
+  }
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, kRes);
+  const MeshTopology topo = analyzeMesh (mesh);
+  EXPECT_EQ (topo.components, 2u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+}
+
 TEST (LevelSetPDE, GenusTwoShape)
 {
   const t::Shape shape = t::genusTwo ();
@@ -408,6 +431,12 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   lsp.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_EQ (lsp.getResolution (), 5);
+
+  lsp.setResolution (32);
+  lsp.setLevelRatio (1.0); // levels of the same resolution: rejected
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (lsp.getLastError ().find ("level ratio"), std::string::npos) << lsp.getLastError ();
 }
 
 TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)

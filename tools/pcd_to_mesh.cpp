@@ -101,6 +101,7 @@ void printHelp (const char* name)
     << "  -method M             reconstruction method: levelset (TVSpline is planned)\n"
     << "  -resolution N         cells along the longest side of the bounding box (default " << d.resolution << ")\n"
     << "  -levels N             coarse-to-fine levels (default " << d.levels << ")\n"
+    << "  -level_ratio R        resolution ratio between successive levels (default " << d.level_ratio << ")\n"
     << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
     << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
     << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
@@ -161,6 +162,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addString ("-method", method);
   parser.addInt ("-resolution", p.resolution);
   parser.addInt ("-levels", p.levels);
+  parser.addDouble ("-level_ratio", p.level_ratio);
   parser.addDouble ("-epsilon", p.epsilon);
   parser.addDouble ("-time_step", p.time_step);
   parser.addCustom ("-max_steps", [&p] (const std::string& v) {
@@ -448,7 +450,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     o << (in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none") << " -> PCA (pcl::PointXYZ)";
   o << "\noutput:     " << opt.output << "\n"
     << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
-    << ", epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
+    << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
     << "," << p.max_steps_fine << ", tolerance " << p.tolerance << "\n"
     << "            band_width " << p.band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))

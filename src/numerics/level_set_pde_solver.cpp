@@ -447,7 +447,7 @@ levelResolutions (const LevelSetPDEParameters& p)
   std::vector<int> res;
   for (int l = p.levels - 1; l >= 0; --l)
   {
-    const int n = p.resolution >> l;
+    const int n = static_cast<int> (std::lround (p.resolution * std::pow (p.level_ratio, l)));
     if (n >= p.min_coarse_resolution || l == 0)
       res.push_back (n);
   }
@@ -463,6 +463,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("resolution must be in [16, 1024]");
   if (p.levels < 1 || p.levels > 6)
     return Status::failure ("levels must be in [1, 6]");
+  if (!(p.level_ratio >= 0.25 && p.level_ratio <= 0.9))
+    return Status::failure ("level ratio must be in [0.25, 0.9]");
   if (p.min_coarse_resolution < 8 || p.min_coarse_resolution > 256)
     return Status::failure ("minimum coarse resolution must be in [8, 256]");
   if (!(p.epsilon > 0.0 && p.epsilon <= 1.0))

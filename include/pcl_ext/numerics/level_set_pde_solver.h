@@ -18,10 +18,17 @@ struct LevelSetPDEParameters
 {
   /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
   int resolution = 256;
-  /** Number of coarse-to-fine levels (resolution / 2^(levels-1) at the coarsest). Default 2, [1, 6].
+  /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
     * (Our choice, measured: starting the flow at n/8 loses thin parts - the bunny's ears - and
     * closes handles - the elephant's - that finer levels cannot bring back.) */
   int levels = 2;
+  /** Resolution of a level over that of the next finer one. Default 0.625 (160 -> 256), range
+    * [0.25, 0.9]. (Our choice, measured with the benchmark at 256, Chamfer in per mille of the
+    * diagonal: 0.5 (128 -> 256) fuses two parts of the elephant at 128 - chi -2 instead of -4,
+    * Chamfer 0.63 - and no finer level reopens the bridge; 0.625 keeps chi -4 (0.24), improves
+    * the clean, holed and sparse bunnies (0.043 -> 0.034, 1.9 -> 1.5, 1.25 -> 1.02) and costs about
+    * 20 % more time; the noisy bunny gets worse, 0.83 -> 0.94.) */
+  double level_ratio = 0.625;
   /** Coarse levels below this resolution are skipped: thin parts must survive the tagging and the
     * first flow. Default 32, range [8, 256]. */
   int min_coarse_resolution = 32;
@@ -48,12 +55,13 @@ struct LevelSetPDEParameters
   /** Re-distance the band every this many steps. Default 4. */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
-    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 3, range [1, 20].
-    * Measured (50 000-point bunny and elephant, resolution 256, Chamfer in per mille of the
-    * diagonal as the benchmark reports it): 6 with 12 coarse steps takes the six-hole bunny from
-    * 1.9 to 1.3 but the clean bunny from 0.043 to 0.13 and closes a handle of the elephant
-    * (chi -2 -> 2): larger caps smooth more. */
-  double max_hole_fill = 3.0;
+    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 8, range [1, 20].
+    * Measured (50 000-point bunny at 256, 8 + 4 steps, levels 128 -> 256, Chamfer in per mille
+    * of the diagonal): the six-hole bunny 1.91 (cap 3), 1.60 (5), 1.54 (8), 1.53 (12 and 20),
+    * the clean bunny 0.043 for all of them. A low cap leaves the webs the closing spans across
+    * concavities: beyond the cap the flow feels no pull towards the data behind them. (With 12
+    * coarse steps, cap 6 smoothed the clean bunny to 0.13: more steps, not the cap, did that.) */
+  double max_hole_fill = 8.0;
   /** Floor g_min of the weight in voxels. Default 1e-3. */
   double min_weight = 1e-3;
   /** Flood threshold c of the tagging initialisation, in coarsest voxels. Default 1.0 (a 6-connected flood cannot cross a surface for c >= 0.5; smaller c lets narrower gaps - the elephant's handles at 128 - stay open). */
@@ -61,14 +69,15 @@ struct LevelSetPDEParameters
   /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
     * an interior with real volume (automatic). Default -1. */
   int max_hole_size = -1;
-  /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/8 of the box at 128). */
+  /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/10 of the box at 160). */
   int max_closing_radius = 16;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Newton-project the final vertices onto the RBF zero set. Default true. */
   bool project_vertices = true;
-  /** Newton iterations of the projection. Default 3. */
-  int projection_iterations = 3;
+  /** Newton iterations of the projection. Default 2 (3 gives the same Chamfer on the benchmark
+    * inputs, to 0.002 per mille, for 4 % more time). */
+  int projection_iterations = 2;
   /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
   double max_projection = 1.5;
   /** Smoothing of noisy input before the RBF by PCL's MovingLeastSquares (in the PCL glue):

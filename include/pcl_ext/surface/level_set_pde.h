@@ -62,6 +62,10 @@ public:
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
 
+  /** \brief Resolution of a level over that of the next finer one. Default 0.625, range [0.25, 0.9]. */
+  void setLevelRatio (double r) { params_.level_ratio = r; }
+  double getLevelRatio () const { return params_.level_ratio; }
+
   /** \brief epsilon in |grad u|_eps (dimensionless). Default 0.05, range (0, 1]. */
   void setEpsilon (double eps) { params_.epsilon = eps; }
   double getEpsilon () const { return params_.epsilon; }
