@@ -80,3 +80,24 @@ TEST (MeshTopology, NonManifoldEdgeAndVertex)
   EXPECT_EQ (t.non_manifold_vertices, 1u);
   EXPECT_EQ (t.non_manifold_edges, 0u);
 }
+
+TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)
+{
+  // A unit tetrahedron, a tetrahedron scaled to 0.1 far away, and an unused vertex.
+  IndexedMesh m = tetrahedron ();
+  IndexedMesh small = tetrahedron (Eigen::Vector3d (5, 5, 5));
+  for (Eigen::Vector3d& v : small.vertices)
+    v = Eigen::Vector3d (5, 5, 5) + 0.1 * (v - Eigen::Vector3d (5, 5, 5));
+  const int base = static_cast<int> (m.vertices.size ());
+  m.vertices.insert (m.vertices.end (), small.vertices.begin (), small.vertices.end ());
+  for (const Eigen::Vector3i& t : small.triangles)
+    m.triangles.push_back (t + Eigen::Vector3i::Constant (base));
+  EXPECT_EQ (removeSmallComponents (m, 0.5), 1u);
+  const MeshTopology t = analyzeMesh (m);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (m.vertices.size (), 4u);
+  EXPECT_NEAR (t.signed_volume, 1.0 / 6.0, kExact);
+  // Nothing under the threshold: unchanged.
+  EXPECT_EQ (removeSmallComponents (m, 0.5), 0u);
+  EXPECT_EQ (m.triangles.size (), 4u);
+}

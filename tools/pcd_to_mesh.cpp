@@ -108,7 +108,8 @@ void printHelp (const char* name)
     << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
     << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
     << "                        (RMS; default " << d.tolerance << ")\n"
-    << "  -band_width B         narrow-band half width in voxels (default " << d.band_width << ")\n"
+    << "  -band_width B         narrow-band half width in voxels, coarsest level (default " << d.band_width << ")\n"
+    << "  -fine_band_width B    narrow-band half width in voxels, finer levels (default " << d.fine_band_width << ")\n"
     << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
     << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
     << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
@@ -173,6 +174,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     "two integers C,F");
   parser.addDouble ("-tolerance", p.tolerance);
   parser.addDouble ("-band_width", p.band_width);
+  parser.addDouble ("-fine_band_width", p.fine_band_width);
   parser.addDouble ("-max_hole_fill", p.max_hole_fill);
   parser.addInt ("-max_hole_size", p.max_hole_size);
   parser.addInt ("-k", p.rbf.k_neighbors);
@@ -452,7 +454,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
     << "," << p.max_steps_fine << ", tolerance " << p.tolerance << "\n"
-    << "            band_width " << p.band_width << ", max_hole_fill " << p.max_hole_fill
+    << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
     << ", projection " << onOff (p.project_vertices) << ", smoothing "

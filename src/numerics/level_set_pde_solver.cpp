@@ -4,6 +4,7 @@
 // flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md sections 1-4 and 7).
 #include <pcl_ext/numerics/co_volume.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
+#include <pcl_ext/numerics/mesh_topology.h>
 
 #include "parallel.h"
 
@@ -479,7 +480,7 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("solver tolerance must be in [1e-12, 1e-1]");
   if (p.solver_max_iterations < 1)
     return Status::failure ("solver iterations must be >= 1");
-  if (!(p.band_width >= 2.0 && p.band_width <= 8.0))
+  if (!(p.band_width >= 2.0 && p.band_width <= 8.0 && p.fine_band_width >= 2.0 && p.fine_band_width <= 8.0))
     return Status::failure ("band width must be in [2, 8] voxels");
   if (p.redistance_interval < 1)
     return Status::failure ("redistance interval must be >= 1");
@@ -506,6 +507,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.levels.clear ();
   result.mesh.clear ();
   result.cancelled = false;
+  result.removed_components = 0;
   if (Status s = validate (p); !s.ok)
     return s;
 
@@ -536,6 +538,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     const double h = 1.0 / res[l];
     auto xform = openvdb::math::Transform::createLinearTransform (h);
     const std::string phase = "flow " + std::to_string (res[l]);
+    const float bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
     if (!report (done / wsum * 0.9, phase))
       return Status::failure ("cancelled");
 
@@ -547,8 +550,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (p.band_width)), 0, 0, 0);
     }
     else
-      u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
-                                           static_cast<float> (p.band_width), xform.get ());
+      u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, xform.get ());
     if (!u || u->activeVoxelCount () == 0)
       return Status::failure (vanished (res[l], l == 0));
 
@@ -581,8 +583,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
       {
-        u = openvdb::tools::levelSetRebuild (*u, 0.f, static_cast<float> (p.band_width),
-                                             static_cast<float> (p.band_width));
+        u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
         if (!u || u->activeVoxelCount () == 0)
           return Status::failure (vanished (res[l], l == 0));
         band.reset ();
@@ -614,6 +615,9 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     return Status::failure ("cancelled");
   const auto t_mesh = Clock::now ();
   meshNarrowBand (*u, result.mesh);
+  // Bubbles smaller than the grid can resolve (two voxels across) are artefacts of the flow, not
+  // parts of the shape: a thin part that pinches off leaves a few triangles behind.
+  result.removed_components = removeSmallComponents (result.mesh, 2.0 / res.back ());
   result.mesh_seconds = secondsSince (t_mesh);
   if (result.mesh.empty ())
     return Status::failure ("the zero level set is empty");
@@ -654,7 +658,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   }
   // The field users query is the signed distance to the final (projected) mesh, so that its zero
   // set is the surface returned; it is built at the first query.
-  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), static_cast<float> (p.band_width), Frame{});
+  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), static_cast<float> (res.size () > 1 ? p.fine_band_width : p.band_width), Frame{});
   report (1.0, "done");
   return Status::success ();
 }

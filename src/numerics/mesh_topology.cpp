@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
@@ -160,6 +161,57 @@ analyzeMesh (const IndexedMesh& mesh)
   topo.euler = static_cast<long> (topo.vertices) - static_cast<long> (topo.edges) +
                static_cast<long> (topo.faces);
   return topo;
+}
+
+std::size_t
+removeSmallComponents (IndexedMesh& mesh, double extent)
+{
+  std::vector<int> label;
+  const std::size_t n = labelComponents (mesh, label);
+  if (n <= 1)
+    return 0;
+  const double inf = std::numeric_limits<double>::infinity ();
+  std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    for (int c = 0; c < 3; ++c)
+    {
+      const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
+      lo[label[t]] = lo[label[t]].cwiseMin (v);
+      hi[label[t]] = hi[label[t]].cwiseMax (v);
+    }
+  std::vector<char> drop (n, 0);
+  std::size_t removed = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    if ((hi[k] - lo[k]).maxCoeff () < extent)
+    {
+      drop[k] = 1;
+      ++removed;
+    }
+  if (removed == 0)
+    return 0;
+  std::vector<int> remap (mesh.vertices.size (), -1);
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+  {
+    if (drop[label[t]])
+      continue;
+    Eigen::Vector3i tri;
+    for (int c = 0; c < 3; ++c)
+    {
+      int& r = remap[mesh.triangles[t][c]];
+      if (r < 0)
+      {
+        r = static_cast<int> (vertices.size ());
+        vertices.push_back (mesh.vertices[mesh.triangles[t][c]]);
+      }
+      tri[c] = r;
+    }
+    triangles.push_back (tri);
+  }
+  mesh.vertices = std::move (vertices);
+  mesh.triangles = std::move (triangles);
+  return removed;
 }
 
 } // namespace numerics

@@ -50,8 +50,15 @@ struct LevelSetPDEParameters
   double solver_tolerance = 1e-4;
   /** Maximum PCG iterations per step. Default 200. */
   int solver_max_iterations = 200;
-  /** Narrow-band half width in voxels (unknowns: |u| < band_width h). Default 3, range [2, 8]. */
+  /** Narrow-band half width in voxels at the coarsest level (unknowns: |u| < band_width h).
+    * Default 3, range [2, 8]. */
   double band_width = 3.0;
+  /** Narrow-band half width at the finer levels, voxels. Default 2, range [2, 8]. (Measured with
+    * the benchmark inputs at 256, Chamfer per mille of the diagonal, both levels at 2 against both
+    * at 3: clean 0.032 / 0.034, sparse 0.75 / 1.02, elephant 0.17 / 0.24, 20 % faster and 13 %
+    * less memory, but the holed bunny 2.01 / 1.50: the holes need the wider band where the
+    * surface still travels, at the coarsest level.) */
+  double fine_band_width = 2.0;
   /** Re-distance the band every this many steps. Default 4. */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
@@ -120,6 +127,7 @@ struct LevelSetPDEResult
   IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
   std::vector<LevelStatistics> levels;
   double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
   bool cancelled = false;
 };
 

@@ -87,9 +87,13 @@ public:
   void setSolverTolerance (double tol) { params_.solver_tolerance = tol; }
   double getSolverTolerance () const { return params_.solver_tolerance; }
 
-  /** \brief Narrow-band half width in voxels. Default 3, range [2, 8]. */
+  /** \brief Narrow-band half width in voxels at the coarsest level. Default 3, range [2, 8]. */
   void setBandWidth (double voxels) { params_.band_width = voxels; }
   double getBandWidth () const { return params_.band_width; }
+
+  /** \brief Narrow-band half width in voxels at the finer levels. Default 2, range [2, 8]. */
+  void setFineBandWidth (double voxels) { params_.fine_band_width = voxels; }
+  double getFineBandWidth () const { return params_.fine_band_width; }
 
   /** \brief Cap of the edge weight in voxels (hole-fill cap d_max). Default 3, range [1, 20]. */
   void setMaxHoleFill (double voxels) { params_.max_hole_fill = voxels; }
