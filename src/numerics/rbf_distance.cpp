@@ -150,7 +150,7 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   // Pass 2: one local interpolant per point.
   const int max_nodes = 3 * k;
   patches_.assign (n, Patch{});
-  nodes_.assign (static_cast<std::size_t> (n) * max_nodes, Eigen::Vector3f::Zero ());
+  members_.assign (static_cast<std::size_t> (n) * k, 0);
   weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.0);
   std::atomic<long> failed{0};
   detail::parallelChunks (n, 256, [&] (long begin, long end) {
@@ -175,21 +175,20 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       const double eta = params.offset_factor * spacing;
       patch.delta = params.support_factor * radius;
       patch.radius = params.blend_factor * radius;
+      patch.eta = eta;
       const Eigen::Vector3d& nc = normals_[i];
       const int count = 3 * m;
-      // Nodes are stored in float (unit frame: 1e-7 relative is ample).
+      // The nodes are not stored: a member index with the normal's flip, and evalPatch rebuilds
+      // them with the same operations (so the system is exact for the nodes it evaluates).
+      int32_t* member = &members_[static_cast<std::size_t> (i) * k];
       thread_local std::vector<Eigen::Vector3d> node;
       node.resize (count);
       rhs.resize (count);
       for (int a = 0; a < m; ++a)
       {
-        Eigen::Vector3d nj = normals_[nb[a]];
-        if (nj.dot (nc) < 0.0)
-          nj = -nj; // consistent inside the patch only
-        // Rounded to float first: the system is then exact for the nodes as stored.
-        node[3 * a] = points[nb[a]].cast<float> ().cast<double> ();
-        node[3 * a + 1] = (points[nb[a]] + eta * nj).cast<float> ().cast<double> ();
-        node[3 * a + 2] = (points[nb[a]] - eta * nj).cast<float> ().cast<double> ();
+        const bool flip = normals_[nb[a]].dot (nc) < 0.0; // consistent inside the patch only
+        member[a] = 2 * nb[a] + (flip ? 1 : 0);
+        patchNodes (member[a], eta, &node[3 * a]);
         rhs[3 * a] = 0.0;
         rhs[3 * a + 1] = eta;
         rhs[3 * a + 2] = -eta;
@@ -213,8 +212,6 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
           continue;
         }
       }
-      for (int a = 0; a < count; ++a)
-        nodes_[patch.first + a] = node[a].cast<float> ();
       const Eigen::VectorXd lambda = llt.solve (rhs);
       std::copy (lambda.data (), lambda.data () + count, weights_.begin () + patch.first);
       patch.count = count;
@@ -252,11 +249,14 @@ RbfDistance::evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f,
     hessian->setZero ();
   const double inv_delta = 1.0 / patch.delta;
   const double c = 20.0 * inv_delta * inv_delta;
-  const Eigen::Vector3f* node = &nodes_[patch.first];
+  const int32_t* member = &members_[static_cast<std::size_t> (patch.first / 3)];
   const double* lambda = &weights_[patch.first];
+  Eigen::Vector3d node[3];
   for (int a = 0; a < patch.count; ++a)
   {
-    const Eigen::Vector3d d = x - node[a].cast<double> ();
+    if (a % 3 == 0)
+      patchNodes (member[a / 3], patch.eta, node);
+    const Eigen::Vector3d d = x - node[a % 3];
     const double dist = d.norm ();
     const double r = dist * inv_delta;
     if (r >= 1.0)

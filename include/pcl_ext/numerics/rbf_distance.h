@@ -120,12 +120,22 @@ public:
 private:
   struct Patch
   {
-    int first = 0;       ///< offset into nodes_/weights_ (3 * count entries)
+    int first = 0;       ///< offset into weights_ (3 k per patch; members_ at first / 3)
     int count = 0;       ///< number of points in the patch
     double delta = 0.0;  ///< kernel support radius
     double radius = 0.0; ///< partition-of-unity support radius
     double curvature = 0.0; ///< mean curvature of the zero set at the centre, w.r.t. its normal
+    double eta = 0.0;       ///< off-surface offset
   };
+  /** The three nodes p, p + eta n, p - eta n of member 2 j + flip (n the normal of j, negated if flip). */
+  void patchNodes (int32_t member, double eta, Eigen::Vector3d* node) const
+  {
+    const Eigen::Vector3d& p = (*points_)[member >> 1];
+    const Eigen::Vector3d n = (member & 1) ? Eigen::Vector3d (-normals_[member >> 1]) : normals_[member >> 1];
+    node[0] = p;
+    node[1] = p + eta * n;
+    node[2] = p - eta * n;
+  }
 
   /** Blend the patches of the candidate points \a idx (nearest first, squared distances \a sqd). */
   RbfSample blend (const Eigen::Vector3d& x, const Eigen::Vector3d& reference, bool want_curvature,
@@ -137,7 +147,7 @@ private:
   const NeighborSearch* search_ = nullptr;
   RbfDistanceParameters params_;
   std::vector<Patch> patches_;
-  std::vector<Eigen::Vector3f> nodes_;   ///< RBF centres of all patches (points and off-surface), unit frame
+  std::vector<int32_t> members_;         ///< k per patch: 2 * point index + normal flip (the nodes are rebuilt)
   std::vector<double> weights_;          ///< lambda per node
   std::vector<Eigen::Vector3d> normals_; ///< normal used at each point
   double mean_spacing_ = 0.0;
