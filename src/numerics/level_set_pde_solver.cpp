@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <queue>
 
 namespace pcl_ext {
 namespace numerics {
@@ -381,16 +382,52 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
       if (k < nz - 1) push (i, j, k + 1);
     }
   };
-  // Grow the exterior by R voxels (the erosion half of the closing): distance to the exterior.
-  std::vector<float> to_exterior (total);
+  // Grow the exterior by R voxels (the erosion half of the closing): the voxels whose chamfer
+  // distance to the exterior is at most R, by a Dijkstra bounded by R from the exterior's
+  // boundary - the same distance as the two-pass transform, on a shell instead of the whole box.
+  std::vector<float> to_exterior;
   auto grow = [&] (int R) {
     if (R <= 0)
       return;
-    for (long m = 0; m < total; ++m)
-      to_exterior[m] = exterior[m] ? 0.f : std::numeric_limits<float>::max ();
-    chamfer (to_exterior);
-    for (long m = 0; m < total; ++m)
-      exterior[m] = to_exterior[m] <= R;
+    to_exterior.assign (total, std::numeric_limits<float>::max ());
+    using Item = std::pair<float, long>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+    for (int k = 1; k + 1 < nz; ++k)
+      for (int j = 1; j + 1 < ny; ++j)
+        for (int i = 1; i + 1 < nx; ++i)
+        {
+          const long m = lin (i, j, k);
+          if (exterior[m] && (!exterior[m - 1] || !exterior[m + 1] || !exterior[m - nx] || !exterior[m + nx] ||
+                              !exterior[m - static_cast<long> (nx) * ny] || !exterior[m + static_cast<long> (nx) * ny]))
+          {
+            to_exterior[m] = 0.f;
+            queue.emplace (0.f, m);
+          }
+        }
+    while (!queue.empty ())
+    {
+      const auto [d, m] = queue.top ();
+      queue.pop ();
+      if (d > to_exterior[m])
+        continue;
+      exterior[m] = 1;
+      const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di)
+          {
+            const int a = i + di, b = j + dj, c = k + dk;
+            if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz)
+              continue;
+            const long q = lin (a, b, c);
+            const float nd = d + kChamferStep[dk + 1][dj + 1][di + 1];
+            if (nd <= R && nd < to_exterior[q] && !exterior[q])
+            {
+              to_exterior[q] = nd;
+              queue.emplace (nd, q);
+            }
+          }
+    }
   };
 
   // Closing radii to try: the user's, or 0 then geometrically growing up to the maximum.
@@ -404,15 +441,19 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   for (const int R : radii)
   {
     flood (p.tag_threshold + R);
-    grow (R);
     // "Real volume": enclosed voxels the flood could have reached (farther than c + R from the
-    // data, so not a leftover of the shell), a few percent of the shell at least.
+    // data, so not a leftover of the shell), a few percent of the shell at least. Counted before
+    // the growth, which only takes back the voxels within R of the flood (the shell, and dents
+    // at most R deep behind the holes), so that only the chosen R pays for it.
     long free_interior = 0;
     for (long m = 0; m < total; ++m)
       free_interior += !exterior[m] && dist[m] > p.tag_threshold + R;
     radius_used = R;
     if (p.max_hole_size >= 0 || free_interior >= 0.02 * static_cast<double> (shell))
+    {
+      grow (R);
       break;
+    }
     if (R == radii.back ())
     {
       // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
