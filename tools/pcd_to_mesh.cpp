@@ -115,7 +115,8 @@ void printHelp (const char* name)
     << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
     << "  -smoothing M          MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " << d.smoothing << ")\n"
     << "  -no_normals           ignore the input's normals\n"
-    << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation) << ")\n"
+    << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation)
+    << ", but off on input smoothed for noise)\n"
     << "  -no_projection        no final projection of the vertices (default " << onOff (d.project_vertices) << ")\n"
     << "  -quiet                print errors only\n"
     << "  -h                    this help\n\n"

@@ -80,6 +80,11 @@ struct LevelSetPDEParameters
   int max_closing_radius = 16;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
+  /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
+    * Default false: there the patches' curvature follows the noise the smoothing left. (Measured,
+    * noisy 50 000-point bunny at 256, Chamfer per mille of the diagonal: 0.91 with, 0.73 without;
+    * Poisson depth 8 0.47.) Applied by the PCL class, which does the smoothing. */
+  bool compensate_smoothed_input = false;
   /** Newton-project the final vertices onto the RBF zero set. Default true. */
   bool project_vertices = true;
   /** Newton iterations of the projection. Default 2 (3 gives the same Chamfer on the benchmark

@@ -122,6 +122,9 @@ public:
   /** \brief Curvature compensation (default true) and final projection (default true). */
   void setCurvatureCompensation (bool on) { params_.curvature_compensation = on; }
   bool getCurvatureCompensation () const { return params_.curvature_compensation; }
+  /** \brief Keep the compensation on input smoothed because it is noisy. Default false. */
+  void setCompensateSmoothedInput (bool on) { params_.compensate_smoothed_input = on; }
+  bool getCompensateSmoothedInput () const { return params_.compensate_smoothed_input; }
   void setProjectVertices (bool on) { params_.project_vertices = on; }
   bool getProjectVertices () const { return params_.project_vertices; }
 

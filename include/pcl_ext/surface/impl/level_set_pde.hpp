@@ -120,7 +120,10 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     return false;
   }
   const double rbf_seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
-  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params_, result_, progress_); !s.ok)
+  pcl_ext::numerics::LevelSetPDEParameters params = params_;
+  if (smoothed_ && !params_.compensate_smoothed_input)
+    params.curvature_compensation = false;
+  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_); !s.ok)
   {
     if (result_.cancelled)
     {
