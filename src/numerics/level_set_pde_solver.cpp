@@ -535,6 +535,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("closing radius must be <= 64 voxels");
   if (p.smoothing < -1 || p.smoothing > 1 || !(p.noise_ratio > 0.0) || !(p.smoothing_radius > 0.0))
     return Status::failure ("smoothing must be -1, 0 or 1 with positive noise ratio and radius");
+  if (!(p.smoothed_regularization >= 0.0))
+    return Status::failure ("smoothed regularization must be >= 0");
   if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
     return Status::failure ("projection settings must be >= 0");
   return Status::success ();

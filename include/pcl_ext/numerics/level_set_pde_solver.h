@@ -85,6 +85,12 @@ struct LevelSetPDEParameters
     * noisy 50 000-point bunny at 256, Chamfer per mille of the diagonal: 0.91 with, 0.73 without;
     * Poisson depth 8 0.47.) Applied by the PCL class, which does the smoothing. */
   bool compensate_smoothed_input = false;
+  /** Tikhonov regularisation of the local RBF systems (relative to their diagonal) on input
+    * smoothed because it is noisy: the patches approximate instead of interpolating. Default 10,
+    * >= 0. (Measured as above: 1e-9 (interpolation) 0.73, 0.1 0.71, 1 0.69, 10 0.668, 100 0.664;
+    * on the clean bunny 1 would cost 0.033 -> 0.041, which is why clean input interpolates.)
+    * Applied by the PCL class. */
+  double smoothed_regularization = 10.0;
   /** Newton-project the final vertices onto the RBF zero set. Default true. */
   bool project_vertices = true;
   /** Newton iterations of the projection. Default 2 (3 gives the same Chamfer on the benchmark

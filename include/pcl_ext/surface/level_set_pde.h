@@ -125,6 +125,9 @@ public:
   /** \brief Keep the compensation on input smoothed because it is noisy. Default false. */
   void setCompensateSmoothedInput (bool on) { params_.compensate_smoothed_input = on; }
   bool getCompensateSmoothedInput () const { return params_.compensate_smoothed_input; }
+  /** \brief Regularisation of the local RBF systems on input smoothed for noise. Default 10. */
+  void setSmoothedRegularization (double r) { params_.smoothed_regularization = r; }
+  double getSmoothedRegularization () const { return params_.smoothed_regularization; }
   void setProjectVertices (bool on) { params_.project_vertices = on; }
   bool getProjectVertices () const { return params_.project_vertices; }
 

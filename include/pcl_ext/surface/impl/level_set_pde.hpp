@@ -11,6 +11,7 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/mls.h>
 
+#include <algorithm>
 #include <chrono>
 
 template <typename PointT>
@@ -114,7 +115,10 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
                                  pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
 {
   pcl_ext::numerics::RbfDistance rbf;
-  if (pcl_ext::numerics::Status s = rbf.build (in.points, in.normals, search, params_.rbf); !s.ok)
+  pcl_ext::numerics::RbfDistanceParameters rbf_params = params_.rbf;
+  if (smoothed_)
+    rbf_params.regularization = std::max (rbf_params.regularization, params_.smoothed_regularization);
+  if (pcl_ext::numerics::Status s = rbf.build (in.points, in.normals, search, rbf_params); !s.ok)
   {
     fail (s.message);
     return false;
