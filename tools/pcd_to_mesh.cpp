@@ -470,7 +470,7 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
 {
   std::ostringstream o;
   o << "levels:\n"
-    << "  level  res  steps  converged  pcg_its  max_residual  motion_vox  band_voxels  closing  seconds\n";
+    << "  level  res  steps  converged  pcg_its  max_residual  motion_vox  band_voxels  band  closing  seconds\n";
   for (std::size_t i = 0; i < levels.size (); ++i)
   {
     const auto& s = levels[i];
@@ -479,6 +479,7 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
       << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
       << std::fixed << std::setprecision (4) << std::setw (12) << s.interface_motion
       << std::defaultfloat << std::setw (13) << s.band_voxels
+      << std::setw (6) << std::setprecision (3) << s.band_width
       << std::setw (9) << (i == 0 ? std::to_string (s.closing_radius) : std::string ("-"))
       << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
   }

@@ -535,6 +535,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("closing radius must be <= 64 voxels");
   if (p.smoothing < -1 || p.smoothing > 1 || !(p.noise_ratio > 0.0) || !(p.smoothing_radius > 0.0))
     return Status::failure ("smoothing must be -1, 0 or 1 with positive noise ratio and radius");
+  if (!(p.closing_band_factor >= 0.0))
+    return Status::failure ("closing band factor must be >= 0");
   if (!(p.smoothed_regularization >= 0.0))
     return Status::failure ("smoothed regularization must be >= 0");
   if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
@@ -581,7 +583,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     const double h = 1.0 / res[l];
     auto xform = openvdb::math::Transform::createLinearTransform (h);
     const std::string phase = "flow " + std::to_string (res[l]);
-    const float bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
+    float bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
     if (!report (done / wsum * 0.9, phase))
       return Status::failure ("cancelled");
 
@@ -590,7 +592,10 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       auto mask = tagInterior (rbf, p, xform, stats.closing_radius);
       if (mask->activeVoxelCount () == 0)
         return Status::failure ("the tagging initialisation found no interior");
-      u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (p.band_width)), 0, 0, 0);
+      // The closing leaves the initial surface up to R voxels from the data (over the holes and
+      // the concavities it bridged); a wider band lets it travel that far in the same steps.
+      bw = static_cast<float> (std::clamp (p.closing_band_factor * stats.closing_radius, p.band_width, 8.0));
+      u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (bw)), 0, 0, 0);
     }
     else
       u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, xform.get ());
@@ -623,6 +628,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
           acc.setValueOnly (band->coords[i], static_cast<float> (x[i]));
       }
       stats.steps = step + 1;
+      stats.band_width = bw;
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
       {

@@ -59,6 +59,12 @@ struct LevelSetPDEParameters
     * less memory, but the holed bunny 2.01 / 1.50: the holes need the wider band where the
     * surface still travels, at the coarsest level.) */
   double fine_band_width = 2.0;
+  /** The coarsest band is at least this times the closing radius R wide (capped at 8 voxels).
+    * Default 1/3. (Measured, six-hole bunny at 256 (R = 15 at 160), Chamfer per mille of the
+    * diagonal: coarsest band 3 -> 1.57, 5 -> 1.25, 6 -> 1.20, 8 -> 1.16, at 0.7, 1.7 and 3.7 s
+    * more; a band of 5 on every input instead closes a handle of the elephant and worsens the
+    * clean bunny, so it widens with R only.) */
+  double closing_band_factor = 1.0 / 3.0;
   /** Re-distance the band every this many steps. Default 4. */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
@@ -124,6 +130,7 @@ struct LevelStatistics
   bool converged = false;        ///< stopped by the tolerance (false: step limit)
   std::size_t band_voxels = 0;   ///< unknowns at the last step
   int closing_radius = 0;        ///< coarsest level only: R used before the flood
+  double band_width = 0.0;       ///< narrow-band half width used, voxels
   double seconds = 0.0;          ///< wall time of the level
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
 };
