@@ -355,7 +355,7 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   std::vector<char> exterior (total);
   auto flood = [&] (double threshold) {
     std::fill (exterior.begin (), exterior.end (), 0);
-    std::deque<long> queue;
+    std::vector<long> queue; // a stack: any visiting order gives the same flooded set
     auto push = [&] (int i, int j, int k) {
       const long m = lin (i, j, k);
       if (!exterior[m] && dist[m] > threshold)
@@ -371,8 +371,8 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
             push (i, j, k);
     while (!queue.empty ())
     {
-      const long m = queue.front ();
-      queue.pop_front ();
+      const long m = queue.back ();
+      queue.pop_back ();
       const int i = static_cast<int> (m % nx), j = static_cast<int> ((m / nx) % ny), k = static_cast<int> (m / (static_cast<long> (nx) * ny));
       if (i > 0) push (i - 1, j, k);
       if (i < nx - 1) push (i + 1, j, k);
@@ -437,29 +437,60 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   else
     for (int R = 0; R <= r_max; R = std::max (R + 1, static_cast<int> (std::lround (R * 1.4))))
       radii.push_back (R);
-  radius_used = radii.front ();
-  for (const int R : radii)
-  {
+  // Does the flood at R leave "real volume": enclosed voxels the flood could have reached (farther
+  // than c + R from the data, so not a leftover of the shell), a few percent of the shell at
+  // least? Counted before the growth, which only takes back the voxels within R of the flood (the
+  // shell, and dents at most R deep behind the holes), so that only the chosen R pays for it.
+  int flooded = -1; // the radius the exterior was last flooded with
+  auto encloses = [&] (int R) {
     flood (p.tag_threshold + R);
-    // "Real volume": enclosed voxels the flood could have reached (farther than c + R from the
-    // data, so not a leftover of the shell), a few percent of the shell at least. Counted before
-    // the growth, which only takes back the voxels within R of the flood (the shell, and dents
-    // at most R deep behind the holes), so that only the chosen R pays for it.
+    flooded = R;
     long free_interior = 0;
     for (long m = 0; m < total; ++m)
       free_interior += !exterior[m] && dist[m] > p.tag_threshold + R;
-    radius_used = R;
-    if (p.max_hole_size >= 0 || free_interior >= 0.02 * static_cast<double> (shell))
+    return free_interior >= 0.02 * static_cast<double> (shell);
+  };
+  // The smallest R of the list that encloses (enclosing only grows with R): galloping over the
+  // indices 0, 1, 3, 7, ... then bisection, so that closed data cost one flood and wide holes a
+  // few instead of one per radius.
+  const int count = static_cast<int> (radii.size ());
+  int found = -1;
+  if (p.max_hole_size >= 0)
+    found = 0;
+  else
+  {
+    int fail = -1, probe = 0;
+    while (probe < count && !encloses (radii[probe]))
     {
-      grow (R);
-      break;
+      fail = probe;
+      probe = probe == count - 1 ? count : std::min (count - 1, 2 * probe + 1);
     }
-    if (R == radii.back ())
+    if (probe < count)
     {
-      // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
-      flood (p.tag_threshold);
-      radius_used = 0;
+      int ok = probe;
+      while (ok - fail > 1)
+      {
+        const int mid = (fail + ok) / 2;
+        if (encloses (radii[mid]))
+          ok = mid;
+        else
+          fail = mid;
+      }
+      found = ok;
     }
+  }
+  if (found >= 0)
+  {
+    radius_used = radii[found];
+    if (flooded != radius_used) // the last flood may have been another radius
+      flood (p.tag_threshold + radius_used);
+    grow (radius_used);
+  }
+  else
+  {
+    // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
+    flood (p.tag_threshold);
+    radius_used = 0;
   }
 
   auto mask = openvdb::MaskGrid::create ();
