@@ -151,7 +151,7 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   const int max_nodes = 3 * k;
   patches_.assign (n, Patch{});
   members_.assign (static_cast<std::size_t> (n) * k, 0);
-  weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.0);
+  weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.f);
   std::atomic<long> failed{0};
   detail::parallelChunks (n, 256, [&] (long begin, long end) {
     Eigen::MatrixXd A;
@@ -213,7 +213,8 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
         }
       }
       const Eigen::VectorXd lambda = llt.solve (rhs);
-      std::copy (lambda.data (), lambda.data () + count, weights_.begin () + patch.first);
+      for (int a = 0; a < count; ++a)
+        weights_[patch.first + a] = static_cast<float> (lambda[a]);
       patch.count = count;
       // Mean curvature of the patch's zero set at its centre, for the normal n_c (F grows along
       // n_c by construction of the off-surface constraints).
@@ -250,7 +251,7 @@ RbfDistance::evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f,
   const double inv_delta = 1.0 / patch.delta;
   const double c = 20.0 * inv_delta * inv_delta;
   const int32_t* member = &members_[static_cast<std::size_t> (patch.first / 3)];
-  const double* lambda = &weights_[patch.first];
+  const float* lambda = &weights_[patch.first];
   Eigen::Vector3d node[3];
   for (int a = 0; a < patch.count; ++a)
   {

@@ -148,7 +148,7 @@ private:
   RbfDistanceParameters params_;
   std::vector<Patch> patches_;
   std::vector<int32_t> members_;         ///< k per patch: 2 * point index + normal flip (the nodes are rebuilt)
-  std::vector<double> weights_;          ///< lambda per node
+  std::vector<float> weights_;           ///< lambda per node (float: the peak memory is here and in the band)
   std::vector<Eigen::Vector3d> normals_; ///< normal used at each point
   double mean_spacing_ = 0.0;
   double max_radius_ = 0.0;     ///< largest partition-of-unity radius
