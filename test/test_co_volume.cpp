@@ -11,7 +11,8 @@ using namespace pcl_ext::numerics;
 namespace {
 
 constexpr double kExact = 1e-12;    ///< round-off level for hand-computed values
-constexpr double kSolverTol = 1e-8; ///< PCG relative residual asked for
+constexpr double kSolverTol = 1e-5; ///< PCG relative residual asked for (float vectors: ~1e-6 is the floor)
+constexpr double kResidualAgreement = 1e-6; ///< |recurrence residual - true residual|, float round-off
 
 int
 at (int i, int j, int k)
@@ -82,18 +83,21 @@ TEST (CoVolume, SpikeMatchesHandComputation)
 
 TEST (CoVolume, PcgSolvesBandSystemToTolerance)
 {
-  // A 1D chain with 7-point layout (two neighbours used), diagonally dominant like the scheme.
+  // A 1D chain with 7-point layout (two neighbours used), diagonally dominant like the scheme:
+  // coupling coefficients up to kMaxCouplingOverMass times the m h^2 term, as the weight cap allows
+  // (a = tau g / |grad u| ~ h g, g <= max_hole_fill h = 8 h, against m h^2 ~ h^2).
   const int n = 500;
   BandSystem sys;
-  sys.diag.assign (n, 0.0);
+  sys.diag.assign (n, 0.f);
   sys.off.assign (6 * n, 0.f);
   sys.nbr.assign (6 * n, -1);
-  sys.rhs.assign (n, 0.0);
+  sys.rhs.assign (n, 0.f);
   std::mt19937 rng (3);
   std::uniform_real_distribution<double> U (0.1, 1.0);
+  constexpr double kMaxCouplingOverMass = 8.0;
   for (int r = 0; r + 1 < n; ++r)
   {
-    const double a = static_cast<float> (U (rng));
+    const float a = static_cast<float> (kMaxCouplingOverMass * U (rng));
     sys.off[6 * r + 1] = a;
     sys.nbr[6 * r + 1] = r + 1;
     sys.off[6 * (r + 1) + 0] = a;
@@ -103,19 +107,20 @@ TEST (CoVolume, PcgSolvesBandSystemToTolerance)
   }
   for (int r = 0; r < n; ++r)
   {
-    sys.diag[r] += 1e-3; // the m h^2 term
-    sys.rhs[r] = U (rng) - 0.5;
+    sys.diag[r] += 1.f; // the m h^2 term
+    sys.rhs[r] = static_cast<float> (U (rng) - 0.5);
   }
-  std::vector<double> x (n, 0.0), y;
+  std::vector<float> x (n, 0.f), y;
   const SolverReport rep = solvePCG (sys, x, kSolverTol, 5000);
   ASSERT_TRUE (rep.converged);
   sys.multiply (x, y);
   double res = 0.0, b = 0.0;
   for (int r = 0; r < n; ++r)
   {
-    res += (y[r] - sys.rhs[r]) * (y[r] - sys.rhs[r]);
-    b += sys.rhs[r] * sys.rhs[r];
+    const double e = static_cast<double> (y[r]) - sys.rhs[r];
+    res += e * e;
+    b += static_cast<double> (sys.rhs[r]) * sys.rhs[r];
   }
   EXPECT_LE (std::sqrt (res / b), 1.01 * kSolverTol);
-  EXPECT_NEAR (rep.relative_residual, std::sqrt (res / b), 1e-10);
+  EXPECT_NEAR (rep.relative_residual, std::sqrt (res / b), kResidualAgreement);
 }

@@ -109,9 +109,9 @@ namespace {
 
 /// Row r of A x.
 inline double
-rowProduct (const BandSystem& A, const std::vector<double>& x, long r)
+rowProduct (const BandSystem& A, const std::vector<float>& x, long r)
 {
-  double s = A.diag[r] * x[r];
+  double s = static_cast<double> (A.diag[r]) * x[r];
   for (int z = 0; z < 6; ++z)
   {
     const int32_t q = A.nbr[6 * r + z];
@@ -124,10 +124,10 @@ rowProduct (const BandSystem& A, const std::vector<double>& x, long r)
 } // namespace
 
 void
-BandSystem::multiply (const std::vector<double>& x, std::vector<double>& y) const
+BandSystem::multiply (const std::vector<float>& x, std::vector<float>& y) const
 {
   y.resize (diag.size ());
-  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) { y[r] = rowProduct (*this, x, r); });
+  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) { y[r] = static_cast<float> (rowProduct (*this, x, r)); });
 }
 
 namespace {
@@ -143,24 +143,25 @@ constexpr long kGrain = 4096;
 } // namespace
 
 SolverReport
-solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max_iterations)
+solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_iterations)
 {
   SolverReport report;
   const long n = static_cast<long> (A.size ());
-  x.resize (n, 0.0);
+  x.resize (n, 0.f);
   // z = D^-1 r is recomputed where needed instead of stored: one band-sized vector less.
-  std::vector<double> r (n), p (n), q (n);
+  std::vector<float> r (n), p (n), q (n);
   A.multiply (x, q);
   // a: |b|^2, b: r.z, c: |r|^2
   const Sums s0 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
     Sums s;
     for (long i = b; i < e; ++i)
     {
-      r[i] = A.rhs[i] - q[i];
-      p[i] = r[i] / A.diag[i];
-      s.a += A.rhs[i] * A.rhs[i];
-      s.b += r[i] * p[i];
-      s.c += r[i] * r[i];
+      const double ri = static_cast<double> (A.rhs[i]) - q[i];
+      r[i] = static_cast<float> (ri);
+      p[i] = static_cast<float> (ri / A.diag[i]);
+      s.a += static_cast<double> (A.rhs[i]) * A.rhs[i];
+      s.b += ri * ri / A.diag[i];
+      s.c += ri * ri;
     }
     return s;
   });
@@ -175,8 +176,9 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
       double acc = 0.0;
       for (long i = b; i < e; ++i)
       {
-        q[i] = rowProduct (A, p, i);
-        acc += p[i] * q[i];
+        const double qi = rowProduct (A, p, i);
+        q[i] = static_cast<float> (qi);
+        acc += p[i] * qi;
       }
       return acc;
     });
@@ -187,22 +189,33 @@ solvePCG (const BandSystem& A, std::vector<double>& x, double tolerance, int max
       Sums s;
       for (long i = b; i < e; ++i)
       {
-        x[i] += alpha * p[i];
-        r[i] -= alpha * q[i];
-        s.b += r[i] * r[i] / A.diag[i];
-        s.c += r[i] * r[i];
+        x[i] = static_cast<float> (x[i] + alpha * p[i]);
+        const double ri = r[i] - alpha * q[i];
+        r[i] = static_cast<float> (ri);
+        s.b += ri * ri / A.diag[i];
+        s.c += ri * ri;
       }
       return s;
     });
     const double beta = s1.b / rz;
     rz = s1.b;
     rnorm2 = s1.c;
-    detail::parallelFor (n, [&] (long i) { p[i] = r[i] / A.diag[i] + beta * p[i]; }, kGrain);
+    detail::parallelFor (n, [&] (long i) { p[i] = static_cast<float> (static_cast<double> (r[i]) / A.diag[i] + beta * p[i]); }, kGrain);
     ++it;
   }
   report.iterations = it;
-  report.relative_residual = std::sqrt (rnorm2 / bnorm2);
-  report.converged = rnorm2 <= target;
+  // The recurrence residual drifts from b - A x in float arithmetic: report the true one.
+  const double true2 = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
+    double acc = 0.0;
+    for (long i = b; i < e; ++i)
+    {
+      const double ri = static_cast<double> (A.rhs[i]) - rowProduct (A, x, i);
+      acc += ri * ri;
+    }
+    return acc;
+  });
+  report.relative_residual = std::sqrt (true2 / bnorm2);
+  report.converged = true2 <= target;
   return report;
 }
 

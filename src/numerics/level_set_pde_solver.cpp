@@ -160,11 +160,11 @@ struct StepSettings
 /// discrete energy sum_T g_T |grad u_T|_eps |T| of the current u.
 double
 assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& s,
-          BandSystem& sys, std::vector<double>& x0)
+          BandSystem& sys, std::vector<float>& x0)
 {
   const long n = static_cast<long> (band.coords.size ());
-  sys.diag.assign (n, 0.0);
-  sys.rhs.assign (n, 0.0);
+  sys.diag.assign (n, 0.f);
+  sys.rhs.assign (n, 0.f);
   sys.off.assign (6 * n, 0.f);
   sys.nbr.assign (6 * n, -1);
   x0.resize (n);
@@ -222,12 +222,12 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
           rhs += a * uu[qi];
       }
       const double mh2 = st.m * h2;
-      sys.diag[r] = diag + mh2;
+      sys.diag[r] = static_cast<float> (diag + mh2);
       rhs += mh2 * uu[13];
       if (s.compensate)
         rhs -= s.tau * h2 * gg[13] * kacc.getValue (p);
-      sys.rhs[r] = rhs;
-      x0[r] = uu[13];
+      sys.rhs[r] = static_cast<float> (rhs);
+      x0[r] = static_cast<float> (uu[13]);
     }
     return energy;
   });
@@ -238,12 +238,12 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
 /// the flow keeps compressing the level sets around the data and re-distancing resets them, so the
 /// plain ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band never settles even when the surface has.)
 double
-interfaceMotion (const BandSystem& sys, const std::vector<double>& before, const std::vector<double>& after,
+interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const std::vector<float>& after,
                  double h)
 {
   double sum = 0.0;
   std::size_t count = 0;
-  auto distance = [&] (const std::vector<double>& u, std::size_t r) {
+  auto distance = [&] (const std::vector<float>& u, std::size_t r) {
     const int32_t* nb = &sys.nbr[6 * r];
     const Eigen::Vector3d g (u[nb[1]] - u[nb[0]], u[nb[3]] - u[nb[2]], u[nb[5]] - u[nb[4]]);
     return u[r] / std::max (0.5 * g.norm () / h, 0.1);
@@ -548,8 +548,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("step limits must be >= 0");
   if (!(p.tolerance >= 0.0))
     return Status::failure ("tolerance must be >= 0");
-  if (!(p.solver_tolerance >= 1e-12 && p.solver_tolerance <= 1e-1))
-    return Status::failure ("solver tolerance must be in [1e-12, 1e-1]");
+  if (!(p.solver_tolerance >= 1e-6 && p.solver_tolerance <= 1e-1))
+    return Status::failure ("solver tolerance must be in [1e-6, 1e-1] (the solver works in float)");
   if (p.solver_max_iterations < 1)
     return Status::failure ("solver iterations must be >= 1");
   if (!(p.band_width >= 2.0 && p.band_width <= 8.0 && p.fine_band_width >= 2.0 && p.fine_band_width <= 8.0))
@@ -639,7 +639,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     const int max_steps = l == 0 ? p.max_steps_coarse : p.max_steps_fine;
     std::unique_ptr<Band> band;
     BandSystem sys;
-    std::vector<double> x, x_old;
+    std::vector<float> x, x_old;
     for (int step = 0; step < max_steps; ++step)
     {
       if (!band)

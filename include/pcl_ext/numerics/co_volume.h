@@ -54,12 +54,14 @@ double cornerValue (const double u[27], int c);
   */
 struct BandSystem
 {
-  std::vector<double> diag;
-  std::vector<float> off; ///< float: coefficients need no more, and the band is the memory peak
+  // float: coefficients and the solution need no more (u is a FloatGrid), and the band is the
+  // memory peak; every sum is accumulated in double.
+  std::vector<float> diag;
+  std::vector<float> off;
   std::vector<int32_t> nbr;
-  std::vector<double> rhs;
+  std::vector<float> rhs;
   std::size_t size () const { return diag.size (); }
-  void multiply (const std::vector<double>& x, std::vector<double>& y) const;
+  void multiply (const std::vector<float>& x, std::vector<float>& y) const;
 };
 
 /** \brief Result of solvePCG. */
@@ -70,8 +72,10 @@ struct SolverReport
   bool converged = false;
 };
 
-/** \brief Jacobi-preconditioned conjugate gradients, warm-started from \a x. OpenMP parallel. */
-SolverReport solvePCG (const BandSystem& system, std::vector<double>& x, double tolerance,
+/** \brief Jacobi-preconditioned conjugate gradients, warm-started from \a x, TBB parallel. The
+  * vectors are float (dot products in double): relative residuals below about 1e-6 are out of
+  * reach. */
+SolverReport solvePCG (const BandSystem& system, std::vector<float>& x, double tolerance,
                        int max_iterations);
 
 } // namespace numerics

@@ -46,7 +46,7 @@ struct LevelSetPDEParameters
     * 0.02. (Our choice: the paper's ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band is dominated by
     * the level sets compressing around the data, which re-distancing resets: it never settles.) */
   double tolerance = 0.02;
-  /** Relative residual of the inner PCG solve. Default 1e-4, range [1e-8, 1e-2]. */
+  /** Relative residual of the inner PCG solve. Default 1e-4, range [1e-6, 1e-1] (float vectors). */
   double solver_tolerance = 1e-4;
   /** Maximum PCG iterations per step. Default 200. */
   int solver_max_iterations = 200;

@@ -83,7 +83,7 @@ public:
   void setTolerance (double tol) { params_.tolerance = tol; }
   double getTolerance () const { return params_.tolerance; }
 
-  /** \brief Relative residual of the inner PCG solve. Default 1e-4, range [1e-8, 1e-2]. */
+  /** \brief Relative residual of the inner PCG solve. Default 1e-4, range [1e-6, 1e-1] (float vectors). */
   void setSolverTolerance (double tol) { params_.solver_tolerance = tol; }
   double getSolverTolerance () const { return params_.solver_tolerance; }
 
