@@ -28,6 +28,8 @@ using openvdb::Coord;
 using openvdb::FloatGrid;
 using openvdb::Int32Grid;
 using Clock = std::chrono::steady_clock;
+/// (not one of OpenVDB's predefined grid types, and never written to a file)
+using Vec2SGrid = openvdb::Grid<openvdb::tree::Tree4<openvdb::Vec2s, 5, 4, 3>::Type>;
 
 /// Euclidean length of the 26 unit steps, indexed [dk + 1][dj + 1][di + 1].
 const struct ChamferSteps
@@ -59,12 +61,13 @@ centre (const openvdb::math::Transform& xform, const Coord& c)
   return {w.x (), w.y (), w.z ()};
 }
 
-/// Lazily evaluated RBF distance d and oriented curvature kappa on the voxels of one level.
+/// Lazily evaluated RBF distance d and oriented curvature kappa on the voxels of one level, in one
+/// grid of (d, kappa) pairs (one tree instead of two: they always share their topology).
 class DistanceCache
 {
 public:
   DistanceCache (const RbfDistance& rbf, openvdb::math::Transform::Ptr xform)
-    : rbf_ (rbf), xform_ (std::move (xform)), d_ (FloatGrid::create (-1.f)), k_ (FloatGrid::create (0.f))
+    : rbf_ (rbf), xform_ (std::move (xform)), dk_ (Vec2SGrid::create (openvdb::Vec2s (-1.f, 0.f)))
   {}
 
   /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
@@ -76,14 +79,13 @@ public:
                                         openvdb::tools::IGNORE_TILES);
     std::vector<Coord> todo;
     {
-      auto acc = d_->getConstAccessor ();
+      auto acc = dk_->getConstAccessor ();
       for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
-        if (acc.getValue (it.getCoord ()) < 0.f)
+        if (acc.getValue (it.getCoord ())[0] < 0.f)
           todo.push_back (it.getCoord ());
     }
     const double h = xform_->voxelSize ()[0];
-    auto dacc = d_->getAccessor ();
-    auto kacc = k_->getAccessor ();
+    auto acc = dk_->getAccessor ();
     // In chunks (tree order keeps them compact in space) so the temporaries stay small.
     constexpr long kChunk = 1 << 16;
     std::vector<Eigen::Vector3d> x, grad;
@@ -110,23 +112,23 @@ public:
       for (long i = 0; i < n; ++i)
       {
         const RbfSample& smp = samples[i];
-        dacc.setValue (todo[first + i], static_cast<float> (std::min (smp.distance, 1e6 * h)));
         // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches,
         // not from the data: clamp them. Only trusted where the RBF supports it.
-        kacc.setValue (todo[first + i], (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
-                                            ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
-                                            : 0.f);
+        const float kappa = (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
+                                ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
+                                : 0.f;
+        acc.setValue (todo[first + i], openvdb::Vec2s (static_cast<float> (std::min (smp.distance, 1e6 * h)), kappa));
       }
     }
   }
 
-  const FloatGrid& distance () const { return *d_; }
-  const FloatGrid& curvature () const { return *k_; }
+  /// (d, kappa) per voxel; d < 0 where not evaluated.
+  const Vec2SGrid& field () const { return *dk_; }
 
 private:
   const RbfDistance& rbf_;
   openvdb::math::Transform::Ptr xform_;
-  FloatGrid::Ptr d_, k_;
+  Vec2SGrid::Ptr dk_;
 };
 
 /// The unknowns of one step: the active voxels of u, numbered in tree order.
@@ -173,8 +175,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   return detail::parallelSum<double> (n, 2048, [&] (long begin, long end) {
     double energy = 0.0;
     auto uacc = u.getConstAccessor ();
-    auto dacc = cache.distance ().getConstAccessor ();
-    auto kacc = cache.curvature ().getConstAccessor ();
+    auto dacc = cache.field ().getConstAccessor ();
     auto iacc = band.index->getConstAccessor ();
     double uu[27], gg[27];
     CoVolumeStencil st;
@@ -187,7 +188,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
           {
             const Coord c = p.offsetBy (i, j, k);
             uu[m] = uacc.getValue (c);
-            const float d = dacc.getValue (c);
+            const float d = dacc.getValue (c)[0];
             gg[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
           }
       computeStencil (uu, s.h, s.eps, st);
@@ -225,7 +226,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
       sys.diag[r] = static_cast<float> (diag + mh2);
       rhs += mh2 * uu[13];
       if (s.compensate)
-        rhs -= s.tau * h2 * gg[13] * kacc.getValue (p);
+        rhs -= s.tau * h2 * gg[13] * dacc.getValue (p)[1];
       sys.rhs[r] = static_cast<float> (rhs);
       x0[r] = static_cast<float> (uu[13]);
     }
