@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <deque>
 #include <queue>
 
 namespace pcl_ext {
@@ -384,8 +383,9 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
     }
   };
   // Grow the exterior by R voxels (the erosion half of the closing): the voxels whose chamfer
-  // distance to the exterior is at most R, by a Dijkstra bounded by R from the exterior's
-  // boundary - the same distance as the two-pass transform, on a shell instead of the whole box.
+  // distance to the exterior is at most R, by a Dijkstra bounded by R from the exterior voxels
+  // with a non-exterior face neighbour - the distance of the two-pass transform (up to voxels
+  // that touch the exterior by a corner only), on a shell instead of the whole box.
   std::vector<float> to_exterior;
   auto grow = [&] (int R) {
     if (R <= 0)
