@@ -9,6 +9,7 @@
 #include "parallel.h"
 
 #include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/TopologyToLevelSet.h>
@@ -664,7 +665,16 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
       {
-        u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
+        if (bw > (l == 0 ? p.band_width : p.fine_band_width))
+          // A band widened for a large closing: the surface still travels far, re-distance exactly.
+          u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
+        else
+        {
+          // Otherwise the surface is near its place: OpenVDB's tracker re-normalises and trims
+          // the band in place, at a tenth of the cost of a rebuild through a mesh.
+          openvdb::tools::LevelSetTracker<FloatGrid> tracker (*u);
+          tracker.track ();
+        }
         if (!u || u->activeVoxelCount () == 0)
           return Status::failure (vanished (res[l], l == 0));
         band.reset ();

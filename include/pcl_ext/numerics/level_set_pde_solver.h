@@ -65,7 +65,11 @@ struct LevelSetPDEParameters
     * more; a band of 5 on every input instead closes a handle of the elephant and worsens the
     * clean bunny, so it widens with R only.) */
   double closing_band_factor = 1.0 / 3.0;
-  /** Re-distance the band every this many steps. Default 4. */
+  /** Re-distance the band every this many steps. Default 4. (By OpenVDB's LevelSetTracker, or by
+    * levelSetRebuild where the coarsest band was widened for a large closing. Measured against
+    * levelSetRebuild everywhere, Chamfer per mille at 256: clean 0.033 -> 0.032, noisy 0.668 ->
+    * 0.654, sparse 0.95 -> 0.82, elephant 0.22 -> 0.16; the tracker on the six-hole bunny too would
+    * take it from 1.57 to 1.8-2.0 - there the surface still travels far.) */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
     * flow is pure minimal-surface flow, so holes get a smooth patch. Default 8, range [1, 20].
