@@ -146,34 +146,28 @@ TEST (LevelSetPDE, SphereErrorShrinksWithResolution)
   }
 }
 
-TEST (LevelSetPDE, TorusHasGenusOne)
+/// \a shape sampled with kPoints at resolution 64: closed, manifold, of \a genus, mean error under
+/// kMeanErrorVoxels, max error under \a max_voxels, volume within kVolumeRelTol.
+static void
+expectShapeAt64 (const t::Shape& shape, int genus, double max_voxels, const char* max_note = "")
 {
-  const t::Shape shape = t::torus ();
   const auto cloud = shape.sample (kPoints, kSeed);
   const int res = 64;
   const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
   const MeshTopology topo = analyzeMesh (mesh);
-  expectClosedManifold (topo, 1);
+  expectClosedManifold (topo, genus);
   const t::SurfaceError err = t::surfaceError (mesh, shape);
   const double h = voxel (*cloud, res);
   EXPECT_LT (err.mean, kMeanErrorVoxels * h);
-  EXPECT_LT (err.max, kMaxErrorVoxels * h);
+  EXPECT_LT (err.max, max_voxels * h) << max_note;
   EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
 }
 
+TEST (LevelSetPDE, TorusHasGenusOne) { expectShapeAt64 (t::torus (), 1, kMaxErrorVoxels); }
+
 TEST (LevelSetPDE, TwoOverlappingSpheresAreOneSolid)
 {
-  const t::Shape shape = t::twoSpheres ();
-  const auto cloud = shape.sample (kPoints, kSeed);
-  const int res = 64;
-  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
-  const MeshTopology topo = analyzeMesh (mesh);
-  expectClosedManifold (topo, 0);
-  const t::SurfaceError err = t::surfaceError (mesh, shape);
-  const double h = voxel (*cloud, res);
-  EXPECT_LT (err.mean, kMeanErrorVoxels * h);
-  EXPECT_LT (err.max, kCreaseMaxVoxels * h) << "the concave crease is rounded by the RBF patches";
-  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+  expectShapeAt64 (t::twoSpheres (), 0, kCreaseMaxVoxels, "the concave crease is rounded by the RBF patches");
 }
 
 TEST (LevelSetPDE, PartsCloseTogetherStaySeparate)

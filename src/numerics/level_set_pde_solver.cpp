@@ -608,6 +608,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
 
   const auto t_flow = Clock::now ();
   FloatGrid::Ptr u;
+  float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
   for (std::size_t l = 0; l < res.size (); ++l)
   {
     const auto t_level = Clock::now ();
@@ -616,7 +617,9 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     const double h = 1.0 / res[l];
     auto xform = openvdb::math::Transform::createLinearTransform (h);
     const std::string phase = "flow " + std::to_string (res[l]);
-    float bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
+    // This level's band half width; the coarsest may widen it below for a large closing.
+    const float base_bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
+    float bw = base_bw;
     if (!report (done / wsum * 0.9, phase))
       return Status::failure ("cancelled");
 
@@ -665,7 +668,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
       {
-        if (bw > (l == 0 ? p.band_width : p.fine_band_width))
+        if (bw > base_bw)
           // A band widened for a large closing: the surface still travels far, re-distance exactly.
           u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
         else
@@ -697,6 +700,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
     }
     done += weight[l];
+    final_bw = base_bw;
     stats.seconds = secondsSince (t_level);
     result.levels.push_back (stats);
   }
@@ -749,7 +753,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   }
   // The field users query is the signed distance to the final (projected) mesh, so that its zero
   // set is the surface returned; it is built at the first query.
-  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), static_cast<float> (res.size () > 1 ? p.fine_band_width : p.band_width), Frame{});
+  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), final_bw, Frame{});
   report (1.0, "done");
   return Status::success ();
 }
