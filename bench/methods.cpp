@@ -83,7 +83,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   report.values = {{"phase_rbf_seconds", r.rbf_seconds},
                    {"phase_flow_seconds", r.flow_seconds},
                    {"phase_mesh_seconds", r.mesh_seconds},
-                   {"phase_projection_seconds", r.projection_seconds}};
+                   {"phase_projection_seconds", r.projection_seconds},
+                   {"phase_fairing_seconds", r.fairing_seconds}};
   std::ostringstream s;
   s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";

@@ -24,6 +24,8 @@ namespace {
 constexpr double kMeanErrorVoxels = 0.1;   ///< mean |sdf| of the vertices, smooth shapes
 constexpr double kMaxErrorVoxels = 0.5;    ///< max |sdf| of the vertices, smooth shapes
 constexpr double kHolePatchVoxels = 1.0;   ///< how far a patch over a hole may bulge past the shape
+constexpr double kFairedPatchVoxels = 0.5; ///< max |sdf| of a faired patch over a hole in a sphere
+constexpr double kCapVolumeMissed = 0.2;   ///< share of a removed cap's volume a faired patch may miss
 constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic surfaces meet in a crease
 constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
@@ -212,23 +214,36 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   const t::Shape shape = t::sphereWithoutCaps (cut);
   const auto cloud = shape.sample (kPoints, kSeed);
   const int res = 64;
+  const double pi = 3.14159265358979323846;
+  const double cap_height = 1.0 - cut, h = voxel (*cloud, res);
+  const double caps = 2.0 * pi * cap_height * cap_height * (3.0 - cap_height) / 3.0;
+
+  // With the fairing (default) the patches continue the sphere: on it, and the caps' volume back.
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
   const MeshTopology topo = analyzeMesh (mesh);
   expectClosedManifold (topo, 0);
   EXPECT_GT (lsp.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
-  // Every vertex lies between the cut plane's flat patch and the sphere: the holes are spanned.
-  const double cap_height = 1.0 - cut, h = voxel (*cloud, res);
+  EXPECT_GT (lsp.getLastResult ().faired_vertices, 0u);
   for (const auto& v : mesh.vertices)
+    ASSERT_LT (std::abs (shape.sdf (v)), kFairedPatchVoxels * h);
+  EXPECT_LT (std::abs (topo.signed_volume - shape.volume), kCapVolumeMissed * caps);
+
+  // Without it the flow's patch is a minimal surface: between the cut plane's flat patch and the
+  // sphere, and short of the caps' volume.
+  auto params = lsp.getParameters ();
+  params.fair_unsupported = false;
+  lsp.setParameters (params);
+  const IndexedMesh flow = run<pcl::PointNormal> (cloud, res, lsp);
+  const MeshTopology flow_topo = analyzeMesh (flow);
+  expectClosedManifold (flow_topo, 0);
+  for (const auto& v : flow.vertices)
   {
     ASSERT_LT (std::abs (shape.sdf (v)), cap_height + kHolePatchVoxels * h);
     ASSERT_LT (std::abs (v.z ()), 1.0 + kHolePatchVoxels * h);
   }
-  // Volume between the sphere cut flat at both holes and the full sphere.
-  const double pi = 3.14159265358979323846;
-  const double flat = shape.volume - 2.0 * pi * cap_height * cap_height * (3.0 - cap_height) / 3.0;
-  EXPECT_GT (topo.signed_volume, flat * (1.0 - kVolumeRelTol));
-  EXPECT_LT (topo.signed_volume, shape.volume * (1.0 + kVolumeRelTol));
+  EXPECT_GT (flow_topo.signed_volume, (shape.volume - caps) * (1.0 - kVolumeRelTol));
+  EXPECT_LT (flow_topo.signed_volume, shape.volume - kCapVolumeMissed * caps);
 }
 
 TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)

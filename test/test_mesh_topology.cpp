@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/numerics/mesh_fairing.h>
 #include <pcl_ext/numerics/mesh_topology.h>
 
 #include <gtest/gtest.h>
@@ -8,6 +9,29 @@ using namespace pcl_ext::numerics;
 namespace {
 
 constexpr double kExact = 1e-12;
+constexpr double kSolve = 1e-9; ///< sparse Cholesky round-off on a few hundred unknowns
+
+/// (n+1)^2 vertices on [-1, 1]^2 at height f(x, y), each square split along the same diagonal, so
+/// every interior vertex has the six neighbours (+-1, 0), (0, +-1), +-(1, 1).
+template <typename F> IndexedMesh
+heightGrid (int n, const F& f)
+{
+  IndexedMesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+    {
+      const double x = -1.0 + 2.0 * i / n, y = -1.0 + 2.0 * j / n;
+      m.vertices.emplace_back (x, y, f (x, y));
+    }
+  auto id = [n] (int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+    {
+      m.triangles.emplace_back (id (i, j), id (i + 1, j), id (i + 1, j + 1));
+      m.triangles.emplace_back (id (i, j), id (i + 1, j + 1), id (i, j + 1));
+    }
+  return m;
+}
 
 IndexedMesh
 tetrahedron (const Eigen::Vector3d& offset = Eigen::Vector3d::Zero ())
@@ -100,4 +124,52 @@ TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)
   // Nothing under the threshold: unchanged.
   EXPECT_EQ (removeSmallComponents (m, 0.5), 0u);
   EXPECT_EQ (m.triangles.size (), 4u);
+}
+
+TEST (MeshFairing, BiharmonicFairingRestoresAQuadraticOverAHole)
+{
+  // On this grid the umbrella Laplacian of a quadratic is constant, so L^2 vanishes on it: a
+  // paraboloid is the exact solution over a hole, where a minimal surface would stay flat.
+  auto f = [] (double x, double y) { return 0.5 * x * x + 0.3 * x * y + 0.25 * y * y; };
+  const IndexedMesh exact = heightGrid (24, f);
+  IndexedMesh m = exact;
+  std::vector<char> movable (m.vertices.size (), 0);
+  double worst_before = 0.0;
+  for (std::size_t i = 0; i < m.vertices.size (); ++i)
+    if (m.vertices[i].head<2> ().norm () < 0.5) // the hole, well inside the grid's boundary
+    {
+      movable[i] = 1;
+      m.vertices[i] += Eigen::Vector3d (0.05, -0.03, -m.vertices[i].z ()); // flattened and shifted
+      worst_before = std::max (worst_before, (m.vertices[i] - exact.vertices[i]).norm ());
+    }
+  ASSERT_GT (worst_before, 0.05);
+  std::size_t moved = 0;
+  ASSERT_TRUE (fairVertices (m, movable, moved).ok);
+  EXPECT_GT (moved, 100u);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < m.vertices.size (); ++i)
+    worst = std::max (worst, (m.vertices[i] - exact.vertices[i]).norm ());
+  EXPECT_LT (worst, kSolve);
+  EXPECT_EQ (m.triangles, exact.triangles);
+}
+
+TEST (MeshFairing, ComponentWithoutFixedVertexIsLeftAlone)
+{
+  IndexedMesh m = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (5, 0, 0));
+  m.vertices.insert (m.vertices.end (), other.vertices.begin (), other.vertices.end ());
+  for (const Eigen::Vector3i& t : other.triangles)
+    m.triangles.push_back (t + Eigen::Vector3i::Constant (4));
+  // First tetrahedron: one vertex movable, three fixed. Second: all movable (no boundary condition).
+  std::vector<char> movable = {0, 0, 0, 1, 1, 1, 1, 1};
+  const IndexedMesh before = m;
+  std::size_t moved = 0;
+  ASSERT_TRUE (fairVertices (m, movable, moved).ok);
+  EXPECT_EQ (moved, 1u);
+  EXPECT_EQ (movable, (std::vector<char>{0, 0, 0, 1, 0, 0, 0, 0}));
+  for (std::size_t i = 4; i < 8; ++i)
+    EXPECT_EQ (m.vertices[i], before.vertices[i]);
+  EXPECT_TRUE (m.vertices[3].allFinite ());
+  std::vector<char> wrong_size (3, 1);
+  EXPECT_FALSE (fairVertices (m, wrong_size, moved).ok);
 }

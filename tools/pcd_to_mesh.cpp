@@ -67,7 +67,7 @@ struct Options
 
 struct Timings
 {
-  double load = 0, reconstruct = 0, rbf = 0, flow = 0, mesh = 0, projection = 0, save = 0;
+  double load = 0, reconstruct = 0, rbf = 0, flow = 0, mesh = 0, projection = 0, fairing = 0, save = 0;
 };
 
 double secondsSince (std::chrono::steady_clock::time_point start)
@@ -118,6 +118,8 @@ void printHelp (const char* name)
     << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation)
     << ", but off on input smoothed for noise)\n"
     << "  -no_projection        no final projection of the vertices (default " << onOff (d.project_vertices) << ")\n"
+    << "  -no_fairing           no bi-harmonic fairing of the surface far from the data (default "
+    << onOff (d.fair_unsupported) << ")\n"
     << "  -quiet                print errors only\n"
     << "  -h                    this help\n\n"
     << "Exit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n";
@@ -159,7 +161,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   Parameters& p = opt.params;
 
   std::string method = "levelset";
-  bool no_normals = false, no_curvature = false, no_projection = false;
+  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false;
   pcl_ext::tools::ArgParser parser;
   parser.addString ("-method", method);
   parser.addInt ("-resolution", p.resolution);
@@ -183,6 +185,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_normals", no_normals);
   parser.addSwitch ("-no_curvature", no_curvature);
   parser.addSwitch ("-no_projection", no_projection);
+  parser.addSwitch ("-no_fairing", no_fairing);
   parser.addSwitch ("-quiet", opt.quiet);
 
   std::vector<std::string> files;
@@ -203,6 +206,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
     p.curvature_compensation = false;
   if (no_projection)
     p.project_vertices = false;
+  if (no_fairing)
+    p.fair_unsupported = false;
   const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
   if (!status.ok)
     throw Failure ("invalid parameters: " + status.message);
@@ -458,7 +463,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
-    << ", projection " << onOff (p.project_vertices) << ", smoothing "
+    << ", projection " << onOff (p.project_vertices) << ", fairing " << onOff (p.fair_unsupported) << ", smoothing "
     << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
     << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
     << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
@@ -514,6 +519,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   t.flow = r.flow_seconds;
   t.mesh = r.mesh_seconds;
   t.projection = r.projection_seconds;
+  t.fairing = r.fairing_seconds;
   if (g_interrupted)
     throw Failure ("interrupted");
   if (mesh.polygons.empty () || mesh.cloud.width * mesh.cloud.height == 0)
@@ -624,7 +630,7 @@ int run (int argc, char** argv)
   {
     std::ostringstream o;
     o << std::fixed << std::setprecision (3) << "time [s]:   load " << t.load << ", rbf " << t.rbf
-      << ", flow " << t.flow << ", mesh " << t.mesh << ", projection " << t.projection << ", save "
+      << ", flow " << t.flow << ", mesh " << t.mesh << ", projection " << t.projection << ", fairing " << t.fairing << ", save "
       << t.save << " (reconstruct " << t.reconstruct << ", total " << t.load + t.reconstruct + t.save << ")\n"
       << "wrote:      " << opt.output << ": " << mesh.cloud.width * mesh.cloud.height << " vertices, "
       << mesh.polygons.size () << " triangles\n";

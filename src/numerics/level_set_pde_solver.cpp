@@ -4,6 +4,7 @@
 // flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md sections 1-4 and 7).
 #include <pcl_ext/numerics/co_volume.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
+#include <pcl_ext/numerics/mesh_fairing.h>
 #include <pcl_ext/numerics/mesh_topology.h>
 
 #include "parallel.h"
@@ -574,6 +575,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("smoothed regularization must be >= 0");
   if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
     return Status::failure ("projection settings must be >= 0");
+  if (!(p.fairing_distance >= 1.0 && p.fairing_distance <= 100.0))
+    return Status::failure ("fairing distance must be in [1, 100]");
   return Status::success ();
 }
 
@@ -586,6 +589,8 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.mesh.clear ();
   result.cancelled = false;
   result.removed_components = 0;
+  result.faired_vertices = 0;
+  result.fairing_seconds = 0.0;
   if (Status s = validate (p); !s.ok)
     return s;
 
@@ -750,6 +755,44 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       });
     }
     result.projection_seconds = secondsSince (t_proj);
+  }
+  if (p.fair_unsupported)
+  {
+    if (!report (0.97, "fair"))
+      return Status::failure ("cancelled");
+    const auto t_fair = Clock::now ();
+    const std::vector<Eigen::Vector3d>& points = rbf.points ();
+    const NeighborSearch& search = rbf.search ();
+    // Mean distance between nearest samples, on every 7th point (the threshold needs no more).
+    const long stride = 7, count = (static_cast<long> (points.size ()) + stride - 1) / stride;
+    const double nn_sum = detail::parallelSum<double> (count, 256, [&] (long b, long e) {
+      std::vector<int> idx;
+      std::vector<double> sqd;
+      double sum = 0.0;
+      for (long i = b; i < e; ++i)
+      {
+        search.knn (points[i * stride], 2, idx, sqd);
+        if (sqd.size () == 2)
+          sum += std::sqrt (sqd[1]);
+      }
+      return sum;
+    });
+    const double spacing = count > 0 ? nn_sum / count : 0.0;
+    const double far2 = std::pow (p.fairing_distance * std::max (1.0 / res.back (), spacing), 2);
+    const std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
+    std::vector<char> movable (v.size (), 0);
+    detail::parallelChunks (static_cast<long> (v.size ()), 1024, [&] (long b, long e) {
+      std::vector<int> idx;
+      std::vector<double> sqd;
+      for (long i = b; i < e; ++i)
+      {
+        search.knn (v[i], 1, idx, sqd);
+        movable[i] = !sqd.empty () && sqd[0] > far2;
+      }
+    });
+    if (Status s = fairVertices (result.mesh, movable, result.faired_vertices); !s.ok)
+      return s;
+    result.fairing_seconds = secondsSince (t_fair);
   }
   // The field users query is the signed distance to the final (projected) mesh, so that its zero
   // set is the surface returned; it is built at the first query.

@@ -108,6 +108,17 @@ struct LevelSetPDEParameters
   int projection_iterations = 2;
   /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
   double max_projection = 1.5;
+  /** Fair the surface where it has no data (holes, gaps of sparse samples): the vertices farther
+    * than fairing_distance from every input point are placed by bi-harmonic fairing
+    * (fairVertices) with the rest fixed, so the patches continue the surface's tangent plane
+    * instead of spanning the hole as the flow's minimal surface. Default true. (Measured,
+    * 50 000-point bunny at 256, Chamfer per mille of the diagonal, without -> with: six holes
+    * 1.25 -> 0.82, 3 000 points 0.82 -> 0.80, elephant 0.16 -> 0.13, clean 0.032 -> 0.031.) */
+  bool fair_unsupported = true;
+  /** Distance from the data beyond which a vertex is faired, in multiples of max(finest voxel,
+    * mean distance between nearest input points). Default 2 (six-hole bunny as above: 1.5 -> 0.82,
+    * 2 -> 0.82, 3 -> 0.85, 4 -> 0.90). */
+  double fairing_distance = 2.0;
   /** Smoothing of noisy input before the RBF by PCL's MovingLeastSquares (in the PCL glue):
     * -1 automatic (when estimateNoise's sigma / spacing exceeds noise_ratio), 0 off, 1 always.
     * Default -1. */
@@ -150,6 +161,8 @@ struct LevelSetPDEResult
   std::vector<LevelStatistics> levels;
   double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
+  std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
+  double fairing_seconds = 0.0;
   bool cancelled = false;
 };
 

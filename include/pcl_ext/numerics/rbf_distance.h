@@ -111,6 +111,8 @@ public:
 
   /** \brief The samples the field was built on (unit frame). */
   const std::vector<Eigen::Vector3d>& points () const { return *points_; }
+  /** \brief The neighbour queries the field was built with. */
+  const NeighborSearch& search () const { return *search_; }
   /** \brief Mean spacing between neighbouring samples (unit frame). */
   double meanSpacing () const { return mean_spacing_; }
   std::size_t numPatches () const { return patches_.size (); }

@@ -130,6 +130,9 @@ public:
   double getSmoothedRegularization () const { return params_.smoothed_regularization; }
   void setProjectVertices (bool on) { params_.project_vertices = on; }
   bool getProjectVertices () const { return params_.project_vertices; }
+  /** \brief Fair the surface far from the data (holes) bi-harmonically. Default true. */
+  void setFairUnsupported (bool on) { params_.fair_unsupported = on; }
+  bool getFairUnsupported () const { return params_.fair_unsupported; }
 
   /** \brief All parameters at once (the CLI reads its defaults from here). */
   void setParameters (const Parameters& p) { params_ = p; }
