@@ -164,37 +164,19 @@ analyzeMesh (const IndexedMesh& mesh)
 }
 
 std::size_t
-removeSmallComponents (IndexedMesh& mesh, double extent)
+removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label, const std::vector<char>& drop)
 {
-  std::vector<int> label;
-  const std::size_t n = labelComponents (mesh, label);
-  if (n <= 1)
-    return 0;
-  const double inf = std::numeric_limits<double>::infinity ();
-  std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
-  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-    for (int c = 0; c < 3; ++c)
-    {
-      const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
-      lo[label[t]] = lo[label[t]].cwiseMin (v);
-      hi[label[t]] = hi[label[t]].cwiseMax (v);
-    }
-  std::vector<char> drop (n, 0);
   std::size_t removed = 0;
-  for (std::size_t k = 0; k < n; ++k)
-    if ((hi[k] - lo[k]).maxCoeff () < extent)
-    {
-      drop[k] = 1;
-      ++removed;
-    }
-  if (removed == 0)
+  for (char d : drop)
+    removed += d != 0;
+  if (removed == 0 || triangle_label.size () != mesh.triangles.size ())
     return 0;
   std::vector<int> remap (mesh.vertices.size (), -1);
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Eigen::Vector3i> triangles;
   for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
   {
-    if (drop[label[t]])
+    if (drop[triangle_label[t]])
       continue;
     Eigen::Vector3i tri;
     for (int c = 0; c < 3; ++c)
@@ -212,6 +194,28 @@ removeSmallComponents (IndexedMesh& mesh, double extent)
   mesh.vertices = std::move (vertices);
   mesh.triangles = std::move (triangles);
   return removed;
+}
+
+std::size_t
+removeSmallComponents (IndexedMesh& mesh, double extent)
+{
+  std::vector<int> label;
+  const std::size_t n = labelComponents (mesh, label);
+  if (n <= 1)
+    return 0;
+  const double inf = std::numeric_limits<double>::infinity ();
+  std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    for (int c = 0; c < 3; ++c)
+    {
+      const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
+      lo[label[t]] = lo[label[t]].cwiseMin (v);
+      hi[label[t]] = hi[label[t]].cwiseMax (v);
+    }
+  std::vector<char> drop (n, 0);
+  for (std::size_t k = 0; k < n; ++k)
+    drop[k] = (hi[k] - lo[k]).maxCoeff () < extent;
+  return removeComponents (mesh, label, drop);
 }
 
 } // namespace numerics

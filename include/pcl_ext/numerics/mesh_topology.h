@@ -33,6 +33,11 @@ MeshTopology analyzeMesh (const IndexedMesh& mesh);
 /** \brief Per-triangle component label (0-based) through shared vertices; returns the count. */
 std::size_t labelComponents (const IndexedMesh& mesh, std::vector<int>& triangle_label);
 
+/** \brief Remove the components k with drop[k] (labels from labelComponents) and the vertices no
+  * triangle uses any more; returns the number of components removed. */
+std::size_t removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label,
+                              const std::vector<char>& drop);
+
 /** \brief Remove the components whose bounding box is smaller than \a extent along every axis,
   * and the vertices no triangle uses any more; returns the number of components removed. */
 std::size_t removeSmallComponents (IndexedMesh& mesh, double extent);

@@ -1,0 +1,860 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// TVSpline: tricubic B-spline fitted to points and normals with a total-variation penalty, solved
+// by split Bregman coarse to fine (TV_SPLINE.md sections 1-5).
+#include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/numerics/tv_spline.h>
+
+#include "parallel.h"
+
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/SignedFloodFill.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace pcl_ext {
+namespace numerics {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double
+secondsSince (Clock::time_point t0)
+{
+  return std::chrono::duration<double> (Clock::now () - t0).count ();
+}
+
+// ---- 1-D cubic B-spline basis (TV_SPLINE.md section 2) --------------------------------------------
+
+inline void
+basisValues (double t, double* b)
+{
+  const double s = 1.0 - t, t2 = t * t, t3 = t2 * t;
+  b[0] = s * s * s / 6.0;
+  b[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0;
+  b[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0;
+  b[3] = t3 / 6.0;
+}
+
+/// Derivatives with respect to t (divide by h for space).
+inline void
+basisDerivatives (double t, double* d)
+{
+  const double s = 1.0 - t;
+  d[0] = -0.5 * s * s;
+  d[1] = 0.5 * (3.0 * t * t - 4.0 * t);
+  d[2] = 0.5 * (-3.0 * t * t + 2.0 * t + 1.0);
+  d[3] = 0.5 * t * t;
+}
+
+/// Cell and local coordinate of x along one axis (clamped to the box's cells).
+inline int
+locate (double x, double origin, double h, int cells, double& t)
+{
+  const double s = (x - origin) / h;
+  const int i = std::clamp (static_cast<int> (std::floor (s)), 0, cells - 1);
+  t = s - i;
+  return i;
+}
+
+// ---- 1-D sparse matrices applied along one axis of a 3-D array ------------------------------------
+
+struct Mat1D
+{
+  int rows = 0, cols = 0;
+  std::vector<int> start {0};
+  std::vector<int> col;
+  std::vector<double> val;
+
+  void add (int c, double v)
+  {
+    col.push_back (c);
+    val.push_back (v);
+  }
+  void endRow ()
+  {
+    start.push_back (static_cast<int> (col.size ()));
+    ++rows;
+  }
+  Mat1D transposed () const
+  {
+    Mat1D t;
+    t.cols = rows;
+    std::vector<std::vector<std::pair<int, double>>> by_col (cols);
+    for (int r = 0; r < rows; ++r)
+      for (int e = start[r]; e < start[r + 1]; ++e)
+        by_col[col[e]].emplace_back (r, val[e]);
+    for (int c = 0; c < cols; ++c)
+    {
+      for (const auto& [r, v] : by_col[c])
+        t.add (r, v);
+      t.endRow ();
+    }
+    return t;
+  }
+  /// this^T * this (cols x cols)
+  Mat1D gram () const
+  {
+    std::vector<std::vector<double>> dense (cols, std::vector<double> (cols, 0.0));
+    for (int r = 0; r < rows; ++r)
+      for (int a = start[r]; a < start[r + 1]; ++a)
+        for (int b = start[r]; b < start[r + 1]; ++b)
+          dense[col[a]][col[b]] += val[a] * val[b];
+    Mat1D g;
+    g.cols = cols;
+    for (int i = 0; i < cols; ++i)
+    {
+      for (int j = std::max (0, i - 3); j <= std::min (cols - 1, i + 3); ++j)
+        if (dense[i][j] != 0.0)
+          g.add (j, dense[i][j]);
+      g.endRow ();
+    }
+    return g;
+  }
+  double diagonal (int i) const
+  {
+    for (int e = start[i]; e < start[i + 1]; ++e)
+      if (col[e] == i)
+        return val[e];
+    return 0.0;
+  }
+};
+
+using Dims = std::array<int, 3>;
+
+inline std::size_t
+count (const Dims& d)
+{
+  return static_cast<std::size_t> (d[0]) * d[1] * d[2];
+}
+
+/// out = m applied along \a axis of \a in (dims \a d); out has d[axis] replaced by m.rows. \a out
+/// keeps its capacity between calls (no fresh pages in the solver's inner loop).
+template <typename In, typename Out> void
+applyAxis (const Mat1D& m, int axis, const std::vector<In>& in, const Dims& d, std::vector<Out>& out,
+           Dims& out_dims)
+{
+  long outer = 1, inner = 1;
+  for (int a = 0; a < axis; ++a)
+    outer *= d[a];
+  for (int a = axis + 1; a < 3; ++a)
+    inner *= d[a];
+  const long n_in = d[axis], n_out = m.rows;
+  out_dims = d;
+  out_dims[axis] = m.rows;
+  out.resize (static_cast<std::size_t> (outer * n_out * inner));
+  detail::parallelFor (outer * n_out, [&] (long ar) {
+    const long a = ar / n_out, r = ar % n_out;
+    Out* o = &out[static_cast<std::size_t> ((a * n_out + r) * inner)];
+    const int e0 = m.start[r], e1 = m.start[r + 1];
+    if (e0 == e1)
+    {
+      std::fill (o, o + inner, Out (0));
+      return;
+    }
+    {
+      const In* src = &in[static_cast<std::size_t> ((a * n_in + m.col[e0]) * inner)];
+      const double v = m.val[e0];
+      for (long b = 0; b < inner; ++b)
+        o[b] = static_cast<Out> (v * src[b]);
+    }
+    for (int e = e0 + 1; e < e1; ++e)
+    {
+      const In* src = &in[static_cast<std::size_t> ((a * n_in + m.col[e]) * inner)];
+      const double v = m.val[e];
+      for (long b = 0; b < inner; ++b)
+        o[b] += static_cast<Out> (v * src[b]);
+    }
+  }, std::max (1L, 4096 / std::max (1L, inner)));
+}
+
+/// m_x (x) m_y (x) m_z applied to \a in; \a a, \a b are scratch.
+template <typename In, typename Out> void
+applyKron (const Mat1D& mx, const Mat1D& my, const Mat1D& mz, const std::vector<In>& in, const Dims& d,
+           std::vector<Out>& out, Dims& out_dims, std::vector<double>& a, std::vector<double>& b)
+{
+  Dims da, db;
+  applyAxis (mz, 2, in, d, a, da);
+  applyAxis (my, 1, a, da, b, db);
+  applyAxis (mx, 0, b, db, out, out_dims);
+}
+
+template <typename In, typename Out> void
+applyKron (const Mat1D& mx, const Mat1D& my, const Mat1D& mz, const std::vector<In>& in, const Dims& d,
+           std::vector<Out>& out, Dims& out_dims)
+{
+  std::vector<double> a, b;
+  applyKron (mx, my, mz, in, d, out, out_dims, a, b);
+}
+
+// ---- one level of the fit ---------------------------------------------------------------------
+
+/// Value and derivative rows of the 1-D basis at the two Gauss points of every cell.
+void
+gaussMatrices (int cells, double h, Mat1D& e0, Mat1D& e1)
+{
+  const double g[2] = {0.5 - 0.5 / std::sqrt (3.0), 0.5 + 0.5 / std::sqrt (3.0)};
+  e0 = Mat1D ();
+  e1 = Mat1D ();
+  e0.cols = e1.cols = cells + 3;
+  for (int i = 0; i < cells; ++i)
+    for (double t : g)
+    {
+      double b[4], db[4];
+      basisValues (t, b);
+      basisDerivatives (t, db);
+      for (int k = 0; k < 4; ++k)
+      {
+        e0.add (i + k, b[k]);
+        e1.add (i + k, db[k] / h);
+      }
+      e0.endRow ();
+      e1.endRow ();
+    }
+}
+
+/// The basis functions of one point: first coefficient per axis, values and derivatives.
+struct Stencil
+{
+  int base[3];
+  double w[3][4];
+  double d[3][4];
+};
+
+class Level
+{
+public:
+  Level (const BSplineVolume& s, const std::vector<Eigen::Vector3d>& points,
+         const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p)
+    : s_ (s), p_ (p), n_ (points.size ())
+  {
+    dims_ = {s.size (0), s.size (1), s.size (2)};
+    for (int a = 0; a < 3; ++a)
+    {
+      gaussMatrices (s.cells[a], s.h, e0_[a], e1_[a]);
+      e0t_[a] = e0_[a].transposed ();
+      e1t_[a] = e1_[a].transposed ();
+      mass_[a] = e0_[a].gram ();
+      stiff_[a] = e1_[a].gram ();
+    }
+    qdims_ = {2 * s.cells[0], 2 * s.cells[1], 2 * s.cells[2]};
+    w_hat_ = 1.0 / static_cast<double> (count (qdims_)); // (h^3 / 8) / |Omega|
+    lambda_ = p.lambda;
+    mu_ = p.mu_factor * p.lambda;
+    beta_ = kBeta;
+
+    stencils_.resize (n_);
+    for (std::size_t i = 0; i < n_; ++i)
+    {
+      Stencil& st = stencils_[i];
+      for (int a = 0; a < 3; ++a)
+      {
+        double t;
+        st.base[a] = locate (points[i][a], s.origin[a], s.h, s.cells[a], t);
+        basisValues (t, st.w[a]);
+        basisDerivatives (t, st.d[a]);
+        for (double& v : st.d[a])
+          v /= s.h;
+      }
+    }
+    // Slabs of 4 cells along x: points of slabs two apart never share a coefficient.
+    const int n_slabs = (s.cells[0] + 3) / 4;
+    slabs_.assign (n_slabs, {});
+    for (std::size_t i = 0; i < n_; ++i)
+      slabs_[stencils_[i].base[0] / 4].push_back (static_cast<int> (i));
+
+    // Right side of the data part, 2 g = (2 alpha / N) sum D^T n, and the Jacobi diagonal.
+    data_rhs_.assign (s.numCoefficients (), 0.0);
+    diag_.assign (s.numCoefficients (), 0.0);
+    scatterPoints ([&] (std::size_t i, const Stencil& st, double* values) {
+      (void) values;
+      const Eigen::Vector3d& nrm = normals[i];
+      forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
+        data_rhs_[idx] += 2.0 * p_.alpha / n_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
+        diag_[idx] += 2.0 / n_ * (b * b + p_.alpha * (dx * dx + dy * dy + dz * dz));
+      });
+    });
+    for (int i = 0; i < dims_[0]; ++i)
+      for (int j = 0; j < dims_[1]; ++j)
+        for (int k = 0; k < dims_[2]; ++k)
+        {
+          const double t = stiff_[0].diagonal (i) * mass_[1].diagonal (j) * mass_[2].diagonal (k) +
+                           mass_[0].diagonal (i) * stiff_[1].diagonal (j) * mass_[2].diagonal (k) +
+                           mass_[0].diagonal (i) * mass_[1].diagonal (j) * stiff_[2].diagonal (k);
+          diag_[s.index (i, j, k)] += (mu_ + beta_) * w_hat_ * t;
+        }
+    normals_ = &normals;
+  }
+
+  /// Split Bregman from the coefficients in \a c (warm start); records statistics.
+  Status solve (std::vector<double>& c, int max_iterations, TVSplineLevelStatistics& stats,
+                const std::function<bool (double)>& progress)
+  {
+    const std::size_t q = count (qdims_);
+    std::vector<float> b[3], r[3];
+    std::vector<float> g[3];
+    gradientAtGauss (c, g);
+    // d = shrink(G c), b = 0: the warm start's own split.
+    for (int a = 0; a < 3; ++a)
+    {
+      b[a].assign (q, 0.0f);
+      r[a].assign (q, 0.0f);
+    }
+    shrinkStep (g, b, r);
+    std::vector<double> rhs, prev;
+    for (int it = 0; it < max_iterations; ++it)
+    {
+      if (progress && !progress (static_cast<double> (it) / max_iterations))
+        return Status::failure ("cancelled");
+      // rhs = 2 g + mu w G^T (d - b)
+      rhs = data_rhs_;
+      if (mu_ > 0.0)
+      {
+        std::vector<double> gt;
+        gradientTranspose (r, gt);
+        for (std::size_t i = 0; i < rhs.size (); ++i)
+          rhs[i] += mu_ * w_hat_ * gt[i];
+      }
+      prev = c;
+      int iters = 0;
+      double residual = 0.0;
+      pcg (rhs, c, iters, residual);
+      stats.solver_iterations += iters;
+      stats.max_solver_residual = std::max (stats.max_solver_residual, residual);
+      gradientAtGauss (c, g);
+      const double tv = tvOf (g);
+      stats.energy.push_back (dataEnergy (c) + lambda_ * tv);
+      shrinkStep (g, b, r);
+      double dc = 0.0, cn = 0.0;
+      for (std::size_t i = 0; i < c.size (); ++i)
+      {
+        dc += (c[i] - prev[i]) * (c[i] - prev[i]);
+        cn += c[i] * c[i];
+      }
+      stats.iterations = it + 1;
+      stats.last_change = cn > 0.0 ? std::sqrt (dc / cn) : 0.0;
+      if (!std::isfinite (stats.last_change))
+        return Status::failure ("the split Bregman iteration diverged");
+      if (stats.last_change < p_.tolerance || lambda_ == 0.0)
+      {
+        stats.converged = true;
+        break;
+      }
+    }
+    return Status::success ();
+  }
+
+  /// E(c) = (1/N) sum f^2 + (alpha/N) sum |grad f - n|^2 (without TV).
+  double dataEnergy (const std::vector<double>& c) const
+  {
+    return detail::parallelSum<double> (static_cast<long> (n_), 1024, [&] (long b, long e) {
+      double sum = 0.0;
+      for (long i = b; i < e; ++i)
+      {
+        Eigen::Vector3d g;
+        const double f = evalPoint (stencils_[i], c, g);
+        sum += f * f + p_.alpha * (g - (*normals_)[i]).squaredNorm ();
+      }
+      return sum;
+    }) / static_cast<double> (n_);
+  }
+
+private:
+  static constexpr double kBeta = 1e-6; ///< Dirichlet term int |grad f|^2 for conditioning only
+
+  template <typename F> void forEach (const Stencil& st, const F& f) const
+  {
+    for (int a = 0; a < 4; ++a)
+      for (int bb = 0; bb < 4; ++bb)
+      {
+        const std::size_t row = s_.index (st.base[0] + a, st.base[1] + bb, st.base[2]);
+        const double wxy = st.w[0][a] * st.w[1][bb];
+        const double dxy = st.d[0][a] * st.w[1][bb], xdy = st.w[0][a] * st.d[1][bb];
+        for (int k = 0; k < 4; ++k)
+          f (row + k, wxy * st.w[2][k], dxy * st.w[2][k], xdy * st.w[2][k], wxy * st.d[2][k]);
+      }
+  }
+
+  double evalPoint (const Stencil& st, const std::vector<double>& c, Eigen::Vector3d& g) const
+  {
+    double f = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+    forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
+      const double ci = c[idx];
+      f += b * ci;
+      gx += dx * ci;
+      gy += dy * ci;
+      gz += dz * ci;
+    });
+    g = Eigen::Vector3d (gx, gy, gz);
+    return f;
+  }
+
+  /// body(i, stencil, scratch) for every point, slabs two apart in parallel (no write conflicts).
+  template <typename F> void scatterPoints (const F& body) const
+  {
+    for (int phase = 0; phase < 2; ++phase)
+    {
+      const long half = (static_cast<long> (slabs_.size ()) + 1 - phase) / 2;
+      detail::parallelFor (half, [&] (long h) {
+        const std::size_t sl = static_cast<std::size_t> (2 * h + phase);
+        if (sl >= slabs_.size ())
+          return;
+        for (int i : slabs_[sl])
+          body (static_cast<std::size_t> (i), stencils_[i], nullptr);
+      }, 1);
+    }
+  }
+
+  /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x
+  void apply (const std::vector<double>& x, std::vector<double>& y) const
+  {
+    Dims od, da, db;
+    // TV part: S (x) M (x) M + M (x) S (x) M + M (x) M (x) S, sharing the z pass.
+    std::vector<double>& mz = ws_[0];
+    std::vector<double>& sz = ws_[1];
+    std::vector<double>& my_mz = ws_[2];
+    std::vector<double>& sy_mz = ws_[3];
+    std::vector<double>& my_sz = ws_[4];
+    std::vector<double>& tx = ws_[5];
+    std::vector<double>& ty = ws_[6];
+    std::vector<double>& tz = ws_[7];
+    applyAxis (mass_[2], 2, x, dims_, mz, da);
+    applyAxis (stiff_[2], 2, x, dims_, sz, da);
+    applyAxis (mass_[1], 1, mz, da, my_mz, db);
+    applyAxis (stiff_[1], 1, mz, da, sy_mz, db);
+    applyAxis (mass_[1], 1, sz, da, my_sz, db);
+    applyAxis (stiff_[0], 0, my_mz, db, tx, od);
+    applyAxis (mass_[0], 0, sy_mz, db, ty, od);
+    applyAxis (mass_[0], 0, my_sz, db, tz, od);
+    y.resize (x.size ());
+    const double k = (mu_ + beta_) * w_hat_;
+    detail::parallelFor (static_cast<long> (y.size ()), [&] (long i) { y[i] = k * (tx[i] + ty[i] + tz[i]); });
+    // Data part, 2 H x.
+    scatterPoints ([&] (std::size_t, const Stencil& st, double*) {
+      Eigen::Vector3d g;
+      const double f = evalPoint (st, x, g);
+      const double cf = 2.0 / n_ * f;
+      const Eigen::Vector3d cg = 2.0 * p_.alpha / n_ * g;
+      forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
+        y[idx] += cf * b + cg.x () * dx + cg.y () * dy + cg.z () * dz;
+      });
+    });
+  }
+
+  void pcg (const std::vector<double>& b, std::vector<double>& x, int& iterations, double& residual) const
+  {
+    const std::size_t n = x.size ();
+    std::vector<double> r (n), z (n), p (n), ap (n);
+    apply (x, ap);
+    double bn = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      r[i] = b[i] - ap[i];
+      bn += b[i] * b[i];
+    }
+    bn = std::sqrt (bn);
+    if (bn == 0.0)
+      bn = 1.0;
+    auto dot = [n] (const std::vector<double>& u, const std::vector<double>& v) {
+      return detail::parallelSum<double> (static_cast<long> (n), 8192, [&] (long s, long e) {
+        double acc = 0.0;
+        for (long i = s; i < e; ++i)
+          acc += u[i] * v[i];
+        return acc;
+      });
+    };
+    for (std::size_t i = 0; i < n; ++i)
+      z[i] = r[i] / diag_[i];
+    p = z;
+    double rz = dot (r, z);
+    residual = std::sqrt (dot (r, r)) / bn;
+    iterations = 0;
+    while (residual > p_.solver_tolerance && iterations < p_.solver_max_iterations)
+    {
+      apply (p, ap);
+      const double alpha = rz / dot (p, ap);
+      detail::parallelFor (static_cast<long> (n), [&] (long i) {
+        x[i] += alpha * p[i];
+        r[i] -= alpha * ap[i];
+        z[i] = r[i] / diag_[i];
+      });
+      const double rz_new = dot (r, z);
+      const double beta = rz_new / rz;
+      rz = rz_new;
+      detail::parallelFor (static_cast<long> (n), [&] (long i) { p[i] = z[i] + beta * p[i]; });
+      residual = std::sqrt (dot (r, r)) / bn;
+      ++iterations;
+    }
+  }
+
+  void gradientAtGauss (const std::vector<double>& c, std::vector<float>* g) const
+  {
+    Dims od;
+    applyKron (e1_[0], e0_[1], e0_[2], c, dims_, g[0], od, ws_[0], ws_[1]);
+    applyKron (e0_[0], e1_[1], e0_[2], c, dims_, g[1], od, ws_[0], ws_[1]);
+    applyKron (e0_[0], e0_[1], e1_[2], c, dims_, g[2], od, ws_[0], ws_[1]);
+  }
+
+  void gradientTranspose (const std::vector<float>* v, std::vector<double>& out) const
+  {
+    Dims od;
+    std::vector<double>& t = ws_[2];
+    applyKron (e1t_[0], e0t_[1], e0t_[2], v[0], qdims_, out, od, ws_[0], ws_[1]);
+    applyKron (e0t_[0], e1t_[1], e0t_[2], v[1], qdims_, t, od, ws_[0], ws_[1]);
+    for (std::size_t i = 0; i < out.size (); ++i)
+      out[i] += t[i];
+    applyKron (e0t_[0], e0t_[1], e1t_[2], v[2], qdims_, t, od, ws_[0], ws_[1]);
+    for (std::size_t i = 0; i < out.size (); ++i)
+      out[i] += t[i];
+  }
+
+  double tvOf (const std::vector<float>* g) const
+  {
+    return w_hat_ * detail::parallelSum<double> (static_cast<long> (g[0].size ()), 8192, [&] (long s, long e) {
+      double acc = 0.0;
+      for (long i = s; i < e; ++i)
+        acc += std::sqrt (double (g[0][i]) * g[0][i] + double (g[1][i]) * g[1][i] + double (g[2][i]) * g[2][i]);
+      return acc;
+    });
+  }
+
+  /// s = G c + b; d = shrink(s, lambda / mu); b = s - d; r = d - b (r may alias g).
+  void shrinkStep (const std::vector<float>* g, std::vector<float>* b, std::vector<float>* r) const
+  {
+    const double thr = mu_ > 0.0 ? lambda_ / mu_ : 0.0;
+    detail::parallelFor (static_cast<long> (g[0].size ()), [&] (long i) {
+      const Eigen::Vector3d s (g[0][i] + b[0][i], g[1][i] + b[1][i], g[2][i] + b[2][i]);
+      const double sn = s.norm ();
+      const Eigen::Vector3d d = sn > thr ? Eigen::Vector3d (s * ((sn - thr) / sn)) : Eigen::Vector3d::Zero ();
+      const Eigen::Vector3d bn = s - d;
+      for (int a = 0; a < 3; ++a)
+      {
+        b[a][i] = static_cast<float> (bn[a]);
+        r[a][i] = static_cast<float> (d[a] - bn[a]);
+      }
+    });
+  }
+
+  const BSplineVolume& s_;
+  const TVSplineParameters& p_;
+  std::size_t n_;
+  const std::vector<Eigen::Vector3d>* normals_ = nullptr;
+  Dims dims_, qdims_;
+  Mat1D e0_[3], e1_[3], e0t_[3], e1t_[3], mass_[3], stiff_[3];
+  double w_hat_ = 0.0, lambda_ = 0.0, mu_ = 0.0, beta_ = 0.0;
+  std::vector<Stencil> stencils_;
+  std::vector<std::vector<int>> slabs_;
+  std::vector<double> data_rhs_, diag_;
+  mutable std::vector<double> ws_[8]; ///< scratch of apply() and the gradient passes
+};
+
+/// Sample f at the voxels of \a xform within \a band (unit lengths) of its zero set.
+openvdb::FloatGrid::Ptr
+sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
+{
+  auto grid = openvdb::FloatGrid::create (static_cast<float> (band));
+  grid->setTransform (openvdb::math::Transform::createLinearTransform (voxel));
+  grid->setGridClass (openvdb::GRID_LEVEL_SET);
+  // 1-D value matrices at the sample coordinates i * voxel inside the box.
+  Mat1D m[3];
+  int first[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double lo = s.origin[a], hi = s.origin[a] + s.cells[a] * s.h;
+    first[a] = static_cast<int> (std::ceil (lo / voxel));
+    const int last = static_cast<int> (std::floor (hi / voxel));
+    m[a].cols = s.size (a);
+    for (int i = first[a]; i <= last; ++i)
+    {
+      double t, b[4];
+      const int cell = locate (i * voxel, s.origin[a], s.h, s.cells[a], t);
+      basisValues (t, b);
+      for (int k = 0; k < 4; ++k)
+        m[a].add (cell + k, b[k]);
+      m[a].endRow ();
+    }
+  }
+  // x and y passes on the whole box (coefficients along z stay), z per sample row.
+  const Dims d {s.size (0), s.size (1), s.size (2)};
+  std::vector<double> a, xy;
+  Dims da, dxy;
+  applyAxis (m[1], 1, s.coef, d, a, da);
+  applyAxis (m[0], 0, a, da, xy, dxy);
+  a.clear ();
+  a.shrink_to_fit ();
+  auto acc = grid->getAccessor ();
+  const int nz = m[2].rows;
+  std::vector<float> row (nz);
+  for (int i = 0; i < dxy[0]; ++i)
+    for (int j = 0; j < dxy[1]; ++j)
+    {
+      const double* src = &xy[(static_cast<std::size_t> (i) * dxy[1] + j) * dxy[2]];
+      for (int k = 0; k < nz; ++k)
+      {
+        double f = 0.0;
+        for (int e = m[2].start[k]; e < m[2].start[k + 1]; ++e)
+          f += m[2].val[e] * src[m[2].col[e]];
+        row[k] = static_cast<float> (f);
+      }
+      for (int k = 0; k < nz; ++k)
+      {
+        const bool crossing = (k > 0 && (row[k] < 0) != (row[k - 1] < 0)) ||
+                              (k + 1 < nz && (row[k] < 0) != (row[k + 1] < 0));
+        if (std::abs (row[k]) < band || crossing)
+          acc.setValue (openvdb::Coord (first[0] + i, first[1] + j, first[2] + k),
+                        std::clamp (row[k], static_cast<float> (-band), static_cast<float> (band)));
+      }
+    }
+  openvdb::tools::signedFloodFill (grid->tree ());
+  return grid;
+}
+
+} // namespace
+
+// ---- BSplineVolume --------------------------------------------------------------------------
+
+double
+BSplineVolume::evaluate (const Eigen::Vector3d& x, Eigen::Vector3d* gradient) const
+{
+  int base[3];
+  double w[3][4], d[3][4];
+  for (int a = 0; a < 3; ++a)
+  {
+    double t;
+    base[a] = locate (x[a], origin[a], h, cells[a], t);
+    basisValues (t, w[a]);
+    basisDerivatives (t, d[a]);
+  }
+  double f = 0.0;
+  Eigen::Vector3d g = Eigen::Vector3d::Zero ();
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+    {
+      const std::size_t row = index (base[0] + i, base[1] + j, base[2]);
+      for (int k = 0; k < 4; ++k)
+      {
+        const double c = coef[row + k];
+        f += c * w[0][i] * w[1][j] * w[2][k];
+        if (gradient)
+          g += c * Eigen::Vector3d (d[0][i] * w[1][j] * w[2][k], w[0][i] * d[1][j] * w[2][k],
+                                    w[0][i] * w[1][j] * d[2][k]);
+      }
+    }
+  if (gradient)
+    *gradient = g / h;
+  return f;
+}
+
+BSplineVolume
+BSplineVolume::subdivided () const
+{
+  BSplineVolume fine;
+  fine.origin = origin;
+  fine.h = 0.5 * h;
+  Mat1D r[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    fine.cells[a] = 2 * cells[a];
+    r[a].cols = size (a);
+    // fine k: odd k = 2j - 1 <- (c_{j-1} + 6 c_j + c_{j+1}) / 8, even k = 2j <- (c_j + c_{j+1}) / 2
+    for (int k = 0; k < fine.size (a); ++k)
+    {
+      if (k % 2 == 1)
+      {
+        const int j = (k + 1) / 2;
+        r[a].add (j - 1, 0.125);
+        r[a].add (j, 0.75);
+        r[a].add (j + 1, 0.125);
+      }
+      else
+      {
+        const int j = k / 2;
+        r[a].add (j, 0.5);
+        r[a].add (j + 1, 0.5);
+      }
+      r[a].endRow ();
+    }
+  }
+  Dims od;
+  applyKron (r[0], r[1], r[2], coef, Dims {size (0), size (1), size (2)}, fine.coef, od);
+  return fine;
+}
+
+// ---- solver ---------------------------------------------------------------------------------
+
+Status
+validate (const TVSplineParameters& p)
+{
+  if (p.resolution < 8 || p.resolution > 256)
+    return Status::failure ("resolution must be in [8, 256]");
+  if (p.levels < 1 || p.levels > 6)
+    return Status::failure ("levels must be in [1, 6]");
+  if ((p.resolution >> (p.levels - 1)) < 4)
+    return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
+  if (!(p.alpha > 0.0 && std::isfinite (p.alpha)))
+    return Status::failure ("alpha must be > 0");
+  if (!(p.lambda >= 0.0 && std::isfinite (p.lambda)))
+    return Status::failure ("lambda must be >= 0");
+  if (!(p.mu_factor > 0.0 && std::isfinite (p.mu_factor)))
+    return Status::failure ("mu factor must be > 0");
+  if (p.iterations_coarse < 1 || p.iterations_fine < 0)
+    return Status::failure ("iterations must be >= 1 (coarsest) and >= 0 (finer levels)");
+  if (!(p.tolerance >= 0.0))
+    return Status::failure ("tolerance must be >= 0");
+  if (!(p.solver_tolerance > 0.0 && p.solver_tolerance < 1.0) || p.solver_max_iterations < 1)
+    return Status::failure ("solver tolerance must be in (0, 1) and iterations >= 1");
+  if (!(p.padding >= 0.0 && p.padding <= 1.0))
+    return Status::failure ("padding must be in [0, 1]");
+  if (p.sampling < 1 || p.sampling > 8)
+    return Status::failure ("sampling must be in [1, 8]");
+  if (p.projection_iterations < 0)
+    return Status::failure ("projection iterations must be >= 0");
+  if (!(p.support_distance > 0.0))
+    return Status::failure ("support distance must be > 0");
+  return Status::success ();
+}
+
+Status
+solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+               const NeighborSearch& search, const TVSplineParameters& p, TVSplineResult& result,
+               const ProgressCallback& progress)
+{
+  openvdb::initialize ();
+  result = TVSplineResult ();
+  if (Status s = validate (p); !s.ok)
+    return s;
+  if (points.empty () || normals.size () != points.size ())
+    return Status::failure ("TVSpline needs one oriented normal per point");
+  for (const auto& n : normals)
+    if (!n.allFinite () || std::abs (n.norm () - 1.0) > 1e-3)
+      return Status::failure ("TVSpline needs unit normals (a normal is zero, non-finite or not normalised)");
+  auto report = [&] (double fraction, const std::string& phase) {
+    if (progress && !progress (std::clamp (fraction, 0.0, 1.0), phase))
+    {
+      result.cancelled = true;
+      return false;
+    }
+    return true;
+  };
+  const auto t_solve = Clock::now ();
+
+  // The coarsest box: the data's box plus padding (whole coarse cells, at least two).
+  Eigen::Vector3d lo = points.front (), hi = lo;
+  for (const auto& x : points)
+  {
+    lo = lo.cwiseMin (x);
+    hi = hi.cwiseMax (x);
+  }
+  const int coarse = p.resolution >> (p.levels - 1);
+  BSplineVolume spline;
+  spline.h = 1.0 / coarse;
+  const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));
+  for (int a = 0; a < 3; ++a)
+  {
+    spline.cells[a] = std::max (1, static_cast<int> (std::ceil ((hi[a] - lo[a]) / spline.h - 1e-9))) + 2 * pad;
+    spline.origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * spline.cells[a] * spline.h;
+  }
+  spline.coef.assign (spline.numCoefficients (), 0.0);
+
+  double done = 0.0, total = 0.0;
+  for (int l = 0; l < p.levels; ++l)
+    total += std::pow (8.0, l);
+  for (int l = 0; l < p.levels; ++l)
+  {
+    if (l > 0)
+      spline = spline.subdivided ();
+    const auto t_level = Clock::now ();
+    TVSplineLevelStatistics stats;
+    stats.resolution = coarse << l;
+    stats.cells = spline.cells;
+    const double weight = std::pow (8.0, l) / total;
+    Level level (spline, points, normals, p);
+    const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
+    if (iterations > 0)
+    {
+      Status s = level.solve (spline.coef, iterations, stats, [&] (double f) {
+        return report (0.9 * (done + weight * f), "fit " + std::to_string (stats.resolution));
+      });
+      if (!s.ok)
+        return s;
+    }
+    done += weight;
+    stats.seconds = secondsSince (t_level);
+    result.levels.push_back (stats);
+  }
+  result.solve_seconds = secondsSince (t_solve);
+
+  if (!report (0.9, "mesh"))
+    return Status::failure ("cancelled");
+  const auto t_mesh = Clock::now ();
+  const double voxel = spline.h / p.sampling;
+  openvdb::FloatGrid::Ptr grid = sampleNarrowBand (spline, voxel, 3.0 * voxel);
+  meshNarrowBand (*grid, result.mesh);
+  if (result.mesh.empty ())
+    return Status::failure ("f has no zero level set inside the box");
+
+  // Spurious sheets: components with no input point within support_distance cells.
+  {
+    std::vector<int> label;
+    const std::size_t n = labelComponents (result.mesh, label);
+    std::vector<std::vector<int>> members (n);
+    for (std::size_t t = 0; t < result.mesh.triangles.size (); ++t)
+      members[label[t]].push_back (result.mesh.triangles[t][0]);
+    const double near2 = std::pow (p.support_distance * spline.h, 2);
+    std::vector<char> unsupported (n, 0);
+    detail::parallelFor (static_cast<long> (n), [&] (long k) {
+      std::vector<int> idx;
+      std::vector<double> sqd;
+      bool supported = false;
+      for (int v : members[k])
+      {
+        search.knn (result.mesh.vertices[v], 1, idx, sqd);
+        if (!sqd.empty () && sqd[0] <= near2)
+        {
+          supported = true;
+          break;
+        }
+      }
+      unsupported[k] = !supported;
+    }, 1);
+    for (char u : unsupported)
+      result.unsupported_components += u;
+    if (p.remove_unsupported && result.unsupported_components < n)
+      result.removed_components = removeComponents (result.mesh, label, unsupported);
+  }
+  result.mesh_seconds = secondsSince (t_mesh);
+
+  if (p.projection_iterations > 0)
+  {
+    if (!report (0.95, "project"))
+      return Status::failure ("cancelled");
+    const auto t_proj = Clock::now ();
+    std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
+    detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
+      const Eigen::Vector3d start = v[i];
+      for (int it = 0; it < p.projection_iterations; ++it)
+      {
+        Eigen::Vector3d g;
+        const double f = spline.evaluate (v[i], &g);
+        const double g2 = g.squaredNorm ();
+        if (!(g2 > 1e-12))
+          break;
+        v[i] -= (f / g2) * g;
+      }
+      // The marching-cubes vertex is within a voxel of f = 0; a longer step left the cell's
+      // polynomial: keep the original.
+      if (!((v[i] - start).norm () <= voxel))
+        v[i] = start;
+    });
+    result.projection_seconds = secondsSince (t_proj);
+  }
+  result.field = ImplicitField (grid, Frame {});
+  result.spline = std::move (spline);
+  report (1.0, "done");
+  return Status::success ();
+}
+
+} // namespace numerics
+} // namespace pcl_ext
