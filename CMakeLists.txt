@@ -48,6 +48,7 @@ target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
 # ---- surface: the PCL glue, templates instantiated once here ----
 add_library(pcl_ext_surface
   src/surface/level_set_pde.cpp
+  src/surface/tv_spline.cpp
   src/surface/pcl_mesh.cpp
   src/surface/input_preparation.cpp
 )

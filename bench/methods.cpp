@@ -9,6 +9,7 @@
 
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/tv_spline.h>
 #endif
 
 #include <sstream>
@@ -100,6 +101,33 @@ runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
   else
     runLevelSetTyped<pcl::PointXYZ> (input, options, output, report);
 }
+
+// TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
+// normals.
+void
+runTVSpline (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options, pcl::PolygonMesh& output,
+             MethodReport& report)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  if (options.resolution > 0)
+    tvs.setResolution (options.resolution);
+  tvs.setInputCloud (convert<pcl::PointNormal> (input));
+  tvs.reconstruct (output);
+  if (!tvs.getLastError ().empty ())
+    report.error = tvs.getLastError ();
+  const auto& r = tvs.getLastResult ();
+  report.values = {{"phase_solve_seconds", r.solve_seconds},
+                   {"phase_mesh_seconds", r.mesh_seconds},
+                   {"phase_projection_seconds", r.projection_seconds},
+                   {"unsupported_components", static_cast<double> (r.unsupported_components)},
+                   {"removed_components", static_cast<double> (r.removed_components)}};
+  std::ostringstream s;
+  s << "resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
+    << ", alpha/lambda automatic per level, class defaults otherwise";
+  if (!r.levels.empty ())
+    s << " (finest alpha " << r.levels.back ().alpha << ", lambda " << r.levels.back ().lambda << ")";
+  report.settings = s.str ();
+}
 #endif
 
 } // namespace
@@ -111,6 +139,7 @@ methods ()
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
     {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), resolution 256",
      runLevelSet},
+    {"tvspline", true, false, "pcl::TVSpline<pcl::PointNormal>, class defaults (resolution 64)", runTVSpline},
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},

@@ -17,6 +17,7 @@ pcl_ext_add_test(test_co_volume pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(test_mesh_topology pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(test_rbf_distance pcl_ext_test_common)
 pcl_ext_add_test(test_level_set_pde pcl_ext_test_common)
+pcl_ext_add_test(test_tv_spline pcl_ext_test_common)
 
 # Command-line tool and installed-package tests (shell drivers).
 if(TARGET pcd_to_mesh AND TARGET sample_mesh)

@@ -763,21 +763,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     const auto t_fair = Clock::now ();
     const std::vector<Eigen::Vector3d>& points = rbf.points ();
     const NeighborSearch& search = rbf.search ();
-    // Mean distance between nearest samples, on every 7th point (the threshold needs no more).
-    const long stride = 7, count = (static_cast<long> (points.size ()) + stride - 1) / stride;
-    const double nn_sum = detail::parallelSum<double> (count, 256, [&] (long b, long e) {
-      std::vector<int> idx;
-      std::vector<double> sqd;
-      double sum = 0.0;
-      for (long i = b; i < e; ++i)
-      {
-        search.knn (points[i * stride], 2, idx, sqd);
-        if (sqd.size () == 2)
-          sum += std::sqrt (sqd[1]);
-      }
-      return sum;
-    });
-    const double spacing = count > 0 ? nn_sum / count : 0.0;
+    const double spacing = nearestSpacing (points, search);
     const double far2 = std::pow (p.fairing_distance * std::max (1.0 / res.back (), spacing), 2);
     const std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
     std::vector<char> movable (v.size (), 0);

@@ -43,6 +43,28 @@ usableNormal (const Eigen::Vector3d& n)
 
 } // namespace
 
+double
+nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int stride)
+{
+  stride = std::max (1, stride);
+  const long count = (static_cast<long> (points.size ()) + stride - 1) / stride;
+  if (points.size () < 2)
+    return 0.0;
+  const double sum = detail::parallelSum<double> (count, 256, [&] (long b, long e) {
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    double acc = 0.0;
+    for (long i = b; i < e; ++i)
+    {
+      search.knn (points[i * stride], 2, idx, sqd);
+      if (sqd.size () == 2)
+        acc += std::sqrt (sqd[1]);
+    }
+    return acc;
+  });
+  return sum / static_cast<double> (count);
+}
+
 NoiseEstimate
 estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int k, int samples)
 {

@@ -2,6 +2,7 @@
 // TVSpline: tricubic B-spline fitted to points and normals with a total-variation penalty, solved
 // by split Bregman coarse to fine (TV_SPLINE.md sections 1-5).
 #include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/numerics/rbf_distance.h>
 #include <pcl_ext/numerics/tv_spline.h>
 
 #include "parallel.h"
@@ -227,8 +228,9 @@ class Level
 {
 public:
   Level (const BSplineVolume& s, const std::vector<Eigen::Vector3d>& points,
-         const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p)
-    : s_ (s), p_ (p), n_ (points.size ())
+         const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p, double alpha,
+         double lambda)
+    : s_ (s), p_ (p), n_ (points.size ()), alpha_ (alpha)
   {
     dims_ = {s.size (0), s.size (1), s.size (2)};
     for (int a = 0; a < 3; ++a)
@@ -241,8 +243,8 @@ public:
     }
     qdims_ = {2 * s.cells[0], 2 * s.cells[1], 2 * s.cells[2]};
     w_hat_ = 1.0 / static_cast<double> (count (qdims_)); // (h^3 / 8) / |Omega|
-    lambda_ = p.lambda;
-    mu_ = p.mu_factor * p.lambda;
+    lambda_ = lambda;
+    mu_ = p.mu_factor * lambda;
     beta_ = kBeta;
 
     stencils_.resize (n_);
@@ -272,8 +274,8 @@ public:
       (void) values;
       const Eigen::Vector3d& nrm = normals[i];
       forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
-        data_rhs_[idx] += 2.0 * p_.alpha / n_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
-        diag_[idx] += 2.0 / n_ * (b * b + p_.alpha * (dx * dx + dy * dy + dz * dz));
+        data_rhs_[idx] += 2.0 * alpha_ / n_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
+        diag_[idx] += 2.0 / n_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
       });
     });
     for (int i = 0; i < dims_[0]; ++i)
@@ -355,7 +357,7 @@ public:
       {
         Eigen::Vector3d g;
         const double f = evalPoint (stencils_[i], c, g);
-        sum += f * f + p_.alpha * (g - (*normals_)[i]).squaredNorm ();
+        sum += f * f + alpha_ * (g - (*normals_)[i]).squaredNorm ();
       }
       return sum;
     }) / static_cast<double> (n_);
@@ -436,7 +438,7 @@ private:
       Eigen::Vector3d g;
       const double f = evalPoint (st, x, g);
       const double cf = 2.0 / n_ * f;
-      const Eigen::Vector3d cg = 2.0 * p_.alpha / n_ * g;
+      const Eigen::Vector3d cg = 2.0 * alpha_ / n_ * g;
       forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
         y[idx] += cf * b + cg.x () * dx + cg.y () * dy + cg.z () * dz;
       });
@@ -471,7 +473,10 @@ private:
     double rz = dot (r, z);
     residual = std::sqrt (dot (r, r)) / bn;
     iterations = 0;
-    while (residual > p_.solver_tolerance && iterations < p_.solver_max_iterations)
+    // At least one iteration: a warm start already within the tolerance would otherwise leave c
+    // unchanged and end the split Bregman loop on a false "converged".
+    while ((residual > p_.solver_tolerance || iterations == 0) && iterations < p_.solver_max_iterations &&
+           residual > 0.0)
     {
       apply (p, ap);
       const double alpha = rz / dot (p, ap);
@@ -540,6 +545,7 @@ private:
   const BSplineVolume& s_;
   const TVSplineParameters& p_;
   std::size_t n_;
+  double alpha_;
   const std::vector<Eigen::Vector3d>* normals_ = nullptr;
   Dims dims_, qdims_;
   Mat1D e0_[3], e1_[3], e0t_[3], e1t_[3], mass_[3], stiff_[3];
@@ -584,29 +590,55 @@ sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
   applyAxis (m[0], 0, a, da, xy, dxy);
   a.clear ();
   a.shrink_to_fit ();
+  // Slabs of constant x, three at a time, so that a sign change to any of the six neighbours puts
+  // both voxels in the band (a steep f can jump over the band between two samples; a crossing
+  // seen along one axis only would leave the flood fill inconsistent and the mesh open). Samples
+  // on the faces of the box are forced outside: f is not defined beyond it, and a zero set that
+  // reaches the box closes there instead of leaving the mesh open.
   auto acc = grid->getAccessor ();
-  const int nz = m[2].rows;
-  std::vector<float> row (nz);
-  for (int i = 0; i < dxy[0]; ++i)
-    for (int j = 0; j < dxy[1]; ++j)
+  const int nx = dxy[0], ny = dxy[1], nz = m[2].rows;
+  const float fb = static_cast<float> (band);
+  const std::size_t slab_size = static_cast<std::size_t> (ny) * nz;
+  std::vector<float> slab[3];
+  for (auto& v : slab)
+    v.resize (slab_size);
+  auto compute = [&] (int i, std::vector<float>& out) {
+    for (int j = 0; j < ny; ++j)
     {
-      const double* src = &xy[(static_cast<std::size_t> (i) * dxy[1] + j) * dxy[2]];
+      const double* src = &xy[(static_cast<std::size_t> (i) * ny + j) * dxy[2]];
       for (int k = 0; k < nz; ++k)
       {
         double f = 0.0;
         for (int e = m[2].start[k]; e < m[2].start[k + 1]; ++e)
           f += m[2].val[e] * src[m[2].col[e]];
-        row[k] = static_cast<float> (f);
-      }
-      for (int k = 0; k < nz; ++k)
-      {
-        const bool crossing = (k > 0 && (row[k] < 0) != (row[k - 1] < 0)) ||
-                              (k + 1 < nz && (row[k] < 0) != (row[k + 1] < 0));
-        if (std::abs (row[k]) < band || crossing)
-          acc.setValue (openvdb::Coord (first[0] + i, first[1] + j, first[2] + k),
-                        std::clamp (row[k], static_cast<float> (-band), static_cast<float> (band)));
+        const bool face = i == 0 || i == nx - 1 || j == 0 || j == ny - 1 || k == 0 || k == nz - 1;
+        out[static_cast<std::size_t> (j) * nz + k] = face ? fb : static_cast<float> (f);
       }
     }
+  };
+  if (nx > 0)
+    compute (0, slab[2]);
+  for (int i = 0; i < nx; ++i)
+  {
+    // previous <- current, current <- next; slab[2] is then free for the next slab
+    std::swap (slab[0], slab[1]);
+    std::swap (slab[1], slab[2]);
+    if (i + 1 < nx)
+      compute (i + 1, slab[2]);
+    const std::vector<float>& cur = slab[1];
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k)
+      {
+        const std::size_t q = static_cast<std::size_t> (j) * nz + k;
+        const float v = cur[q];
+        const bool neg = v < 0.0f;
+        bool crossing = (k > 0 && (cur[q - 1] < 0.0f) != neg) || (k + 1 < nz && (cur[q + 1] < 0.0f) != neg) ||
+                        (j > 0 && (cur[q - nz] < 0.0f) != neg) || (j + 1 < ny && (cur[q + nz] < 0.0f) != neg) ||
+                        (i > 0 && (slab[0][q] < 0.0f) != neg) || (i + 1 < nx && (slab[2][q] < 0.0f) != neg);
+        if (std::abs (v) < fb || crossing)
+          acc.setValue (openvdb::Coord (first[0] + i, first[1] + j, first[2] + k), std::clamp (v, -fb, fb));
+      }
+  }
   openvdb::tools::signedFloodFill (grid->tree ());
   return grid;
 }
@@ -693,10 +725,10 @@ validate (const TVSplineParameters& p)
     return Status::failure ("levels must be in [1, 6]");
   if ((p.resolution >> (p.levels - 1)) < 4)
     return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
-  if (!(p.alpha > 0.0 && std::isfinite (p.alpha)))
-    return Status::failure ("alpha must be > 0");
-  if (!(p.lambda >= 0.0 && std::isfinite (p.lambda)))
-    return Status::failure ("lambda must be >= 0");
+  if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))
+    return Status::failure ("alpha must be finite (<= 0: automatic) and alpha length > 0");
+  if (!std::isfinite (p.lambda) || !(p.lambda_ratio >= 0.0 && std::isfinite (p.lambda_ratio)))
+    return Status::failure ("lambda must be finite (< 0: automatic) and lambda ratio >= 0");
   if (!(p.mu_factor > 0.0 && std::isfinite (p.mu_factor)))
     return Status::failure ("mu factor must be > 0");
   if (p.iterations_coarse < 1 || p.iterations_fine < 0)
@@ -748,6 +780,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     hi = hi.cwiseMax (x);
   }
   const int coarse = p.resolution >> (p.levels - 1);
+  const double spacing = nearestSpacing (points, search);
   BSplineVolume spline;
   spline.h = 1.0 / coarse;
   const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));
@@ -770,7 +803,9 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     stats.resolution = coarse << l;
     stats.cells = spline.cells;
     const double weight = std::pow (8.0, l) / total;
-    Level level (spline, points, normals, p);
+    stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
+    stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
+    Level level (spline, points, normals, p, stats.alpha, stats.lambda);
     const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
     if (iterations > 0)
     {
@@ -795,6 +830,9 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   if (result.mesh.empty ())
     return Status::failure ("f has no zero level set inside the box");
 
+  // Bubbles under two spline cells across are below what the spline resolves (noise leaves a few
+  // next to the surface).
+  result.small_components = removeSmallComponents (result.mesh, 2.0 * spline.h);
   // Spurious sheets: components with no input point within support_distance cells.
   {
     std::vector<int> label;

@@ -65,6 +65,11 @@ struct NoiseEstimate
 NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
                              int k = 16, int samples = 2000);
 
+/** \brief Mean distance from a point to its nearest other point, over every \a stride-th point
+  * (unit frame; 0 for fewer than two points). */
+double nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
+                       int stride = 7);
+
 /** \brief Smooth distance to the data from local RBF interpolants blended by a partition of unity.
   *
   * Every input point is the centre of a patch made of its k nearest neighbours p_j. On each patch

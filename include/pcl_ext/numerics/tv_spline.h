@@ -55,20 +55,34 @@ struct TVSplineParameters
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
     * range [1, 6]; the coarsest must keep at least 4 cells. */
   int levels = 3;
-  /** Weight alpha of the normal term (1/N) sum |grad f(p_i) - n_i|^2. Default 0.1, > 0. */
-  double alpha = 0.1;
-  /** Weight lambda of the total variation (1/|Omega|) int |grad f|. Default 0.05, >= 0
-    * (0: plain least squares on points and normals, which grows spurious sheets). */
-  double lambda = 0.05;
+  /** Weight alpha of the normal term (1/N) sum |grad f(p_i) - n_i|^2; <= 0 automatic, per level:
+    * (alpha_length * max(h, s))^2 with h the level's cell and s the mean distance between nearest
+    * input points. Default -1. alpha sets the length sqrt(alpha) below which the fit prefers the
+    * points to the normals, so it must grow with the cell and with the gaps between samples.
+    * (Measured, 50 000-point bunny, 64 cells, lambda = alpha / 10, fixed alpha, Chamfer per mille
+    * of the diagonal: 0.1 -> 0.25, 0.01 -> 0.094, 2e-3 -> 0.076, 1e-3 -> 0.071; pcl::Poisson
+    * depth 8 0.076. A fixed small alpha on sparse samples breaks the surface into a bubble per
+    * point; TV_SPLINE.md's fixed 1e-2 - 1e-1 costs accuracy.) */
+  double alpha = -1.0;
+  /** alpha_length of the automatic alpha, in cells (or spacings). Default 2. */
+  double alpha_length = 2.0;
+  /** Weight lambda of the total variation (1/|Omega|) int |grad f|; < 0 automatic:
+    * lambda_ratio * alpha. 0: plain least squares on points and normals, which grows spurious
+    * sheets. Default -1. */
+  double lambda = -1.0;
+  /** lambda / alpha of the automatic lambda. Default 0.1. */
+  double lambda_ratio = 0.1;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
-  /** Split Bregman iterations at the coarsest level / at each finer level. Default 100 / 30. */
-  int iterations_coarse = 100;
-  int iterations_fine = 30;
+  /** Split Bregman iterations at the coarsest level / at each finer level. Default 50 / 10
+    * (clean bunny as above: 30 / 5 and 20 / 10 give the same Chamfer, 0.071). */
+  int iterations_coarse = 50;
+  int iterations_fine = 10;
   /** Stop a level when the relative change of the coefficients is below this. Default 1e-4. */
   double tolerance = 1e-4;
-  /** PCG of the c-step: relative residual and iteration cap. Defaults 1e-6, 200. */
-  double solver_tolerance = 1e-6;
+  /** PCG of the c-step: relative residual and iteration cap. Defaults 1e-3, 200 (split Bregman
+    * corrects inexact c-steps: 1e-4 gives the same Chamfer on the clean bunny in 2.5x the time). */
+  double solver_tolerance = 1e-3;
   int solver_max_iterations = 200;
   /** Padding of the spline box around the data, in unit-frame lengths; at least 2 coarsest cells
     * are used. Default 0.1. */
@@ -88,6 +102,7 @@ struct TVSplineParameters
 struct TVSplineLevelStatistics
 {
   int resolution = 0;                 ///< cells along the longest side of the data's box
+  double alpha = 0.0, lambda = 0.0;   ///< the weights used at this level
   std::array<int, 3> cells {{0, 0, 0}}; ///< cells of the spline box per axis (with padding)
   int iterations = 0;                 ///< split Bregman iterations taken
   int solver_iterations = 0;          ///< PCG iterations summed over them
@@ -107,6 +122,7 @@ struct TVSplineResult
   std::vector<TVSplineLevelStatistics> levels;
   std::size_t unsupported_components = 0; ///< components with no input point near them (sheets)
   std::size_t removed_components = 0;     ///< of those, removed from the mesh
+  std::size_t small_components = 0;       ///< bubbles under two finest cells across, removed
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   bool cancelled = false;
 };

@@ -7,6 +7,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/search/search.h>
 #include <pcl/point_types.h>
+#include <pcl/Vertices.h>
 
 #include <cmath>
 #include <string>
@@ -131,6 +132,27 @@ private:
   const pcl::search::Search<PointT>& tree_;
   const PreparedInput& input_;
 };
+
+/** \brief A unit-frame mesh as PCL's (points, polygons) pair, in world coordinates (the second
+  * performReconstruction overload of pcl::SurfaceReconstruction). */
+template <typename PointT> void
+toPointsAndPolygons (const numerics::IndexedMesh& mesh, const numerics::Frame& frame,
+                     pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
+{
+  points.resize (mesh.vertices.size ());
+  for (std::size_t i = 0; i < mesh.vertices.size (); ++i)
+  {
+    const Eigen::Vector3d w = frame.toWorld (mesh.vertices[i]);
+    points[i].x = static_cast<float> (w.x ());
+    points[i].y = static_cast<float> (w.y ());
+    points[i].z = static_cast<float> (w.z ());
+  }
+  polygons.resize (mesh.triangles.size ());
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
+                            static_cast<pcl::index_t> (mesh.triangles[t][1]),
+                            static_cast<pcl::index_t> (mesh.triangles[t][2])};
+}
 
 } // namespace detail
 } // namespace pcl_ext

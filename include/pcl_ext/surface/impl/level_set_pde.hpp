@@ -171,17 +171,5 @@ pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PointCloud<PointT>& points
   polygons.clear ();
   if (!run (mesh, frame))
     return;
-  points.resize (mesh.vertices.size ());
-  for (std::size_t i = 0; i < mesh.vertices.size (); ++i)
-  {
-    const Eigen::Vector3d w = frame.toWorld (mesh.vertices[i]);
-    points[i].x = static_cast<float> (w.x ());
-    points[i].y = static_cast<float> (w.y ());
-    points[i].z = static_cast<float> (w.z ());
-  }
-  polygons.resize (mesh.triangles.size ());
-  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-    polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
-                            static_cast<pcl::index_t> (mesh.triangles[t][1]),
-                            static_cast<pcl::index_t> (mesh.triangles[t][2])};
+  pcl_ext::detail::toPointsAndPolygons (mesh, frame, points, polygons);
 }

@@ -1,0 +1,130 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <pcl/console/print.h>
+#include <pcl/search/kdtree.h>
+
+template <typename PointNT>
+pcl::TVSpline<PointNT>::TVSpline ()
+{
+  // The tree is (re)built in run() on the finite points only.
+  this->check_tree_ = false;
+}
+
+template <typename PointNT> void
+pcl::TVSpline<PointNT>::fail (const std::string& message)
+{
+  last_error_ = message;
+  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", getClassName ().c_str (), message.c_str ());
+}
+
+template <typename PointNT> void
+pcl::TVSpline<PointNT>::reconstruct (pcl::PolygonMesh& output)
+{
+  output = pcl::PolygonMesh ();
+  result_ = pcl_ext::numerics::TVSplineResult ();
+  last_error_.clear ();
+  if (!input_)
+  {
+    fail ("no input cloud was given");
+    return;
+  }
+  SurfaceReconstruction<PointNT>::reconstruct (output);
+  if (!last_error_.empty () || output.polygons.empty ())
+  {
+    if (last_error_.empty ())
+      fail ("the input cloud is empty");
+    output = pcl::PolygonMesh ();
+    output.header = input_->header;
+  }
+}
+
+template <typename PointNT> bool
+pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
+{
+  if (pcl_ext::numerics::Status s = pcl_ext::numerics::validate (params_); !s.ok)
+  {
+    fail (s.message);
+    return false;
+  }
+  pcl_ext::detail::PreparedInput in;
+  pcl_ext::detail::prepareInput (*input_, *indices_, true, in);
+  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in.points, 10); !s.ok)
+  {
+    fail (s.message);
+    return false;
+  }
+  std::size_t bad = 0;
+  for (Eigen::Vector3d& n : in.normals)
+  {
+    const double len = n.norm ();
+    if (!(len > 1e-12) || !std::isfinite (len))
+      ++bad;
+    else
+      n /= len;
+  }
+  if (bad > 0 || in.normals.size () != in.points.size ())
+  {
+    fail (std::to_string (bad) + " of " + std::to_string (in.points.size ()) +
+          " points have a zero or non-finite normal; TVSpline needs oriented normals (estimate and "
+          "orient them first, as pcd_to_mesh does)");
+    return false;
+  }
+  if (!tree_)
+    tree_.reset (new pcl::search::KdTree<PointNT> (false));
+  {
+    auto finite = std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ());
+    tree_->setInputCloud (input_, finite);
+  }
+  pcl_ext::detail::PclNeighborSearch<PointNT> search (*tree_, in);
+  if (pcl_ext::numerics::Status s =
+        pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params_, result_, progress_);
+      !s.ok)
+  {
+    if (result_.cancelled)
+    {
+      last_error_ = "cancelled by the progress callback";
+      PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", getClassName ().c_str ());
+    }
+    else
+      fail (s.message);
+    return false;
+  }
+  result_.field.setFrame (in.frame);
+  mesh = result_.mesh;
+  frame = in.frame;
+  return true;
+}
+
+template <typename PointNT> void
+pcl::TVSpline<PointNT>::performReconstruction (pcl::PolygonMesh& output)
+{
+  pcl_ext::numerics::IndexedMesh mesh;
+  pcl_ext::numerics::Frame frame;
+  const auto header = output.header;
+  if (!run (mesh, frame))
+  {
+    output = pcl::PolygonMesh ();
+    output.header = header;
+    return;
+  }
+  pcl_ext::toPolygonMesh (mesh, frame, output);
+  output.header = header;
+}
+
+template <typename PointNT> void
+pcl::TVSpline<PointNT>::performReconstruction (pcl::PointCloud<PointNT>& points,
+                                               std::vector<pcl::Vertices>& polygons)
+{
+  pcl_ext::numerics::IndexedMesh mesh;
+  pcl_ext::numerics::Frame frame;
+  points.clear ();
+  polygons.clear ();
+  if (!run (mesh, frame))
+    return;
+  pcl_ext::detail::toPointsAndPolygons (mesh, frame, points, polygons);
+}

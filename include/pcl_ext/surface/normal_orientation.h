@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file normal_orientation.h
+  * \brief Normals for methods that need them oriented (pcl::TVSpline): PCA estimation with
+  * pcl::NormalEstimationOMP and a globally consistent outward orientation taken from a coarse
+  * pcl::LevelSetPDE field, which needs no normals.
+  */
+
+#include <pcl_ext/numerics/types.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cstddef>
+#include <functional>
+#include <string>
+
+namespace pcl_ext {
+
+/** \brief Options of estimateOrientedNormals() and orientNormals(). */
+struct NormalOrientationOptions
+{
+  /** Nearest neighbours of the PCA normal (pcl::NormalEstimationOMP::setKSearch) and of the
+    * propagation graph. Default 16, range [3, 256]. */
+  int k_neighbors = 16;
+  /** Threads of pcl::NormalEstimationOMP; 0 = OpenMP's default. Default 2. */
+  int threads = 2;
+  /** Resolution of the coarse pcl::LevelSetPDE whose signed field orients the normals (cells
+    * along the longest side of the bounding box). Default 64, range [16, 1024]. */
+  int field_resolution = 64;
+  /** Levels of that level set; <= 0 keeps pcl::LevelSetPDE's default. Default -1. */
+  int field_levels = -1;
+  /** The field decides a point's orientation only where |cos| of the angle between the normal and
+    * the field gradient is at least this; elsewhere (thin parts, creases, points outside the
+    * field's band) the orientation is propagated from decided neighbours. Default 0.3, [0, 1). */
+  double min_agreement = 0.3;
+  /** Called with (fraction, phase); returning false cancels (the functions return false). */
+  std::function<bool (double, const std::string&)> progress;
+};
+
+/** \brief What estimateOrientedNormals() / orientNormals() did. Counts are numbers of points. */
+struct NormalOrientationResult
+{
+  std::size_t input_points = 0;      ///< points of the input cloud
+  std::size_t non_finite_points = 0; ///< of those, with a non-finite x, y or z: dropped
+  std::size_t output_points = 0;     ///< points written, each with a finite unit normal
+  std::size_t estimated = 0;         ///< normals estimated by PCA (all, or the input's invalid ones)
+  std::size_t invalid_pca = 0;       ///< PCA gave no usable normal (zero or NaN; isolated or coincident points)
+  std::size_t replaced_by_field = 0; ///< of those, the normal was set to the field gradient
+  std::size_t dropped = 0;           ///< of those, no usable field gradient either: the point was dropped
+  std::size_t oriented_by_field = 0; ///< orientation decided by the field gradient
+  std::size_t propagated = 0;        ///< orientation propagated from decided neighbours
+  std::size_t unresolved = 0;        ///< neither: orientation left as PCA (or the input) gave it
+  std::size_t flipped = 0;           ///< normals reversed (by the field or by propagation)
+  double field_seconds = 0.0;        ///< the coarse level set
+  double estimation_seconds = 0.0;   ///< PCA normals
+  double orientation_seconds = 0.0;  ///< field queries and propagation
+};
+
+/** \brief Estimate normals of \a cloud and orient them outward consistently over the whole cloud.
+  *
+  * 1. PCA normals with pcl::NormalEstimationOMP on the \a opts.k_neighbors nearest neighbours.
+  * 2. A coarse pcl::LevelSetPDE (no normals needed) gives a signed distance field f, negative
+  *    inside. A normal is flipped when its dot product with the central-difference gradient of f
+  *    is negative; the field decides only where the point lies inside the field's band, |grad f|
+  *    is not degenerate and the normal agrees with the gradient up to \a opts.min_agreement.
+  * 3. The remaining points take the orientation of their decided neighbours, propagated along the
+  *    k-nearest-neighbour graph in order of decreasing |n_i . n_j| (a minimum spanning forest
+  *    rooted at the decided points, as in Hoppe et al. 1992). Points no decided point reaches are
+  *    counted as unresolved and keep the PCA orientation.
+  * A point whose PCA normal is zero or non-finite gets the normalised field gradient if that is
+  * usable (replaced_by_field), otherwise it is dropped (dropped). Points with non-finite
+  * coordinates are dropped. \a out has no NaN and every normal has unit length; its curvature is
+  * PCL's surface variation (0 for a replaced normal).
+  *
+  * \param[in] cloud input points (any order; non-finite points allowed)
+  * \param[out] out finite points with oriented unit normals (order of \a cloud kept)
+  * \param[in] opts options
+  * \param[out] result counts and times (may be null)
+  * \param[out] error why it failed (may be null)
+  * \return false (with \a error, \a out empty) when the cloud has fewer than 10 finite points, is
+  *         flat, the options are invalid, the level set failed or \a opts.progress cancelled.
+  */
+bool
+estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::PointCloud<pcl::PointNormal>& out,
+                         const NormalOrientationOptions& opts = {}, NormalOrientationResult* result = nullptr,
+                         std::string* error = nullptr);
+
+/** \brief Re-orient the normals \a cloud already has, keeping their directions.
+  *
+  * Like estimateOrientedNormals(), but only the input's zero or non-finite normals are estimated
+  * by PCA; every normal is then normalised and oriented as above. Points with non-finite
+  * coordinates, and points whose normal can be neither estimated nor taken from the field, are
+  * removed from \a cloud. On failure \a cloud is left unchanged.
+  */
+bool
+orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientationOptions& opts = {},
+               NormalOrientationResult* result = nullptr, std::string* error = nullptr);
+
+} // namespace pcl_ext

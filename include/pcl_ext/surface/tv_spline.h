@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/numerics/tv_spline.h>
+#include <pcl_ext/surface/input_preparation.h>
+
+#include <pcl/point_types.h>
+#include <pcl/surface/reconstruction.h>
+
+#include <string>
+#include <vector>
+
+namespace pcl {
+
+/** \brief Surface reconstruction by a tricubic B-spline fitted to points and oriented normals with
+  * a total-variation penalty that suppresses spurious sheets.
+  *
+  * Minimises (1/N) sum f(p_i)^2 + (alpha/N) sum |grad f(p_i) - n_i|^2 + (lambda/|Omega|) int |grad f|
+  * over the coefficients of f by split Bregman, coarse to fine by exact uniform subdivision, and
+  * meshes f = 0 (negative inside). The normals must be oriented outward and non-zero: a cloud with a
+  * missing, zero or non-finite normal is rejected with PCL_ERROR (no silent garbage surface);
+  * pcd_to_mesh estimates and orients them when the input has none.
+  *
+  * \code
+  * pcl::TVSpline<pcl::PointNormal> tvs;
+  * tvs.setInputCloud (cloud_with_normals);
+  * tvs.setResolution (64);          // spline cells along the longest side at the finest level
+  * pcl::PolygonMesh mesh;
+  * tvs.reconstruct (mesh);          // empty mesh + PCL_ERROR on bad input
+  * \endcode
+  * \note Based on "Implicit surface reconstruction with total variation regularization",
+  * Computer Aided Geometric Design 52-53 (2017) 135-153.
+  */
+template <typename PointNT>
+class TVSpline : public SurfaceReconstruction<PointNT>
+{
+public:
+  using Ptr = shared_ptr<TVSpline<PointNT>>;
+  using ConstPtr = shared_ptr<const TVSpline<PointNT>>;
+  using Parameters = pcl_ext::numerics::TVSplineParameters;
+  using LevelStatistics = pcl_ext::numerics::TVSplineLevelStatistics;
+  using ProgressCallback = pcl_ext::numerics::ProgressCallback;
+
+  using SurfaceReconstruction<PointNT>::input_;
+  using SurfaceReconstruction<PointNT>::indices_;
+  using SurfaceReconstruction<PointNT>::tree_;
+
+  TVSpline ();
+  ~TVSpline () override = default;
+
+  /** \brief Run the reconstruction. Never throws: on bad input it reports with PCL_ERROR and
+    * leaves \a output empty. */
+  void reconstruct (pcl::PolygonMesh& output) override;
+  using SurfaceReconstruction<PointNT>::reconstruct;
+
+  /** \brief Spline cells along the longest side of the bounding box at the finest level.
+    * Default 64, range [8, 256]. */
+  void setResolution (int n) { params_.resolution = n; }
+  int getResolution () const { return params_.resolution; }
+  /** \brief Levels of the subdivision hierarchy. Default 3, range [1, 6] (coarsest >= 4 cells). */
+  void setLevels (int n) { params_.levels = n; }
+  int getLevels () const { return params_.levels; }
+  /** \brief Weight of the normal term; <= 0 automatic (see Parameters). Default -1. */
+  void setAlpha (double a) { params_.alpha = a; }
+  double getAlpha () const { return params_.alpha; }
+  /** \brief Weight of the total variation; < 0 automatic (alpha / 10), 0 none. Default -1. */
+  void setLambda (double l) { params_.lambda = l; }
+  double getLambda () const { return params_.lambda; }
+  /** \brief Split Bregman penalty mu as a multiple of lambda. Default 10, > 0. */
+  void setMuFactor (double m) { params_.mu_factor = m; }
+  double getMuFactor () const { return params_.mu_factor; }
+  /** \brief Split Bregman iterations at the coarsest level and at each finer level. */
+  void setIterations (int coarse, int fine) { params_.iterations_coarse = coarse; params_.iterations_fine = fine; }
+  int getIterationsCoarse () const { return params_.iterations_coarse; }
+  int getIterationsFine () const { return params_.iterations_fine; }
+  /** \brief Remove mesh components no input point supports (spurious sheets). Default true. */
+  void setRemoveUnsupportedComponents (bool on) { params_.remove_unsupported = on; }
+  bool getRemoveUnsupportedComponents () const { return params_.remove_unsupported; }
+
+  /** \brief All parameters at once (the CLI reads its defaults from here). */
+  void setParameters (const Parameters& p) { params_ = p; }
+  const Parameters& getParameters () const { return params_; }
+
+  /** \brief Called with (fraction, phase); returning false cancels (empty mesh, PCL_WARN). */
+  void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
+
+  /** \brief f sampled on the narrow band of the last run: signedDistance(world point), world
+    * units near the surface (|grad f| ~ 1 there), negative inside. */
+  const pcl_ext::numerics::ImplicitField& getImplicitField () const { return result_.field; }
+  /** \brief Per-level statistics of the last run, coarsest first. */
+  const std::vector<LevelStatistics>& getLevelStatistics () const { return result_.levels; }
+  /** \brief Everything the last run produced (spline and mesh in the unit frame, sheets, times). */
+  const pcl_ext::numerics::TVSplineResult& getLastResult () const { return result_; }
+  /** \brief Why the last run produced no mesh ("" if it did). */
+  const std::string& getLastError () const { return last_error_; }
+
+protected:
+  std::string getClassName () const override { return "TVSpline"; }
+  void performReconstruction (pcl::PolygonMesh& output) override;
+  void performReconstruction (pcl::PointCloud<PointNT>& points,
+                              std::vector<pcl::Vertices>& polygons) override;
+
+private:
+  bool run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame);
+  void fail (const std::string& message);
+
+  Parameters params_;
+  ProgressCallback progress_;
+  pcl_ext::numerics::TVSplineResult result_;
+  std::string last_error_;
+};
+
+} // namespace pcl
+
+#ifndef PCL_EXT_NO_PRECOMPILE
+extern template class pcl::TVSpline<pcl::PointNormal>;
+extern template class pcl::TVSpline<pcl::PointXYZRGBNormal>;
+#endif
+
+#include <pcl_ext/surface/impl/tv_spline.hpp>

@@ -1,0 +1,363 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "shapes.h"
+
+#include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/numerics/tv_spline.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+using pcl_ext::numerics::BSplineVolume;
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::MeshTopology;
+using pcl_ext::numerics::analyzeMesh;
+namespace t = pcl_ext::test;
+
+namespace {
+
+// Named tolerances. Lengths in spline cells of the finest level (h = longest bbox side / resolution).
+constexpr double kExact = 1e-12;            ///< round-off of a few dozen products
+constexpr double kFiniteDifference = 1e-6; ///< central differences with step 1e-5 on a cubic
+constexpr double kMeanErrorCells = 0.05;   ///< mean |sdf| of the vertices, smooth shapes
+constexpr double kMaxErrorCells = 0.5;     ///< max |sdf| of the vertices, smooth shapes
+constexpr double kShrinkRatio = 0.7;       ///< mean error at 2n over that at n (at most), genus 2
+constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
+constexpr double kCapBulgeCells = 0.5;     ///< how far a patch over a removed cap may leave its plane
+/// Split Bregman minimises the energy only in the limit: E(c_k) is not monotone in theory, and with
+/// exact c-steps it rises by up to 7.4e-4 (relative) in a step near convergence on the torus below.
+constexpr double kEnergyRise = 2e-3;       ///< allowed relative increase of E in one step
+constexpr double kEnergyDrop = 0.9;        ///< E at the last step over E at the first (at most)
+constexpr int kPoints = 4000;
+constexpr std::uint32_t kSeed = 7;
+
+IndexedMesh
+run (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, pcl::TVSpline<pcl::PointNormal>& tvs)
+{
+  tvs.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  tvs.reconstruct (mesh);
+  IndexedMesh out;
+  pcl_ext::fromPolygonMesh (mesh, out);
+  return out;
+}
+
+double
+cell (const pcl::PointCloud<pcl::PointNormal>& cloud, int resolution)
+{
+  Eigen::Vector3f lo = cloud[0].getVector3fMap (), hi = lo;
+  for (const auto& p : cloud)
+  {
+    lo = lo.cwiseMin (p.getVector3fMap ());
+    hi = hi.cwiseMax (p.getVector3fMap ());
+  }
+  return (hi - lo).maxCoeff () / resolution;
+}
+
+void
+expectClosedManifold (const MeshTopology& topo, int genus)
+{
+  EXPECT_GT (topo.faces, 0u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_vertices, 0u);
+  EXPECT_EQ (topo.inconsistent_edges, 0u);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_EQ (topo.euler, 2 - 2 * genus);
+  EXPECT_GT (topo.signed_volume, 0.0) << "normals must point outward";
+}
+
+BSplineVolume
+randomSpline (std::uint32_t seed)
+{
+  BSplineVolume s;
+  s.origin = Eigen::Vector3d (-0.3, 0.1, -0.7);
+  s.h = 0.17;
+  s.cells = {{5, 4, 6}};
+  std::mt19937 rng (seed);
+  std::uniform_real_distribution<double> u (-1.0, 1.0);
+  s.coef.resize (s.numCoefficients ());
+  for (double& c : s.coef)
+    c = u (rng);
+  return s;
+}
+
+std::vector<Eigen::Vector3d>
+pointsInside (const BSplineVolume& s, int n, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  std::vector<Eigen::Vector3d> x (n);
+  for (auto& p : x)
+    for (int a = 0; a < 3; ++a)
+      p[a] = s.origin[a] + std::uniform_real_distribution<double> (0.0, s.cells[a] * s.h) (rng);
+  return x;
+}
+
+} // namespace
+
+// ---- the spline -------------------------------------------------------------------------------
+
+TEST (BSplineVolume, PartitionOfUnityAndZeroGradient)
+{
+  BSplineVolume s = randomSpline (1);
+  std::fill (s.coef.begin (), s.coef.end (), 1.0);
+  for (const auto& x : pointsInside (s, 200, 2))
+  {
+    Eigen::Vector3d g;
+    EXPECT_NEAR (s.evaluate (x, &g), 1.0, kExact);
+    EXPECT_LT (g.norm (), kExact);
+  }
+}
+
+TEST (BSplineVolume, GradientMatchesFiniteDifferences)
+{
+  const BSplineVolume s = randomSpline (3);
+  const double step = 1e-5;
+  for (const auto& x : pointsInside (s, 200, 4))
+  {
+    Eigen::Vector3d g;
+    s.evaluate (x, &g);
+    for (int a = 0; a < 3; ++a)
+    {
+      Eigen::Vector3d e = Eigen::Vector3d::Zero ();
+      e[a] = step;
+      const double fd = (s.evaluate (x + e) - s.evaluate (x - e)) / (2.0 * step);
+      EXPECT_NEAR (g[a], fd, kFiniteDifference * std::max (1.0, std::abs (fd)));
+    }
+  }
+}
+
+TEST (BSplineVolume, SubdivisionReproducesTheFunctionExactly)
+{
+  const BSplineVolume s = randomSpline (5);
+  const BSplineVolume fine = s.subdivided ();
+  ASSERT_EQ (fine.cells[0], 2 * s.cells[0]);
+  ASSERT_EQ (fine.coef.size (), fine.numCoefficients ());
+  const BSplineVolume finer = fine.subdivided ();
+  for (const auto& x : pointsInside (s, 500, 6))
+  {
+    Eigen::Vector3d g, gf, gff;
+    const double f = s.evaluate (x, &g);
+    EXPECT_NEAR (fine.evaluate (x, &gf), f, kExact);
+    EXPECT_NEAR (finer.evaluate (x, &gff), f, kExact);
+    EXPECT_LT ((gf - g).norm (), 1e3 * kExact);
+    EXPECT_LT ((gff - g).norm (), 1e3 * kExact);
+  }
+}
+
+// ---- the fit ----------------------------------------------------------------------------------
+
+TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
+{
+  // The bounds are fractions of the cell, so they halve as the resolution doubles. The sphere's
+  // error itself is already at ~2e-4 (radius 1) at 16 cells, the limit of 4000 samples: it does not
+  // shrink further (the genus-2 test below shows the shrinking where the cells limit the fit).
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  for (int res : {16, 32})
+  {
+    SCOPED_TRACE (res);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (res);
+    const IndexedMesh mesh = run (cloud, tvs);
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    const double h = cell (*cloud, res);
+    EXPECT_LT (err.mean, kMeanErrorCells * h);
+    EXPECT_LT (err.max, kMaxErrorCells * h);
+    EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+    EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
+    ASSERT_EQ (tvs.getLevelStatistics ().size (), 3u);
+    EXPECT_EQ (tvs.getLevelStatistics ().back ().resolution, res);
+  }
+}
+
+TEST (TVSpline, GenusTwoErrorShrinksAsTheResolutionDoubles)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto cloud = shape.sample (2 * kPoints, kSeed);
+  double previous = std::numeric_limits<double>::infinity ();
+  for (int res : {8, 16, 32})
+  {
+    SCOPED_TRACE (res);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (res);
+    tvs.setLevels (2);
+    const IndexedMesh mesh = run (cloud, tvs);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    EXPECT_LT (err.mean, kShrinkRatio * previous);
+    EXPECT_LT (err.mean, kMeanErrorCells * cell (*cloud, res));
+    previous = err.mean;
+  }
+}
+
+TEST (TVSpline, TorusAndGenusTwoHaveTheirGenus)
+{
+  for (const t::Shape& shape : {t::torus (), t::genusTwo ()})
+  {
+    SCOPED_TRACE (shape.name);
+    const auto cloud = shape.sample (2 * kPoints, kSeed);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (32);
+    const IndexedMesh mesh = run (cloud, tvs);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    const double h = cell (*cloud, 32);
+    EXPECT_LT (err.mean, 2.0 * kMeanErrorCells * h);
+  }
+}
+
+TEST (TVSpline, RemovedCapIsClosedNearlyFlat)
+{
+  const double cut = 0.92;
+  const t::Shape shape = t::sphereWithoutCaps (cut);
+  const auto cloud = shape.sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (32);
+  const IndexedMesh mesh = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  const double h = cell (*cloud, 32);
+  double top = 0.0;
+  for (const auto& v : mesh.vertices)
+    top = std::max (top, std::abs (v.z ()));
+  EXPECT_LT (top, cut + kCapBulgeCells * h) << "the patch bulges towards the removed cap";
+  EXPECT_GT (top, cut - kCapBulgeCells * h) << "the patch sinks below the cut";
+}
+
+TEST (TVSpline, SplitBregmanEnergyDecreasesWithBoundedRises)
+{
+  const auto cloud = t::torus ().sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  auto p = tvs.getParameters ();
+  p.resolution = 16;
+  p.levels = 2;
+  p.solver_tolerance = 1e-8; // exact c-steps: the monotonicity is a property of the exact iteration
+  p.solver_max_iterations = 2000;
+  p.tolerance = 0.0;
+  p.iterations_coarse = 15;
+  p.iterations_fine = 5;
+  tvs.setParameters (p);
+  run (cloud, tvs);
+  ASSERT_EQ (tvs.getLevelStatistics ().size (), 2u);
+  for (const auto& level : tvs.getLevelStatistics ())
+  {
+    ASSERT_GE (level.energy.size (), 2u);
+    for (std::size_t i = 1; i < level.energy.size (); ++i)
+      EXPECT_LE (level.energy[i], level.energy[i - 1] * (1.0 + kEnergyRise)) << "step " << i;
+  }
+  // The coarse level starts from c = 0 and must come down by a clear margin.
+  const auto& coarse = tvs.getLevelStatistics ().front ();
+  EXPECT_LT (coarse.energy.back (), kEnergyDrop * coarse.energy.front ());
+  for (const auto& level : tvs.getLevelStatistics ())
+  {
+    EXPECT_LE (level.energy.back (), level.energy.front () * (1.0 + kEnergyRise));
+  }
+}
+
+TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
+{
+  // Sparse and noisy samples of the unit sphere (noise sigma in radii, normals perturbed too).
+  // Least squares alone (lambda = 0) leaves the field free between the samples: it grows sheets far
+  // from any point (unsupported components) and floating blobs near the noisy ones; the TV fit of
+  // the same samples is one closed sphere. (Measured at these seeds, lambda = 0: 9 components with
+  // 7 unsupported for both sparse cases; 65 components, all within reach of a noisy sample, for
+  // the dense one.)
+  struct Case
+  {
+    int points;
+    double sigma;
+    std::uint32_t seed;
+    bool sheets_without_tv; ///< lambda = 0 has unsupported components (not only extra ones)
+  };
+  const t::Shape shape = t::sphere ();
+  for (const Case& c : {Case {500, 0.05, 7, true}, Case {300, 0.03, 8, true}, Case {kPoints, 0.05, 7, false}})
+  {
+    SCOPED_TRACE (testing::Message () << c.points << " points, sigma " << c.sigma);
+    const auto cloud = t::addNoise (*shape.sample (c.points, c.seed), c.sigma, c.seed);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (32);
+    tvs.setRemoveUnsupportedComponents (false);
+    const IndexedMesh with_tv = run (cloud, tvs);
+    EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
+    EXPECT_EQ (tvs.getLastResult ().removed_components, 0u);
+    expectClosedManifold (analyzeMesh (with_tv), 0);
+
+    tvs.setLambda (0.0);
+    const IndexedMesh without = run (cloud, tvs);
+    const MeshTopology topo = analyzeMesh (without);
+    EXPECT_GT (topo.components, 1u) << "least squares alone leaves floating pieces";
+    EXPECT_EQ (topo.boundary_edges, 0u) << "the extra pieces are closed too";
+    if (c.sheets_without_tv)
+      EXPECT_GT (tvs.getLastResult ().unsupported_components, 0u) << "least squares alone grows sheets";
+  }
+}
+
+TEST (TVSpline, PointTypeWithColourWorks)
+{
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::PointCloud<pcl::PointXYZRGBNormal>::Ptr rgb (new pcl::PointCloud<pcl::PointXYZRGBNormal>);
+  for (const auto& p : *cloud)
+  {
+    pcl::PointXYZRGBNormal q;
+    q.getVector3fMap () = p.getVector3fMap ();
+    q.getNormalVector3fMap () = p.getNormalVector3fMap ();
+    q.r = 200;
+    rgb->push_back (q);
+  }
+  pcl::TVSpline<pcl::PointXYZRGBNormal> tvs;
+  tvs.setInputCloud (rgb);
+  tvs.setResolution (16);
+  pcl::PolygonMesh mesh;
+  tvs.reconstruct (mesh);
+  IndexedMesh m;
+  pcl_ext::fromPolygonMesh (mesh, m);
+  expectClosedManifold (analyzeMesh (m), 0);
+}
+
+TEST (TVSpline, MissingNormalsAndBadInputAreRejected)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  pcl::PolygonMesh mesh;
+  // No input, empty input.
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_FALSE (tvs.getLastError ().empty ());
+  tvs.setInputCloud (pcl::PointCloud<pcl::PointNormal>::Ptr (new pcl::PointCloud<pcl::PointNormal>));
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  // One zero normal.
+  auto cloud = t::sphere ().sample (500, kSeed);
+  (*cloud)[17].normal_x = (*cloud)[17].normal_y = (*cloud)[17].normal_z = 0.0f;
+  tvs.setInputCloud (cloud);
+  tvs.setResolution (16);
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("normal"), std::string::npos) << tvs.getLastError ();
+  // Non-finite normal.
+  (*cloud)[17].normal_x = std::numeric_limits<float>::quiet_NaN ();
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  // Bad parameters.
+  (*cloud)[17].normal_x = 1.0f;
+  tvs.setResolution (4);
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("resolution"), std::string::npos);
+  tvs.setResolution (16);
+  tvs.setLambda (std::numeric_limits<double>::quiet_NaN ());
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("lambda"), std::string::npos) << tvs.getLastError ();
+  // Planar input encloses nothing.
+  tvs.setLambda (-1.0); // automatic
+  for (auto& p : *cloud)
+    p.z = 0.0f;
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+}
