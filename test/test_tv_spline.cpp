@@ -287,6 +287,12 @@ TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
     EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
     EXPECT_EQ (tvs.getLastResult ().removed_components, 0u);
     expectClosedManifold (analyzeMesh (with_tv), 0);
+    // The per-level statistics carry the counts: one component, no sheet, at every level.
+    for (const auto& level : tvs.getLevelStatistics ())
+    {
+      EXPECT_EQ (level.components, 1u) << "level " << level.resolution;
+      EXPECT_EQ (level.unsupported_components, 0u) << "level " << level.resolution;
+    }
 
     tvs.setLambda (0.0);
     const IndexedMesh without = run (cloud, tvs);
@@ -295,6 +301,9 @@ TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
     EXPECT_EQ (topo.boundary_edges, 0u) << "the extra pieces are closed too";
     if (c.sheets_without_tv)
       EXPECT_GT (tvs.getLastResult ().unsupported_components, 0u) << "least squares alone grows sheets";
+    const auto& finest = tvs.getLevelStatistics ().back ();
+    EXPECT_EQ (finest.unsupported_components, tvs.getLastResult ().unsupported_components);
+    EXPECT_EQ (finest.components, topo.components);
   }
 }
 

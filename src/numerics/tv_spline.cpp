@@ -643,6 +643,36 @@ sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
   return grid;
 }
 
+/// Components of \a mesh (labels per triangle in \a label) and which of them have no input point
+/// within \a distance of any of their vertices (\a unsupported, one flag per component).
+std::size_t
+countUnsupported (const IndexedMesh& mesh, const NeighborSearch& search, double distance,
+                  std::vector<int>& label, std::vector<char>& unsupported)
+{
+  const std::size_t n = labelComponents (mesh, label);
+  std::vector<std::vector<int>> members (n);
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    members[label[t]].push_back (mesh.triangles[t][0]);
+  const double near2 = distance * distance;
+  unsupported.assign (n, 0);
+  detail::parallelFor (static_cast<long> (n), [&] (long k) {
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    bool supported = false;
+    for (int v : members[k])
+    {
+      search.knn (mesh.vertices[v], 1, idx, sqd);
+      if (!sqd.empty () && sqd[0] <= near2)
+      {
+        supported = true;
+        break;
+      }
+    }
+    unsupported[k] = !supported;
+  }, 1);
+  return n;
+}
+
 } // namespace
 
 // ---- BSplineVolume --------------------------------------------------------------------------
@@ -817,6 +847,18 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     }
     done += weight;
     stats.seconds = secondsSince (t_level);
+    // Sheets at the coarser levels: the level's zero set sampled once per cell (cheap next to the
+    // solve), components counted, nothing removed. The finest level gets the final mesh's counts.
+    if (l + 1 < p.levels && p.level_diagnostics)
+    {
+      IndexedMesh coarse_mesh;
+      openvdb::FloatGrid::Ptr g = sampleNarrowBand (spline, spline.h, 3.0 * spline.h);
+      meshNarrowBand (*g, coarse_mesh);
+      std::vector<int> label;
+      std::vector<char> unsupported;
+      stats.components = countUnsupported (coarse_mesh, search, p.support_distance * spline.h, label, unsupported);
+      stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
+    }
     result.levels.push_back (stats);
   }
   result.solve_seconds = secondsSince (t_solve);
@@ -836,31 +878,15 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   // Spurious sheets: components with no input point within support_distance cells.
   {
     std::vector<int> label;
-    const std::size_t n = labelComponents (result.mesh, label);
-    std::vector<std::vector<int>> members (n);
-    for (std::size_t t = 0; t < result.mesh.triangles.size (); ++t)
-      members[label[t]].push_back (result.mesh.triangles[t][0]);
-    const double near2 = std::pow (p.support_distance * spline.h, 2);
-    std::vector<char> unsupported (n, 0);
-    detail::parallelFor (static_cast<long> (n), [&] (long k) {
-      std::vector<int> idx;
-      std::vector<double> sqd;
-      bool supported = false;
-      for (int v : members[k])
-      {
-        search.knn (result.mesh.vertices[v], 1, idx, sqd);
-        if (!sqd.empty () && sqd[0] <= near2)
-        {
-          supported = true;
-          break;
-        }
-      }
-      unsupported[k] = !supported;
-    }, 1);
-    for (char u : unsupported)
-      result.unsupported_components += u;
+    std::vector<char> unsupported;
+    const std::size_t n = countUnsupported (result.mesh, search, p.support_distance * spline.h, label, unsupported);
+    result.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
     if (p.remove_unsupported && result.unsupported_components < n)
       result.removed_components = removeComponents (result.mesh, label, unsupported);
+    TVSplineLevelStatistics& finest = result.levels.back ();
+    finest.components = n;
+    finest.unsupported_components = result.unsupported_components;
+    finest.removed_components = result.removed_components;
   }
   result.mesh_seconds = secondsSince (t_mesh);
 

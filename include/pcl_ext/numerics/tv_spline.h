@@ -96,6 +96,9 @@ struct TVSplineParameters
   double support_distance = 2.0;
   /** Remove the unsupported components from the mesh. Default true. */
   bool remove_unsupported = true;
+  /** Count components and unsupported ones at the coarser levels too (per-level statistics).
+    * Default true. */
+  bool level_diagnostics = true;
 };
 
 /** \brief What one level of the hierarchy did. */
@@ -110,6 +113,12 @@ struct TVSplineLevelStatistics
   double last_change = 0.0;           ///< relative change of c at the last iteration
   bool converged = false;             ///< stopped by the tolerance (false: iteration limit)
   std::vector<double> energy;         ///< E(c) after each iteration (data + normal + lambda TV)
+  /** Components of this level's zero set and how many of them are unsupported (no input point
+    * within support_distance cells). Coarser levels: the level's f meshed once per cell for the
+    * count only (with level_diagnostics); the finest level: the final mesh, after the removal of
+    * sub-resolution bubbles and before that of the unsupported components. */
+  std::size_t components = 0, unsupported_components = 0;
+  std::size_t removed_components = 0; ///< unsupported components removed (finest level only)
   double seconds = 0.0;
 };
 
