@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 namespace pcl_ext {
 namespace numerics {
@@ -266,6 +267,14 @@ public:
     slabs_.assign (n_slabs, {});
     for (std::size_t i = 0; i < n_; ++i)
       slabs_[stencils_[i].base[0] / 4].push_back (static_cast<int> (i));
+    // Within a slab, points in (y, z, x) cell order: consecutive points share coefficient rows
+    // (the file order is arbitrary; measured 42 % of the fit in the data term before this).
+    for (auto& slab : slabs_)
+      std::sort (slab.begin (), slab.end (), [&] (int u, int v) {
+        const Stencil& a = stencils_[u];
+        const Stencil& b = stencils_[v];
+        return std::tie (a.base[1], a.base[2], a.base[0]) < std::tie (b.base[1], b.base[2], b.base[0]);
+      });
 
     // Right side of the data part, 2 g = (2 alpha / N) sum D^T n, and the Jacobi diagonal.
     data_rhs_.assign (s.numCoefficients (), 0.0);
@@ -379,18 +388,45 @@ private:
       }
   }
 
+  /// f and grad f at a point, by sum factorisation (z, then y, then x: 190 products, not 450).
   double evalPoint (const Stencil& st, const std::vector<double>& c, Eigen::Vector3d& g) const
   {
     double f = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
-    forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
-      const double ci = c[idx];
-      f += b * ci;
-      gx += dx * ci;
-      gy += dy * ci;
-      gz += dz * ci;
-    });
+    for (int a = 0; a < 4; ++a)
+    {
+      double t00 = 0.0, t10 = 0.0, t01 = 0.0;
+      for (int b = 0; b < 4; ++b)
+      {
+        const double* row = &c[s_.index (st.base[0] + a, st.base[1] + b, st.base[2])];
+        const double s0 = st.w[2][0] * row[0] + st.w[2][1] * row[1] + st.w[2][2] * row[2] + st.w[2][3] * row[3];
+        const double s1 = st.d[2][0] * row[0] + st.d[2][1] * row[1] + st.d[2][2] * row[2] + st.d[2][3] * row[3];
+        t00 += st.w[1][b] * s0;
+        t10 += st.d[1][b] * s0;
+        t01 += st.w[1][b] * s1;
+      }
+      f += st.w[0][a] * t00;
+      gx += st.d[0][a] * t00;
+      gy += st.w[0][a] * t10;
+      gz += st.w[0][a] * t01;
+    }
     g = Eigen::Vector3d (gx, gy, gz);
     return f;
+  }
+
+  /// y += cf * B + cg . D at the point's 64 coefficients (the transpose of evalPoint).
+  void scatterPoint (const Stencil& st, double cf, const Eigen::Vector3d& cg, std::vector<double>& y) const
+  {
+    for (int a = 0; a < 4; ++a)
+    {
+      const double ax = cf * st.w[0][a] + cg.x () * st.d[0][a], bx = cg.y () * st.w[0][a], cx = cg.z () * st.w[0][a];
+      for (int b = 0; b < 4; ++b)
+      {
+        double* row = &y[s_.index (st.base[0] + a, st.base[1] + b, st.base[2])];
+        const double u = ax * st.w[1][b] + bx * st.d[1][b], v = cx * st.w[1][b];
+        for (int k = 0; k < 4; ++k)
+          row[k] += u * st.w[2][k] + v * st.d[2][k];
+      }
+    }
   }
 
   /// body(i, stencil, scratch) for every point, slabs two apart in parallel (no write conflicts).
@@ -437,11 +473,7 @@ private:
     scatterPoints ([&] (std::size_t, const Stencil& st, double*) {
       Eigen::Vector3d g;
       const double f = evalPoint (st, x, g);
-      const double cf = 2.0 / n_ * f;
-      const Eigen::Vector3d cg = 2.0 * alpha_ / n_ * g;
-      forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
-        y[idx] += cf * b + cg.x () * dx + cg.y () * dy + cg.z () * dz;
-      });
+      scatterPoint (st, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
     });
   }
 
