@@ -51,6 +51,7 @@ add_library(pcl_ext_surface
   src/surface/tv_spline.cpp
   src/surface/pcl_mesh.cpp
   src/surface/input_preparation.cpp
+  src/surface/normal_orientation.cpp
 )
 add_library(pcl_ext::surface ALIAS pcl_ext_surface)
 set_target_properties(pcl_ext_surface PROPERTIES EXPORT_NAME surface)

@@ -9,6 +9,7 @@
 
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/normal_orientation.h>
 #include <pcl_ext/surface/tv_spline.h>
 #endif
 
@@ -103,15 +104,30 @@ runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
 }
 
 // TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
-// normals.
+// normals, or, without normals, what pcd_to_mesh does: PCL normals oriented by a coarse
+// LevelSetPDE field (pcl_ext::estimateOrientedNormals), timed as part of the run.
 void
-runTVSpline (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options, pcl::PolygonMesh& output,
-             MethodReport& report)
+runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+             pcl::PolygonMesh& output, MethodReport& report)
 {
   pcl::TVSpline<pcl::PointNormal> tvs;
   if (options.resolution > 0)
     tvs.setResolution (options.resolution);
-  tvs.setInputCloud (convert<pcl::PointNormal> (input));
+  pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
+  pcl_ext::NormalOrientationResult orientation;
+  if (has_normals)
+    cloud = convert<pcl::PointNormal> (input);
+  else
+  {
+    cloud.reset (new pcl::PointCloud<pcl::PointNormal>);
+    std::string error;
+    if (!pcl_ext::estimateOrientedNormals (*convert<pcl::PointXYZ> (input), *cloud, {}, &orientation, &error))
+    {
+      report.error = "normal estimation: " + error;
+      return;
+    }
+  }
+  tvs.setInputCloud (cloud);
   tvs.reconstruct (output);
   if (!tvs.getLastError ().empty ())
     report.error = tvs.getLastError ();
@@ -121,8 +137,16 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool, const MethodOptions& option
                    {"phase_projection_seconds", r.projection_seconds},
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)}};
+  if (!has_normals)
+  {
+    report.values.push_back ({"phase_normals_seconds", orientation.field_seconds + orientation.estimation_seconds +
+                                                           orientation.orientation_seconds});
+    report.values.push_back ({"normals_flipped", static_cast<double> (orientation.flipped)});
+    report.values.push_back ({"normals_unresolved", static_cast<double> (orientation.unresolved)});
+  }
   std::ostringstream s;
-  s << "resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
+  s << (has_normals ? "input normals" : "normals estimated (k 16) and oriented by a LevelSetPDE field at 64")
+    << ", resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())
     s << " (finest alpha " << r.levels.back ().alpha << ", lambda " << r.levels.back ().lambda << ")";
@@ -139,7 +163,10 @@ methods ()
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
     {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), resolution 256",
      runLevelSet},
-    {"tvspline", true, false, "pcl::TVSpline<pcl::PointNormal>, class defaults (resolution 64)", runTVSpline},
+    {"tvspline", false, false,
+     "pcl::TVSpline<pcl::PointNormal>, class defaults (resolution 64); without normals, PCL normals oriented by "
+     "a coarse LevelSetPDE field as in pcd_to_mesh",
+     runTVSpline},
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},

@@ -35,6 +35,13 @@ write_sphere_xyz() {
       printf "%.7f %.7f %.7f\n", r * cos(g * i), r * sin(g * i), z } }' >"$1"
 }
 
+# The same sphere with its exact outward normals (x y z nx ny nz per line).
+write_sphere_normals_xyz() {
+  awk -v n="$2" 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5));
+    for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z); x = r * cos(g * i); y = r * sin(g * i);
+      printf "%.7f %.7f %.7f %.7f %.7f %.7f\n", x, y, z, x, y, z } }' >"$1"
+}
+
 # Octahedron as an OFF mesh (outward faces).
 write_octahedron_off() {
   cat >"$1" <<'END_OFF'
@@ -83,6 +90,29 @@ expect_nonempty_ply() {
   echo "ok: $1: $vertices vertices, $faces faces"
 }
 
+# An OBJ mesh (as PCL writes it) is closed, consistently oriented, outward and of sphere topology:
+# every edge in exactly two faces, once in each direction, V - E + F = 2, signed volume > 0.
+# With a second argument R it also checks that the vertices lie within R of the unit sphere.
+expect_closed_obj() {
+  [[ -s $1 ]] || fail "'$1' missing or empty"
+  local report
+  report=$(awk -v tol="${2:-0}" '
+    $1 == "v" { ++V; x[V] = $2; y[V] = $3; z[V] = $4
+                r = sqrt($2 * $2 + $3 * $3 + $4 * $4) - 1; if (r < 0) r = -r; if (r > maxr) maxr = r }
+    $1 == "f" { if (NF != 4) nontri++
+                for (i = 2; i <= 4; ++i) { split($i, a, "/"); w[i - 1] = a[1] + 0 }
+                for (i = 1; i <= 3; ++i) { p = w[i]; q = w[i % 3 + 1]; d[p "," q]++
+                                           u[(p < q) ? p "," q : q "," p]++ }
+                vol += x[w[1]] * (y[w[2]] * z[w[3]] - z[w[2]] * y[w[3]]) - y[w[1]] * (x[w[2]] * z[w[3]] - z[w[2]] * x[w[3]]) \
+                     + z[w[1]] * (x[w[2]] * y[w[3]] - y[w[2]] * x[w[3]]); ++F }
+    END { for (e in u) { ++E; if (u[e] != 2) open++ } for (e in d) if (d[e] != 1) inconsistent++
+          printf "V %d F %d euler %d open_edges %d inconsistent %d non_triangles %d volume %.4f max_radius_error %.5f\n",
+                 V, F, V - E + F, open, inconsistent, nontri, vol / 6, maxr
+          exit !(F > 0 && V - E + F == 2 && open == 0 && inconsistent == 0 && nontri == 0 && vol > 0 && (tol == 0 || maxr <= tol)) }' "$1") ||
+    fail "'$1' is not a closed outward sphere-like mesh: $report"
+  echo "ok: $1: $report"
+}
+
 expect_success() {
   local output=$1
   shift
@@ -98,6 +128,8 @@ case_help() {
   [[ $rc -eq 0 ]] || fail "-h exit code $rc"
   grep -q '^Usage:' out.txt || fail "-h prints no usage"
   grep -q -- '-resolution' out.txt || fail "-h does not list -resolution"
+  grep -q -- '-method M .*tvspline' out.txt || fail "-h does not offer -method tvspline"
+  grep -q -- '-orient_normals' out.txt || fail "-h does not list -orient_normals"
   [[ ! -e bunny_mesh.ply ]] || fail "-h ran the demo"
   echo "ok: -h"
 }
@@ -194,6 +226,80 @@ case_sample_mesh() {
   run_tool "$sample_mesh" missing.off z.pcd -n 10
   [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted a missing mesh"
   echo "ok: sample_mesh deterministic, on the surface, strict"
+}
+
+case_tvspline_sphere() {
+  # Oriented normals in the input: used as given, no estimation.
+  write_sphere_normals_xyz sphere.xyz 3000
+  expect_success sphere.obj sphere.xyz sphere.obj -method tvspline -resolution 32
+  grep -q 'normals: 3000 valid, used as given (pcl::PointNormal)' out.txt || { cat out.txt; fail "input normals not used as given"; }
+  ! grep -q '^normals:' out.txt || fail "normals estimated although the input has them"
+  grep -q '^parameters: method tvspline, resolution 32, levels 3, alpha auto' out.txt || { cat out.txt; fail "parameters not printed"; }
+  grep -q '^components: ' out.txt || fail "no component counts"
+  grep -q '^time \[s\]: .*normals .*solve .*mesh .*projection' out.txt || fail "no phase times"
+  grep -q '^  progress: fit' err.txt || fail "no progress on stderr"
+  expect_closed_obj sphere.obj 0.01
+  # Numbers override the automatic weights; -quiet prints nothing.
+  expect_success sphere2.ply sphere.xyz sphere2.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 \
+                 -mu 5 -iterations 20,5 -keep_sheets -levels 2 -quiet
+  [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
+  expect_nonempty_ply sphere2.ply
+  run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets
+  grep -q 'alpha 0.004, lambda 0, ' out.txt || { cat out.txt; fail "given alpha/lambda not printed"; }
+  grep -q 'unsupported components kept' out.txt || fail "-keep_sheets not printed"
+}
+
+case_tvspline_no_normals() {
+  # xyz without normals: estimated (PCA) and oriented by the coarse level set, then meshed.
+  write_sphere_xyz sphere.xyz 3000
+  expect_success sphere.obj sphere.xyz sphere.obj -method tvspline -resolution 32
+  grep -q 'normals: none -> estimated and oriented (pcl::PointNormal)' out.txt || { cat out.txt; fail "no estimation announced"; }
+  grep -q '^normals:    estimated for 3000 points (3000 by PCA), oriented: .* 0 unresolved' out.txt ||
+    { cat out.txt; fail "no normal estimation line with counts"; }
+  grep -q '^  progress: normals' err.txt || fail "no progress of the normal estimation"
+  grep -q '^time \[s\]:   load [0-9.]*, normals [0-9.]*, solve' out.txt || fail "no normals time"
+  expect_closed_obj sphere.obj 0.01
+  # The shipped cloud (PCD without normal fields), and -normal_k.
+  expect_success bunny.ply "$data_dir/bunny_sample.pcd" bunny.ply -method tvspline -resolution 32 -normal_k 12
+  grep -q 'normals: PCA k 12' out.txt || fail "-normal_k not used"
+  grep -q '^normals:    estimated for 20000 points' out.txt || { cat out.txt; fail "bunny normals not estimated"; }
+  expect_nonempty_ply bunny.ply
+  # Scrambled input normals: -orient_normals repairs them, -no_normals replaces them.
+  write_sphere_normals_xyz good.xyz 3000
+  awk 'NR % 2 == 0 { $4 = -$4; $5 = -$5; $6 = -$6 } { print }' good.xyz >scrambled.xyz
+  expect_success oriented.obj scrambled.xyz oriented.obj -method tvspline -resolution 32 -orient_normals
+  grep -q '^normals:    re-oriented for 3000 points (0 by PCA), .*; 1500 flipped' out.txt ||
+    { cat out.txt; fail "-orient_normals did not flip the 1500 reversed normals"; }
+  expect_closed_obj oriented.obj 0.01
+  expect_success fresh.obj scrambled.xyz fresh.obj -method tvspline -resolution 32 -no_normals
+  grep -q 'normals: ignored -> estimated and oriented' out.txt || { cat out.txt; fail "-no_normals did not re-estimate"; }
+  expect_closed_obj fresh.obj 0.01
+}
+
+case_tvspline_bad_flag() {
+  local in=$data_dir/bunny_sample.pcd
+  expect_error out.ply "$in" out.ply -method tvspline -lambda abc
+  expect_error out.ply "$in" out.ply -method tvspline -lambda -1
+  expect_error out.ply "$in" out.ply -method tvspline -alpha 0
+  expect_error out.ply "$in" out.ply -method tvspline -alpha
+  expect_error out.ply "$in" out.ply -method tvspline -mu 0
+  expect_error out.ply "$in" out.ply -method tvspline -iterations 5
+  expect_error out.ply "$in" out.ply -method tvspline -iterations 0,5
+  expect_error out.ply "$in" out.ply -method tvspline -normal_k 2
+  expect_error out.ply "$in" out.ply -method tvspline -resolution 4
+  expect_error out.ply "$in" out.ply -method tvspline -resolution 64 -levels 6
+  expect_error out.ply "$in" out.ply -method tvspline -no_normals -orient_normals
+  # Options of the other method are refused, both ways.
+  expect_error out.ply "$in" out.ply -method tvspline -epsilon 0.1
+  expect_error out.ply "$in" out.ply -method tvspline -no_fairing
+  grep -q "'-no_fairing' belongs to -method levelset" err.txt || fail "unclear message: $(cat err.txt)"
+  expect_error out.ply "$in" out.ply -keep_sheets
+  expect_error out.ply "$in" out.ply -method levelset -lambda 0.1
+  grep -q "'-lambda' belongs to -method tvspline" err.txt || fail "unclear message: $(cat err.txt)"
+  # Input the normal estimation cannot orient (a plane encloses no volume): one line, no output.
+  awk 'BEGIN { for (i = 0; i < 30; ++i) for (j = 0; j < 30; ++j) printf "%g %g 0\n", i / 30, j / 30 }' >plane.xyz
+  expect_error out.ply plane.xyz out.ply -method tvspline -resolution 32 -quiet
+  grep -q 'normal' err.txt || fail "the error does not say it was the normals: $(cat err.txt)"
 }
 
 # ---- driver ---------------------------------------------------------------------------------

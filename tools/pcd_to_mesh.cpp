@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// pcd_to_mesh: watertight mesh from a point cloud with pcl::LevelSetPDE.
+// pcd_to_mesh: watertight mesh from a point cloud with pcl::LevelSetPDE or pcl::TVSpline.
 //
 // Exit codes: 0 success, 1 error (bad arguments, unreadable input, reconstruction failed, write
 // failed), 130 interrupted. On any error a single line "pcd_to_mesh: error: ..." goes to stderr
@@ -8,6 +8,8 @@
 #include "cli_args.h"
 
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/normal_orientation.h>
+#include <pcl_ext/surface/tv_spline.h>
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
@@ -43,6 +45,16 @@ namespace fs = std::filesystem;
 namespace {
 
 using Parameters = pcl_ext::numerics::LevelSetPDEParameters;
+using TVParameters = pcl_ext::numerics::TVSplineParameters;
+
+enum class Method { levelset, tvspline };
+
+/** Flags that only one method reads; giving one with the other method is an error. */
+const std::vector<std::string> kLevelSetOnlyFlags = {
+  "-level_ratio", "-epsilon", "-time_step", "-max_steps", "-tolerance", "-band_width", "-fine_band_width",
+  "-max_hole_fill", "-max_hole_size", "-k", "-smoothing", "-no_curvature", "-no_fairing"};
+const std::vector<std::string> kTVSplineOnlyFlags = {
+  "-alpha", "-lambda", "-mu", "-iterations", "-keep_sheets", "-orient_normals", "-normal_k"};
 
 constexpr const char* kDemoInput = "bunny_sample.pcd";
 constexpr const char* kDemoOutput = "bunny_mesh.ply";
@@ -59,7 +71,11 @@ extern "C" void onInterrupt (int) { g_interrupted = 1; }
 struct Options
 {
   std::string input, output;
-  Parameters params;
+  Method method = Method::levelset;
+  Parameters params;              ///< -method levelset
+  TVParameters tv;                ///< -method tvspline
+  pcl_ext::NormalOrientationOptions normals; ///< -method tvspline, input without (usable) normals
+  bool orient_normals = false;    ///< -method tvspline: re-orient the input's normals
   bool use_normals = true;
   bool quiet = false;
   bool demo = false;
@@ -68,6 +84,7 @@ struct Options
 struct Timings
 {
   double load = 0, reconstruct = 0, rbf = 0, flow = 0, mesh = 0, projection = 0, fairing = 0, save = 0;
+  double normals = 0, solve = 0; // -method tvspline
 };
 
 double secondsSince (std::chrono::steady_clock::time_point start)
@@ -85,22 +102,41 @@ std::string lowerExtension (const std::string& path)
 
 std::string onOff (bool b) { return b ? "on" : "off"; }
 
+std::string formatNumber (double v)
+{
+  std::ostringstream o;
+  o << v;
+  return o.str ();
+}
+
 void printHelp (const char* name)
 {
   // Defaults come from the class (which takes them from LevelSetPDEParameters), never from here.
   const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
   const Parameters& d = defaults.getParameters ();
+  const pcl::TVSpline<pcl::PointNormal> tv_defaults;
+  const TVParameters& tv = tv_defaults.getParameters ();
+  const pcl_ext::NormalOrientationOptions nd;
   std::ostringstream o;
   o << "Usage: " << name << " [INPUT OUTPUT] [options]\n\n"
     << "Reconstructs a watertight triangle mesh from a point cloud.\n"
     << "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
-    << "          used when present, finite and non-zero (else PCA normals inside the library)\n"
+    << "          used when present, finite and non-zero (else levelset uses PCA normals inside the\n"
+    << "          library, tvspline estimates and orients them, see below)\n"
     << "  OUTPUT  .ply (binary), .obj, .vtk or .stl (binary), chosen by the extension\n"
     << "Without INPUT and OUTPUT it runs the demo: data/" << kDemoInput << " -> ./" << kDemoOutput << "\n\n"
-    << "Options (defaults from pcl::LevelSetPDE):\n"
-    << "  -method M             reconstruction method: levelset (TVSpline is planned)\n"
-    << "  -resolution N         cells along the longest side of the bounding box (default " << d.resolution << ")\n"
-    << "  -levels N             coarse-to-fine levels (default " << d.levels << ")\n"
+    << "Options of both methods:\n"
+    << "  -method M             levelset (pcl::LevelSetPDE, default) or tvspline (pcl::TVSpline)\n"
+    << "  -resolution N         cells along the longest side of the bounding box\n"
+    << "                        (default levelset " << d.resolution << ", tvspline " << tv.resolution << ")\n"
+    << "  -levels N             coarse-to-fine levels (default levelset " << d.levels << ", tvspline " << tv.levels << ")\n"
+    << "  -no_normals           ignore the input's normals (tvspline: estimate and orient new ones)\n"
+    << "  -no_projection        no final projection of the vertices onto the surface (default "
+    << onOff (d.project_vertices) << ";\n"
+    << "                        tvspline: " << tv.projection_iterations << " Newton iterations -> 0)\n"
+    << "  -quiet                print errors only\n"
+    << "  -h                    this help\n\n"
+    << "Options of -method levelset (defaults from pcl::LevelSetPDE):\n"
     << "  -level_ratio R        resolution ratio between successive levels (default " << d.level_ratio << ")\n"
     << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
     << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
@@ -114,14 +150,24 @@ void printHelp (const char* name)
     << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
     << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
     << "  -smoothing M          MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " << d.smoothing << ")\n"
-    << "  -no_normals           ignore the input's normals\n"
     << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation)
     << ", but off on input smoothed for noise)\n"
-    << "  -no_projection        no final projection of the vertices (default " << onOff (d.project_vertices) << ")\n"
     << "  -no_fairing           no bi-harmonic fairing of the surface far from the data (default "
-    << onOff (d.fair_unsupported) << ")\n"
-    << "  -quiet                print errors only\n"
-    << "  -h                    this help\n\n"
+    << onOff (d.fair_unsupported) << ")\n\n"
+    << "Options of -method tvspline (defaults from pcl::TVSpline):\n"
+    << "  -alpha A              weight of the normal term, > 0, or auto (default auto: per level\n"
+    << "                        (" << tv.alpha_length << " x max(cell, point spacing))^2)\n"
+    << "  -lambda L             weight of the total variation, >= 0 (0: none), or auto (default auto: "
+    << tv.lambda_ratio << " x alpha)\n"
+    << "  -mu F                 split Bregman penalty in multiples of lambda (default " << tv.mu_factor << ")\n"
+    << "  -iterations C,F       split Bregman iterations, coarsest level and finer levels (default "
+    << tv.iterations_coarse << "," << tv.iterations_fine << ")\n"
+    << "  -keep_sheets          keep the mesh components no input point supports (default: removed)\n"
+    << "  -orient_normals       re-orient the input's normals (directions kept, invalid ones estimated)\n"
+    << "  -normal_k K           neighbours of the PCA normals (default " << nd.k_neighbors << ")\n"
+    << "  TVSpline needs oriented normals: when the input has none (or -no_normals) they are estimated\n"
+    << "  by PCA (pcl::NormalEstimationOMP) and oriented outward by a coarse pcl::LevelSetPDE field\n"
+    << "  (resolution " << nd.field_resolution << "); normals the input has are used as given unless -orient_normals.\n\n"
     << "Exit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n";
   std::cout << o.str ();
 }
@@ -159,13 +205,17 @@ bool parseArguments (int argc, char** argv, Options& opt)
   opt.params = defaults.getParameters ();
   opt.use_normals = defaults.getUseNormals ();
   Parameters& p = opt.params;
+  const pcl::TVSpline<pcl::PointNormal> tv_defaults;
+  opt.tv = tv_defaults.getParameters ();
+  TVParameters& tv = opt.tv;
 
   std::string method = "levelset";
-  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false;
+  int resolution = 0, levels = 0;
+  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false;
   pcl_ext::tools::ArgParser parser;
   parser.addString ("-method", method);
-  parser.addInt ("-resolution", p.resolution);
-  parser.addInt ("-levels", p.levels);
+  parser.addInt ("-resolution", resolution);
+  parser.addInt ("-levels", levels);
   parser.addDouble ("-level_ratio", p.level_ratio);
   parser.addDouble ("-epsilon", p.epsilon);
   parser.addDouble ("-time_step", p.time_step);
@@ -187,6 +237,33 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_projection", no_projection);
   parser.addSwitch ("-no_fairing", no_fairing);
   parser.addSwitch ("-quiet", opt.quiet);
+  // -method tvspline
+  parser.addCustom ("-alpha", [&tv] (const std::string& v) {
+                      if (v == "auto")
+                      {
+                        tv.alpha = -1.0;
+                        return true;
+                      }
+                      return pcl_ext::tools::parseDouble (v, tv.alpha) && tv.alpha > 0.0; },
+                    "a number > 0 or auto");
+  parser.addCustom ("-lambda", [&tv] (const std::string& v) {
+                      if (v == "auto")
+                      {
+                        tv.lambda = -1.0;
+                        return true;
+                      }
+                      return pcl_ext::tools::parseDouble (v, tv.lambda) && tv.lambda >= 0.0; },
+                    "a number >= 0 or auto");
+  parser.addDouble ("-mu", tv.mu_factor);
+  parser.addCustom ("-iterations", [&tv] (const std::string& v) {
+                      const std::size_t comma = v.find (',');
+                      return comma != std::string::npos &&
+                             pcl_ext::tools::parseInt (v.substr (0, comma), tv.iterations_coarse) &&
+                             pcl_ext::tools::parseInt (v.substr (comma + 1), tv.iterations_fine); },
+                    "two integers C,F");
+  parser.addSwitch ("-keep_sheets", keep_sheets);
+  parser.addSwitch ("-orient_normals", opt.orient_normals);
+  parser.addInt ("-normal_k", opt.normals.k_neighbors);
 
   std::vector<std::string> files;
   std::string error;
@@ -197,20 +274,53 @@ bool parseArguments (int argc, char** argv, Options& opt)
     printHelp (argv[0]);
     return false;
   }
-  if (method != "levelset")
-    throw Failure (method == "tvspline" ? "method 'tvspline' is not implemented yet (use levelset)"
-                                        : "unknown method '" + method + "' (use levelset)");
+  if (method == "levelset")
+    opt.method = Method::levelset;
+  else if (method == "tvspline")
+    opt.method = Method::tvspline;
+  else
+    throw Failure ("unknown method '" + method + "' (use levelset or tvspline)");
+  const std::vector<std::string>& foreign = opt.method == Method::levelset ? kTVSplineOnlyFlags : kLevelSetOnlyFlags;
+  for (const std::string& flag : foreign)
+    if (parser.given (flag))
+      throw Failure ("option '" + flag + "' belongs to -method " +
+                     (opt.method == Method::levelset ? "tvspline" : "levelset") + ", not " + method);
   if (no_normals)
     opt.use_normals = false;
-  if (no_curvature)
-    p.curvature_compensation = false;
-  if (no_projection)
-    p.project_vertices = false;
-  if (no_fairing)
-    p.fair_unsupported = false;
-  const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
-  if (!status.ok)
-    throw Failure ("invalid parameters: " + status.message);
+  if (opt.method == Method::levelset)
+  {
+    if (parser.given ("-resolution"))
+      p.resolution = resolution;
+    if (parser.given ("-levels"))
+      p.levels = levels;
+    if (no_curvature)
+      p.curvature_compensation = false;
+    if (no_projection)
+      p.project_vertices = false;
+    if (no_fairing)
+      p.fair_unsupported = false;
+    const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
+    if (!status.ok)
+      throw Failure ("invalid parameters: " + status.message);
+  }
+  else
+  {
+    if (parser.given ("-resolution"))
+      tv.resolution = resolution;
+    if (parser.given ("-levels"))
+      tv.levels = levels;
+    if (no_projection)
+      tv.projection_iterations = 0;
+    if (keep_sheets)
+      tv.remove_unsupported = false;
+    if (no_normals && opt.orient_normals)
+      throw Failure ("-no_normals (estimate new normals) and -orient_normals (re-orient the input's) exclude each other");
+    if (opt.normals.k_neighbors < 3 || opt.normals.k_neighbors > 256)
+      throw Failure ("invalid parameters: -normal_k must be in [3, 256]");
+    const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (tv);
+    if (!status.ok)
+      throw Failure ("invalid parameters: " + status.message);
+  }
 
   if (files.empty ())
   {
@@ -533,6 +643,168 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
 }
 
 // ---------------------------------------------------------------------------------------------
+// -method tvspline
+
+/** Where the normals TVSpline gets come from. */
+enum class NormalSource { input, estimate, orient };
+
+NormalSource normalSource (const Options& opt, const LoadedCloud& in)
+{
+  if (!in.with_normals)
+    return NormalSource::estimate;
+  // TVSpline rejects a zero or non-finite normal: the invalid ones are estimated, all re-oriented.
+  if (opt.orient_normals || in.valid_normals < in.finite_points)
+    return NormalSource::orient;
+  return NormalSource::input;
+}
+
+void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
+{
+  const TVParameters& p = opt.tv;
+  const NormalSource source = normalSource (opt, in);
+  std::ostringstream o;
+  o << "input:      " << opt.input << (opt.demo ? " (demo)" : "") << ": " << in.points << " points, "
+    << in.finite_points << " finite, normals: ";
+  if (source == NormalSource::input)
+    o << in.valid_normals << " valid, used as given";
+  else if (source == NormalSource::orient)
+    o << in.valid_normals << " valid -> " << (opt.orient_normals ? "" : "invalid ones estimated, ") << "re-oriented";
+  else
+    o << (in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none") << " -> estimated and oriented";
+  o << " (pcl::PointNormal)\n"
+    << "output:     " << opt.output << "\n"
+    << "parameters: method tvspline, resolution " << p.resolution << ", levels " << p.levels << ", alpha "
+    << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
+    << (p.lambda < 0 ? "auto (" + formatNumber (p.lambda_ratio) + " x alpha)" : formatNumber (p.lambda))
+    << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine << "\n"
+    << "            tolerance " << p.tolerance << ", solver_tolerance " << p.solver_tolerance
+    << ", solver_max_iterations " << p.solver_max_iterations << ", padding " << p.padding << ", sampling "
+    << p.sampling << ", projection " << p.projection_iterations << " iterations, support_distance "
+    << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept") << "\n";
+  if (source != NormalSource::input)
+    o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
+      << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "
+      << opt.normals.field_resolution << ", min agreement " << opt.normals.min_agreement << "\n";
+  std::cout << o.str () << std::flush;
+}
+
+/** The cloud TVSpline gets: the input's when its normals are all valid (and no -orient_normals),
+  * else a copy with estimated and/or re-oriented normals. */
+pcl::PointCloud<pcl::PointNormal>::Ptr prepareNormals (const Options& opt, const LoadedCloud& in, Timings& t)
+{
+  const NormalSource source = normalSource (opt, in);
+  if (source == NormalSource::input)
+    return in.with_normals;
+
+  pcl_ext::NormalOrientationOptions no = opt.normals;
+  ProgressBar bar (!opt.quiet);
+  no.progress = [&bar] (double fraction, const std::string& phase) {
+    bar.update (fraction, phase);
+    return g_interrupted == 0;
+  };
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  pcl_ext::NormalOrientationResult r;
+  std::string error;
+  // Errors come back in 'error' (one line below); the inner level set's PCL messages repeat them.
+  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
+  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  const auto start = std::chrono::steady_clock::now ();
+  bool ok = false;
+  if (source == NormalSource::estimate)
+    ok = pcl_ext::estimateOrientedNormals (*in.xyz, *cloud, no, &r, &error);
+  else
+  {
+    *cloud = *in.with_normals;
+    ok = pcl_ext::orientNormals (*cloud, no, &r, &error);
+  }
+  t.normals = secondsSince (start);
+  pcl::console::setVerbosityLevel (level);
+  bar.finish ();
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (!ok)
+    throw Failure (error);
+  if (!opt.quiet)
+  {
+    std::ostringstream o;
+    o << "normals:    " << (source == NormalSource::estimate ? "estimated" : "re-oriented") << " for "
+      << r.output_points << " points (" << r.estimated << " by PCA), oriented: " << r.oriented_by_field
+      << " by the field, " << r.propagated << " propagated, " << r.unresolved << " unresolved; " << r.flipped
+      << " flipped\n"
+      << "            " << r.invalid_pca << " PCA normals zero or NaN (" << r.replaced_by_field
+      << " set to the field gradient, " << r.dropped << " points dropped), " << r.non_finite_points
+      << " non-finite points dropped; " << std::fixed << std::setprecision (3) << t.normals << " s (pca "
+      << r.estimation_seconds << ", field " << r.field_seconds << ", orientation " << r.orientation_seconds << ")\n";
+    std::cout << o.str () << std::flush;
+  }
+  return cloud;
+}
+
+void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStatistics>& levels)
+{
+  std::ostringstream o;
+  o << "levels:\n"
+    << "  level  res         cells      alpha     lambda  iterations  converged  pcg_its  max_residual  last_change  seconds\n";
+  for (std::size_t i = 0; i < levels.size (); ++i)
+  {
+    const auto& s = levels[i];
+    const std::string cells = std::to_string (s.cells[0]) + "x" + std::to_string (s.cells[1]) + "x" +
+                              std::to_string (s.cells[2]);
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells
+      << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
+      << std::setw (12) << s.iterations << std::setw (11) << (s.converged ? "yes" : "no")
+      << std::setw (9) << s.solver_iterations << std::setw (14) << s.max_solver_residual
+      << std::setw (13) << s.last_change << std::fixed << std::setw (9) << s.seconds << std::defaultfloat << "\n";
+  }
+  std::cout << o.str () << std::flush;
+}
+
+pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, const Options& opt, Timings& t)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setParameters (opt.tv);
+  tvs.setInputCloud (cloud);
+  ProgressBar bar (!opt.quiet);
+  tvs.setProgressCallback ([&bar] (double fraction, const std::string& phase) {
+    bar.update (fraction, phase);
+    return g_interrupted == 0;
+  });
+
+  pcl::PolygonMesh mesh;
+  // Its only messages are the error reported below from getLastError() and the cancel warning.
+  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
+  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  const auto start = std::chrono::steady_clock::now ();
+  tvs.reconstruct (mesh);
+  t.reconstruct = secondsSince (start);
+  pcl::console::setVerbosityLevel (level);
+  bar.finish ();
+
+  const auto& r = tvs.getLastResult ();
+  t.solve = r.solve_seconds;
+  t.mesh = r.mesh_seconds;
+  t.projection = r.projection_seconds;
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (mesh.polygons.empty () || mesh.cloud.width * mesh.cloud.height == 0)
+  {
+    const std::string why = tvs.getLastError ();
+    throw Failure ("reconstruction produced an empty mesh" + (why.empty () ? std::string () : ": " + why));
+  }
+  if (!opt.quiet)
+  {
+    printTVSplineLevels (tvs.getLevelStatistics ());
+    std::ostringstream o;
+    o << "components: " << r.unsupported_components << " unsupported (no input point within "
+      << opt.tv.support_distance << " cells), " << r.removed_components << " of them removed"
+      << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
+      << " small bubbles removed\n";
+    std::cout << o.str () << std::flush;
+  }
+  return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Output
 
 /** OUTPUT.tmp-<pid> beside the output (same file system, so the final rename is atomic); removed
@@ -617,11 +889,21 @@ int run (int argc, char** argv)
   t.load = secondsSince (start);
   if (g_interrupted)
     throw Failure ("interrupted");
-  if (!opt.quiet)
-    printParameters (opt, in);
-
-  const pcl::PolygonMesh mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t)
-                                                : compute<pcl::PointXYZ> (in.xyz, opt, t);
+  pcl::PolygonMesh mesh;
+  if (opt.method == Method::tvspline)
+  {
+    if (!opt.quiet)
+      printTVSplineParameters (opt, in);
+    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, in, t);
+    mesh = computeTVSpline (cloud, opt, t);
+  }
+  else
+  {
+    if (!opt.quiet)
+      printParameters (opt, in);
+    mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t)
+                           : compute<pcl::PointXYZ> (in.xyz, opt, t);
+  }
   start = std::chrono::steady_clock::now ();
   saveMesh (mesh, opt.output);
   t.save = secondsSince (start);
@@ -629,10 +911,16 @@ int run (int argc, char** argv)
   if (!opt.quiet)
   {
     std::ostringstream o;
-    o << std::fixed << std::setprecision (3) << "time [s]:   load " << t.load << ", rbf " << t.rbf
-      << ", flow " << t.flow << ", mesh " << t.mesh << ", projection " << t.projection << ", fairing " << t.fairing << ", save "
-      << t.save << " (reconstruct " << t.reconstruct << ", total " << t.load + t.reconstruct + t.save << ")\n"
-      << "wrote:      " << opt.output << ": " << mesh.cloud.width * mesh.cloud.height << " vertices, "
+    o << std::fixed << std::setprecision (3);
+    if (opt.method == Method::tvspline)
+      o << "time [s]:   load " << t.load << ", normals " << t.normals << ", solve " << t.solve << ", mesh " << t.mesh
+        << ", projection " << t.projection << ", save " << t.save << " (reconstruct " << t.reconstruct << ", total "
+        << t.load + t.normals + t.reconstruct + t.save << ")\n";
+    else
+      o << "time [s]:   load " << t.load << ", rbf " << t.rbf << ", flow " << t.flow << ", mesh " << t.mesh
+        << ", projection " << t.projection << ", fairing " << t.fairing << ", save " << t.save << " (reconstruct "
+        << t.reconstruct << ", total " << t.load + t.reconstruct + t.save << ")\n";
+    o << "wrote:      " << opt.output << ": " << mesh.cloud.width * mesh.cloud.height << " vertices, "
       << mesh.polygons.size () << " triangles\n";
     std::cout << o.str () << std::flush;
   }

@@ -7,8 +7,6 @@
   * pcl::LevelSetPDE field, which needs no normals.
   */
 
-#include <pcl_ext/numerics/types.h>
-
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
