@@ -7,6 +7,8 @@
 
 #include "parallel.h"
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
@@ -14,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <tuple>
 
 namespace pcl_ext {
@@ -228,22 +231,16 @@ struct Stencil
 class Level
 {
 public:
+  /// \a active_margin < 0: the whole box (one block); otherwise blocks of kBlock^3 cells within
+  /// active_margin cells of a cell holding a point, the other coefficients fixed.
   Level (const BSplineVolume& s, const std::vector<Eigen::Vector3d>& points,
          const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p, double alpha,
-         double lambda)
+         double lambda, int active_margin)
     : s_ (s), p_ (p), n_ (points.size ()), alpha_ (alpha)
   {
     dims_ = {s.size (0), s.size (1), s.size (2)};
-    for (int a = 0; a < 3; ++a)
-    {
-      gaussMatrices (s.cells[a], s.h, e0_[a], e1_[a]);
-      e0t_[a] = e0_[a].transposed ();
-      e1t_[a] = e1_[a].transposed ();
-      mass_[a] = e0_[a].gram ();
-      stiff_[a] = e1_[a].gram ();
-    }
-    qdims_ = {2 * s.cells[0], 2 * s.cells[1], 2 * s.cells[2]};
-    w_hat_ = 1.0 / static_cast<double> (count (qdims_)); // (h^3 / 8) / |Omega|
+    // (h^3 / 8) / |Omega| with Omega the whole box, active or not: energies compare across levels.
+    w_hat_ = 1.0 / (8.0 * static_cast<double> (s.cells[0]) * s.cells[1] * s.cells[2]);
     lambda_ = lambda;
     mu_ = p.mu_factor * lambda;
     beta_ = kBeta;
@@ -287,23 +284,36 @@ public:
         diag_[idx] += 2.0 / n_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
       });
     });
-    for (int i = 0; i < dims_[0]; ++i)
-      for (int j = 0; j < dims_[1]; ++j)
-        for (int k = 0; k < dims_[2]; ++k)
-        {
-          const double t = stiff_[0].diagonal (i) * mass_[1].diagonal (j) * mass_[2].diagonal (k) +
-                           mass_[0].diagonal (i) * stiff_[1].diagonal (j) * mass_[2].diagonal (k) +
-                           mass_[0].diagonal (i) * mass_[1].diagonal (j) * stiff_[2].diagonal (k);
-          diag_[s.index (i, j, k)] += (mu_ + beta_) * w_hat_ * t;
-        }
+    buildBlocks (active_margin);
+    // TV (and conditioning) part of the Jacobi diagonal, block by block.
+    for (const Block& bl : blocks_)
+    {
+      const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
+      for (int i = 0; i < bl.nc[0] + 3; ++i)
+        for (int j = 0; j < bl.nc[1] + 3; ++j)
+          for (int k = 0; k < bl.nc[2] + 3; ++k)
+          {
+            const double t = ax[0]->stiff.diagonal (i) * ax[1]->mass.diagonal (j) * ax[2]->mass.diagonal (k) +
+                             ax[0]->mass.diagonal (i) * ax[1]->stiff.diagonal (j) * ax[2]->mass.diagonal (k) +
+                             ax[0]->mass.diagonal (i) * ax[1]->mass.diagonal (j) * ax[2]->stiff.diagonal (k);
+            diag_[s.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] += (mu_ + beta_) * w_hat_ * t;
+          }
+    }
+    // Fixed coefficients keep their value: a unit diagonal keeps the preconditioner defined.
+    for (std::size_t i = 0; i < diag_.size (); ++i)
+      if (!free_[i])
+        diag_[i] = 1.0;
     normals_ = &normals;
   }
+
+  /// Fraction of the cells the level solves on (1 for the whole box).
+  double activeFraction () const { return active_fraction_; }
 
   /// Split Bregman from the coefficients in \a c (warm start); records statistics.
   Status solve (std::vector<double>& c, int max_iterations, TVSplineLevelStatistics& stats,
                 const std::function<bool (double)>& progress)
   {
-    const std::size_t q = count (qdims_);
+    const std::size_t q = gauss_count_;
     std::vector<float> b[3], r[3];
     std::vector<float> g[3];
     gradientAtGauss (c, g);
@@ -374,6 +384,8 @@ public:
 
 private:
   static constexpr double kBeta = 1e-6; ///< Dirichlet term int |grad f|^2 for conditioning only
+  static constexpr int kBlock = 8;      ///< cells per block side at the sparse levels (>= 4: blocks of
+                                        ///< one colour are a block apart and share no coefficient)
 
   template <typename F> void forEach (const Stencil& st, const F& f) const
   {
@@ -445,36 +457,43 @@ private:
     }
   }
 
-  /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x
+  /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x, on the free coefficients (x is zero on the
+  /// fixed ones; y there is left 0).
   void apply (const std::vector<double>& x, std::vector<double>& y) const
   {
-    Dims od, da, db;
-    // TV part: S (x) M (x) M + M (x) S (x) M + M (x) M (x) S, sharing the z pass.
-    std::vector<double>& mz = ws_[0];
-    std::vector<double>& sz = ws_[1];
-    std::vector<double>& my_mz = ws_[2];
-    std::vector<double>& sy_mz = ws_[3];
-    std::vector<double>& my_sz = ws_[4];
-    std::vector<double>& tx = ws_[5];
-    std::vector<double>& ty = ws_[6];
-    std::vector<double>& tz = ws_[7];
-    applyAxis (mass_[2], 2, x, dims_, mz, da);
-    applyAxis (stiff_[2], 2, x, dims_, sz, da);
-    applyAxis (mass_[1], 1, mz, da, my_mz, db);
-    applyAxis (stiff_[1], 1, mz, da, sy_mz, db);
-    applyAxis (mass_[1], 1, sz, da, my_sz, db);
-    applyAxis (stiff_[0], 0, my_mz, db, tx, od);
-    applyAxis (mass_[0], 0, sy_mz, db, ty, od);
-    applyAxis (mass_[0], 0, my_sz, db, tz, od);
-    y.resize (x.size ());
+    y.assign (x.size (), 0.0);
     const double k = (mu_ + beta_) * w_hat_;
-    detail::parallelFor (static_cast<long> (y.size ()), [&] (long i) { y[i] = k * (tx[i] + ty[i] + tz[i]); });
+    // TV part per block: S (x) M (x) M + M (x) S (x) M + M (x) M (x) S, sharing the z pass.
+    forBlocks ([&] (const Block& bl, Scratch& w) {
+      extract (bl, x, w.local);
+      const Axis& ax = axis (bl.nc[0]);
+      const Axis& ay = axis (bl.nc[1]);
+      const Axis& az = axis (bl.nc[2]);
+      const Dims d {bl.nc[0] + 3, bl.nc[1] + 3, bl.nc[2] + 3};
+      Dims od, da, db;
+      applyAxis (az.mass, 2, w.local, d, w.t[0], da);
+      applyAxis (az.stiff, 2, w.local, d, w.t[1], da);
+      applyAxis (ay.mass, 1, w.t[0], da, w.t[2], db);
+      applyAxis (ay.stiff, 1, w.t[0], da, w.t[3], db);
+      applyAxis (ay.mass, 1, w.t[1], da, w.t[4], db);
+      applyAxis (ax.stiff, 0, w.t[2], db, w.t[5], od);
+      applyAxis (ax.mass, 0, w.t[3], db, w.t[6], od);
+      applyAxis (ax.mass, 0, w.t[4], db, w.t[7], od);
+      for (std::size_t i = 0; i < w.t[5].size (); ++i)
+        w.t[5][i] = k * (w.t[5][i] + w.t[6][i] + w.t[7][i]);
+      scatterAdd (bl, w.t[5], y);
+    });
     // Data part, 2 H x.
     scatterPoints ([&] (std::size_t, const Stencil& st, double*) {
       Eigen::Vector3d g;
       const double f = evalPoint (st, x, g);
       scatterPoint (st, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
     });
+    if (!all_free_)
+      detail::parallelFor (static_cast<long> (y.size ()), [&] (long i) {
+        if (!free_[i])
+          y[i] = 0.0;
+      });
   }
 
   void pcg (const std::vector<double>& b, std::vector<double>& x, int& iterations, double& residual) const
@@ -485,8 +504,8 @@ private:
     double bn = 0.0;
     for (std::size_t i = 0; i < n; ++i)
     {
-      r[i] = b[i] - ap[i];
-      bn += b[i] * b[i];
+      r[i] = free_[i] ? b[i] - ap[i] : 0.0;
+      bn += free_[i] ? b[i] * b[i] : 0.0;
     }
     bn = std::sqrt (bn);
     if (bn == 0.0)
@@ -526,25 +545,46 @@ private:
     }
   }
 
+  /// grad f at the Gauss points of the blocks, block after block in g[0..2].
   void gradientAtGauss (const std::vector<double>& c, std::vector<float>* g) const
   {
-    Dims od;
-    applyKron (e1_[0], e0_[1], e0_[2], c, dims_, g[0], od, ws_[0], ws_[1]);
-    applyKron (e0_[0], e1_[1], e0_[2], c, dims_, g[1], od, ws_[0], ws_[1]);
-    applyKron (e0_[0], e0_[1], e1_[2], c, dims_, g[2], od, ws_[0], ws_[1]);
+    for (int a = 0; a < 3; ++a)
+      g[a].resize (gauss_count_);
+    detail::parallelFor (static_cast<long> (blocks_.size ()), [&] (long bi) {
+      const Block& bl = blocks_[bi];
+      Scratch& w = scratch ();
+      extract (bl, c, w.local);
+      const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
+      const Dims d {bl.nc[0] + 3, bl.nc[1] + 3, bl.nc[2] + 3};
+      Dims od;
+      for (int a = 0; a < 3; ++a)
+      {
+        applyKron (a == 0 ? ax[0]->e1 : ax[0]->e0, a == 1 ? ax[1]->e1 : ax[1]->e0, a == 2 ? ax[2]->e1 : ax[2]->e0,
+                   w.local, d, w.gauss, od, w.t[0], w.t[1]);
+        std::copy (w.gauss.begin (), w.gauss.end (), g[a].begin () + bl.gauss_offset);
+      }
+    }, 1);
   }
 
+  /// out = G^T v (v block after block as gradientAtGauss leaves it).
   void gradientTranspose (const std::vector<float>* v, std::vector<double>& out) const
   {
-    Dims od;
-    std::vector<double>& t = ws_[2];
-    applyKron (e1t_[0], e0t_[1], e0t_[2], v[0], qdims_, out, od, ws_[0], ws_[1]);
-    applyKron (e0t_[0], e1t_[1], e0t_[2], v[1], qdims_, t, od, ws_[0], ws_[1]);
-    for (std::size_t i = 0; i < out.size (); ++i)
-      out[i] += t[i];
-    applyKron (e0t_[0], e0t_[1], e1t_[2], v[2], qdims_, t, od, ws_[0], ws_[1]);
-    for (std::size_t i = 0; i < out.size (); ++i)
-      out[i] += t[i];
+    out.assign (s_.numCoefficients (), 0.0);
+    forBlocks ([&] (const Block& bl, Scratch& w) {
+      const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
+      const Dims dq {2 * bl.nc[0], 2 * bl.nc[1], 2 * bl.nc[2]};
+      const std::size_t nq = count (dq);
+      Dims od;
+      for (int a = 0; a < 3; ++a)
+      {
+        w.vq.assign (v[a].begin () + bl.gauss_offset, v[a].begin () + bl.gauss_offset + nq);
+        applyKron (a == 0 ? ax[0]->e1t : ax[0]->e0t, a == 1 ? ax[1]->e1t : ax[1]->e0t,
+                   a == 2 ? ax[2]->e1t : ax[2]->e0t, w.vq, dq, w.t[2 + a], od, w.t[0], w.t[1]);
+      }
+      for (std::size_t i = 0; i < w.t[2].size (); ++i)
+        w.t[2][i] += w.t[3][i] + w.t[4][i];
+      scatterAdd (bl, w.t[2], out);
+    });
   }
 
   double tvOf (const std::vector<float>* g) const
@@ -579,13 +619,179 @@ private:
   std::size_t n_;
   double alpha_;
   const std::vector<Eigen::Vector3d>* normals_ = nullptr;
-  Dims dims_, qdims_;
-  Mat1D e0_[3], e1_[3], e0t_[3], e1t_[3], mass_[3], stiff_[3];
+  Dims dims_;
   double w_hat_ = 0.0, lambda_ = 0.0, mu_ = 0.0, beta_ = 0.0;
+  /// 1-D Gauss, mass and stiffness matrices of a run of nc cells (the same for every run of nc
+  /// cells: the knots are uniform).
+  struct Axis
+  {
+    Mat1D e0, e1, e0t, e1t, mass, stiff;
+  };
+  std::map<int, Axis> axes_;
+  const Axis& axis (int nc) const { return axes_.at (nc); }
+  /// A box of cells the level solves on: first cell, cells per axis, where its Gauss values start.
+  struct Block
+  {
+    int c0[3];
+    int nc[3];
+    int colour;            ///< parity of the block coordinates: blocks of one colour share no coefficient
+    std::size_t gauss_offset;
+  };
+  std::vector<Block> blocks_;
+  std::vector<int> by_colour_[8];
+  std::size_t gauss_count_ = 0;
+  std::vector<char> free_; ///< coefficients the level solves for (the others stay as subdivided)
+  bool all_free_ = true;
+  double active_fraction_ = 1.0;
+  struct Scratch
+  {
+    std::vector<double> local, t[8];
+    std::vector<float> gauss, vq;
+  };
+  mutable tbb::enumerable_thread_specific<Scratch> scratch_;
+  Scratch& scratch () const { return scratch_.local (); }
+
+  template <typename F> void forBlocks (const F& body) const
+  {
+    for (const auto& list : by_colour_)
+      detail::parallelFor (static_cast<long> (list.size ()), [&] (long i) { body (blocks_[list[i]], scratch ()); }, 1);
+  }
+
+  void extract (const Block& bl, const std::vector<double>& x, std::vector<double>& local) const
+  {
+    const int n1 = bl.nc[1] + 3, n2 = bl.nc[2] + 3;
+    local.resize (static_cast<std::size_t> (bl.nc[0] + 3) * n1 * n2);
+    std::size_t q = 0;
+    for (int i = 0; i < bl.nc[0] + 3; ++i)
+      for (int j = 0; j < n1; ++j)
+      {
+        const double* src = &x[s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2])];
+        std::copy (src, src + n2, local.begin () + q);
+        q += n2;
+      }
+  }
+
+  void scatterAdd (const Block& bl, const std::vector<double>& local, std::vector<double>& y) const
+  {
+    const int n1 = bl.nc[1] + 3, n2 = bl.nc[2] + 3;
+    std::size_t q = 0;
+    for (int i = 0; i < bl.nc[0] + 3; ++i)
+      for (int j = 0; j < n1; ++j)
+      {
+        double* dst = &y[s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2])];
+        for (int k = 0; k < n2; ++k)
+          dst[k] += local[q + k];
+        q += n2;
+      }
+  }
+
+  void buildBlocks (int margin)
+  {
+    const int* cells = s_.cells.data ();
+    const std::size_t n_cells = static_cast<std::size_t> (cells[0]) * cells[1] * cells[2];
+    auto cell_index = [&] (int i, int j, int k) { return (static_cast<std::size_t> (i) * cells[1] + j) * cells[2] + k; };
+    free_.assign (s_.numCoefficients (), 1);
+    all_free_ = true;
+    active_fraction_ = 1.0;
+    auto add_axis = [&] (int nc) {
+      if (axes_.count (nc))
+        return;
+      Axis& a = axes_[nc];
+      gaussMatrices (nc, s_.h, a.e0, a.e1);
+      a.e0t = a.e0.transposed ();
+      a.e1t = a.e1.transposed ();
+      a.mass = a.e0.gram ();
+      a.stiff = a.e1.gram ();
+    };
+    if (margin < 0)
+    {
+      blocks_.push_back (Block {{0, 0, 0}, {cells[0], cells[1], cells[2]}, 0, 0});
+      for (int a = 0; a < 3; ++a)
+        add_axis (cells[a]);
+    }
+    else
+    {
+      // Cells holding a point, dilated by margin cells (separable, one axis at a time).
+      std::vector<char> near (n_cells, 0);
+      for (const Stencil& st : stencils_)
+        near[cell_index (st.base[0], st.base[1], st.base[2])] = 1;
+      std::vector<char> tmp (n_cells);
+      for (int a = 0; a < 3; ++a)
+      {
+        tmp = near;
+        for (int i = 0; i < cells[0]; ++i)
+          for (int j = 0; j < cells[1]; ++j)
+            for (int k = 0; k < cells[2]; ++k)
+            {
+              if (!tmp[cell_index (i, j, k)])
+                continue;
+              int c[3] = {i, j, k};
+              const int lo = std::max (0, c[a] - margin), hi = std::min (cells[a] - 1, c[a] + margin);
+              for (int m = lo; m <= hi; ++m)
+              {
+                c[a] = m;
+                near[cell_index (c[0], c[1], c[2])] = 1;
+              }
+            }
+      }
+      // Blocks of kBlock^3 cells (the last along an axis may be smaller) touching a near cell.
+      int nb[3];
+      for (int a = 0; a < 3; ++a)
+        nb[a] = (cells[a] + kBlock - 1) / kBlock;
+      std::vector<char> cell_active (n_cells, 0);
+      std::size_t active_cells = 0;
+      for (int bx = 0; bx < nb[0]; ++bx)
+        for (int by = 0; by < nb[1]; ++by)
+          for (int bz = 0; bz < nb[2]; ++bz)
+          {
+            Block bl {{bx * kBlock, by * kBlock, bz * kBlock}, {0, 0, 0}, (bx & 1) | ((by & 1) << 1) | ((bz & 1) << 2), 0};
+            for (int a = 0; a < 3; ++a)
+              bl.nc[a] = std::min (kBlock, cells[a] - bl.c0[a]);
+            bool any = false;
+            for (int i = 0; i < bl.nc[0] && !any; ++i)
+              for (int j = 0; j < bl.nc[1] && !any; ++j)
+                for (int k = 0; k < bl.nc[2] && !any; ++k)
+                  any = near[cell_index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] != 0;
+            if (!any)
+              continue;
+            for (int i = 0; i < bl.nc[0]; ++i)
+              for (int j = 0; j < bl.nc[1]; ++j)
+                for (int k = 0; k < bl.nc[2]; ++k)
+                  cell_active[cell_index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] = 1;
+            active_cells += static_cast<std::size_t> (bl.nc[0]) * bl.nc[1] * bl.nc[2];
+            for (int a = 0; a < 3; ++a)
+              add_axis (bl.nc[a]);
+            blocks_.push_back (bl);
+          }
+      active_fraction_ = static_cast<double> (active_cells) / static_cast<double> (n_cells);
+      // A coefficient is free when every cell its basis function reaches (cells m-3 .. m) is
+      // active: f then changes only where the level's energy sees it.
+      for (int i = 0; i < dims_[0]; ++i)
+        for (int j = 0; j < dims_[1]; ++j)
+          for (int k = 0; k < dims_[2]; ++k)
+          {
+            bool ok = true;
+            for (int ci = std::max (0, i - 3); ci <= std::min (cells[0] - 1, i) && ok; ++ci)
+              for (int cj = std::max (0, j - 3); cj <= std::min (cells[1] - 1, j) && ok; ++cj)
+                for (int ck = std::max (0, k - 3); ck <= std::min (cells[2] - 1, k) && ok; ++ck)
+                  ok = cell_active[cell_index (ci, cj, ck)] != 0;
+            free_[s_.index (i, j, k)] = ok;
+            all_free_ = all_free_ && ok;
+          }
+    }
+    std::size_t offset = 0;
+    for (std::size_t b = 0; b < blocks_.size (); ++b)
+    {
+      blocks_[b].gauss_offset = offset;
+      offset += 8 * static_cast<std::size_t> (blocks_[b].nc[0]) * blocks_[b].nc[1] * blocks_[b].nc[2];
+      by_colour_[blocks_[b].colour].push_back (static_cast<int> (b));
+    }
+    gauss_count_ = offset;
+  }
+
   std::vector<Stencil> stencils_;
   std::vector<std::vector<int>> slabs_;
   std::vector<double> data_rhs_, diag_;
-  mutable std::vector<double> ws_[8]; ///< scratch of apply() and the gradient passes
 };
 
 /// Sample f at the voxels of \a xform within \a band (unit lengths) of its zero set.
@@ -803,6 +1009,8 @@ validate (const TVSplineParameters& p)
     return Status::failure ("padding must be in [0, 1]");
   if (p.sampling < 1 || p.sampling > 8)
     return Status::failure ("sampling must be in [1, 8]");
+  if (p.active_margin > 64)
+    return Status::failure ("active margin must be <= 64 cells (< 0: whole box)");
   if (p.projection_iterations < 0)
     return Status::failure ("projection iterations must be >= 0");
   if (!(p.support_distance > 0.0))
@@ -867,7 +1075,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     const double weight = std::pow (8.0, l) / total;
     stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
     stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
-    Level level (spline, points, normals, p, stats.alpha, stats.lambda);
+    Level level (spline, points, normals, p, stats.alpha, stats.lambda, l == 0 ? -1 : p.active_margin);
+    stats.active_fraction = level.activeFraction ();
     const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
     if (iterations > 0)
     {

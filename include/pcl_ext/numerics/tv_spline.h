@@ -70,8 +70,20 @@ struct TVSplineParameters
     * lambda_ratio * alpha. 0: plain least squares on points and normals, which grows spurious
     * sheets. Default -1. */
   double lambda = -1.0;
-  /** lambda / alpha of the automatic lambda. Default 0.1. */
-  double lambda_ratio = 0.1;
+  /** lambda / alpha of the automatic lambda. Default 0.05. TV biases the surface inwards where it
+    * curves (bunny, 50 000 points, 64 cells, sparse finer levels, Chamfer per mille of the diagonal
+    * by the benchmark's metric: ratio 0.3 -> 0.137, 0.1 -> 0.084, 0.05 -> 0.074, 0.03 -> 0.071), and
+    * too little leaves floating blobs on noisy input (0.03: a second component on the noisy
+    * bunny; 0.05: none). */
+  double lambda_ratio = 0.05;
+  /** The finer levels solve only near the data: on blocks of 8^3 cells within active_margin cells
+    * of a cell holding a point; the other coefficients keep the values subdivided from the level
+    * below (the coarsest level solves on the whole box, so sheets far from the data are the coarse
+    * level's to suppress). Default 3; < 0: every level on the whole box. (Clean bunny at 64: 79 % and
+    * 45 % of the cells of levels 32 and 64, fit 5.5 s against 7.9 s on the whole box, Chamfer
+    * 0.074 against 0.069 per mille, the same topology; the data term over all points, the same at
+    * both, is most of the rest.) */
+  int active_margin = 3;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
   /** Split Bregman iterations at the coarsest level / at each finer level. Default 50 / 10
@@ -107,6 +119,7 @@ struct TVSplineLevelStatistics
   int resolution = 0;                 ///< cells along the longest side of the data's box
   double alpha = 0.0, lambda = 0.0;   ///< the weights used at this level
   std::array<int, 3> cells {{0, 0, 0}}; ///< cells of the spline box per axis (with padding)
+  double active_fraction = 1.0;       ///< fraction of the box's cells solved on (1: whole box)
   int iterations = 0;                 ///< split Bregman iterations taken
   int solver_iterations = 0;          ///< PCG iterations summed over them
   double max_solver_residual = 0.0;   ///< worst final relative residual of the c-steps
