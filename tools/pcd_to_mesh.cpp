@@ -744,17 +744,19 @@ void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStat
 {
   std::ostringstream o;
   o << "levels:\n"
-    << "  level  res         cells      alpha     lambda  iterations  converged  pcg_its  max_residual  last_change  seconds\n";
+    << "  level  res         cells  active      alpha     lambda  iterations  converged  pcg_its  max_residual  last_change"
+       "  components  unsupported  seconds\n";
   for (std::size_t i = 0; i < levels.size (); ++i)
   {
     const auto& s = levels[i];
     const std::string cells = std::to_string (s.cells[0]) + "x" + std::to_string (s.cells[1]) + "x" +
                               std::to_string (s.cells[2]);
-    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells
-      << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells << std::fixed
+      << std::setprecision (2) << std::setw (8) << s.active_fraction << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
       << std::setw (12) << s.iterations << std::setw (11) << (s.converged ? "yes" : "no")
       << std::setw (9) << s.solver_iterations << std::setw (14) << s.max_solver_residual
-      << std::setw (13) << s.last_change << std::fixed << std::setw (9) << s.seconds << std::defaultfloat << "\n";
+      << std::setw (13) << s.last_change << std::setw (12) << s.components << std::setw (13)
+      << s.unsupported_components << std::fixed << std::setw (9) << s.seconds << std::defaultfloat << "\n";
   }
   std::cout << o.str () << std::flush;
 }
