@@ -86,10 +86,13 @@ struct TVSplineParameters
   int active_margin = 3;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
-  /** Split Bregman iterations at the coarsest level / at each finer level. Default 50 / 10
-    * (clean bunny as above: 30 / 5 and 20 / 10 give the same Chamfer, 0.071). */
-  int iterations_coarse = 50;
-  int iterations_fine = 10;
+  /** Split Bregman iterations at the coarsest level / at each finer level. Default 30 / 5. The
+    * finer levels start from the subdivided coarse fit, and more TV iterations there mostly add
+    * its bias (bunny, Chamfer per mille clean / noisy / six holes / 3 000 points: 50 / 10 ->
+    * 0.074 / 0.311 / 0.631 / 0.505; 30 / 5 -> 0.074 / 0.311 / 0.581 / 0.495 in 60-70 % of the
+    * time; 50 / 3 leaves an unsupported sheet on the holed bunny). */
+  int iterations_coarse = 30;
+  int iterations_fine = 5;
   /** Stop a level when the relative change of the coefficients is below this. Default 1e-4. */
   double tolerance = 1e-4;
   /** PCG of the c-step: relative residual and iteration cap. Defaults 1e-3, 200 (split Bregman
