@@ -34,6 +34,8 @@ constexpr double kEnergyRise = 2e-3;       ///< allowed relative increase of E i
 constexpr double kEnergyDrop = 0.9;        ///< E at the last step over E at the first (at most)
 constexpr double kActiveFraction = 0.6;    ///< cells solved on at the finest level, sphere at 64
 constexpr double kSparseVsDenseCells = 0.02; ///< |mean error near-data solve - whole-box solve|
+constexpr double kConsistentDisagreement = 0.02; ///< opposite neighbour pairs, oriented normals
+constexpr double kScrambledDisagreement = 0.3;   ///< at least, randomly flipped normals (~0.5)
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -338,6 +340,50 @@ TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
     EXPECT_EQ (finest.unsupported_components, tvs.getLastResult ().unsupported_components);
     EXPECT_EQ (finest.components, topo.components);
   }
+}
+
+TEST (TVSpline, InconsistentOrientationIsDetected)
+{
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (16);
+  tvs.setLevels (2);
+  run (cloud, tvs);
+  EXPECT_LT (tvs.getLastResult ().orientation_disagreement, kConsistentDisagreement);
+  run (t::scrambleOrientation (*cloud), tvs);
+  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, kScrambledDisagreement);
+  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, pcl_ext::numerics::kOrientationDisagreementWarning)
+    << "the class warns above this";
+}
+
+TEST (TVSpline, ProgressIsMonotoneAndCancelReturnsEmpty)
+{
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (32);
+  std::vector<double> fractions;
+  std::vector<std::string> phases;
+  tvs.setProgressCallback ([&] (double f, const std::string& phase) {
+    fractions.push_back (f);
+    if (phases.empty () || phases.back () != phase)
+      phases.push_back (phase);
+    return true;
+  });
+  const IndexedMesh mesh = run (cloud, tvs);
+  EXPECT_FALSE (mesh.empty ());
+  ASSERT_GE (fractions.size (), 10u);
+  for (std::size_t i = 1; i < fractions.size (); ++i)
+    EXPECT_GE (fractions[i], fractions[i - 1]) << "call " << i;
+  EXPECT_DOUBLE_EQ (fractions.back (), 1.0);
+  EXPECT_GE (phases.size (), 4u) << "fit per level, mesh, done";
+
+  int calls = 0;
+  tvs.setProgressCallback ([&] (double, const std::string&) { return ++calls < 5; });
+  const IndexedMesh cancelled = run (cloud, tvs);
+  EXPECT_TRUE (cancelled.empty ());
+  EXPECT_TRUE (tvs.getLastResult ().cancelled);
+  EXPECT_NE (tvs.getLastError ().find ("cancel"), std::string::npos) << tvs.getLastError ();
 }
 
 TEST (TVSpline, PointTypeWithColourWorks)

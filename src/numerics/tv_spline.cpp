@@ -911,6 +911,43 @@ countUnsupported (const IndexedMesh& mesh, const NeighborSearch& search, double 
   return n;
 }
 
+/// Of the pairs (sample, one of its 8 nearest neighbours) whose normals are nearly parallel as
+/// lines (|cos| > 0.7), the fraction pointing opposite ways; over at most 4096 samples.
+double
+orientationDisagreement (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                         const NeighborSearch& search)
+{
+  const long stride = std::max<long> (1, static_cast<long> (points.size ()) / 4096);
+  const long samples = static_cast<long> (points.size ()) / stride;
+  std::vector<std::array<long, 2>> counts (samples);
+  detail::parallelFor (samples, [&] (long s) {
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    const std::size_t i = static_cast<std::size_t> (s * stride);
+    search.knn (points[i], 9, idx, sqd);
+    long parallel = 0, opposite = 0;
+    for (int j : idx)
+    {
+      if (static_cast<std::size_t> (j) == i)
+        continue;
+      const double c = normals[i].dot (normals[j]);
+      if (std::abs (c) > 0.7)
+      {
+        ++parallel;
+        opposite += c < 0.0;
+      }
+    }
+    counts[s] = {parallel, opposite};
+  }, 64);
+  long parallel = 0, opposite = 0;
+  for (const auto& c : counts)
+  {
+    parallel += c[0];
+    opposite += c[1];
+  }
+  return parallel > 0 ? static_cast<double> (opposite) / static_cast<double> (parallel) : 0.0;
+}
+
 } // namespace
 
 // ---- BSplineVolume --------------------------------------------------------------------------
@@ -1051,6 +1088,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   }
   const int coarse = p.resolution >> (p.levels - 1);
   const double spacing = nearestSpacing (points, search);
+  result.orientation_disagreement = orientationDisagreement (points, normals, search);
   BSplineVolume spline;
   spline.h = 1.0 / coarse;
   const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));

@@ -139,6 +139,9 @@ struct TVSplineLevelStatistics
 };
 
 /** \brief Output of solveTVSpline. */
+/// orientation_disagreement above which pcl::TVSpline warns that the normals are not oriented.
+constexpr double kOrientationDisagreementWarning = 0.1;
+
 struct TVSplineResult
 {
   BSplineVolume spline;               ///< the final f (unit frame)
@@ -148,6 +151,11 @@ struct TVSplineResult
   std::size_t unsupported_components = 0; ///< components with no input point near them (sheets)
   std::size_t removed_components = 0;     ///< of those, removed from the mesh
   std::size_t small_components = 0;       ///< bubbles under two finest cells across, removed
+  /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
+    * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
+    * normals (thin parts aside), ~0.5 for randomly flipped ones. Above
+    * kOrientationDisagreementWarning the fit is garbage and the class warns. */
+  double orientation_disagreement = 0.0;
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   bool cancelled = false;
 };

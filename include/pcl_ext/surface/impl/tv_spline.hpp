@@ -94,6 +94,11 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
       fail (s.message);
     return false;
   }
+  if (result_.orientation_disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
+    PCL_WARN ("[pcl::%s::reconstruct] the normals look inconsistently oriented: %.0f %% of the nearly "
+              "parallel neighbour pairs point opposite ways; orient them (pcl_ext::orientNormals, "
+              "pcd_to_mesh -orient_normals) or expect spurious sheets\n",
+              getClassName ().c_str (), 100.0 * result_.orientation_disagreement);
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;
