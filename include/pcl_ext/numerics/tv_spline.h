@@ -80,9 +80,9 @@ struct TVSplineParameters
     * of a cell holding a point; the other coefficients keep the values subdivided from the level
     * below (the coarsest level solves on the whole box, so sheets far from the data are the coarse
     * level's to suppress). Default 3; < 0: every level on the whole box. (Clean bunny at 64: 79 % and
-    * 45 % of the cells of levels 32 and 64, fit 5.5 s against 7.9 s on the whole box, Chamfer
-    * 0.074 against 0.069 per mille, the same topology; the data term over all points, the same at
-    * both, is most of the rest.) */
+    * 45 % of the cells of levels 32 and 64, fit 5.5 s against 7.9 s on the whole box (50 / 10
+    * iterations), Chamfer 0.074 against 0.069 per mille, the same topology; the data term over all
+    * points, the same at both, is most of the rest.) */
   int active_margin = 3;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
