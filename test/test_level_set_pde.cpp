@@ -58,27 +58,10 @@ run (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution)
 template <typename CloudT> double
 voxel (const CloudT& cloud, int resolution)
 {
-  Eigen::Vector3f lo = cloud[0].getVector3fMap (), hi = lo;
-  for (const auto& p : cloud)
-  {
-    lo = lo.cwiseMin (p.getVector3fMap ());
-    hi = hi.cwiseMax (p.getVector3fMap ());
-  }
-  return (hi - lo).maxCoeff () / resolution;
+  return t::cellSize (cloud, resolution);
 }
 
-void
-expectClosedManifold (const MeshTopology& topo, int genus)
-{
-  EXPECT_GT (topo.faces, 0u);
-  EXPECT_EQ (topo.boundary_edges, 0u);
-  EXPECT_EQ (topo.non_manifold_edges, 0u);
-  EXPECT_EQ (topo.non_manifold_vertices, 0u);
-  EXPECT_EQ (topo.inconsistent_edges, 0u);
-  EXPECT_EQ (topo.components, 1u);
-  EXPECT_EQ (topo.euler, 2 - 2 * genus);
-  EXPECT_GT (topo.signed_volume, 0.0) << "normals must point outward";
-}
+using t::expectClosedManifold;
 
 /// Largest |phi_b(v + shift)| over the vertices v of \a a: how far a's surface strays from the
 /// zero set of another reconstruction's field (vertex positions themselves differ by sampling).

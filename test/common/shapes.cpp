@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "shapes.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 
@@ -218,6 +220,19 @@ surfaceError (const numerics::IndexedMesh& mesh, const Shape& shape)
   }
   e.mean = sum / static_cast<double> (mesh.vertices.size ());
   return e;
+}
+
+void
+expectClosedManifold (const numerics::MeshTopology& topo, int genus)
+{
+  EXPECT_GT (topo.faces, 0u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_vertices, 0u);
+  EXPECT_EQ (topo.inconsistent_edges, 0u);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_EQ (topo.euler, 2 - 2 * genus);
+  EXPECT_GT (topo.signed_volume, 0.0) << "normals must point outward";
 }
 
 } // namespace test

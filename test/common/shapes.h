@@ -3,6 +3,7 @@
 // samples with outward normals, built with fixed seeds.
 #pragma once
 
+#include <pcl_ext/numerics/mesh_topology.h>
 #include <pcl_ext/numerics/types.h>
 
 #include <pcl/point_cloud.h>
@@ -47,6 +48,24 @@ struct SurfaceError
   double max = 0.0;
 };
 SurfaceError surfaceError (const numerics::IndexedMesh& mesh, const Shape& shape);
+
+/** Longest side of the cloud's bounding box over \a resolution: the finest voxel (LevelSetPDE) or
+  * spline cell (TVSpline) in world units. */
+template <typename CloudT> double
+cellSize (const CloudT& cloud, int resolution)
+{
+  Eigen::Vector3f lo = cloud[0].getVector3fMap (), hi = lo;
+  for (const auto& p : cloud)
+  {
+    lo = lo.cwiseMin (p.getVector3fMap ());
+    hi = hi.cwiseMax (p.getVector3fMap ());
+  }
+  return (hi - lo).maxCoeff () / resolution;
+}
+
+/** GoogleTest expectations: closed, manifold, consistently and outward oriented, one component,
+  * Euler characteristic 2 - 2 genus. */
+void expectClosedManifold (const numerics::MeshTopology& topo, int genus);
 
 } // namespace test
 } // namespace pcl_ext

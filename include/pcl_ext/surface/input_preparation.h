@@ -2,6 +2,7 @@
 #pragma once
 
 #include <pcl_ext/numerics/types.h>
+#include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/point_tests.h>
 #include <pcl/point_cloud.h>
@@ -152,6 +153,32 @@ toPointsAndPolygons (const numerics::IndexedMesh& mesh, const numerics::Frame& f
     polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
                             static_cast<pcl::index_t> (mesh.triangles[t][1]),
                             static_cast<pcl::index_t> (mesh.triangles[t][2])};
+}
+
+/** \brief The two performReconstruction overloads of pcl::SurfaceReconstruction, shared by the
+  * classes: \a run (mesh, frame) reconstructs in the unit frame and returns false on failure (it
+  * has reported); the output is then empty (a PolygonMesh keeps its header). */
+template <typename Run> void
+emitPolygonMesh (const Run& run, pcl::PolygonMesh& output)
+{
+  numerics::IndexedMesh mesh;
+  numerics::Frame frame;
+  const auto header = output.header;
+  output = pcl::PolygonMesh ();
+  if (run (mesh, frame))
+    toPolygonMesh (mesh, frame, output);
+  output.header = header;
+}
+
+template <typename PointT, typename Run> void
+emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
+{
+  numerics::IndexedMesh mesh;
+  numerics::Frame frame;
+  points.clear ();
+  polygons.clear ();
+  if (run (mesh, frame))
+    toPointsAndPolygons (mesh, frame, points, polygons);
 }
 
 } // namespace detail

@@ -148,28 +148,12 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
 template <typename PointT> void
 pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PolygonMesh& output)
 {
-  pcl_ext::numerics::IndexedMesh mesh;
-  pcl_ext::numerics::Frame frame;
-  const auto header = output.header;
-  if (!run (mesh, frame))
-  {
-    output = pcl::PolygonMesh ();
-    output.header = header;
-    return;
-  }
-  pcl_ext::toPolygonMesh (mesh, frame, output);
-  output.header = header;
+  pcl_ext::detail::emitPolygonMesh ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, output);
 }
 
 template <typename PointT> void
-pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PointCloud<PointT>& points,
-                                                 std::vector<pcl::Vertices>& polygons)
+pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
 {
-  pcl_ext::numerics::IndexedMesh mesh;
-  pcl_ext::numerics::Frame frame;
-  points.clear ();
-  polygons.clear ();
-  if (!run (mesh, frame))
-    return;
-  pcl_ext::detail::toPointsAndPolygons (mesh, frame, points, polygons);
+  pcl_ext::detail::emitPointsAndPolygons ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, points,
+                                          polygons);
 }

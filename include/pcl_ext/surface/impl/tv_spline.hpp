@@ -108,28 +108,12 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
 template <typename PointNT> void
 pcl::TVSpline<PointNT>::performReconstruction (pcl::PolygonMesh& output)
 {
-  pcl_ext::numerics::IndexedMesh mesh;
-  pcl_ext::numerics::Frame frame;
-  const auto header = output.header;
-  if (!run (mesh, frame))
-  {
-    output = pcl::PolygonMesh ();
-    output.header = header;
-    return;
-  }
-  pcl_ext::toPolygonMesh (mesh, frame, output);
-  output.header = header;
+  pcl_ext::detail::emitPolygonMesh ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, output);
 }
 
 template <typename PointNT> void
-pcl::TVSpline<PointNT>::performReconstruction (pcl::PointCloud<PointNT>& points,
-                                               std::vector<pcl::Vertices>& polygons)
+pcl::TVSpline<PointNT>::performReconstruction (pcl::PointCloud<PointNT>& points, std::vector<pcl::Vertices>& polygons)
 {
-  pcl_ext::numerics::IndexedMesh mesh;
-  pcl_ext::numerics::Frame frame;
-  points.clear ();
-  polygons.clear ();
-  if (!run (mesh, frame))
-    return;
-  pcl_ext::detail::toPointsAndPolygons (mesh, frame, points, polygons);
+  pcl_ext::detail::emitPointsAndPolygons ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, points,
+                                          polygons);
 }
