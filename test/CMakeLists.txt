@@ -31,5 +31,16 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
     set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
   endforeach()
 endif()
+# Viewer tests: pcd_to_mesh -screenshot / -view and mesh_viewer, rendered under xvfb-run.
+if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
+  foreach(case screenshot mesh_viewer view_errors interactive)
+    add_test(NAME view.${case}
+             COMMAND ${PROJECT_SOURCE_DIR}/tools/view_tests.sh ${case}
+                     $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:mesh_viewer> $<TARGET_FILE:png_stats>)
+    # One at a time: concurrent "xvfb-run -a" can pick the same display number, and the server
+    # of one test then dies under another (seen once: a screenshot aborted with -j2).
+    set_tests_properties(view.${case} PROPERTIES TIMEOUT 300 RESOURCE_LOCK xvfb)
+  endforeach()
+endif()
 add_test(NAME consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(consumer PROPERTIES TIMEOUT 900)

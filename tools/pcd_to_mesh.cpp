@@ -4,8 +4,12 @@
 // Exit codes: 0 success, 1 error (bad arguments, unreadable input, reconstruction failed, write
 // failed), 130 interrupted. On any error a single line "pcd_to_mesh: error: ..." goes to stderr
 // and no output file is created: the mesh is written to OUTPUT.tmp-<pid> and renamed at the end.
+// -screenshot / -view (pcl_ext_view) come after the mesh is written: their failure exits 1 with
+// one line but keeps the mesh. Without an X display they are refused before the reconstruction.
 
 #include "cli_args.h"
+#include "cloud_io.h"
+#include "mesh_view.h"
 
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/normal_orientation.h>
@@ -79,6 +83,9 @@ struct Options
   bool use_normals = true;
   bool quiet = false;
   bool demo = false;
+  bool view = false;               ///< -view: window after the reconstruction
+  std::string screenshot;          ///< -screenshot FILE.png (empty: none)
+  pcl_ext::view::ViewOptions view_options; ///< -screenshot_size, -distance_colors
 };
 
 struct Timings
@@ -136,6 +143,14 @@ void printHelp (const char* name)
     << "                        tvspline: " << tv.projection_iterations << " Newton iterations -> 0)\n"
     << "  -quiet                print errors only\n"
     << "  -h                    this help\n\n"
+    << "Viewer (after the mesh is written; needs an X display, else run under\n"
+    << "xvfb-run -a -s \"-screen 0 1600x1200x24\"):\n"
+    << "  -view                 open a window: input points left, mesh right, one camera\n"
+    << "  -screenshot FILE.png  render that view offscreen to FILE.png\n"
+    << "  -screenshot_size WxH  size of the image and the window (default 1200x600)\n"
+    << "  -distance_colors      colour the mesh by the distance of each vertex to the nearest input\n"
+    << "                        point, in % of the input's bounding-box diagonal (window: key d)\n"
+    << pcl_ext::view::keyHelp () << "\n"
     << "Options of -method levelset (defaults from pcl::LevelSetPDE):\n"
     << "  -level_ratio R        resolution ratio between successive levels (default " << d.level_ratio << ")\n"
     << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
@@ -237,6 +252,11 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_projection", no_projection);
   parser.addSwitch ("-no_fairing", no_fairing);
   parser.addSwitch ("-quiet", opt.quiet);
+  std::string screenshot_size;
+  parser.addSwitch ("-view", opt.view);
+  parser.addString ("-screenshot", opt.screenshot);
+  parser.addString ("-screenshot_size", screenshot_size);
+  parser.addSwitch ("-distance_colors", opt.view_options.distance_colors);
   // -method tvspline
   parser.addCustom ("-alpha", [&tv] (const std::string& v) {
                       if (v == "auto")
@@ -287,6 +307,14 @@ bool parseArguments (int argc, char** argv, Options& opt)
                      (opt.method == Method::levelset ? "tvspline" : "levelset") + ", not " + method);
   if (no_normals)
     opt.use_normals = false;
+  if (parser.given ("-screenshot") && lowerExtension (opt.screenshot) != ".png")
+    throw Failure ("-screenshot '" + opt.screenshot + "' must end in .png");
+  if (parser.given ("-screenshot_size") &&
+      !pcl_ext::view::parseSize (screenshot_size, opt.view_options.width, opt.view_options.height))
+    throw Failure ("invalid -screenshot_size '" + screenshot_size + "' (expected WxH, each 16 to 8192)");
+  if ((parser.given ("-screenshot_size") || parser.given ("-distance_colors")) && !opt.view &&
+      opt.screenshot.empty ())
+    throw Failure ("-screenshot_size and -distance_colors need -screenshot or -view");
   if (opt.method == Method::levelset)
   {
     if (parser.given ("-resolution"))
@@ -349,165 +377,18 @@ bool parseArguments (int argc, char** argv, Options& opt)
 // ---------------------------------------------------------------------------------------------
 // Input
 
-/** The input in the point type the reconstruction will use. */
-struct LoadedCloud
-{
-  pcl::PointCloud<pcl::PointNormal>::Ptr with_normals; ///< set when usable normals were found
-  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;             ///< set otherwise
-  std::size_t points = 0, finite_points = 0, valid_normals = 0;
-  bool normal_fields = false;
-};
-
-bool validNormal (float nx, float ny, float nz)
-{
-  return std::isfinite (nx) && std::isfinite (ny) && std::isfinite (nz) && (nx * nx + ny * ny + nz * nz) > 1e-20f;
-}
-
-/** Parse "x y z" or "x y z nx ny nz" lines ('#' comments and blank lines skipped, ',' allowed as a
-  * separator; "nan" is accepted and treated as a missing value later). */
-void readXYZ (const std::string& path, pcl::PointCloud<pcl::PointNormal>& cloud, bool& has_normals)
-{
-  std::ifstream in (path);
-  if (!in)
-    throw Failure ("cannot read input '" + path + "'");
-  std::string line;
-  std::size_t line_number = 0;
-  int columns = 0;
-  std::vector<double> values;
-  while (std::getline (in, line))
-  {
-    ++line_number;
-    const std::size_t hash = line.find ('#');
-    if (hash != std::string::npos)
-      line.erase (hash);
-    std::replace (line.begin (), line.end (), ',', ' ');
-    std::istringstream ls (line);
-    values.clear ();
-    std::string token;
-    while (ls >> token)
-    {
-      char* end = nullptr;
-      const double v = std::strtod (token.c_str (), &end);
-      if (end != token.c_str () + token.size ())
-        throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": '" + token + "' is not a number");
-      values.push_back (v);
-    }
-    if (values.empty ())
-      continue;
-    const int n = static_cast<int> (values.size ());
-    if (n != 3 && n != 6)
-      throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": expected 3 or 6 values, got " + std::to_string (n));
-    if (columns == 0)
-      columns = n;
-    else if (n != columns)
-      throw Failure ("input '" + path + "' line " + std::to_string (line_number) + ": " + std::to_string (n) +
-                     " values where earlier lines have " + std::to_string (columns));
-    pcl::PointNormal q;
-    q.x = static_cast<float> (values[0]);
-    q.y = static_cast<float> (values[1]);
-    q.z = static_cast<float> (values[2]);
-    q.normal_x = n == 6 ? static_cast<float> (values[3]) : 0.0f;
-    q.normal_y = n == 6 ? static_cast<float> (values[4]) : 0.0f;
-    q.normal_z = n == 6 ? static_cast<float> (values[5]) : 0.0f;
-    q.curvature = 0.0f;
-    cloud.push_back (q);
-  }
-  if (in.bad ())
-    throw Failure ("error while reading input '" + path + "'");
-  has_normals = columns == 6;
-}
-
-bool hasField (const pcl::PCLPointCloud2& blob, const std::string& name)
-{
-  return std::any_of (blob.fields.begin (), blob.fields.end (),
-                      [&name] (const pcl::PCLPointField& f) { return f.name == name; });
-}
+using pcl_ext::tools::LoadedCloud;
 
 LoadedCloud loadCloud (const std::string& path, bool use_normals)
 {
-  std::error_code ec;
-  if (!fs::exists (path, ec))
-    throw Failure ("input '" + path + "' does not exist");
-  if (!fs::is_regular_file (path, ec))
-    throw Failure ("input '" + path + "' is not a regular file");
-  if (fs::file_size (path, ec) == 0)
-    throw Failure ("input '" + path + "' is empty");
-
-  const std::string ext = lowerExtension (path);
-  pcl::PointCloud<pcl::PointNormal> cloud;
-  bool has_normals = false;
-  if (ext == ".pcd" || ext == ".ply")
+  try
   {
-    pcl::PCLPointCloud2 blob;
-    int rc = -1;
-    {
-      // The readers print their own errors; we report one line instead.
-      const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
-      if (ext == ".pcd")
-      {
-        // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
-        // file that is not a PCD): its readHeader accepts such a file, so check the header first.
-        pcl::PCDReader reader;
-        Eigen::Vector4f origin;
-        Eigen::Quaternionf orientation;
-        int version = 0, data_type = 0;
-        unsigned int data_index = 0;
-        rc = reader.readHeader (path, blob, origin, orientation, version, data_type, data_index);
-        if (rc >= 0 && (blob.fields.empty () || data_index == 0))
-          rc = -1;
-        if (rc >= 0)
-          rc = reader.read (path, blob);
-      }
-      else
-        rc = pcl::PLYReader ().read (path, blob);
-      has_normals = hasField (blob, "normal_x") && hasField (blob, "normal_y") && hasField (blob, "normal_z");
-      // fromPCLPointCloud2 warns about every field the file lacks (curvature, normals).
-      if (rc >= 0 && hasField (blob, "x") && hasField (blob, "y") && hasField (blob, "z"))
-        pcl::fromPCLPointCloud2 (blob, cloud);
-      pcl::console::setVerbosityLevel (level);
-    }
-    if (rc < 0)
-      throw Failure ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");
-    if (!hasField (blob, "x") || !hasField (blob, "y") || !hasField (blob, "z"))
-      throw Failure ("input '" + path + "' has no x, y, z fields");
-    if (!has_normals)
-      for (auto& q : cloud)
-        q.normal_x = q.normal_y = q.normal_z = 0.0f;
+    return pcl_ext::tools::loadCloud (path, use_normals);
   }
-  else if (ext == ".xyz" || ext == ".txt")
-    readXYZ (path, cloud, has_normals);
-  else
-    throw Failure ("unknown input extension '" + ext + "' of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
-
-  LoadedCloud out;
-  out.points = cloud.size ();
-  out.normal_fields = has_normals;
-  for (const auto& q : cloud)
+  catch (const pcl_ext::tools::InputError& e)
   {
-    if (!std::isfinite (q.x) || !std::isfinite (q.y) || !std::isfinite (q.z))
-      continue;
-    ++out.finite_points;
-    if (has_normals && validNormal (q.normal_x, q.normal_y, q.normal_z))
-      ++out.valid_normals;
+    throw Failure (e.what ());
   }
-  if (out.points == 0)
-    throw Failure ("input '" + path + "' contains no points");
-  if (out.finite_points == 0)
-    throw Failure ("input '" + path + "' contains no finite points");
-
-  if (use_normals && out.valid_normals > 0)
-  {
-    out.with_normals.reset (new pcl::PointCloud<pcl::PointNormal> (std::move (cloud)));
-    out.with_normals->width = static_cast<std::uint32_t> (out.with_normals->size ());
-    out.with_normals->height = 1;
-  }
-  else
-  {
-    out.xyz.reset (new pcl::PointCloud<pcl::PointXYZ>);
-    pcl::copyPointCloud (cloud, *out.xyz);
-  }
-  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -870,6 +751,60 @@ void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output)
   tmp.commit ();
 }
 
+/** -screenshot and -view: the mesh is already written, a failure here keeps it. */
+void showResult (const Options& opt, const LoadedCloud& in, const pcl::PolygonMesh& mesh, const Timings& t)
+{
+  pcl_ext::view::Scene scene;
+  auto points = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  if (in.with_normals)
+    pcl::copyPointCloud (*in.with_normals, *points);
+  else
+    *points = *in.xyz;
+  scene.clouds.push_back (points);
+  scene.meshes.push_back (std::make_shared<pcl::PolygonMesh> (mesh));
+  const int resolution = opt.method == Method::tvspline ? opt.tv.resolution : opt.params.resolution;
+  std::ostringstream title;
+  title << "pcd_to_mesh: " << (opt.method == Method::tvspline ? "tvspline" : "levelset") << ", resolution "
+        << resolution << ", " << std::fixed << std::setprecision (2) << t.normals + t.reconstruct << " s - "
+        << fs::path (opt.input).filename ().string ();
+  scene.title = title.str ();
+  scene.cloud_label = "input: " + std::to_string (in.finite_points) + " points";
+  scene.mesh_label = "mesh: " + std::to_string (mesh.cloud.width * mesh.cloud.height) + " vertices, " +
+                     std::to_string (mesh.polygons.size ()) + " triangles";
+  const char* phase = "-screenshot";
+  try
+  {
+    if (!opt.screenshot.empty ())
+    {
+      const pcl_ext::view::DistanceSummary d = pcl_ext::view::saveScreenshot (scene, opt.view_options, opt.screenshot);
+      if (!opt.quiet)
+      {
+        std::ostringstream o;
+        o << "screenshot: " << opt.screenshot << " (" << opt.view_options.width << "x" << opt.view_options.height << ")";
+        if (opt.view_options.distance_colors && d.computed)
+          o << ", distance of the vertices to the input: max " << d.max_percent << " %, mean " << d.mean_percent
+            << " % of the diagonal " << d.diagonal;
+        std::cout << o.str () << "\n" << std::flush;
+      }
+    }
+    if (opt.view)
+    {
+      phase = "-view";
+      // The mesh is written: Ctrl-C may end the program again while the window is open.
+      std::signal (SIGINT, SIG_DFL);
+      std::signal (SIGTERM, SIG_DFL);
+      if (!opt.quiet)
+        std::cout << pcl_ext::view::keyHelp () << std::flush;
+      pcl_ext::view::showInteractive (scene, opt.view_options);
+    }
+  }
+  catch (const pcl_ext::view::ViewError& e)
+  {
+    throw Failure (std::string (phase) + ": " + e.what () +
+                   " (the mesh '" + opt.output + "' was written)");
+  }
+}
+
 int run (int argc, char** argv)
 {
   Options opt;
@@ -877,6 +812,16 @@ int run (int argc, char** argv)
     return 0;
   {
     const TemporaryOutput probe (opt.output); // fail before a long run if we cannot write there
+  }
+  if (opt.view || !opt.screenshot.empty ())
+  {
+    const std::string problem = pcl_ext::view::displayProblem ();
+    if (!problem.empty ())
+      throw Failure ((opt.view ? "-view: " : "-screenshot: ") + problem);
+    if (!opt.screenshot.empty ())
+    {
+      const TemporaryOutput probe (opt.screenshot); // writable, before a long run
+    }
   }
 
   struct sigaction action = {};
@@ -926,6 +871,8 @@ int run (int argc, char** argv)
       << mesh.polygons.size () << " triangles\n";
     std::cout << o.str () << std::flush;
   }
+  if (opt.view || !opt.screenshot.empty ())
+    showResult (opt, in, mesh, t);
   return 0;
 }
 
