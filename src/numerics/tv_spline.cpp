@@ -457,11 +457,15 @@ private:
     }
   }
 
-  /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x, on the free coefficients (x is zero on the
-  /// fixed ones; y there is left 0).
+  /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x for the level's energy. Only the coefficients
+  /// of the blocks (touched_list_) are written: \a y must be zero elsewhere (it is when apply()
+  /// is the only writer, as for the solver's scratch).
   void apply (const std::vector<double>& x, std::vector<double>& y) const
   {
-    y.assign (x.size (), 0.0);
+    if (y.size () != x.size ())
+      y.assign (x.size (), 0.0);
+    else
+      detail::parallelFor (static_cast<long> (touched_list_.size ()), [&] (long i) { y[touched_list_[i]] = 0.0; });
     const double k = (mu_ + beta_) * w_hat_;
     // TV part per block: S (x) M (x) M + M (x) S (x) M + M (x) M (x) S, sharing the z pass.
     forBlocks ([&] (const Block& bl, Scratch& w) {
@@ -489,37 +493,40 @@ private:
       const double f = evalPoint (st, x, g);
       scatterPoint (st, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
     });
-    if (!all_free_)
-      detail::parallelFor (static_cast<long> (y.size ()), [&] (long i) {
-        if (!free_[i])
-          y[i] = 0.0;
-      });
   }
 
+  /// Jacobi PCG on the free coefficients only (vectors over free_list_; the fixed ones keep x).
   void pcg (const std::vector<double>& b, std::vector<double>& x, int& iterations, double& residual) const
   {
-    const std::size_t n = x.size ();
-    std::vector<double> r (n), z (n), p (n), ap (n);
-    apply (x, ap);
-    double bn = 0.0;
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      r[i] = free_[i] ? b[i] - ap[i] : 0.0;
-      bn += free_[i] ? b[i] * b[i] : 0.0;
-    }
-    bn = std::sqrt (bn);
-    if (bn == 0.0)
-      bn = 1.0;
-    auto dot = [n] (const std::vector<double>& u, const std::vector<double>& v) {
-      return detail::parallelSum<double> (static_cast<long> (n), 8192, [&] (long s, long e) {
+    const std::size_t nf = free_list_.size ();
+    const long lf = static_cast<long> (nf);
+    std::vector<double> r (nf), z (nf), p (nf), ap (nf), dinv (nf);
+    if (xfull_.size () != x.size ())
+      xfull_.assign (x.size (), 0.0); // zero off the free coefficients, for good
+    apply (x, yfull_);
+    detail::parallelFor (lf, [&] (long k) {
+      const std::size_t i = free_list_[k];
+      r[k] = b[i] - yfull_[i];
+      dinv[k] = 1.0 / diag_[i];
+    });
+    auto dot = [lf] (const std::vector<double>& u, const std::vector<double>& v) {
+      return detail::parallelSum<double> (lf, 8192, [&] (long s, long e) {
         double acc = 0.0;
         for (long i = s; i < e; ++i)
           acc += u[i] * v[i];
         return acc;
       });
     };
-    for (std::size_t i = 0; i < n; ++i)
-      z[i] = r[i] / diag_[i];
+    double bn = std::sqrt (detail::parallelSum<double> (lf, 8192, [&] (long s, long e) {
+      double acc = 0.0;
+      for (long k = s; k < e; ++k)
+        acc += b[free_list_[k]] * b[free_list_[k]];
+      return acc;
+    }));
+    if (bn == 0.0)
+      bn = 1.0;
+    for (std::size_t k = 0; k < nf; ++k)
+      z[k] = r[k] * dinv[k];
     p = z;
     double rz = dot (r, z);
     residual = std::sqrt (dot (r, r)) / bn;
@@ -529,17 +536,19 @@ private:
     while ((residual > p_.solver_tolerance || iterations == 0) && iterations < p_.solver_max_iterations &&
            residual > 0.0)
     {
-      apply (p, ap);
+      detail::parallelFor (lf, [&] (long k) { xfull_[free_list_[k]] = p[k]; });
+      apply (xfull_, yfull_);
+      detail::parallelFor (lf, [&] (long k) { ap[k] = yfull_[free_list_[k]]; });
       const double alpha = rz / dot (p, ap);
-      detail::parallelFor (static_cast<long> (n), [&] (long i) {
-        x[i] += alpha * p[i];
-        r[i] -= alpha * ap[i];
-        z[i] = r[i] / diag_[i];
+      detail::parallelFor (lf, [&] (long k) {
+        x[free_list_[k]] += alpha * p[k];
+        r[k] -= alpha * ap[k];
+        z[k] = r[k] * dinv[k];
       });
       const double rz_new = dot (r, z);
       const double beta = rz_new / rz;
       rz = rz_new;
-      detail::parallelFor (static_cast<long> (n), [&] (long i) { p[i] = z[i] + beta * p[i]; });
+      detail::parallelFor (lf, [&] (long k) { p[k] = z[k] + beta * p[k]; });
       residual = std::sqrt (dot (r, r)) / bn;
       ++iterations;
     }
@@ -641,7 +650,9 @@ private:
   std::vector<int> by_colour_[8];
   std::size_t gauss_count_ = 0;
   std::vector<char> free_; ///< coefficients the level solves for (the others stay as subdivided)
-  bool all_free_ = true;
+  std::vector<std::size_t> free_list_;    ///< their indices
+  std::vector<std::size_t> touched_list_; ///< coefficients of the blocks (what apply() writes)
+  mutable std::vector<double> xfull_, yfull_; ///< the solver's full-size scratch
   double active_fraction_ = 1.0;
   struct Scratch
   {
@@ -691,7 +702,6 @@ private:
     const std::size_t n_cells = static_cast<std::size_t> (cells[0]) * cells[1] * cells[2];
     auto cell_index = [&] (int i, int j, int k) { return (static_cast<std::size_t> (i) * cells[1] + j) * cells[2] + k; };
     free_.assign (s_.numCoefficients (), 1);
-    all_free_ = true;
     active_fraction_ = 1.0;
     auto add_axis = [&] (int nc) {
       if (axes_.count (nc))
@@ -776,7 +786,6 @@ private:
                 for (int ck = std::max (0, k - 3); ck <= std::min (cells[2] - 1, k) && ok; ++ck)
                   ok = cell_active[cell_index (ci, cj, ck)] != 0;
             free_[s_.index (i, j, k)] = ok;
-            all_free_ = all_free_ && ok;
           }
     }
     std::size_t offset = 0;
@@ -787,6 +796,24 @@ private:
       by_colour_[blocks_[b].colour].push_back (static_cast<int> (b));
     }
     gauss_count_ = offset;
+    // Index lists of the free coefficients and of those the blocks reach (the solver's support).
+    std::vector<char> touched (s_.numCoefficients (), 0);
+    for (const Block& bl : blocks_)
+      for (int i = 0; i < bl.nc[0] + 3; ++i)
+        for (int j = 0; j < bl.nc[1] + 3; ++j)
+        {
+          const std::size_t row = s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2]);
+          std::fill (touched.begin () + row, touched.begin () + row + bl.nc[2] + 3, 1);
+        }
+    free_list_.clear ();
+    touched_list_.clear ();
+    for (std::size_t i = 0; i < free_.size (); ++i)
+    {
+      if (free_[i])
+        free_list_.push_back (i);
+      if (touched[i])
+        touched_list_.push_back (i);
+    }
   }
 
   std::vector<Stencil> stencils_;
