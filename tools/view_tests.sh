@@ -160,16 +160,43 @@ case_view_errors() {
   echo "ok: errors"
 }
 
+# window_stays_open HOLD TOOL ARGS...: TOOL under xvfb-run in its own session, in the background;
+# waits (up to 180 s, the reconstruction comes first) for the key help it prints just before the
+# window opens, checks it is still running HOLD seconds later, then kills the session.
+window_stays_open() {
+  local hold=$1 tool=$2
+  shift
+  command -v xvfb-run >/dev/null || fail "xvfb-run not found (apt-get install -y xvfb xauth)"
+  setsid xvfb-run -a -s "-screen 0 1600x1200x24" "$@" >out.txt 2>err.txt &
+  local pid=$! waited=0
+  until grep -q 'm mesh wireframe on/off, d distance colouring on/off' out.txt 2>/dev/null; do
+    if ! kill -0 "$pid" 2>/dev/null; then
+      cat out.txt err.txt >&2
+      fail "$(basename "$tool") ended before opening its window"
+    fi
+    sleep 0.5
+    waited=$((waited + 1))
+    if ((waited > 360)); then
+      kill -KILL -- "-$pid" 2>/dev/null || true
+      fail "$(basename "$tool"): no window after 180 s"
+    fi
+  done
+  sleep "$hold"
+  if ! kill -0 "$pid" 2>/dev/null; then
+    cat err.txt >&2
+    fail "$(basename "$tool"): the window closed by itself"
+  fi
+  kill -KILL -- "-$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+}
+
 case_interactive() {
-  # The window opens and stays up (killed after 6 s: there is no one to press q); the mesh is
-  # written before it opens.
+  # The window opens and stays up (there is no one to press q); the mesh is written before it
+  # opens. Timed by what the tools print, not by a fixed delay (the machine may be loaded).
   write_sphere_xyz sphere.xyz 2000
-  xvfb timeout -s KILL 6 "$pcd_to_mesh" sphere.xyz sphere.ply -resolution 32 -view -distance_colors
-  [[ $rc -eq 137 ]] || { cat err.txt >&2; fail "pcd_to_mesh -view: exit code $rc before the timeout"; }
+  window_stays_open 3 "$pcd_to_mesh" sphere.xyz sphere.ply -resolution 32 -view -distance_colors
   [[ -s sphere.ply ]] || fail "no mesh written before the window"
-  grep -q 'm mesh wireframe on/off, d distance colouring on/off' out.txt || { cat out.txt; fail "keys not printed"; }
-  xvfb timeout -s KILL 4 "$mesh_viewer" sphere.ply sphere.xyz
-  [[ $rc -eq 137 ]] || { cat err.txt >&2; fail "mesh_viewer window: exit code $rc before the timeout"; }
+  window_stays_open 3 "$mesh_viewer" sphere.ply sphere.xyz
   echo "ok: windows stay open"
 }
 
