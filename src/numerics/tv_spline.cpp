@@ -299,10 +299,6 @@ public:
             diag_[s.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] += (mu_ + beta_) * w_hat_ * t;
           }
     }
-    // Fixed coefficients keep their value: a unit diagonal keeps the preconditioner defined.
-    for (std::size_t i = 0; i < diag_.size (); ++i)
-      if (!free_[i])
-        diag_[i] = 1.0;
     normals_ = &normals;
   }
 
@@ -649,8 +645,9 @@ private:
   std::vector<Block> blocks_;
   std::vector<int> by_colour_[8];
   std::size_t gauss_count_ = 0;
-  std::vector<char> free_; ///< coefficients the level solves for (the others stay as subdivided)
-  std::vector<std::size_t> free_list_;    ///< their indices
+  /// Coefficients the level solves for (the others keep their subdivided values; the solver's
+  /// vectors run over these only).
+  std::vector<std::size_t> free_list_;
   std::vector<std::size_t> touched_list_; ///< coefficients of the blocks (what apply() writes)
   mutable std::vector<double> xfull_, yfull_; ///< the solver's full-size scratch
   double active_fraction_ = 1.0;
@@ -701,7 +698,7 @@ private:
     const int* cells = s_.cells.data ();
     const std::size_t n_cells = static_cast<std::size_t> (cells[0]) * cells[1] * cells[2];
     auto cell_index = [&] (int i, int j, int k) { return (static_cast<std::size_t> (i) * cells[1] + j) * cells[2] + k; };
-    free_.assign (s_.numCoefficients (), 1);
+    std::vector<char> is_free (s_.numCoefficients (), 1);
     active_fraction_ = 1.0;
     auto add_axis = [&] (int nc) {
       if (axes_.count (nc))
@@ -785,7 +782,7 @@ private:
               for (int cj = std::max (0, j - 3); cj <= std::min (cells[1] - 1, j) && ok; ++cj)
                 for (int ck = std::max (0, k - 3); ck <= std::min (cells[2] - 1, k) && ok; ++ck)
                   ok = cell_active[cell_index (ci, cj, ck)] != 0;
-            free_[s_.index (i, j, k)] = ok;
+            is_free[s_.index (i, j, k)] = ok;
           }
     }
     std::size_t offset = 0;
@@ -807,9 +804,9 @@ private:
         }
     free_list_.clear ();
     touched_list_.clear ();
-    for (std::size_t i = 0; i < free_.size (); ++i)
+    for (std::size_t i = 0; i < is_free.size (); ++i)
     {
-      if (free_[i])
+      if (is_free[i])
         free_list_.push_back (i);
       if (touched[i])
         touched_list_.push_back (i);

@@ -5,12 +5,15 @@
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/point_tests.h>
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
+#include <pcl/search/kdtree.h>
 #include <pcl/search/search.h>
 #include <pcl/point_types.h>
 #include <pcl/Vertices.h>
 
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -153,6 +156,57 @@ toPointsAndPolygons (const numerics::IndexedMesh& mesh, const numerics::Frame& f
     polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
                             static_cast<pcl::index_t> (mesh.triangles[t][1]),
                             static_cast<pcl::index_t> (mesh.triangles[t][2])};
+}
+
+/** \brief The search tree of a reconstruction class on the finite points of the input only (FLANN
+  * must not see NaN coordinates); a KdTree when the user gave none. */
+template <typename PointT> void
+buildFiniteTree (typename pcl::search::Search<PointT>::Ptr& tree,
+                 const typename pcl::PointCloud<PointT>::ConstPtr& input, const PreparedInput& in)
+{
+  if (!tree)
+    tree.reset (new pcl::search::KdTree<PointT> (false));
+  tree->setInputCloud (input, std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ()));
+}
+
+/** \brief Record \a message in \a last_error and report it once with PCL_ERROR. */
+inline void
+reportError (const std::string& class_name, const std::string& message, std::string& last_error)
+{
+  last_error = message;
+  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", class_name.c_str (), message.c_str ());
+}
+
+/** \brief A failed solve: "cancelled" (PCL_WARN) when the progress callback asked for it, else
+  * the solver's message (PCL_ERROR). */
+inline void
+reportSolveFailure (const std::string& class_name, bool cancelled, const std::string& message,
+                    std::string& last_error)
+{
+  if (!cancelled)
+    return reportError (class_name, message, last_error);
+  last_error = "cancelled by the progress callback";
+  PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", class_name.c_str ());
+}
+
+/** \brief reconstruct (PolygonMesh&) of both classes around PCL's own (\a base_reconstruct):
+  * no input or no result is an error, and a failed run leaves an empty mesh with the input's
+  * header. \a last_error must have been cleared. */
+template <typename CloudPtr, typename Base> void
+guardedReconstruct (const CloudPtr& input, const std::string& class_name, std::string& last_error,
+                    pcl::PolygonMesh& output, const Base& base_reconstruct)
+{
+  output = pcl::PolygonMesh ();
+  if (!input)
+    return reportError (class_name, "no input cloud was given", last_error);
+  base_reconstruct (output);
+  if (!last_error.empty () || output.polygons.empty ())
+  {
+    if (last_error.empty ())
+      reportError (class_name, "the input cloud is empty", last_error);
+    output = pcl::PolygonMesh ();
+    output.header = input->header;
+  }
 }
 
 /** \brief The two performReconstruction overloads of pcl::SurfaceReconstruction, shared by the

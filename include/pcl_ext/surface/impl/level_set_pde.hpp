@@ -24,31 +24,19 @@ pcl::LevelSetPDE<PointT>::LevelSetPDE ()
 template <typename PointT> void
 pcl::LevelSetPDE<PointT>::fail (const std::string& message)
 {
-  last_error_ = message;
-  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", getClassName ().c_str (), message.c_str ());
+  pcl_ext::detail::reportError (getClassName (), message, last_error_);
 }
 
 template <typename PointT> void
 pcl::LevelSetPDE<PointT>::reconstruct (pcl::PolygonMesh& output)
 {
-  output = pcl::PolygonMesh ();
   result_ = pcl_ext::numerics::LevelSetPDEResult ();
   last_error_.clear ();
   smoothed_ = false;
   noise_ = pcl_ext::numerics::NoiseEstimate ();
-  if (!input_)
-  {
-    fail ("no input cloud was given");
-    return;
-  }
-  SurfaceReconstruction<PointT>::reconstruct (output);
-  if (!last_error_.empty () || output.polygons.empty ())
-  {
-    if (last_error_.empty ())
-      fail ("the input cloud is empty");
-    output = pcl::PolygonMesh ();
-    output.header = input_->header;
-  }
+  pcl_ext::detail::guardedReconstruct (input_, getClassName (), last_error_, output, [this] (pcl::PolygonMesh& out) {
+    SurfaceReconstruction<PointT>::reconstruct (out);
+  });
 }
 
 template <typename PointT> bool
@@ -67,13 +55,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     fail (s.message);
     return false;
   }
-  if (!tree_)
-    tree_.reset (new pcl::search::KdTree<PointT> (false));
-  {
-    // Only the finite points go into the tree: FLANN must not see NaN coordinates.
-    auto finite = std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ());
-    tree_->setInputCloud (input_, finite);
-  }
+  pcl_ext::detail::buildFiniteTree<PointT> (tree_, input_, in);
   pcl_ext::detail::PclNeighborSearch<PointT> search (*tree_, in);
   const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
   noise_ = noise;
@@ -129,13 +111,7 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     params.curvature_compensation = false;
   if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_); !s.ok)
   {
-    if (result_.cancelled)
-    {
-      last_error_ = "cancelled by the progress callback";
-      PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", getClassName ().c_str ());
-    }
-    else
-      fail (s.message);
+    pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
     return false;
   }
   result_.rbf_seconds = rbf_seconds;

@@ -18,29 +18,17 @@ pcl::TVSpline<PointNT>::TVSpline ()
 template <typename PointNT> void
 pcl::TVSpline<PointNT>::fail (const std::string& message)
 {
-  last_error_ = message;
-  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", getClassName ().c_str (), message.c_str ());
+  pcl_ext::detail::reportError (getClassName (), message, last_error_);
 }
 
 template <typename PointNT> void
 pcl::TVSpline<PointNT>::reconstruct (pcl::PolygonMesh& output)
 {
-  output = pcl::PolygonMesh ();
   result_ = pcl_ext::numerics::TVSplineResult ();
   last_error_.clear ();
-  if (!input_)
-  {
-    fail ("no input cloud was given");
-    return;
-  }
-  SurfaceReconstruction<PointNT>::reconstruct (output);
-  if (!last_error_.empty () || output.polygons.empty ())
-  {
-    if (last_error_.empty ())
-      fail ("the input cloud is empty");
-    output = pcl::PolygonMesh ();
-    output.header = input_->header;
-  }
+  pcl_ext::detail::guardedReconstruct (input_, getClassName (), last_error_, output, [this] (pcl::PolygonMesh& out) {
+    SurfaceReconstruction<PointNT>::reconstruct (out);
+  });
 }
 
 template <typename PointNT> bool
@@ -74,24 +62,13 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
           "orient them first, as pcd_to_mesh does)");
     return false;
   }
-  if (!tree_)
-    tree_.reset (new pcl::search::KdTree<PointNT> (false));
-  {
-    auto finite = std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ());
-    tree_->setInputCloud (input_, finite);
-  }
+  pcl_ext::detail::buildFiniteTree<PointNT> (tree_, input_, in);
   pcl_ext::detail::PclNeighborSearch<PointNT> search (*tree_, in);
   if (pcl_ext::numerics::Status s =
         pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params_, result_, progress_);
       !s.ok)
   {
-    if (result_.cancelled)
-    {
-      last_error_ = "cancelled by the progress callback";
-      PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", getClassName ().c_str ());
-    }
-    else
-      fail (s.message);
+    pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
     return false;
   }
   if (result_.orientation_disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
