@@ -35,6 +35,7 @@ add_library(pcl_ext_numerics
   src/numerics/mesh_topology.cpp
   src/numerics/mesh_fairing.cpp
   src/numerics/tv_spline.cpp
+  src/numerics/winding_number.cpp
 )
 add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
 set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)

@@ -46,18 +46,20 @@ using pcl_ext::bench::MeshMetrics;
   * perturbs exactly the points of "clean". */
 struct InputSpec
 {
-  const char* name;
-  const char* shape;        ///< ground-truth file <data>/<shape>.off
+  std::string name;
+  std::string shape;        ///< ground-truth file <data>/<shape>.off
   std::size_t points;       ///< drawn before holes are cut
   std::size_t quick_points; ///< the same with -quick
   double noise;             ///< fraction of the diagonal
   double normal_noise;      ///< degrees
   int holes;
   bool normals;
-  const char* description;
+  std::string description;
+  double outliers = 0.0;    ///< fraction of the kept points, uniform in the enlarged box
+  std::string variant = ""; ///< corpus variant name ("" for the bunny table)
 };
 
-const InputSpec kInputs[] = {
+const std::vector<InputSpec> kInputs = {
   {"clean", "bunny00", 50000, 10000, 0.0, 0.0, 0, true, "bunny, 50 000 points with exact face normals"},
   {"noisy", "bunny00", 50000, 10000, 0.005, 15.0, 0, true,
    "bunny, 50 000 points, Gaussian noise sigma = 0.5 % of the diagonal (along random directions), "
@@ -68,6 +70,52 @@ const InputSpec kInputs[] = {
   {"nonormals", "bunny00", 50000, 10000, 0.0, 0.0, 0, false, "bunny, 50 000 points, no normals (pcl::PointXYZ)"},
   {"elephant", "elephant", 50000, 10000, 0.0, 0.0, 0, true, "elephant (genus 3), 50 000 points with normals"},
 };
+
+/** The validation corpus (-corpus): every ground-truth mesh of the data directory
+  * (../shared/data/README.md) in every variant below. */
+const char* const kCorpusShapes[] = {"bunny00", "elephant", "fandisk", "blobby", "hand", "dino",
+                                     "bear", "homer", "triceratops", "retinal", "eight", "knot1",
+                                     "rotor", "anchor_dense", "couplingdown", "turbine"};
+
+/** Variants of the corpus: sample_mesh settings per variant (50 000 points, 4 000 sparse). */
+std::vector<InputSpec>
+corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::string>& variants)
+{
+  struct Variant
+  {
+    const char* name;
+    std::size_t points, quick_points;
+    double noise, normal_noise, outliers;
+    int holes;
+    bool normals;
+    const char* description;
+  };
+  static const Variant kVariants[] = {
+    {"clean", 50000, 10000, 0.0, 0.0, 0.0, 0, true, "50 000 points, exact face normals"},
+    {"noise", 50000, 10000, 0.005, 15.0, 0.0, 0, true, "50 000 points, noise sigma 0.5 % of the diagonal, normals within 15 degrees"},
+    {"holes", 50000, 10000, 0.0, 0.0, 0.0, 6, true, "50 000 points drawn, six holes of radius 6 % of the diagonal"},
+    {"sparse", 4000, 2000, 0.0, 0.0, 0.0, 0, true, "4 000 points with normals"},
+    {"outliers", 50000, 10000, 0.0, 0.0, 0.02, 0, true,
+     "50 000 points plus 2 % outliers uniform in the box enlarged by 10 % per side (random normals)"},
+    {"nonormals", 50000, 10000, 0.0, 0.0, 0.0, 0, false, "50 000 points, no normals"},
+  };
+  std::vector<InputSpec> out;
+  for (const char* shape : kCorpusShapes)
+  {
+    if (!shapes.empty () && std::find (shapes.begin (), shapes.end (), shape) == shapes.end ())
+      continue;
+    for (const Variant& v : kVariants)
+    {
+      if (!variants.empty () && std::find (variants.begin (), variants.end (), v.name) == variants.end ())
+        continue;
+      InputSpec in{std::string (shape) + "-" + v.name, shape, v.points, v.quick_points, v.noise, v.normal_noise,
+                   v.holes, v.normals, std::string (shape) + ": " + v.description, v.outliers, v.name};
+      out.push_back (in);
+    }
+  }
+  return out;
+}
+
 constexpr std::uint32_t kSampleSeed = 1;
 
 struct MethodInfo
@@ -78,6 +126,7 @@ struct MethodInfo
   std::string description;
   std::string label;   ///< name in the table: name, or name@resolution in a sweep
   int resolution = -1; ///< passed as -resolution when follows_resolution
+  bool external = false; ///< Screened Poisson's own binary (PoissonRecon), not a bench_run method
 };
 
 struct Options
@@ -92,7 +141,24 @@ struct Options
   std::string output;                       // "": results/latest.md, or tmp/quick.md with -quick
   std::string bench_run = PCL_EXT_BENCH_RUN;
   std::string sample_mesh = PCL_EXT_SAMPLE_MESH;
+  bool corpus = false;                      // -corpus: every shape x every variant
+  std::vector<std::string> shapes, variants; // subsets of the corpus (empty: all)
+  std::string spr;                          // PoissonRecon binary ("": $PCL_EXT_SPR or the default build path)
 };
+
+/** Where ../shared/peers/build_spr.sh puts the PoissonRecon binary by default. */
+std::string
+defaultSprPath ()
+{
+  if (const char* env = std::getenv ("PCL_EXT_SPR"))
+    return env;
+  std::string cache;
+  if (const char* x = std::getenv ("XDG_CACHE_HOME"))
+    cache = x;
+  else if (const char* home = std::getenv ("HOME"))
+    cache = std::string (home) + "/.cache";
+  return cache + "/pcl_ext_peers/PoissonRecon-18.75/Bin/Linux/PoissonRecon";
+}
 
 /** What wait4 and the clock said about one child. */
 struct ChildResult
@@ -320,10 +386,21 @@ printHelp (const char* argv0)
 {
   std::printf (
     "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N[,N...]] [-quick] [-samples N]\n"
-    "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n\n"
+    "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n"
+    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH]\n\n"
     "Generates the inputs, runs every method on every input in its own process and prints a\n"
     "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
-    "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all)\n"
+    "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with\n"
+    "               -corpus, names SHAPE-VARIANT\n"
+    "  -corpus      the validation corpus: every shape x every variant (clean, noise, holes,\n"
+    "               sparse, outliers, nonormals); default methods levelset,tvspline,poisson,spr;\n"
+    "               adds per-method topology/accuracy tables against Screened Poisson\n"
+    "  -shapes      subset of the corpus shapes (bunny00,elephant,fandisk,blobby,hand,dino,bear,\n"
+    "               homer,triceratops,retinal,eight,knot1,rotor,anchor_dense,couplingdown,turbine)\n"
+    "  -variants    subset of the corpus variants\n"
+    "  -spr         Screened Poisson binary (PoissonRecon 18.75; default $PCL_EXT_SPR or the\n"
+    "               path ../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2,\n"
+    "               'not available' in the table when missing\n"
     "  -methods     subset of the methods of 'bench_run -list' (default all)\n"
     "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
     "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
@@ -350,6 +427,11 @@ parseOptions (int argc, char** argv, Options& o)
     if (flag == "-quick")
     {
       o.quick = true;
+      continue;
+    }
+    if (flag == "-corpus")
+    {
+      o.corpus = true;
       continue;
     }
     if (i + 1 >= argc)
@@ -404,16 +486,39 @@ parseOptions (int argc, char** argv, Options& o)
       o.bench_run = value;
     else if (flag == "-sample_mesh")
       o.sample_mesh = value;
+    else if (flag == "-shapes")
+      o.shapes = splitList (value);
+    else if (flag == "-variants")
+      o.variants = splitList (value);
+    else if (flag == "-spr")
+      o.spr = value;
     else
     {
       std::fprintf (stderr, "bench_all: unknown flag '%s' (see -h)\n", flag.c_str ());
       return false;
     }
   }
+  for (const auto& name : o.shapes)
+    if (std::none_of (std::begin (kCorpusShapes), std::end (kCorpusShapes), [&name] (const char* c) { return name == c; }))
+    {
+      std::fprintf (stderr, "bench_all: unknown shape '%s' (see -h)\n", name.c_str ());
+      return false;
+    }
+  if ((!o.shapes.empty () || !o.variants.empty ()) && !o.corpus)
+  {
+    std::fprintf (stderr, "bench_all: -shapes and -variants need -corpus\n");
+    return false;
+  }
+  const std::vector<InputSpec> all_inputs = o.corpus ? corpusInputs (o.shapes, o.variants) : kInputs;
+  if (all_inputs.empty ())
+  {
+    std::fprintf (stderr, "bench_all: no input selected (unknown variant? see -h)\n");
+    return false;
+  }
   for (const auto& name : o.inputs)
   {
     bool known = false;
-    for (const auto& in : kInputs)
+    for (const auto& in : all_inputs)
       known = known || name == in.name;
     if (!known)
     {
@@ -434,6 +539,7 @@ struct Run
   ChildResult child;
   std::map<std::string, std::string> report;
   std::string failure; ///< non-empty: no mesh to score
+  bool unavailable = false; ///< the method's binary is missing (Screened Poisson not built)
   MeshMetrics metrics;
 };
 
@@ -441,6 +547,185 @@ std::string
 cell (bool have, const std::string& text)
 {
   return have ? text : "–";
+}
+
+/** What the method said about the input: outliers dropped, how the inside was found. */
+std::string
+runNotes (const Run& run)
+{
+  std::string notes;
+  auto value = [&run] (const char* key) { return std::atof (run.report.at (key).c_str ()); };
+  if (run.report.count ("outliers_removed") && value ("outliers_removed") > 0)
+    notes += "outliers " + format ("%.0f", value ("outliers_removed"));
+  if (run.report.count ("winding_number"))
+    notes += std::string (notes.empty () ? "" : ", ") +
+             (value ("winding_number") > 0 ? "winding" : "closing " + format ("%.0f", value ("closing_radius")));
+  if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
+    notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
+  return notes;
+}
+
+/** A mesh has the right topology: watertight, manifold, the ground truth's components and χ. */
+bool
+correctTopology (const Run& run, const MeshMetrics& truth)
+{
+  if (!run.failure.empty () || !run.metrics.valid)
+    return false;
+  const auto& t = run.metrics.topology;
+  return t.boundary_edges == 0 && t.non_manifold_edges == 0 && t.components == truth.topology.components &&
+         t.euler == truth.topology.euler;
+}
+
+double
+median (std::vector<double> v)
+{
+  if (v.empty ())
+    return std::nan ("");
+  std::sort (v.begin (), v.end ());
+  const std::size_t n = v.size ();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/** The validation-corpus report: a summary per method, the correct count per variant, then one
+  * table per method, each against Screened Poisson (spr) on the same input. */
+std::string
+corpusTables (const std::vector<Run>& runs, const std::vector<MethodInfo>& methods,
+              const std::map<std::string, MeshMetrics>& truths)
+{
+  std::ostringstream md;
+  auto peerOf = [&runs] (const Run& run, const char* name) -> const Run* {
+    for (const Run& p : runs)
+      if (p.input == run.input && p.method->name == name && !p.not_applicable && p.failure.empty () && p.metrics.valid)
+        return &p;
+    return nullptr;
+  };
+  std::vector<std::string> variants;
+  for (const Run& run : runs)
+    if (!contains (variants, run.input->variant))
+      variants.push_back (run.input->variant);
+
+  md << "## Validation corpus: summary\n\n"
+     << "*Correct* = watertight (no boundary edge), no non-manifold edge, the ground truth's number of "
+        "components and Euler characteristic. Ratios are against Screened Poisson d8 (spr) on the same input, "
+        "over the inputs where both produced a mesh; time and memory ratios over the 50 000-point inputs "
+        "(all variants but sparse) of the whole process.\n\n";
+  md << "| method | correct | of inputs run | median Chamfer / spr | worst Chamfer / spr | inputs > 2x spr | "
+        "min F@1% | inputs F@1% < 0.95 | median time / spr | max time / spr | median mem / spr | max mem / spr |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const MethodInfo& m : methods)
+  {
+    int correct = 0, applicable = 0, above2 = 0, below_f = 0;
+    std::vector<double> chamfer_ratio, time_ratio, mem_ratio;
+    double worst = 0.0, min_f = 2.0;
+    std::string worst_input, min_f_input;
+    for (const Run& run : runs)
+    {
+      if (run.method != &m || run.not_applicable || run.unavailable)
+        continue;
+      ++applicable;
+      const MeshMetrics& truth = truths.at (run.input->shape);
+      correct += correctTopology (run, truth) ? 1 : 0;
+      const double f1 = run.metrics.valid && run.metrics.fscore.size () > 2 ? run.metrics.fscore[2] : 0.0;
+      if (f1 < min_f)
+      {
+        min_f = f1;
+        min_f_input = run.input->name;
+      }
+      below_f += f1 < 0.95 ? 1 : 0;
+      const Run* spr = peerOf (run, "spr");
+      if (spr && run.metrics.valid && run.failure.empty ())
+      {
+        const double r = run.metrics.chamfer_l1 / spr->metrics.chamfer_l1;
+        chamfer_ratio.push_back (r);
+        above2 += r > 2.0 ? 1 : 0;
+        if (r > worst)
+        {
+          worst = r;
+          worst_input = run.input->name;
+        }
+      }
+      if (spr && run.child.exitedOk () && run.input->variant != "sparse")
+      {
+        time_ratio.push_back (run.child.wall / spr->child.wall);
+        mem_ratio.push_back (run.child.maxrss_kb / double (spr->child.maxrss_kb));
+      }
+    }
+    if (applicable == 0)
+    {
+      md << "| " << m.label << " | not available or not applicable | | | | | | | | | | |\n";
+      continue;
+    }
+    const double max_t = time_ratio.empty () ? std::nan ("") : *std::max_element (time_ratio.begin (), time_ratio.end ());
+    const double max_m = mem_ratio.empty () ? std::nan ("") : *std::max_element (mem_ratio.begin (), mem_ratio.end ());
+    md << "| " << m.label << " | " << correct << " | " << applicable << " | "
+       << (chamfer_ratio.empty () ? "–" : format ("%.2f", median (chamfer_ratio))) << " | "
+       << (chamfer_ratio.empty () ? "–" : format ("%.2f", worst) + " (" + worst_input + ")") << " | " << above2 << " | "
+       << format ("%.3f", min_f) << " (" << min_f_input << ") | " << below_f << " | "
+       << (time_ratio.empty () ? "–" : format ("%.2f", median (time_ratio))) << " | "
+       << (time_ratio.empty () ? "–" : format ("%.2f", max_t)) << " | "
+       << (mem_ratio.empty () ? "–" : format ("%.2f", median (mem_ratio))) << " | "
+       << (mem_ratio.empty () ? "–" : format ("%.2f", max_m)) << " |\n";
+  }
+
+  md << "\n### Correct topology per variant\n\n| method |";
+  for (const auto& v : variants)
+    md << " " << v << " |";
+  md << "\n|---|";
+  for (std::size_t k = 0; k < variants.size (); ++k)
+    md << "---:|";
+  md << "\n";
+  for (const MethodInfo& m : methods)
+  {
+    md << "| " << m.label << " |";
+    for (const auto& v : variants)
+    {
+      int correct = 0, applicable = 0;
+      for (const Run& run : runs)
+        if (run.method == &m && run.input->variant == v && !run.not_applicable && !run.unavailable)
+        {
+          ++applicable;
+          correct += correctTopology (run, truths.at (run.input->shape)) ? 1 : 0;
+        }
+      md << " " << (applicable ? std::to_string (correct) + " / " + std::to_string (applicable) : std::string ("–")) << " |";
+    }
+    md << "\n";
+  }
+
+  for (const MethodInfo& m : methods)
+  {
+    md << "\n### " << m.label << "\n\n"
+       << "| input | correct | components (GT) | χ (GT) | boundary edges | Chamfer ‰ | / spr | F@1% | wall s | "
+          "/ spr | peak MB | / spr | notes |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    for (const Run& run : runs)
+    {
+      if (run.method != &m)
+        continue;
+      const MeshMetrics& truth = truths.at (run.input->shape);
+      md << "| " << run.input->name << " | ";
+      if (run.not_applicable || run.unavailable)
+      {
+        md << (run.unavailable ? "not available" : "n/a (needs normals)") << " | | | | | | | | | | | |\n";
+        continue;
+      }
+      const bool scored = run.failure.empty () && run.metrics.valid;
+      const Run* spr = peerOf (run, "spr");
+      const auto& t = run.metrics.topology;
+      md << (correctTopology (run, truth) ? "yes" : scored ? "**no**" : "**failed**: " + run.failure) << " | "
+         << (scored ? std::to_string (t.components) : "–") << " (" << truth.topology.components << ") | "
+         << (scored ? std::to_string (t.euler) : "–") << " (" << truth.topology.euler << ") | "
+         << (scored ? std::to_string (t.boundary_edges) : "–") << " | "
+         << (scored ? format ("%.3f", 1e3 * run.metrics.chamfer_l1) : "–") << " | "
+         << (scored && spr ? format ("%.2f", run.metrics.chamfer_l1 / spr->metrics.chamfer_l1) : "–") << " | "
+         << (scored && run.metrics.fscore.size () > 2 ? format ("%.3f", run.metrics.fscore[2]) : "–") << " | "
+         << (run.child.started ? format ("%.2f", run.child.wall) : "–") << " | "
+         << (spr && run.child.exitedOk () ? format ("%.2f", run.child.wall / spr->child.wall) : "–") << " | "
+         << (run.child.started ? format ("%.0f", run.child.maxrss_kb / 1024.0) : "–") << " | "
+         << (spr && run.child.exitedOk () ? format ("%.2f", run.child.maxrss_kb / double (spr->child.maxrss_kb)) : "–")
+         << " | " << runNotes (run) << " |\n";
+    }
+  }
+  md << "\n## All metrics\n\n";
+  return md.str ();
 }
 
 } // namespace
@@ -474,6 +759,21 @@ main (int argc, char** argv)
     std::fprintf (stderr, "bench_all: %s\n", error.c_str ());
     return 1;
   }
+  // Screened Poisson: its own binary, one process per input like the others.
+  if (opt.spr.empty ())
+    opt.spr = defaultSprPath ();
+  const bool spr_available = access (opt.spr.c_str (), X_OK) == 0;
+  {
+    MethodInfo spr;
+    spr.name = "spr";
+    spr.needs_normals = true;
+    spr.external = true;
+    spr.description = "Screened Poisson (PoissonRecon 18.75, Kazhdan & Hoppe 2013), --depth 8 --parallel 2, "
+                      "defaults otherwise (" + opt.spr + ")";
+    all_methods.push_back (spr);
+  }
+  if (opt.methods.empty () && opt.corpus)
+    opt.methods = {"levelset", "tvspline", "poisson", "spr"};
   for (const auto& name : opt.methods)
     if (std::none_of (all_methods.begin (), all_methods.end (), [&] (const MethodInfo& m) { return m.name == name; }))
     {
@@ -501,8 +801,13 @@ main (int argc, char** argv)
         methods.push_back (at);
       }
     }
+  const std::vector<InputSpec> all_inputs = opt.corpus ? corpusInputs (opt.shapes, opt.variants) : kInputs;
+  const bool run_spr = spr_available && std::any_of (methods.begin (), methods.end (), [] (const MethodInfo& m) { return m.external; });
+  if (!spr_available && std::any_of (methods.begin (), methods.end (), [] (const MethodInfo& m) { return m.external; }))
+    std::fprintf (stderr, "bench_all: Screened Poisson not available (%s is not executable; build it with "
+                          "../shared/peers/build_spr.sh or pass -spr PATH)\n", opt.spr.c_str ());
   std::vector<const InputSpec*> inputs;
-  for (const auto& in : kInputs)
+  for (const auto& in : all_inputs)
     if (opt.inputs.empty () || contains (opt.inputs, in.name))
       inputs.push_back (&in);
 
@@ -516,6 +821,7 @@ main (int argc, char** argv)
   // ---- 1. inputs ----
   std::map<std::string, std::string> input_path;
   std::map<std::string, std::size_t> input_points;
+  std::map<std::string, std::string> input_ply;
   for (const InputSpec* in : inputs)
   {
     const std::string off = opt.data_dir + "/" + in->shape + ".off";
@@ -529,6 +835,8 @@ main (int argc, char** argv)
       args.insert (args.end (), {"-normal_noise", format ("%g", in->normal_noise)});
     if (in->holes > 0)
       args.insert (args.end (), {"-holes", std::to_string (in->holes)});
+    if (in->outliers > 0.0)
+      args.insert (args.end (), {"-outliers", format ("%g", in->outliers)});
     if (!in->normals)
       args.push_back ("-no_normals");
     const std::string log = opt.tmp_dir + "/" + in->name + ".sample.log";
@@ -537,11 +845,25 @@ main (int argc, char** argv)
     const ChildResult r = runChild (args, log, 600.0);
     if (!r.exitedOk () || !fileExists (pcd))
     {
-      std::fprintf (stderr, "bench_all: sample_mesh failed for '%s' (%s), see %s\n", in->name,
+      std::fprintf (stderr, "bench_all: sample_mesh failed for '%s' (%s), see %s\n", in->name.c_str (),
                     r.describe ().c_str (), log.c_str ());
       return 1;
     }
     input_path[in->name] = pcd;
+    if (run_spr && in->normals)
+    {
+      // The same points as PLY (x y z nx ny nz) for PoissonRecon: same arguments, same samples.
+      std::vector<std::string> ply_args = args;
+      ply_args[2] = pcd.substr (0, pcd.size () - 4) + ".ply";
+      std::remove (ply_args[2].c_str ());
+      const ChildResult rp = runChild (ply_args, log, 600.0);
+      if (!rp.exitedOk () || !fileExists (ply_args[2]))
+      {
+        std::fprintf (stderr, "bench_all: sample_mesh (.ply) failed for '%s', see %s\n", in->name.c_str (), log.c_str ());
+        return 1;
+      }
+      input_ply[in->name] = ply_args[2];
+    }
     // The header is enough for the count (holes remove points); the parent stays small.
     pcl::PCLPointCloud2 header;
     Eigen::Vector4f origin;
@@ -550,7 +872,7 @@ main (int argc, char** argv)
     unsigned int data_idx = 0;
     if (pcl::PCDReader ().readHeader (pcd, header, origin, orientation, version, data_type, data_idx) == 0)
       input_points[in->name] = static_cast<std::size_t> (header.width) * header.height;
-    std::fprintf (stderr, "[input] %-10s %s, %zu points (%.1f s)\n", in->name, pcd.c_str (),
+    std::fprintf (stderr, "[input] %-10s %s, %zu points (%.1f s)\n", in->name.c_str (), pcd.c_str (),
                   input_points[in->name], r.wall);
   }
 
@@ -573,10 +895,19 @@ main (int argc, char** argv)
         runs.push_back (run);
         continue;
       }
+      if (m.external && !spr_available)
+      {
+        run.failure = "not available";
+        run.unavailable = true;
+        runs.push_back (run);
+        continue;
+      }
       std::vector<std::string> args = {opt.bench_run, m.name, input_path[in->name], run.mesh_path};
+      if (m.external)
+        args = {opt.spr, "--in", input_ply[in->name], "--out", run.mesh_path, "--depth", "8", "--parallel", "2"};
       if (m.follows_resolution)
         args.insert (args.end (), {"-resolution", std::to_string (m.resolution)});
-      std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name, m.label.c_str ());
+      std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name.c_str (), m.label.c_str ());
       run.child = runChild (args, run.log_path, opt.timeout);
       run.report = readReport (run.log_path);
       if (!run.child.exitedOk ())
@@ -628,7 +959,7 @@ main (int argc, char** argv)
     run.metrics = truths[run.input->shape]->compare (mesh);
     if (!run.metrics.valid)
       run.failure = run.metrics.error;
-    std::fprintf (stderr, "[score] %-10s %-12s %.1f s\n", run.input->name, run.method->label.c_str (),
+    std::fprintf (stderr, "[score] %-10s %-12s %.1f s\n", run.input->name.c_str (), run.method->label.c_str (),
                   std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ());
   }
 
@@ -646,6 +977,8 @@ main (int argc, char** argv)
   md << "` on " << when << " (source " << revision << "), " << std::thread::hardware_concurrency ()
      << " hardware threads. Levelset resolution " << resolutionList << ". Metric samples per side: "
      << metric_params.samples << ". Distances are fractions of the ground-truth bounding-box diagonal.\n\n";
+  if (opt.corpus)
+    md << corpusTables (runs, methods, self_check);
   md << "| input | method | status | wall s | CPU s | peak MB | time / Poisson | mem / Poisson | "
         "Chamfer-L1 ‰ | Hausdorff ‰ | F@0.2% | F@0.5% | F@1% | normal cons. | spurious % | "
         "missing % | components | boundary edges | non-manifold edges | χ |\n";
@@ -657,9 +990,9 @@ main (int argc, char** argv)
       if (p.input == run.input && p.method->name == "poisson" && !p.not_applicable && p.child.exitedOk ())
         poisson = &p;
     md << "| " << run.input->name << " | " << run.method->label << " | ";
-    if (run.not_applicable)
+    if (run.not_applicable || run.unavailable)
     {
-      md << "n/a (needs normals) |";
+      md << (run.unavailable ? "not available |" : "n/a (needs normals) |");
       for (int k = 0; k < 17; ++k)
         md << " – |";
       md << "\n";
@@ -733,7 +1066,7 @@ main (int argc, char** argv)
   md << "\n\n### Per run\n\n| input | method | in-process reconstruct s | details | load avg at start |\n|---|---|---:|---|---:|\n";
   for (const Run& run : runs)
   {
-    if (run.not_applicable)
+    if (run.not_applicable || run.unavailable)
       continue;
     std::ostringstream details;
     for (const auto& kv : run.report)

@@ -86,7 +86,13 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_flow_seconds", r.flow_seconds},
                    {"phase_mesh_seconds", r.mesh_seconds},
                    {"phase_projection_seconds", r.projection_seconds},
-                   {"phase_fairing_seconds", r.fairing_seconds}};
+                   {"phase_fairing_seconds", r.fairing_seconds},
+                   {"outliers_removed", static_cast<double> (r.outliers_removed)}};
+  if (!r.levels.empty ())
+  {
+    report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});
+    report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
+  }
   std::ostringstream s;
   s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
@@ -136,7 +142,8 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"phase_mesh_seconds", r.mesh_seconds},
                    {"phase_projection_seconds", r.projection_seconds},
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
-                   {"removed_components", static_cast<double> (r.removed_components)}};
+                   {"removed_components", static_cast<double> (r.removed_components)},
+                   {"outliers_removed", static_cast<double> (r.outliers_removed)}};
   if (!has_normals)
   {
     report.values.push_back ({"phase_normals_seconds", orientation.field_seconds + orientation.estimation_seconds +

@@ -19,12 +19,16 @@ pcl_ext_add_test(test_rbf_distance pcl_ext_test_common)
 pcl_ext_add_test(test_level_set_pde pcl_ext_test_common)
 pcl_ext_add_test(test_tv_spline pcl_ext_test_common)
 pcl_ext_add_test(test_normal_orientation pcl_ext_test_common)
+pcl_ext_add_test(test_robustness pcl_ext_test_common)
+if(TARGET pcl_ext_cloud_io)
+  pcl_ext_add_test(test_cloud_io pcl_ext_cloud_io GTest::gtest_main)
+endif()
 
 # Command-line tool and installed-package tests (shell drivers).
 if(TARGET pcd_to_mesh AND TARGET sample_mesh)
   foreach(case help bad_flag bad_value empty_input missing_input unknown_extension
                valid_sphere valid_bunny output_formats normals_input sample_mesh
-               tvspline_sphere tvspline_no_normals tvspline_bad_flag)
+               tvspline_sphere tvspline_no_normals tvspline_bad_flag far_from_origin)
     add_test(NAME cli.${case}
              COMMAND ${PROJECT_SOURCE_DIR}/tools/cli_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)

@@ -206,7 +206,16 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
   const MeshTopology topo = analyzeMesh (mesh);
   expectClosedManifold (topo, 0);
-  EXPECT_GT (lsp.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
+  // Oriented normals: the winding number keeps the flood out, no closing is needed; without
+  // normals the closing search must find a radius that bridges the holes.
+  EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+  {
+    pcl::LevelSetPDE<pcl::PointXYZ> xyz;
+    const IndexedMesh m = run<pcl::PointXYZ> (t::dropNormals (*cloud), res, xyz);
+    expectClosedManifold (analyzeMesh (m), 0);
+    EXPECT_FALSE (xyz.getLevelStatistics ().front ().winding_number);
+    EXPECT_GT (xyz.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
+  }
   EXPECT_GT (lsp.getLastResult ().faired_vertices, 0u);
   for (const auto& v : mesh.vertices)
     ASSERT_LT (std::abs (shape.sdf (v)), kFairedPatchVoxels * h);

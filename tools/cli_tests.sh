@@ -194,6 +194,26 @@ case_normals_input() {
   done
 }
 
+case_far_from_origin() {
+  # A sphere at (6e5, 5e6, 300) m (a LiDAR tile's coordinates): read in double, shifted before the
+  # reconstruction, written back as double PLY; every vertex within 1 % of the radius of the sphere
+  # (float coordinates there would step by 0.06 m and 0.5 m).
+  write_sphere_xyz unit.xyz 3000
+  awk '{ printf "%.6f %.6f %.6f\n", $1 + 600000.123, $2 + 5000000.456, $3 + 300 }' unit.xyz >tile.xyz
+  expect_success tile.ply tile.xyz tile.ply -resolution 48
+  grep -q 'far from the origin: shifted by' out.txt || fail "no shift reported"
+  grep -aq 'property double x' tile.ply || fail "tile.ply has no double coordinates"
+  local header nv
+  header=$(grep -abo 'end_header' tile.ply | head -1 | cut -d: -f1)
+  nv=$(grep -a '^element vertex' tile.ply | awk '{ print $3 }')
+  [[ $nv -gt 100 ]] || fail "too few vertices ($nv)"
+  od -A n -v -t f8 -j $((header + 11)) -N $((24 * nv)) tile.ply | tr -s ' ' '\n' | awk 'NF' |
+    awk -v nv="$nv" '{ c[NR % 3] = $1 } NR % 3 == 0 { x = c[1] - 600000.123; y = c[2] - 5000000.456; z = c[0] - 300;
+           r = sqrt(x * x + y * y + z * z); if (r < 0.99 || r > 1.01) bad++; n++ }
+         END { if (n != nv || bad > 0) { print n " vertices, " bad " off the sphere" > "/dev/stderr"; exit 1 } }' ||
+    fail "vertices not on the sphere in world coordinates"
+}
+
 case_sample_mesh() {
   write_octahedron_off octa.off
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
@@ -207,6 +227,8 @@ case_sample_mesh() {
   # every point lies on the octahedron |x| + |y| + |z| = 1
   awk '{ s = ($1 < 0 ? -$1 : $1) + ($2 < 0 ? -$2 : $2) + ($3 < 0 ? -$3 : $3);
          if (s < 0.9999 || s > 1.0001) bad++ } END { exit bad > 0 }' p.xyz || fail "points off the mesh"
+  run_tool "$sample_mesh" octa.off o.xyz -n 1000 -outliers 0.05 -no_normals
+  [[ $rc -eq 0 && $(wc -l <o.xyz) -eq 1050 ]] || fail "-outliers 0.05 did not add 50 points"
   run_tool "$sample_mesh" octa.off z.pcd -n 10x
   [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted -n 10x"
   run_tool "$sample_mesh" missing.off z.pcd -n 10

@@ -13,7 +13,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -40,8 +43,8 @@ bool validNormal (float nx, float ny, float nz)
 }
 
 /** Parse "x y z" or "x y z nx ny nz" lines ('#' comments and blank lines skipped, ',' allowed as a
-  * separator; "nan" is accepted and treated as a missing value later). */
-void readXYZ (const std::string& path, pcl::PointCloud<pcl::PointNormal>& cloud, bool& has_normals)
+  * separator; "nan" is accepted and treated as a missing value later). Values stay double. */
+void readXYZ (const std::string& path, std::vector<double>& xyz, std::vector<float>& normals, bool& has_normals)
 {
   std::ifstream in (path);
   if (!in)
@@ -78,25 +81,75 @@ void readXYZ (const std::string& path, pcl::PointCloud<pcl::PointNormal>& cloud,
     else if (n != columns)
       throw InputError ("input '" + path + "' line " + std::to_string (line_number) + ": " + std::to_string (n) +
                      " values where earlier lines have " + std::to_string (columns));
-    pcl::PointNormal q;
-    q.x = static_cast<float> (values[0]);
-    q.y = static_cast<float> (values[1]);
-    q.z = static_cast<float> (values[2]);
-    q.normal_x = n == 6 ? static_cast<float> (values[3]) : 0.0f;
-    q.normal_y = n == 6 ? static_cast<float> (values[4]) : 0.0f;
-    q.normal_z = n == 6 ? static_cast<float> (values[5]) : 0.0f;
-    q.curvature = 0.0f;
-    cloud.push_back (q);
+    xyz.insert (xyz.end (), values.begin (), values.begin () + 3);
+    for (int k = 3; k < 6; ++k)
+      normals.push_back (n == 6 ? static_cast<float> (values[k]) : 0.0f);
   }
   if (in.bad ())
     throw InputError ("error while reading input '" + path + "'");
   has_normals = columns == 6;
 }
 
-bool hasField (const pcl::PCLPointCloud2& blob, const std::string& name)
+/** Size in bytes of a PCLPointField datatype, 0 if unknown. */
+std::size_t typeSize (std::uint8_t datatype)
 {
-  return std::any_of (blob.fields.begin (), blob.fields.end (),
-                      [&name] (const pcl::PCLPointField& f) { return f.name == name; });
+  switch (datatype)
+  {
+    case pcl::PCLPointField::BOOL: case pcl::PCLPointField::INT8: case pcl::PCLPointField::UINT8: return 1;
+    case pcl::PCLPointField::INT16: case pcl::PCLPointField::UINT16: return 2;
+    case pcl::PCLPointField::INT32: case pcl::PCLPointField::UINT32: case pcl::PCLPointField::FLOAT32: return 4;
+    case pcl::PCLPointField::FLOAT64: case pcl::PCLPointField::INT64: case pcl::PCLPointField::UINT64: return 8;
+    default: return 0;
+  }
+}
+
+template <typename T>
+double as (const std::uint8_t* p)
+{
+  T v;
+  std::memcpy (&v, p, sizeof (T));
+  return static_cast<double> (v);
+}
+
+/** The value at \a p of a field of type \a datatype, as double (the blob is in host byte order:
+  * PCL's readers swap big-endian PLY). */
+double readValue (const std::uint8_t* p, std::uint8_t datatype)
+{
+  switch (datatype)
+  {
+    case pcl::PCLPointField::INT8: return as<std::int8_t> (p);
+    case pcl::PCLPointField::UINT8: return as<std::uint8_t> (p);
+    case pcl::PCLPointField::INT16: return as<std::int16_t> (p);
+    case pcl::PCLPointField::UINT16: return as<std::uint16_t> (p);
+    case pcl::PCLPointField::INT32: return as<std::int32_t> (p);
+    case pcl::PCLPointField::UINT32: return as<std::uint32_t> (p);
+    case pcl::PCLPointField::FLOAT32: return as<float> (p);
+    case pcl::PCLPointField::FLOAT64: return as<double> (p);
+    case pcl::PCLPointField::INT64: return as<std::int64_t> (p);
+    case pcl::PCLPointField::UINT64: return as<std::uint64_t> (p);
+    case pcl::PCLPointField::BOOL: return as<std::uint8_t> (p);
+    default: return std::numeric_limits<double>::quiet_NaN ();
+  }
+}
+
+/** Copy field \a name of every point of \a blob into out[3 i + component] as double. */
+void extractField (const pcl::PCLPointCloud2& blob, const pcl::PCLPointField& f, const std::string& path,
+                   int component, std::vector<double>& out)
+{
+  const std::size_t size = typeSize (f.datatype);
+  if (size == 0)
+    throw InputError ("input '" + path + "': field '" + f.name + "' has an unknown type (" +
+                      std::to_string (static_cast<int> (f.datatype)) + ")");
+  if (static_cast<std::size_t> (f.offset) + size > blob.point_step)
+    throw InputError ("input '" + path + "': field '" + f.name + "' lies outside the point record");
+  const std::size_t width = blob.width, height = blob.height;
+  if (height > 0 && (static_cast<std::size_t> (blob.row_step) < width * blob.point_step ||
+                     blob.data.size () < static_cast<std::size_t> (blob.row_step) * height))
+    throw InputError ("input '" + path + "': the data is shorter than its header declares");
+  for (std::size_t r = 0; r < height; ++r)
+    for (std::size_t c = 0; c < width; ++c)
+      out[3 * (r * width + c) + static_cast<std::size_t> (component)] =
+        readValue (blob.data.data () + r * blob.row_step + c * blob.point_step + f.offset, f.datatype);
 }
 
 } // namespace
@@ -112,8 +165,10 @@ LoadedCloud loadCloud (const std::string& path, bool use_normals)
     throw InputError ("input '" + path + "' is empty");
 
   const std::string ext = lowerExtension (path);
-  pcl::PointCloud<pcl::PointNormal> cloud;
+  std::vector<double> xyz;    // 3 per point, file coordinates
+  std::vector<float> normals; // 3 per point (0 when the file has none)
   bool has_normals = false;
+  LoadedCloud out;
   if (ext == ".pcd" || ext == ".ply")
   {
     pcl::PCLPointCloud2 blob;
@@ -139,34 +194,67 @@ LoadedCloud loadCloud (const std::string& path, bool use_normals)
       }
       else
         rc = pcl::PLYReader ().read (path, blob);
-      has_normals = hasField (blob, "normal_x") && hasField (blob, "normal_y") && hasField (blob, "normal_z");
-      // fromPCLPointCloud2 warns about every field the file lacks (curvature, normals).
-      if (rc >= 0 && hasField (blob, "x") && hasField (blob, "y") && hasField (blob, "z"))
-        pcl::fromPCLPointCloud2 (blob, cloud);
       pcl::console::setVerbosityLevel (level);
     }
     if (rc < 0)
       throw InputError ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");
-    if (!hasField (blob, "x") || !hasField (blob, "y") || !hasField (blob, "z"))
+    // Fields by name, whatever their type (PCL's own conversion only copies a field whose type
+    // matches the point type's, so double or integer coordinates would all read as zero).
+    const char* const coordinate_names[3] = {"x", "y", "z"};
+    const char* const normal_names[3] = {"normal_x", "normal_y", "normal_z"};
+    const pcl::PCLPointField* coordinate[3] = {nullptr, nullptr, nullptr};
+    const pcl::PCLPointField* normal[3] = {nullptr, nullptr, nullptr};
+    for (const auto& f : blob.fields)
+    {
+      bool used = false;
+      for (int k = 0; k < 3; ++k)
+      {
+        if (f.name == coordinate_names[k] && !coordinate[k])
+          coordinate[k] = &f, used = true;
+        if (f.name == normal_names[k] && !normal[k])
+          normal[k] = &f, used = true;
+      }
+      if (!used)
+        out.ignored_fields += (out.ignored_fields.empty () ? "" : " ") + f.name;
+    }
+    if (!coordinate[0] || !coordinate[1] || !coordinate[2])
       throw InputError ("input '" + path + "' has no x, y, z fields");
-    if (!has_normals)
-      for (auto& q : cloud)
-        q.normal_x = q.normal_y = q.normal_z = 0.0f;
+    has_normals = normal[0] && normal[1] && normal[2];
+    const std::size_t n = static_cast<std::size_t> (blob.width) * blob.height;
+    xyz.assign (3 * n, 0.0);
+    for (int k = 0; k < 3; ++k)
+      extractField (blob, *coordinate[k], path, k, xyz);
+    normals.assign (3 * n, 0.0f);
+    if (has_normals)
+    {
+      std::vector<double> nd (3 * n, 0.0);
+      for (int k = 0; k < 3; ++k)
+        extractField (blob, *normal[k], path, k, nd);
+      for (std::size_t i = 0; i < nd.size (); ++i)
+        normals[i] = static_cast<float> (nd[i]);
+    }
   }
   else if (ext == ".xyz" || ext == ".txt")
-    readXYZ (path, cloud, has_normals);
+    readXYZ (path, xyz, normals, has_normals);
   else
     throw InputError ("unknown input extension '" + ext + "' of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
 
-  LoadedCloud out;
-  out.points = cloud.size ();
+  const std::size_t n = xyz.size () / 3;
+  out.points = n;
   out.normal_fields = has_normals;
-  for (const auto& q : cloud)
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant (std::numeric_limits<double>::infinity ());
+  Eigen::Vector3d hi = -lo;
+  double largest = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
   {
-    if (!std::isfinite (q.x) || !std::isfinite (q.y) || !std::isfinite (q.z))
+    const Eigen::Vector3d q (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    if (!q.allFinite ())
       continue;
     ++out.finite_points;
-    if (has_normals && validNormal (q.normal_x, q.normal_y, q.normal_z))
+    lo = lo.cwiseMin (q);
+    hi = hi.cwiseMax (q);
+    largest = std::max (largest, q.cwiseAbs ().maxCoeff ());
+    if (has_normals && validNormal (normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]))
       ++out.valid_normals;
   }
   if (out.points == 0)
@@ -174,12 +262,44 @@ LoadedCloud loadCloud (const std::string& path, bool use_normals)
   if (out.finite_points == 0)
     throw InputError ("input '" + path + "' contains no finite points");
 
-  if (use_normals && out.valid_normals > 0)
+  // Shift (in double) when float coordinates would be too coarse for the object: a float has 24
+  // bits, so at |x| > 8 diagonals its step exceeds 1e-6 of the diagonal. The median, not the box
+  // centre, so that a few strays far away do not move the origin off the object.
+  const double diagonal = (hi - lo).norm ();
+  if (largest > 8.0 * diagonal && largest > 0.0)
   {
-    out.with_normals.reset (new pcl::PointCloud<pcl::PointNormal> (std::move (cloud)));
-    out.with_normals->width = static_cast<std::uint32_t> (out.with_normals->size ());
-    out.with_normals->height = 1;
+    std::vector<double> axis;
+    axis.reserve (out.finite_points);
+    for (int k = 0; k < 3; ++k)
+    {
+      axis.clear ();
+      for (std::size_t i = 0; i < n; ++i)
+        if (std::isfinite (xyz[3 * i]) && std::isfinite (xyz[3 * i + 1]) && std::isfinite (xyz[3 * i + 2]))
+          axis.push_back (xyz[3 * i + static_cast<std::size_t> (k)]);
+      std::nth_element (axis.begin (), axis.begin () + static_cast<std::ptrdiff_t> (axis.size () / 2), axis.end ());
+      out.origin[k] = axis[axis.size () / 2];
+    }
   }
+
+  pcl::PointCloud<pcl::PointNormal> cloud;
+  cloud.resize (n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    pcl::PointNormal& q = cloud[i];
+    q.x = static_cast<float> (xyz[3 * i] - out.origin[0]);
+    q.y = static_cast<float> (xyz[3 * i + 1] - out.origin[1]);
+    q.z = static_cast<float> (xyz[3 * i + 2] - out.origin[2]);
+    q.normal_x = normals[3 * i];
+    q.normal_y = normals[3 * i + 1];
+    q.normal_z = normals[3 * i + 2];
+    q.curvature = 0.0f;
+  }
+  cloud.width = static_cast<std::uint32_t> (n);
+  cloud.height = 1;
+  cloud.is_dense = out.finite_points == n;
+
+  if (use_normals && out.valid_normals > 0)
+    out.with_normals.reset (new pcl::PointCloud<pcl::PointNormal> (std::move (cloud)));
   else
   {
     out.xyz.reset (new pcl::PointCloud<pcl::PointXYZ>);

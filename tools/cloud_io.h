@@ -8,6 +8,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <Eigen/Core>
+
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -28,11 +30,21 @@ struct LoadedCloud
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;             ///< set otherwise
   std::size_t points = 0, finite_points = 0, valid_normals = 0;
   bool normal_fields = false;
+  /** The clouds hold (file coordinates - origin), rounded to float only after the shift. The
+    * origin is non-zero only when float coordinates would be too coarse for the object (largest
+    * |coordinate| over 8 bounding-box diagonals, e.g. a LiDAR tile at 6e5 m): then it is the
+    * per-axis median of the points, and the mesh must be shifted back (in double) when written. */
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
+  /** Fields of the file other than x y z and the normals, ignored (e.g. "rgb intensity label"). */
+  std::string ignored_fields;
 };
 
 /** \brief Read a cloud: .pcd or .ply (PCL readers; their messages silenced), or .xyz/.txt text
   * ("x y z" or "x y z nx ny nz" per line, '#' comments, ',' allowed as a separator). With
   * \a use_normals and at least one valid normal the result is with_normals, else xyz.
+  * Every numeric field type is read (float32/64, signed and unsigned 8/16/32/64-bit integers;
+  * PLY ASCII or binary of either byte order, PCD ascii/binary/binary_compressed), through double,
+  * so that nothing is read as zero because its type is not float; other fields are ignored.
   * \throws InputError with a one-line message. */
 LoadedCloud loadCloud (const std::string& path, bool use_normals);
 

@@ -237,9 +237,11 @@ bool sampleMesh (const TriangleMesh& mesh, const SamplingOptions& options, Sampl
     return false;
   }
   if (!(options.noise >= 0.0) || !(options.normal_noise_degrees >= 0.0 && options.normal_noise_degrees <= 180.0) ||
-      options.holes < 0 || !(options.hole_radius >= 0.0))
+      options.holes < 0 || !(options.hole_radius >= 0.0) || !(options.outliers >= 0.0 && options.outliers <= 10.0) ||
+      !(options.outlier_margin >= 0.0 && options.outlier_margin <= 100.0))
   {
-    error = "noise, normal noise (degrees, [0, 180]), holes and hole radius must be non-negative";
+    error = "noise, normal noise (degrees, [0, 180]), holes, hole radius, outliers ([0, 10]) and outlier margin "
+            "must be non-negative";
     return false;
   }
 
@@ -344,6 +346,31 @@ bool sampleMesh (const TriangleMesh& mesh, const SamplingOptions& options, Sampl
       cloud.points.push_back (noisy[i].cast<float> ());
       cloud.normals.push_back (normals[i].cast<float> ());
     }
+
+  // Phase 5 (after every other phase, so the surface samples do not depend on it): 3 uniforms
+  // for the position and a random direction per outlier.
+  if (options.outliers > 0.0)
+  {
+    Eigen::Vector3d lo = mesh.vertices.front (), hi = lo;
+    for (const auto& v : mesh.vertices)
+    {
+      lo = lo.cwiseMin (v);
+      hi = hi.cwiseMax (v);
+    }
+    const Eigen::Vector3d pad = options.outlier_margin * (hi - lo);
+    lo -= pad;
+    hi += pad;
+    const std::size_t count = static_cast<std::size_t> (std::llround (options.outliers * static_cast<double> (cloud.points.size ())));
+    for (std::size_t i = 0; i < count; ++i)
+    {
+      Eigen::Vector3d q;
+      for (int a = 0; a < 3; ++a)
+        q[a] = lo[a] + uniform01 (rng) * (hi[a] - lo[a]);
+      cloud.points.push_back (q.cast<float> ());
+      cloud.normals.push_back (randomDirection (rng).cast<float> ());
+    }
+    cloud.outliers = count;
+  }
   return true;
 }
 

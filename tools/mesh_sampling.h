@@ -58,6 +58,12 @@ struct SamplingOptions
   int holes = 0;
   /** Hole radius as a fraction of the bounding-box diagonal. */
   double hole_radius = 0.06;
+  /** Outliers added after the surface samples, as a fraction of the points kept: positions
+    * uniform in the mesh's bounding box enlarged by outlier_margin of its size on every side,
+    * normals uniformly random. 0 = none. */
+  double outliers = 0.0;
+  /** Enlargement of the box the outliers are drawn in, fraction of the box size per side. */
+  double outlier_margin = 0.1;
 };
 
 /** \brief Sampled points. P  #P positions;  N  #P unit normals (outward face normals, perturbed). */
@@ -69,6 +75,8 @@ struct SampledCloud
   std::vector<Eigen::Vector3d> hole_centers;
   /** Points drawn before the holes were cut. */
   std::size_t drawn = 0;
+  /** Outliers appended (the last \a outliers entries of points/normals). */
+  std::size_t outliers = 0;
 };
 
 /** \brief Sample \a options.num_points points from \a mesh (see the file comment for the

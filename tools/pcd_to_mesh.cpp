@@ -32,6 +32,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -141,6 +142,10 @@ void printHelp (const char* name)
     << "  -no_projection        no final projection of the vertices onto the surface (default "
     << onOff (d.project_vertices) << ";\n"
     << "                        tvspline: " << tv.projection_iterations << " Newton iterations -> 0)\n"
+    << "  -keep_outliers        keep every point (default: isolated points and clusters under "
+    << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the\n"
+    << "                        points, linked at " << pcl_ext::detail::kOutlierLinkFactor << " median "
+    << pcl_ext::detail::kOutlierK << "-NN distances, are dropped)\n"
     << "  -quiet                print errors only\n"
     << "  -h                    this help\n\n"
     << "Viewer (after the mesh is written; needs an X display, else run under\n"
@@ -226,7 +231,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
 
   std::string method = "levelset";
   int resolution = 0, levels = 0;
-  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false;
+  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
+       keep_outliers = false;
   pcl_ext::tools::ArgParser parser;
   parser.addString ("-method", method);
   parser.addInt ("-resolution", resolution);
@@ -252,6 +258,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_projection", no_projection);
   parser.addSwitch ("-no_fairing", no_fairing);
   parser.addSwitch ("-quiet", opt.quiet);
+  parser.addSwitch ("-keep_outliers", keep_outliers);
   std::string screenshot_size;
   parser.addSwitch ("-view", opt.view);
   parser.addString ("-screenshot", opt.screenshot);
@@ -327,6 +334,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.project_vertices = false;
     if (no_fairing)
       p.fair_unsupported = false;
+    if (keep_outliers)
+      p.remove_outliers = false;
     const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
     if (!status.ok)
       throw Failure ("invalid parameters: " + status.message);
@@ -341,6 +350,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       tv.projection_iterations = 0;
     if (keep_sheets)
       tv.remove_unsupported = false;
+    if (keep_outliers)
+      tv.remove_outliers = false;
     if (no_normals && opt.orient_normals)
       throw Failure ("-no_normals (estimate new normals) and -orient_normals (re-orient the input's) exclude each other");
     if (opt.normals.k_neighbors < 3 || opt.normals.k_neighbors > 256)
@@ -437,6 +448,18 @@ private:
   std::string phase_;
 };
 
+/** " (fields ignored: rgb label)" and the shift of far-away coordinates, for the input line. */
+std::string inputNotes (const LoadedCloud& in)
+{
+  std::ostringstream o;
+  if (!in.ignored_fields.empty ())
+    o << "\n            fields ignored: " << in.ignored_fields;
+  if (!in.origin.isZero ())
+    o << std::setprecision (15) << "\n            far from the origin: shifted by (" << in.origin.x () << ", "
+      << in.origin.y () << ", " << in.origin.z () << ") in double before the reconstruction, shifted back on output";
+  return o.str ();
+}
+
 void printParameters (const Options& opt, const LoadedCloud& in)
 {
   const Parameters& p = opt.params;
@@ -447,7 +470,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     o << in.valid_normals << " valid (pcl::PointNormal)";
   else
     o << (in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none") << " -> PCA (pcl::PointXYZ)";
-  o << "\noutput:     " << opt.output << "\n"
+  o << inputNotes (in) << "\noutput:     " << opt.output << "\n"
     << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
     << "," << p.max_steps_fine << ", tolerance " << p.tolerance << "\n"
@@ -476,10 +499,19 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
       << std::fixed << std::setprecision (4) << std::setw (12) << s.interface_motion
       << std::defaultfloat << std::setw (13) << s.band_voxels
       << std::setw (6) << std::setprecision (3) << s.band_width
-      << std::setw (9) << (i == 0 ? std::to_string (s.closing_radius) : std::string ("-"))
+      << std::setw (9) << (i > 0 ? std::string ("-") : s.winding_number ? std::string ("winding") : std::to_string (s.closing_radius))
       << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
   }
   std::cout << o.str () << std::flush;
+}
+
+void printOutliers (std::size_t removed, bool enabled)
+{
+  if (!enabled)
+    std::cout << "outliers:   kept (-keep_outliers)\n" << std::flush;
+  else
+    std::cout << "outliers:   " << removed << " points dropped (isolated, or in clusters under "
+              << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the points)\n" << std::flush;
 }
 
 template <typename PointT>
@@ -519,7 +551,10 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
     throw Failure ("reconstruction produced an empty mesh" + (why.empty () ? std::string () : ": " + why));
   }
   if (!opt.quiet)
+  {
     printLevelStatistics (lsp.getLevelStatistics ());
+    printOutliers (r.outliers_removed, opt.params.remove_outliers);
+  }
   return mesh;
 }
 
@@ -552,7 +587,7 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
     o << in.valid_normals << " valid -> " << (opt.orient_normals ? "" : "invalid ones estimated, ") << "re-oriented";
   else
     o << (in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none") << " -> estimated and oriented";
-  o << " (pcl::PointNormal)\n"
+  o << " (pcl::PointNormal)" << inputNotes (in) << "\n"
     << "output:     " << opt.output << "\n"
     << "parameters: method tvspline, resolution " << p.resolution << ", levels " << p.levels << ", alpha "
     << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
@@ -677,9 +712,11 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   if (!opt.quiet)
   {
     printTVSplineLevels (tvs.getLevelStatistics ());
+    printOutliers (r.outliers_removed, opt.tv.remove_outliers);
     std::ostringstream o;
-    o << "components: " << r.unsupported_components << " unsupported (no input point within "
-      << opt.tv.support_distance << " cells), " << r.removed_components << " of them removed"
+    o << "components: " << r.unsupported_components << " unsupported (fewer than max("
+      << opt.tv.min_support_points << ", " << 100.0 * opt.tv.min_support_fraction
+      << " %) of the points within " << opt.tv.support_distance << " cells nearest to them), " << r.removed_components << " of them removed"
       << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
       << " small bubbles removed\n";
     std::cout << o.str () << std::flush;
@@ -727,21 +764,88 @@ private:
   bool committed_ = false;
 };
 
-void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output)
+/** Binary little-endian PLY with double vertex coordinates (origin + the mesh's float vertices),
+  * for input far from the origin: PCL's PLY writer only writes float coordinates. Every write and
+  * the close are checked. */
+bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+{
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
+  std::ofstream out (path, std::ios::binary | std::ios::trunc);
+  if (!out)
+    return false;
+  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext pcd_to_mesh: double coordinates\n"
+      << "element vertex " << vertices.size () << "\nproperty double x\nproperty double y\nproperty double z\n"
+      << "element face " << mesh.polygons.size () << "\nproperty list uchar int vertex_indices\nend_header\n";
+  static_assert (sizeof (double) == 8 && sizeof (std::int32_t) == 4, "PLY types");
+  const std::uint16_t probe = 1;
+  const bool little = *reinterpret_cast<const std::uint8_t*> (&probe) == 1;
+  auto put = [&out, little] (const void* data, std::size_t size) {
+    char buf[8];
+    std::memcpy (buf, data, size);
+    if (!little)
+      std::reverse (buf, buf + size);
+    out.write (buf, static_cast<std::streamsize> (size));
+  };
+  for (const auto& v : vertices)
+  {
+    const double xyz[3] = {origin.x () + v.x, origin.y () + v.y, origin.z () + v.z};
+    for (double c : xyz)
+      put (&c, 8);
+  }
+  for (const auto& poly : mesh.polygons)
+  {
+    if (poly.vertices.size () > 255)
+      return false;
+    const std::uint8_t count = static_cast<std::uint8_t> (poly.vertices.size ());
+    out.write (reinterpret_cast<const char*> (&count), 1);
+    for (const auto idx : poly.vertices)
+    {
+      const std::int32_t i = static_cast<std::int32_t> (idx);
+      put (&i, 4);
+    }
+  }
+  out.close ();
+  return !out.fail ();
+}
+
+void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Eigen::Vector3d& origin)
 {
   TemporaryOutput tmp (output);
   const std::string ext = lowerExtension (output);
+  if (!origin.isZero () && ext != ".ply")
+    std::cerr << "pcd_to_mesh: warning: " << ext.substr (1)
+              << " holds float coordinates: far from the origin they are rounded (write .ply for double)\n";
+  pcl::PolygonMesh shifted;
+  const pcl::PolygonMesh* to_write = &mesh;
+  if (!origin.isZero () && ext != ".ply")
+  {
+    pcl::PointCloud<pcl::PointXYZ> vertices;
+    pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
+    for (auto& v : vertices)
+    {
+      v.x = static_cast<float> (origin.x () + v.x);
+      v.y = static_cast<float> (origin.y () + v.y);
+      v.z = static_cast<float> (origin.z () + v.z);
+    }
+    pcl::toPCLPointCloud2 (vertices, shifted.cloud);
+    shifted.polygons = mesh.polygons;
+    to_write = &shifted;
+  }
   const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
   pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
   bool ok = false;
-  if (ext == ".ply")
+  const pcl::PolygonMesh& mesh_out = *to_write;
+  if (ext == ".ply" && !origin.isZero ())
+    ok = savePLYDouble (tmp.path (), mesh, origin);
+  else if (ext == ".ply")
     ok = pcl::io::savePLYFileBinary (tmp.path (), mesh) == 0;
   else if (ext == ".obj")
-    ok = pcl::io::saveOBJFile (tmp.path (), mesh) == 0;
+    ok = pcl::io::saveOBJFile (tmp.path (), mesh_out) == 0;
   else if (ext == ".vtk")
-    ok = pcl::io::saveVTKFile (tmp.path (), mesh) == 0;
+    ok = pcl::io::saveVTKFile (tmp.path (), mesh_out) == 0;
   else if (ext == ".stl")
-    ok = pcl::io::savePolygonFileSTL (tmp.path (), mesh, true);
+    ok = pcl::io::savePolygonFileSTL (tmp.path (), mesh_out, true);
   pcl::console::setVerbosityLevel (level);
   std::error_code ec;
   if (!ok || !fs::is_regular_file (tmp.path (), ec) || fs::file_size (tmp.path (), ec) == 0)
@@ -852,7 +956,7 @@ int run (int argc, char** argv)
                            : compute<pcl::PointXYZ> (in.xyz, opt, t);
   }
   start = std::chrono::steady_clock::now ();
-  saveMesh (mesh, opt.output);
+  saveMesh (mesh, opt.output, in.origin);
   t.save = secondsSince (start);
 
   if (!opt.quiet)

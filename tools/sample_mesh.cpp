@@ -26,6 +26,8 @@ void printHelp (const char* name)
     << "  -normal_noise DEG  tilt normals uniformly within a cap of DEG degrees (default 0)\n"
     << "  -holes K           cut K holes around farthest-point-spread seed samples (default 0)\n"
     << "  -hole_radius R     hole radius, fraction of the diagonal (default 0.06)\n"
+    << "  -outliers F        add F x (points kept) outliers uniform in the bounding box enlarged\n"
+    << "                     by 10 % per side, with random normals (default 0)\n"
     << "  -no_normals        write x y z only (pcl::PointXYZ)\n"
     << "  -h                 this help\n\n"
     << "PCD and PLY are binary (pcl::PointNormal, or pcl::PointXYZ with -no_normals); .xyz/.txt is\n"
@@ -54,6 +56,8 @@ int run (int argc, char** argv)
                     "an integer >= 0");
   parser.addCustom ("-hole_radius", [&options] (const std::string& v) { return pcl_ext::tools::parseDouble (v, options.hole_radius) && options.hole_radius >= 0.0; },
                     "a number >= 0");
+  parser.addCustom ("-outliers", [&options] (const std::string& v) { return pcl_ext::tools::parseDouble (v, options.outliers) && options.outliers >= 0.0 && options.outliers <= 10.0; },
+                    "a fraction in [0, 10]");
   parser.addSwitch ("-no_normals", no_normals);
 
   std::vector<std::string> positionals;
@@ -106,7 +110,7 @@ int run (int argc, char** argv)
     return 1;
   }
   std::cout << "sample_mesh: " << samples.points.size () << " points (" << samples.drawn << " drawn, "
-            << samples.hole_centers.size () << " holes) -> " << positionals[1] << "\n";
+            << samples.hole_centers.size () << " holes, " << samples.outliers << " outliers) -> " << positionals[1] << "\n";
   return 0;
 }
 

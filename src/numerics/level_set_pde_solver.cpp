@@ -6,6 +6,7 @@
 #include <pcl_ext/numerics/level_set_pde_solver.h>
 #include <pcl_ext/numerics/mesh_fairing.h>
 #include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/numerics/winding_number.h>
 
 #include "parallel.h"
 
@@ -269,7 +270,8 @@ interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const 
 /// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
 openvdb::MaskGrid::Ptr
 tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
-             const openvdb::math::Transform::Ptr& xform, int& radius_used)
+             const openvdb::math::Transform::Ptr& xform, int& radius_used, const WindingNumber* winding,
+             LevelStatistics& stats)
 {
   const double h = xform->voxelSize ()[0];
   const int r_max = p.max_hole_size >= 0 ? p.max_hole_size : p.max_closing_radius;
@@ -354,13 +356,42 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   for (float d : dist)
     shell += d <= p.tag_threshold;
 
+  // |w| of oriented samples on a sub-grid (at most ~64 nodes per axis), trilinear in between:
+  // a barrier the flood may not cross where |w| >= 1/2, i.e. inside the sampled surface, also
+  // behind its holes and between sparse samples. |w| so that globally flipped normals work too.
+  std::vector<float> wsub;
+  int stride = 1, sx = 0, sy = 0, sz = 0;
+  if (winding && !winding->empty ())
+  {
+    stride = std::max (1, static_cast<int> (std::ceil (std::max ({nx, ny, nz}) / 64.0)));
+    sx = (nx - 1) / stride + 2;
+    sy = (ny - 1) / stride + 2;
+    sz = (nz - 1) / stride + 2;
+    wsub.assign (static_cast<std::size_t> (sx) * sy * sz, 0.f);
+    detail::parallelFor (static_cast<long> (wsub.size ()), [&] (long m) {
+      const int a = static_cast<int> (m % sx), b = static_cast<int> ((m / sx) % sy), c = static_cast<int> (m / (static_cast<long> (sx) * sy));
+      const Eigen::Vector3d x = centre (*xform, Coord (lo[0] + a * stride, lo[1] + b * stride, lo[2] + c * stride));
+      wsub[m] = static_cast<float> (std::abs (winding->evaluate (x)));
+    }, 64);
+  }
+  auto windingAt = [&] (int i, int j, int k) -> float {
+    const double fi = static_cast<double> (i) / stride, fj = static_cast<double> (j) / stride, fk = static_cast<double> (k) / stride;
+    const int a = std::min (static_cast<int> (fi), sx - 2), b = std::min (static_cast<int> (fj), sy - 2), c = std::min (static_cast<int> (fk), sz - 2);
+    const double u = fi - a, v = fj - b, t = fk - c;
+    auto at = [&] (int x, int y, int z) { return static_cast<double> (wsub[(static_cast<long> (z) * sy + y) * sx + x]); };
+    const double w00 = at (a, b, c) * (1 - u) + at (a + 1, b, c) * u, w10 = at (a, b + 1, c) * (1 - u) + at (a + 1, b + 1, c) * u;
+    const double w01 = at (a, b, c + 1) * (1 - u) + at (a + 1, b, c + 1) * u, w11 = at (a, b + 1, c + 1) * (1 - u) + at (a + 1, b + 1, c + 1) * u;
+    return static_cast<float> ((w00 * (1 - v) + w10 * v) * (1 - t) + (w01 * (1 - v) + w11 * v) * t);
+  };
+  bool barrier = false; // flood only where |w| < 1/2
+
   std::vector<char> exterior (total);
   auto flood = [&] (double threshold) {
     std::fill (exterior.begin (), exterior.end (), 0);
     std::vector<long> queue; // a stack: any visiting order gives the same flooded set
     auto push = [&] (int i, int j, int k) {
       const long m = lin (i, j, k);
-      if (!exterior[m] && dist[m] > threshold)
+      if (!exterior[m] && dist[m] > threshold && (!barrier || windingAt (i, j, k) < 0.5f))
       {
         exterior[m] = 1;
         queue.push_back (m);
@@ -458,7 +489,43 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   // few instead of one per radius.
   const int count = static_cast<int> (radii.size ());
   int found = -1;
-  if (p.max_hole_size >= 0)
+  // With oriented normals: the winding number decides, no closing. Accepted when it is decisive
+  // (|w| far from 1/2 on most voxels away from the data: consistent normals) and leaves an
+  // interior with real volume; otherwise (unoriented normals, open data) the closing search below.
+  if (!wsub.empty () && p.max_hole_size < 0)
+  {
+    long free_nodes = 0, decisive = 0;
+    for (int c = 0; c < sz; ++c)
+      for (int b = 0; b < sy; ++b)
+        for (int a = 0; a < sx; ++a)
+        {
+          const int i = std::min (a * stride, nx - 1), j = std::min (b * stride, ny - 1), k = std::min (c * stride, nz - 1);
+          if (dist[lin (i, j, k)] <= p.tag_threshold + 1.0)
+            continue;
+          const float w = wsub[(static_cast<long> (c) * sy + b) * sx + a];
+          ++free_nodes;
+          decisive += w < 0.25f || w > 0.75f;
+        }
+    stats.winding_decisive = free_nodes > 0 ? static_cast<double> (decisive) / free_nodes : 0.0;
+    if (stats.winding_decisive >= p.winding_decisive)
+    {
+      barrier = true;
+      if (encloses (0))
+      {
+        stats.winding_number = true;
+        radius_used = 0;
+        found = -2;
+      }
+      else
+      {
+        barrier = false;
+        flooded = -1; // that flood had the barrier
+      }
+    }
+  }
+  if (found == -2)
+    ; // the winding-number flood above is the exterior
+  else if (p.max_hole_size >= 0)
     found = 0;
   else
   {
@@ -489,7 +556,7 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
       flood (p.tag_threshold + radius_used);
     grow (radius_used);
   }
-  else
+  else if (found == -1)
   {
     // No closing radius encloses a volume: thin or open data. Fall back to the plain flood.
     flood (p.tag_threshold);
@@ -582,7 +649,7 @@ validate (const LevelSetPDEParameters& p)
 
 Status
 solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
-                  const ProgressCallback& progress)
+                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
 {
   openvdb::initialize ();
   result.levels.clear ();
@@ -612,6 +679,23 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
 
 
   const auto t_flow = Clock::now ();
+  // Winding number of the oriented samples for the coarsest level's inside/outside (only when
+  // every sample has a usable normal: a partial set would leave holes in the dipole sheet).
+  WindingNumber winding;
+  if (p.winding_decisive <= 1.0 && !oriented_normals.empty () && oriented_normals.size () == rbf.points ().size ())
+  {
+    std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
+    bool complete = true;
+    for (std::size_t i = 0; i < unit.size () && complete; ++i)
+    {
+      const double len = oriented_normals[i].norm ();
+      complete = len > 1e-12 && std::isfinite (len);
+      if (complete)
+        unit[i] = oriented_normals[i] / len;
+    }
+    if (complete)
+      winding.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
+  }
   FloatGrid::Ptr u;
   float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
   for (std::size_t l = 0; l < res.size (); ++l)
@@ -630,7 +714,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
 
     if (l == 0)
     {
-      auto mask = tagInterior (rbf, p, xform, stats.closing_radius);
+      auto mask = tagInterior (rbf, p, xform, stats.closing_radius, winding.empty () ? nullptr : &winding, stats);
       if (mask->activeVoxelCount () == 0)
         return Status::failure ("the tagging initialisation found no interior");
       // The closing leaves the initial surface up to R voxels from the data (over the holes and

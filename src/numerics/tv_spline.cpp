@@ -18,6 +18,7 @@
 #include <limits>
 #include <map>
 #include <tuple>
+#include <unordered_map>
 
 namespace pcl_ext {
 namespace numerics {
@@ -905,33 +906,73 @@ sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
   return grid;
 }
 
-/// Components of \a mesh (labels per triangle in \a label) and which of them have no input point
-/// within \a distance of any of their vertices (\a unsupported, one flag per component).
+/// Components of \a mesh (labels per triangle in \a label) and which of them too few input points
+/// support (\a unsupported, one flag per component): each point within \a distance of the mesh
+/// counts for the component of its nearest vertex, and a component needs at least
+/// max(min_points, min_fraction * #points) of them. A sheet far from the data gets none; a bubble
+/// or fragment grown on a few outliers next to the real surface gets only those few, because the
+/// surface's own samples are nearer to the surface's vertices.
+struct CoordHash
+{
+  std::size_t operator() (const openvdb::Coord& c) const
+  {
+    return static_cast<std::size_t> (c[0]) * 73856093u ^ static_cast<std::size_t> (c[1]) * 19349663u ^
+           static_cast<std::size_t> (c[2]) * 83492791u;
+  }
+};
+
 std::size_t
-countUnsupported (const IndexedMesh& mesh, const NeighborSearch& search, double distance,
-                  std::vector<int>& label, std::vector<char>& unsupported)
+countUnsupported (const IndexedMesh& mesh, const std::vector<Eigen::Vector3d>& points, double distance,
+                  std::size_t min_points, double min_fraction, std::vector<int>& label,
+                  std::vector<char>& unsupported)
 {
   const std::size_t n = labelComponents (mesh, label);
-  std::vector<std::vector<int>> members (n);
+  std::vector<int> vertex_component (mesh.vertices.size (), -1);
   for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-    members[label[t]].push_back (mesh.triangles[t][0]);
+    for (int c = 0; c < 3; ++c)
+      vertex_component[mesh.triangles[t][c]] = label[t];
+  // Vertices hashed in cubes of side distance: a point's nearest vertex within distance lies in
+  // the 27 cubes around it.
+  auto key = [distance] (const Eigen::Vector3d& x) {
+    return openvdb::Coord (static_cast<int> (std::floor (x.x () / distance)), static_cast<int> (std::floor (x.y () / distance)),
+                           static_cast<int> (std::floor (x.z () / distance)));
+  };
+  std::unordered_map<openvdb::Coord, std::vector<int>, CoordHash> cells;
+  for (std::size_t v = 0; v < mesh.vertices.size (); ++v)
+    if (vertex_component[v] >= 0)
+      cells[key (mesh.vertices[v])].push_back (static_cast<int> (v));
+  std::vector<int> owner (points.size (), -1);
   const double near2 = distance * distance;
+  detail::parallelFor (static_cast<long> (points.size ()), [&] (long i) {
+    const openvdb::Coord c = key (points[i]);
+    double best = near2;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+        {
+          const auto it = cells.find (c.offsetBy (dx, dy, dz));
+          if (it == cells.end ())
+            continue;
+          for (int v : it->second)
+          {
+            const double d2 = (mesh.vertices[v] - points[i]).squaredNorm ();
+            if (d2 <= best)
+            {
+              best = d2;
+              owner[i] = vertex_component[v];
+            }
+          }
+        }
+  });
+  std::vector<std::size_t> support (n, 0);
+  for (int o : owner)
+    if (o >= 0)
+      ++support[static_cast<std::size_t> (o)];
+  const std::size_t needed =
+    std::max (min_points, static_cast<std::size_t> (std::ceil (min_fraction * static_cast<double> (points.size ()))));
   unsupported.assign (n, 0);
-  detail::parallelFor (static_cast<long> (n), [&] (long k) {
-    std::vector<int> idx;
-    std::vector<double> sqd;
-    bool supported = false;
-    for (int v : members[k])
-    {
-      search.knn (mesh.vertices[v], 1, idx, sqd);
-      if (!sqd.empty () && sqd[0] <= near2)
-      {
-        supported = true;
-        break;
-      }
-    }
-    unsupported[k] = !supported;
-  }, 1);
+  for (std::size_t k = 0; k < n; ++k)
+    unsupported[k] = support[k] < needed;
   return n;
 }
 
@@ -1076,6 +1117,8 @@ validate (const TVSplineParameters& p)
     return Status::failure ("projection iterations must be >= 0");
   if (!(p.support_distance > 0.0))
     return Status::failure ("support distance must be > 0");
+  if (!(p.min_support_fraction >= 0.0 && p.min_support_fraction < 0.5))
+    return Status::failure ("min support fraction must be in [0, 0.5)");
   return Status::success ();
 }
 
@@ -1159,7 +1202,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
       meshNarrowBand (*g, coarse_mesh);
       std::vector<int> label;
       std::vector<char> unsupported;
-      stats.components = countUnsupported (coarse_mesh, search, p.support_distance * spline.h, label, unsupported);
+      stats.components = countUnsupported (coarse_mesh, points, p.support_distance * spline.h, p.min_support_points,
+                                           p.min_support_fraction, label, unsupported);
       stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
     }
     result.levels.push_back (stats);
@@ -1178,11 +1222,12 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   // Bubbles under two spline cells across are below what the spline resolves (noise leaves a few
   // next to the surface).
   result.small_components = removeSmallComponents (result.mesh, 2.0 * spline.h);
-  // Spurious sheets: components with no input point within support_distance cells.
+  // Spurious sheets and outlier bubbles: components too few input points support.
   {
     std::vector<int> label;
     std::vector<char> unsupported;
-    const std::size_t n = countUnsupported (result.mesh, search, p.support_distance * spline.h, label, unsupported);
+    const std::size_t n = countUnsupported (result.mesh, points, p.support_distance * spline.h, p.min_support_points,
+                                            p.min_support_fraction, label, unsupported);
     result.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
     if (p.remove_unsupported && result.unsupported_components < n)
       result.removed_components = removeComponents (result.mesh, label, unsupported);

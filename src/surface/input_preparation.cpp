@@ -1,7 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/surface/input_preparation.h>
 
+#include <pcl/search/kdtree.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
 
 namespace pcl_ext {
 
@@ -30,6 +38,90 @@ checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_point
   if (ev[0] < 1e-12 * ev[2])
     return numerics::Status::failure ("the input points are coplanar: they enclose no volume");
   return numerics::Status::success ();
+}
+
+std::size_t
+findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& flags)
+{
+  const std::size_t n = points.size ();
+  flags.assign (n, 0);
+  if (n < 50)
+    return 0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (const auto& p : points)
+    mean += p;
+  mean /= static_cast<double> (n);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  cloud->resize (n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3d q = points[i] - mean;
+    (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
+  }
+  pcl::search::KdTree<pcl::PointXYZ> tree (false);
+  tree.setInputCloud (cloud);
+
+  // Distance to the k-th neighbour (the query point itself comes first).
+  std::vector<float> kth (n, 0.0f);
+  tbb::parallel_for (tbb::blocked_range<std::size_t> (0, n, 1024), [&] (const tbb::blocked_range<std::size_t>& r) {
+    pcl::Indices idx;
+    std::vector<float> d2;
+    for (std::size_t i = r.begin (); i < r.end (); ++i)
+    {
+      tree.nearestKSearch ((*cloud)[i], kOutlierK + 1, idx, d2);
+      kth[i] = d2.empty () ? 0.0f : std::sqrt (d2.back ());
+    }
+  });
+  std::vector<float> sorted (kth);
+  std::nth_element (sorted.begin (), sorted.begin () + static_cast<std::ptrdiff_t> (n / 2), sorted.end ());
+  const double link = kOutlierLinkFactor * sorted[n / 2];
+  if (!(link > 0.0))
+    return 0; // more than half the points coincide: nothing to say about outliers
+
+  // Clusters: breadth-first over the link graph.
+  std::vector<int> cluster (n, -1);
+  std::vector<std::size_t> sizes;
+  std::vector<std::size_t> queue;
+  pcl::Indices idx;
+  std::vector<float> d2;
+  for (std::size_t seed = 0; seed < n; ++seed)
+  {
+    if (cluster[seed] >= 0)
+      continue;
+    const int c = static_cast<int> (sizes.size ());
+    sizes.push_back (0);
+    queue.assign (1, seed);
+    cluster[seed] = c;
+    while (!queue.empty ())
+    {
+      const std::size_t i = queue.back ();
+      queue.pop_back ();
+      ++sizes[static_cast<std::size_t> (c)];
+      tree.radiusSearch ((*cloud)[i], link, idx, d2);
+      for (const auto j : idx)
+        if (cluster[static_cast<std::size_t> (j)] < 0)
+        {
+          cluster[static_cast<std::size_t> (j)] = c;
+          queue.push_back (static_cast<std::size_t> (j));
+        }
+    }
+  }
+  const std::size_t min_size =
+    std::max (kOutlierMinClusterPoints, static_cast<std::size_t> (std::ceil (kOutlierMinClusterFraction * static_cast<double> (n))));
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (sizes[static_cast<std::size_t> (cluster[i])] < min_size)
+    {
+      flags[i] = 1;
+      ++count;
+    }
+  // Never call most of the data outliers: then the "clusters" are the data (very sparse input).
+  if (2 * count > n)
+  {
+    flags.assign (n, 0);
+    return 0;
+  }
+  return count;
 }
 
 } // namespace detail

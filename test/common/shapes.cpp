@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -233,6 +234,77 @@ expectClosedManifold (const numerics::MeshTopology& topo, int genus)
   EXPECT_EQ (topo.components, 1u);
   EXPECT_EQ (topo.euler, 2 - 2 * genus);
   EXPECT_GT (topo.signed_volume, 0.0) << "normals must point outward";
+}
+
+namespace {
+
+/// Uniform in (0, 1) from one raw 32-bit draw (the same on every standard library).
+double
+rawUniform (std::mt19937& rng)
+{
+  return (static_cast<double> (rng ()) + 0.5) / 4294967296.0;
+}
+
+Eigen::Vector3d
+rawDirection (std::mt19937& rng)
+{
+  const double z = 2.0 * rawUniform (rng) - 1.0;
+  const double phi = 2.0 * kPi * rawUniform (rng);
+  const double r = std::sqrt (std::max (0.0, 1.0 - z * z));
+  return {r * std::cos (phi), r * std::sin (phi), z};
+}
+
+void
+boundingBox (const pcl::PointCloud<pcl::PointNormal>& cloud, Eigen::Vector3d& lo, Eigen::Vector3d& hi)
+{
+  lo = cloud[0].getVector3fMap ().cast<double> ();
+  hi = lo;
+  for (const auto& p : cloud)
+  {
+    lo = lo.cwiseMin (p.getVector3fMap ().cast<double> ());
+    hi = hi.cwiseMax (p.getVector3fMap ().cast<double> ());
+  }
+}
+
+} // namespace
+
+pcl::PointCloud<pcl::PointNormal>::Ptr
+addOutliers (const pcl::PointCloud<pcl::PointNormal>& cloud, double fraction, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  Eigen::Vector3d lo, hi;
+  boundingBox (cloud, lo, hi);
+  const Eigen::Vector3d pad = 0.1 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
+  const int count = static_cast<int> (std::lround (fraction * static_cast<double> (cloud.size ())));
+  for (int i = 0; i < count; ++i)
+  {
+    Eigen::Vector3d p;
+    for (int a = 0; a < 3; ++a)
+      p[a] = lo[a] + rawUniform (rng) * (hi[a] - lo[a]);
+    out->push_back (makePoint (p, rawDirection (rng)));
+  }
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+pcl::PointCloud<pcl::PointNormal>::Ptr
+addStrays (const pcl::PointCloud<pcl::PointNormal>& cloud, int count, double distance, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  Eigen::Vector3d lo, hi;
+  boundingBox (cloud, lo, hi);
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  const double diagonal = (hi - lo).norm ();
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
+  for (int i = 0; i < count; ++i)
+    out->push_back (makePoint (centre + distance * diagonal * rawDirection (rng), rawDirection (rng)));
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
 }
 
 } // namespace test

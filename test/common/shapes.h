@@ -41,6 +41,15 @@ pcl::PointCloud<pcl::PointNormal>::Ptr scrambleOrientation (const pcl::PointClou
 pcl::PointCloud<pcl::PointNormal>::Ptr addNoise (const pcl::PointCloud<pcl::PointNormal>& cloud, double sigma,
                                                  std::uint32_t seed);
 
+/** \a fraction x size outliers appended, uniform in the bounding box enlarged by 10 % per side,
+  * with random unit normals (fixed seed; raw mt19937 draws, no std distribution). */
+pcl::PointCloud<pcl::PointNormal>::Ptr addOutliers (const pcl::PointCloud<pcl::PointNormal>& cloud, double fraction,
+                                                    std::uint32_t seed);
+/** \a count strays appended at \a distance bounding-box diagonals from the box centre, in random
+  * directions, with random unit normals (a scan's stray returns). */
+pcl::PointCloud<pcl::PointNormal>::Ptr addStrays (const pcl::PointCloud<pcl::PointNormal>& cloud, int count,
+                                                  double distance, std::uint32_t seed);
+
 /** Distances of mesh vertices and of area samples to the analytic surface |sdf|. */
 struct SurfaceError
 {

@@ -88,6 +88,13 @@ struct LevelSetPDEParameters
   int max_hole_size = -1;
   /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/10 of the box at 160). */
   int max_closing_radius = 16;
+  /** With oriented normals (given, or MLS normals oriented by the given ones), the coarsest level's
+    * inside/outside comes from the generalised winding number of the samples (Barill et al. 2018)
+    * instead of the closing search: the flood of the exterior stops where |w| >= 1/2, so holes
+    * and gaps between sparse samples do not let it into the body. Used when at least this share
+    * of the voxels away from the data have |w| < 1/4 or > 3/4 (consistent normals). Default 0.9;
+    * > 1 turns it off. */
+  double winding_decisive = 0.9;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -130,6 +137,10 @@ struct LevelSetPDEParameters
     * bunny at 256, Chamfer in per mille of the diagonal: 1.5 -> 10.8, 2 -> 2.16, 2.5 -> 0.83,
     * 3 -> 0.85, 3.5 -> 0.93, 5 -> 1.17; below 2 the fit follows the noise.) */
   double smoothing_radius = 2.5;
+  /** Drop outliers before anything else (in the PCL glue, pcl_ext::detail::findOutliers: points
+    * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
+    * that strays neither decide the bounding box nor grow blobs. Default true. */
+  bool remove_outliers = true;
   /** The local RBF interpolants. */
   RbfDistanceParameters rbf;
 };
@@ -145,6 +156,8 @@ struct LevelStatistics
   bool converged = false;        ///< stopped by the tolerance (false: step limit)
   std::size_t band_voxels = 0;   ///< unknowns at the last step
   int closing_radius = 0;        ///< coarsest level only: R used before the flood
+  bool winding_number = false;   ///< coarsest level only: inside/outside decided by the winding number
+  double winding_decisive = 0.0; ///< coarsest level only: share of voxels away from the data with |w| < 1/4 or > 3/4
   double band_width = 0.0;       ///< narrow-band half width used, voxels
   double seconds = 0.0;          ///< wall time of the level
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
@@ -163,13 +176,15 @@ struct LevelSetPDEResult
   std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
+  std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
   bool cancelled = false;
 };
 
 /** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
   * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see LEVEL_SET_PDE.md. */
 Status solveLevelSetPDE (const RbfDistance& distance, const LevelSetPDEParameters& params,
-                         LevelSetPDEResult& result, const ProgressCallback& progress = {});
+                         LevelSetPDEResult& result, const ProgressCallback& progress = {},
+                         const std::vector<Eigen::Vector3d>& oriented_normals = {});
 
 /** \brief Check \a params (returns the first problem found). */
 Status validate (const LevelSetPDEParameters& params);

@@ -106,14 +106,23 @@ struct TVSplineParameters
   int sampling = 2;
   /** Newton iterations moving the mesh vertices onto f = 0. Default 2, >= 0. */
   int projection_iterations = 2;
-  /** A mesh component farther than this from every input point (in finest spline cells) is
-    * unsupported: a spurious sheet. Default 2. */
+  /** Support of a mesh component: the input points within this distance of the mesh (in finest
+    * spline cells) whose nearest vertex is on it. Default 2. */
   double support_distance = 2.0;
+  /** A component with fewer supporting points than max(min_support_points, min_support_fraction
+    * x #points) is unsupported: a spurious sheet far from the data, or a bubble grown on a few
+    * outliers next to the surface. Defaults 10 and 0.002 (the outlier rule's cluster size). */
+  std::size_t min_support_points = 10;
+  double min_support_fraction = 0.002;
   /** Remove the unsupported components from the mesh. Default true. */
   bool remove_unsupported = true;
   /** Count components and unsupported ones at the coarser levels too (per-level statistics).
     * Default true. */
   bool level_diagnostics = true;
+  /** Drop outliers before the fit (pcl_ext::detail::findOutliers: points in clusters of fewer
+    * than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so that strays neither
+    * decide the bounding box nor grow blobs. Default true. */
+  bool remove_outliers = true;
 };
 
 /** \brief What one level of the hierarchy did. */
@@ -157,6 +166,7 @@ struct TVSplineResult
     * kOrientationDisagreementWarning the fit is garbage and the class warns. */
   double orientation_disagreement = 0.0;
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
   bool cancelled = false;
 };
 

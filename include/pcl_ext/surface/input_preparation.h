@@ -30,22 +30,38 @@ struct PreparedInput
   std::vector<int> original;
   std::vector<int> compact;
   numerics::Frame frame;
+  std::size_t outliers = 0; ///< finite points dropped as outliers
 };
 
 /** \brief Reject input that encloses no volume: fewer than \a min_points, all points coincident,
   * collinear or coplanar (relative thickness below 1e-6). Points in the unit frame. */
 numerics::Status checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_points);
 
+/** \brief Outliers of a point set: the points of the clusters with fewer than
+  * max(kOutlierMinClusterPoints, kOutlierMinClusterFraction * n) points, the points being linked
+  * when closer than kOutlierLinkFactor times the median distance to the kOutlierK-th nearest
+  * neighbour. A surface sample has neighbours at about the spacing, so a scan stays one cluster
+  * (or a few large ones), while strays, uniform outliers and tiny debris are isolated. Sets
+  * \a flags[i] = 1 for the outliers and returns their count; sets nothing below 50 points.
+  * (Uses pcl::search::KdTree on float coordinates taken relative to the mean.) */
+constexpr int kOutlierK = 8;
+constexpr double kOutlierLinkFactor = 3.0;
+constexpr double kOutlierMinClusterFraction = 0.002;
+constexpr std::size_t kOutlierMinClusterPoints = 10;
+std::size_t findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& flags);
+
 /** \brief Copy the finite points of \a cloud (restricted to \a indices) into the unit frame;
   * normals are copied when \a use_normals and the type has them (non-finite ones become zero,
-  * which the numerics replace by PCA normals). */
+  * which the numerics replace by PCA normals). With \a remove_outliers the points findOutliers
+  * flags are dropped like non-finite ones (counted in out.outliers), before the frame is set. */
 template <typename PointT> void
 prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, bool use_normals,
-              PreparedInput& out)
+              PreparedInput& out, bool remove_outliers = false)
 {
   std::vector<Eigen::Vector3d> world;
   out.original.clear ();
   out.compact.assign (cloud.size (), -1);
+  out.outliers = 0;
   world.reserve (indices.size ());
   for (const auto i : indices)
   {
@@ -55,6 +71,29 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
     out.compact[i] = static_cast<int> (world.size ());
     out.original.push_back (static_cast<int> (i));
     world.emplace_back (p.x, p.y, p.z);
+  }
+  if (remove_outliers)
+  {
+    std::vector<char> flags;
+    out.outliers = findOutliers (world, flags);
+    if (out.outliers > 0)
+    {
+      std::size_t kept = 0;
+      for (std::size_t j = 0; j < world.size (); ++j)
+      {
+        const int i = out.original[j];
+        if (flags[j])
+        {
+          out.compact[i] = -1;
+          continue;
+        }
+        out.compact[i] = static_cast<int> (kept);
+        out.original[kept] = i;
+        world[kept++] = world[j];
+      }
+      world.resize (kept);
+      out.original.resize (kept);
+    }
   }
   out.frame = numerics::Frame::fromBoundingBox (world);
   out.points.resize (world.size ());

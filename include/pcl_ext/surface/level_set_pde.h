@@ -133,6 +133,10 @@ public:
   /** \brief Fair the surface far from the data (holes) bi-harmonically. Default true. */
   void setFairUnsupported (bool on) { params_.fair_unsupported = on; }
   bool getFairUnsupported () const { return params_.fair_unsupported; }
+  /** \brief Drop outliers (isolated points and tiny clusters, pcl_ext::detail::findOutliers)
+    * before the reconstruction; the count is getLastResult ().outliers_removed. Default true. */
+  void setRemoveOutliers (bool on) { params_.remove_outliers = on; }
+  bool getRemoveOutliers () const { return params_.remove_outliers; }
 
   /** \brief All parameters at once (the CLI reads its defaults from here). */
   void setParameters (const Parameters& p) { params_ = p; }
@@ -171,6 +175,7 @@ private:
   std::string last_error_;
   bool smoothed_ = false;
   pcl_ext::numerics::NoiseEstimate noise_;
+  std::vector<Eigen::Vector3d> oriented_normals_; ///< for the winding number (empty: none)
 };
 
 } // namespace pcl

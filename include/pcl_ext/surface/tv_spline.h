@@ -76,6 +76,10 @@ public:
   /** \brief Remove mesh components no input point supports (spurious sheets). Default true. */
   void setRemoveUnsupportedComponents (bool on) { params_.remove_unsupported = on; }
   bool getRemoveUnsupportedComponents () const { return params_.remove_unsupported; }
+  /** \brief Drop outliers (isolated points and tiny clusters, pcl_ext::detail::findOutliers)
+    * before the fit; the count is getLastResult ().outliers_removed. Default true. */
+  void setRemoveOutliers (bool on) { params_.remove_outliers = on; }
+  bool getRemoveOutliers () const { return params_.remove_outliers; }
 
   /** \brief All parameters at once (the CLI reads its defaults from here). */
   void setParameters (const Parameters& p) { params_ = p; }

@@ -49,7 +49,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     return false;
   }
   pcl_ext::detail::PreparedInput in;
-  pcl_ext::detail::prepareInput (*input_, *indices_, use_normals_, in);
+  pcl_ext::detail::prepareInput (*input_, *indices_, use_normals_, in, params_.remove_outliers);
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in.points, 10); !s.ok)
   {
     fail (s.message);
@@ -60,8 +60,17 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
   noise_ = noise;
   smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
+  // Oriented normals for the winding-number initialisation: the input's, when it has them.
+  oriented_normals_.clear ();
+  if (!in.normals.empty ())
+    oriented_normals_ = in.normals;
   if (!smoothed_)
-    return solve (in, search, t0, mesh, frame);
+  {
+    const bool ok = solve (in, search, t0, mesh, frame);
+    oriented_normals_.clear ();
+    result_.outliers_removed = in.outliers;
+    return ok;
+  }
 
   // Noise of the order of the spacing: the interpolating RBF would follow it (the surface settles
   // on the noise's outer layer), so the points are first projected by PCL's MLS.
@@ -79,6 +88,28 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   for (std::size_t i = 0; i < all.size (); ++i)
     all[i] = static_cast<pcl::index_t> (i);
   pcl_ext::detail::prepareInput (*smooth, all, true, sin);
+  // MLS normals are PCA normals of either sign: orient each by the input normal of its point.
+  {
+    const pcl::PointIndicesPtr corresponding = mls.getCorrespondingIndices ();
+    std::vector<Eigen::Vector3d> oriented;
+    if (!oriented_normals_.empty () && corresponding && corresponding->indices.size () == smooth->size () &&
+        sin.points.size () == smooth->size ())
+    {
+      oriented = sin.normals;
+      for (std::size_t i = 0; i < oriented.size (); ++i)
+      {
+        const int c = in.compact[corresponding->indices[i]];
+        if (c < 0 || oriented_normals_[c].squaredNorm () == 0.0)
+        {
+          oriented.clear ();
+          break;
+        }
+        if (oriented[i].dot (oriented_normals_[c]) < 0.0)
+          oriented[i] = -oriented[i];
+      }
+    }
+    oriented_normals_.swap (oriented);
+  }
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin.points, 10); !s.ok)
   {
     fail ("after smoothing: " + s.message);
@@ -87,7 +118,10 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   pcl::search::KdTree<pcl::PointNormal> smooth_tree (false);
   smooth_tree.setInputCloud (smooth);
   pcl_ext::detail::PclNeighborSearch<pcl::PointNormal> smooth_search (smooth_tree, sin);
-  return solve (sin, smooth_search, t0, mesh, frame);
+  const bool ok = solve (sin, smooth_search, t0, mesh, frame);
+  oriented_normals_.clear ();
+  result_.outliers_removed = in.outliers;
+  return ok;
 }
 
 template <typename PointT> bool
@@ -109,7 +143,8 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
-  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_); !s.ok)
+  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_, oriented_normals_);
+      !s.ok)
   {
     pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
     return false;

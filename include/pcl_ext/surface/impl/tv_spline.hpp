@@ -40,7 +40,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     return false;
   }
   pcl_ext::detail::PreparedInput in;
-  pcl_ext::detail::prepareInput (*input_, *indices_, true, in);
+  pcl_ext::detail::prepareInput (*input_, *indices_, true, in, params_.remove_outliers);
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in.points, 10); !s.ok)
   {
     fail (s.message);
@@ -77,6 +77,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
               "pcd_to_mesh -orient_normals) or expect spurious sheets\n",
               getClassName ().c_str (), 100.0 * result_.orientation_disagreement);
   result_.field.setFrame (in.frame);
+  result_.outliers_removed = in.outliers;
   mesh = result_.mesh;
   frame = in.frame;
   return true;

@@ -1,0 +1,314 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Failure classes of issue 9 on procedural shapes: outliers must be dropped without losing surface
+// samples, strays far away must not decide the domain, and neither may add components.
+#include "shapes.h"
+
+#include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::analyzeMesh;
+namespace t = pcl_ext::test;
+
+namespace {
+
+constexpr std::uint32_t kSeed = 11;
+constexpr double kOutlierFraction = 0.02;   ///< the corpus' outlier variant
+/// An outlier farther than this from the surface (radius-1 shapes, 20 000 points: spacing ~0.025,
+/// link distance ~0.12) has no surface sample within the link distance and must be flagged.
+constexpr double kClearlyOff = 0.25;
+constexpr double kMinFlaggedShare = 0.6;    ///< of all outliers (the rest lie near the surface)
+constexpr double kMeanErrorCells = 0.25;    ///< mean |sdf| of the vertices, in finest cells
+constexpr double kStrayDistance = 30.0;     ///< strays at 30 bounding-box diagonals
+constexpr double kHoleVolumeRelTol = 0.05;  ///< |V - V_torus| / V_torus with eight faired holes
+
+std::vector<Eigen::Vector3d>
+positions (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : cloud)
+    out.emplace_back (p.x, p.y, p.z);
+  return out;
+}
+
+IndexedMesh
+toIndexed (const pcl::PolygonMesh& mesh)
+{
+  IndexedMesh out;
+  pcl_ext::fromPolygonMesh (mesh, out);
+  return out;
+}
+
+void
+expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
+{
+  const t::SurfaceError e = t::surfaceError (mesh, shape);
+  EXPECT_LT (e.mean, kMeanErrorCells * cell) << shape.name;
+}
+
+} // namespace
+
+TEST (FindOutliers, CleanNoisyAndSparseShapesLoseNoPoint)
+{
+  struct Case
+  {
+    const char* what;
+    pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
+  };
+  const std::vector<Case> cases = {
+    {"sphere 20000", t::sphere ().sample (20000, kSeed)},
+    {"torus 20000", t::torus ().sample (20000, kSeed)},
+    {"genus two 20000", t::genusTwo ().sample (20000, kSeed)},
+    {"sparse sphere 300", t::sphere ().sample (300, kSeed)},
+    {"noisy sphere (sigma 2 % of the radius)", t::addNoise (*t::sphere ().sample (20000, kSeed), 0.02, kSeed)},
+    {"sphere with two caps removed", t::sphereWithoutCaps ().sample (20000, kSeed)},
+  };
+  for (const Case& c : cases)
+  {
+    std::vector<char> flags;
+    EXPECT_EQ (pcl_ext::detail::findOutliers (positions (*c.cloud), flags), 0u) << c.what;
+  }
+}
+
+TEST (FindOutliers, UniformOutliersAreFlaggedAndSurfaceSamplesKept)
+{
+  const t::Shape shape = t::sphere ();
+  const auto clean = shape.sample (20000, kSeed);
+  const auto noisy = t::addOutliers (*clean, kOutlierFraction, kSeed);
+  std::vector<char> flags;
+  const std::size_t count = pcl_ext::detail::findOutliers (positions (*noisy), flags);
+  const std::size_t n_outliers = noisy->size () - clean->size ();
+  std::size_t surface_flagged = 0, far = 0, far_flagged = 0;
+  for (std::size_t i = 0; i < noisy->size (); ++i)
+  {
+    if (i < clean->size ())
+    {
+      surface_flagged += flags[i];
+      continue;
+    }
+    const Eigen::Vector3d p ((*noisy)[i].x, (*noisy)[i].y, (*noisy)[i].z);
+    if (std::abs (shape.sdf (p)) > kClearlyOff)
+    {
+      ++far;
+      far_flagged += flags[i];
+    }
+  }
+  EXPECT_EQ (surface_flagged, 0u);
+  EXPECT_EQ (far_flagged, far) << "outliers farther than " << kClearlyOff << " from the sphere kept";
+  EXPECT_GE (static_cast<double> (count), kMinFlaggedShare * static_cast<double> (n_outliers));
+}
+
+TEST (LevelSetPDE, OutliersMakeNoComponents)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::addOutliers (*shape.sample (20000, kSeed), kOutlierFraction, kSeed);
+  for (bool normals : {true, false})
+  {
+    pcl::PolygonMesh mesh;
+    pcl::LevelSetPDE<pcl::PointXYZ> xyz;
+    pcl::LevelSetPDE<pcl::PointNormal> with;
+    if (normals)
+    {
+      with.setInputCloud (cloud);
+      with.setResolution (64);
+      with.reconstruct (mesh);
+      EXPECT_GT (with.getLastResult ().outliers_removed, 0u);
+    }
+    else
+    {
+      xyz.setInputCloud (t::dropNormals (*cloud));
+      xyz.setResolution (64);
+      xyz.reconstruct (mesh);
+      EXPECT_GT (xyz.getLastResult ().outliers_removed, 0u);
+    }
+    const IndexedMesh m = toIndexed (mesh);
+    ASSERT_FALSE (m.triangles.empty ()) << (normals ? "with normals" : "without normals");
+    t::expectClosedManifold (analyzeMesh (m), 0);
+    expectOnShape (m, shape, t::cellSize (*shape.sample (20000, kSeed), 64));
+  }
+}
+
+TEST (LevelSetPDE, OutlierRemovalCanBeTurnedOff)
+{
+  const auto cloud = t::addOutliers (*t::sphere ().sample (5000, kSeed), kOutlierFraction, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setRemoveOutliers (false);
+  EXPECT_FALSE (lsp.getRemoveOutliers ());
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (32);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_EQ (lsp.getLastResult ().outliers_removed, 0u);
+}
+
+TEST (LevelSetPDE, FarStraysDoNotDecideTheDomain)
+{
+  const t::Shape shape = t::torus ();
+  const auto clean = shape.sample (10000, kSeed);
+  const auto cloud = t::addStrays (*clean, 5, kStrayDistance, kSeed);
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setInputCloud (t::dropNormals (*cloud));
+  lsp.setResolution (64);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_EQ (lsp.getLastResult ().outliers_removed, 5u);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  t::expectClosedManifold (analyzeMesh (m), 1);
+  expectOnShape (m, shape, t::cellSize (*clean, 64));
+}
+
+TEST (TVSpline, OutliersAndStraysMakeNoComponents)
+{
+  const t::Shape shape = t::sphere ();
+  const auto clean = shape.sample (20000, kSeed);
+  const auto cloud = t::addStrays (*t::addOutliers (*clean, kOutlierFraction, kSeed), 5, kStrayDistance, kSeed + 1);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setInputCloud (cloud);
+  tvs.setResolution (32);
+  pcl::PolygonMesh mesh;
+  tvs.reconstruct (mesh);
+  EXPECT_GT (tvs.getLastResult ().outliers_removed, 5u);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << tvs.getLastError ();
+  t::expectClosedManifold (analyzeMesh (m), 0);
+  expectOnShape (m, shape, t::cellSize (*clean, 32));
+}
+
+namespace {
+
+/// \a holes holes of radius \a radius cut around farthest-point-spread samples (deterministic).
+pcl::PointCloud<pcl::PointNormal>::Ptr
+cutHoles (const pcl::PointCloud<pcl::PointNormal>& cloud, int holes, double radius)
+{
+  std::vector<Eigen::Vector3d> p = positions (cloud);
+  std::vector<double> d2 (p.size (), std::numeric_limits<double>::infinity ());
+  std::size_t seed = 0;
+  std::vector<Eigen::Vector3d> centres;
+  for (int h = 0; h < holes; ++h)
+  {
+    centres.push_back (p[seed]);
+    std::size_t far = 0;
+    for (std::size_t i = 0; i < p.size (); ++i)
+    {
+      d2[i] = std::min (d2[i], (p[i] - p[seed]).squaredNorm ());
+      if (d2[i] > d2[far])
+        far = i;
+    }
+    seed = far;
+  }
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  for (std::size_t i = 0; i < p.size (); ++i)
+    if (d2[i] > radius * radius)
+      out->push_back (cloud[i]);
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+/// Two flat ellipsoids (semi-axes 1, 1, thickness / 2) stacked along z with \a gap between them:
+/// close parallel sheets. Normals from the implicit function's gradient.
+pcl::PointCloud<pcl::PointNormal>::Ptr
+twoSheets (double thickness, double gap, int n)
+{
+  const auto unit = t::sphere ().sample (n / 2, kSeed);
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  const double c = 0.5 * thickness;
+  for (int s = 0; s < 2; ++s)
+  {
+    const double z0 = (s == 0 ? -1.0 : 1.0) * (c + 0.5 * gap);
+    for (const auto& q : *unit)
+    {
+      pcl::PointNormal p = q;
+      p.z = static_cast<float> (z0 + c * q.z);
+      Eigen::Vector3f g (q.x, q.y, q.z / static_cast<float> (c)); // gradient of x^2 + y^2 + (z/c)^2
+      p.getNormalVector3fMap () = g.normalized ();
+      out->push_back (p);
+    }
+  }
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+} // namespace
+
+TEST (LevelSetPDE, HolesDoNotLetTheOutsideFloodIn)
+{
+  // A torus (two "limbs" around the hole) with eight holes of radius 0.3 (7 % of the diagonal,
+  // 14 % of the samples): the winding number of the oriented samples keeps the flood out of the tube.
+  const t::Shape shape = t::torus ();
+  const auto full = shape.sample (20000, kSeed);
+  const auto cloud = cutHoles (*full, 8, 0.3);
+  ASSERT_LT (cloud->size (), full->size () * 0.9);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (96);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  ASSERT_FALSE (lsp.getLevelStatistics ().empty ());
+  EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+  EXPECT_EQ (lsp.getLevelStatistics ().front ().closing_radius, 0);
+  const auto topo = analyzeMesh (m);
+  t::expectClosedManifold (topo, 1);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kHoleVolumeRelTol * shape.volume);
+}
+
+TEST (LevelSetPDE, ThinTubeStaysWhole)
+{
+  // Tube diameter 0.12 on a box of 2.12: 7.2 finest voxels at 128, 4.5 at the coarsest level.
+  // (At 96, 3.4 coarsest voxels, the coarse flow collapses the tube and the class fails.)
+  const t::Shape shape = t::torus (1.0, 0.06);
+  const auto cloud = shape.sample (20000, kSeed);
+  for (bool normals : {true, false})
+  {
+    pcl::PolygonMesh mesh;
+    if (normals)
+    {
+      pcl::LevelSetPDE<pcl::PointNormal> lsp;
+      lsp.setInputCloud (cloud);
+      lsp.setResolution (128);
+      lsp.reconstruct (mesh);
+    }
+    else
+    {
+      pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+      lsp.setInputCloud (t::dropNormals (*cloud));
+      lsp.setResolution (128);
+      lsp.reconstruct (mesh);
+    }
+    const IndexedMesh m = toIndexed (mesh);
+    ASSERT_FALSE (m.triangles.empty ()) << (normals ? "with normals" : "without normals");
+    t::expectClosedManifold (analyzeMesh (m), 1);
+  }
+}
+
+TEST (LevelSetPDE, CloseParallelSheetsStayApart)
+{
+  // Two sheets 0.1 thick, 0.1 apart, on a box of 2: at 160 the gap is 8 finest voxels (5 at the
+  // coarsest level). (At 128, a gap of 6.4 finest and 4 coarsest voxels, the flow fuses them.)
+  const auto cloud = twoSheets (0.1, 0.1, 30000);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (160);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  EXPECT_EQ (topo.components, 2u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+  EXPECT_EQ (topo.euler, 4); // two spheres
+}
