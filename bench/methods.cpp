@@ -152,7 +152,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     report.values.push_back ({"normals_unresolved", static_cast<double> (orientation.unresolved)});
   }
   std::ostringstream s;
-  s << (has_normals ? "input normals" : "normals estimated (k 16) and oriented by a LevelSetPDE field at 64")
+  s << (has_normals ? "input normals" : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
     << ", resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())

@@ -25,8 +25,10 @@ struct NormalOrientationOptions
   /** Threads of pcl::NormalEstimationOMP; 0 = OpenMP's default. Default 2. */
   int threads = 2;
   /** Resolution of the coarse pcl::LevelSetPDE whose signed field orients the normals (cells
-    * along the longest side of the bounding box). Default 64, range [16, 1024]. */
-  int field_resolution = 64;
+    * along the longest side of the bounding box). Default 128, range [16, 1024]. (At 64 the field
+    * misses thin parts: on the 50 000-point elephant without normals 26 785 of the orientations
+    * came from propagation and TVSpline returned chi -64; at 128, 11 301 and chi -4 as the truth.) */
+  int field_resolution = 128;
   /** Levels of that level set; <= 0 keeps pcl::LevelSetPDE's default. Default -1. */
   int field_levels = -1;
   /** The field decides a point's orientation only where |cos| of the angle between the normal and
