@@ -560,6 +560,8 @@ runNotes (const Run& run)
   if (run.report.count ("winding_number"))
     notes += std::string (notes.empty () ? "" : ", ") +
              (value ("winding_number") > 0 ? "winding" : "closing " + format ("%.0f", value ("closing_radius")));
+  if (run.report.count ("initial_components") && value ("initial_components") > 0)
+    notes += ", initial surface " + format ("%.0f", value ("initial_components")) + " component(s)";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
   return notes;

@@ -87,7 +87,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_mesh_seconds", r.mesh_seconds},
                    {"phase_projection_seconds", r.projection_seconds},
                    {"phase_fairing_seconds", r.fairing_seconds},
-                   {"outliers_removed", static_cast<double> (r.outliers_removed)}};
+                   {"outliers_removed", static_cast<double> (r.outliers_removed)},
+                   {"initial_components", static_cast<double> (r.initial_components)}};
   if (!r.levels.empty ())
   {
     report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});

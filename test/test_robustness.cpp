@@ -312,3 +312,23 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
   EXPECT_EQ (topo.non_manifold_edges, 0u);
   EXPECT_EQ (topo.euler, 4); // two spheres
 }
+
+TEST (LevelSetPDE, ASplitByTheFlowIsReported)
+{
+  // The thin torus at 100: the tube is 3.5 coarsest voxels across, and the coarse flow pinches it
+  // into pieces. The class cannot keep it whole there, so it must say so: the result counts the
+  // initial surface's components (1) and the final mesh's, and the caller sees the difference.
+  const auto cloud = t::torus (1.0, 0.06).sample (20000, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (100);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  const auto& r = lsp.getLastResult ();
+  EXPECT_EQ (r.initial_components, 1u);
+  EXPECT_EQ (r.components, topo.components);
+  EXPECT_GT (topo.components, 1u) << "the case no longer splits: pick a thinner tube to keep testing the report";
+}

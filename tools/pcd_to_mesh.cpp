@@ -554,6 +554,8 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   {
     printLevelStatistics (lsp.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.params.remove_outliers);
+    std::cout << "components: " << r.components << " (initial surface " << r.initial_components << "; "
+              << r.removed_components << " small bubbles removed)\n" << std::flush;
   }
   return mesh;
 }

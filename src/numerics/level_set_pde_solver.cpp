@@ -265,6 +265,10 @@ interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const 
   return count > 0 ? std::sqrt (sum / count) / h : 0.0;
 }
 
+/// Components of the initial surface smaller than this along every axis (coarsest voxels) are
+/// not counted as parts (LevelSetPDEResult::initial_components).
+constexpr double kInitialPartVoxels = 4.0;
+
 /// Dense tagging on the coarsest level: flood the exterior over voxels farther than
 /// (c + R) h from the data, grow it back by R (morphological closing of the data), and return the
 /// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
@@ -656,6 +660,8 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.mesh.clear ();
   result.cancelled = false;
   result.removed_components = 0;
+  result.initial_components = 0;
+  result.components = 0;
   result.faired_vertices = 0;
   result.fairing_seconds = 0.0;
   if (Status s = validate (p); !s.ok)
@@ -721,6 +727,17 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
       // the concavities it bridged); a wider band lets it travel that far in the same steps.
       bw = static_cast<float> (std::clamp (p.closing_band_factor * stats.closing_radius, p.band_width, 8.0));
       u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (bw)), 0, 0, 0);
+      if (u && u->activeVoxelCount () > 0)
+      {
+        // Components of the initial surface (coarse, cheap): the flow must not add any.
+        // Pockets a few voxels across (the shell encloses some in concave corners) are not parts:
+        // the flow removes them.
+        IndexedMesh initial;
+        meshNarrowBand (*u, initial);
+        removeSmallComponents (initial, kInitialPartVoxels * h);
+        std::vector<int> label;
+        result.initial_components = labelComponents (initial, label);
+      }
     }
     else
       u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, xform.get ());
@@ -805,6 +822,10 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.mesh_seconds = secondsSince (t_mesh);
   if (result.mesh.empty ())
     return Status::failure ("the zero level set is empty");
+  {
+    std::vector<int> label;
+    result.components = labelComponents (result.mesh, label);
+  }
 
   if (p.project_vertices && p.projection_iterations > 0)
   {

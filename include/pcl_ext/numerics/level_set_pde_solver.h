@@ -174,6 +174,10 @@ struct LevelSetPDEResult
   std::vector<LevelStatistics> levels;
   double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
+  /** Components of the initial surface (coarsest level, after the inside/outside tagging) and of
+    * the final mesh. More at the end means the flow split the surface: parts thinner than about
+    * two voxels pinched off (the PCL class warns; raise the resolution). */
+  std::size_t initial_components = 0, components = 0;
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)

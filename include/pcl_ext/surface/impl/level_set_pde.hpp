@@ -150,6 +150,11 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     return false;
   }
   result_.rbf_seconds = rbf_seconds;
+  if (result_.components > result_.initial_components && result_.initial_components > 0)
+    PCL_WARN ("[pcl::%s::reconstruct] the flow split the surface into %zu components (the initial "
+              "surface had %zu): parts thinner than about two voxels pinched off; raise the resolution "
+              "(now %d)\n",
+              getClassName ().c_str (), result_.components, result_.initial_components, params_.resolution);
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;
