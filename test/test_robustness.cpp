@@ -298,7 +298,7 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
 {
   // Two sheets 0.1 thick, 0.1 apart, on a box of 2: at 160 the gap is 8 finest voxels (5 at the
   // coarsest level). (At 128, a gap of 6.4 finest and 4 coarsest voxels, the flow fuses them.)
-  const auto cloud = twoSheets (0.1, 0.1, 30000);
+  const auto cloud = twoSheets (0.1, 0.1, 60000);
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   lsp.setInputCloud (cloud);
   lsp.setResolution (160);
@@ -315,13 +315,13 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
 
 TEST (LevelSetPDE, ASplitByTheFlowIsReported)
 {
-  // The thin torus at 100: the tube is 3.5 coarsest voxels across, and the coarse flow pinches it
-  // into pieces. The class cannot keep it whole there, so it must say so: the result counts the
+  // The thin torus at 72: the tube is 4 finest voxels across (2.5 at the coarsest level), and the
+  // flow pinches it into pieces. The class cannot keep it whole there, so it must say so: the result counts the
   // initial surface's components (1) and the final mesh's, and the caller sees the difference.
   const auto cloud = t::torus (1.0, 0.06).sample (20000, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   lsp.setInputCloud (cloud);
-  lsp.setResolution (100);
+  lsp.setResolution (72);
   pcl::PolygonMesh mesh;
   lsp.reconstruct (mesh);
   const IndexedMesh m = toIndexed (mesh);

@@ -56,7 +56,7 @@ enum class Method { levelset, tvspline };
 
 /** Flags that only one method reads; giving one with the other method is an error. */
 const std::vector<std::string> kLevelSetOnlyFlags = {
-  "-level_ratio", "-epsilon", "-time_step", "-max_steps", "-tolerance", "-band_width", "-fine_band_width",
+  "-level_ratio", "-epsilon", "-time_step", "-max_steps", "-winding_steps", "-tolerance", "-band_width", "-fine_band_width",
   "-max_hole_fill", "-max_hole_size", "-k", "-smoothing", "-no_curvature", "-no_fairing"};
 const std::vector<std::string> kTVSplineOnlyFlags = {
   "-alpha", "-lambda", "-mu", "-iterations", "-keep_sheets", "-orient_normals", "-normal_k"};
@@ -162,6 +162,8 @@ void printHelp (const char* name)
     << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
     << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
     << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
+    << "  -winding_steps W      step limit of the coarsest level when the winding number of oriented\n"
+    << "                        normals initialised it (default " << d.max_steps_coarse_winding << ")\n"
     << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
     << "                        (RMS; default " << d.tolerance << ")\n"
     << "  -band_width B         narrow-band half width in voxels, coarsest level (default " << d.band_width << ")\n"
@@ -246,6 +248,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
                              pcl_ext::tools::parseInt (v.substr (0, comma), p.max_steps_coarse) &&
                              pcl_ext::tools::parseInt (v.substr (comma + 1), p.max_steps_fine); },
                     "two integers C,F");
+  parser.addInt ("-winding_steps", p.max_steps_coarse_winding);
   parser.addDouble ("-tolerance", p.tolerance);
   parser.addDouble ("-band_width", p.band_width);
   parser.addDouble ("-fine_band_width", p.fine_band_width);
@@ -473,7 +476,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
   o << inputNotes (in) << "\noutput:     " << opt.output << "\n"
     << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
-    << "," << p.max_steps_fine << ", tolerance " << p.tolerance << "\n"
+    << "," << p.max_steps_fine << " (coarsest after the winding number " << p.max_steps_coarse_winding << ")" << ", tolerance " << p.tolerance << "\n"
     << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)

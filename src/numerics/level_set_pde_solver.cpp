@@ -618,7 +618,7 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("epsilon must be in (0, 1]");
   if (!(p.time_step > 0.0 && p.time_step <= 10.0))
     return Status::failure ("time step must be in (0, 10]");
-  if (p.max_steps_coarse < 0 || p.max_steps_fine < 0)
+  if (p.max_steps_coarse < 0 || p.max_steps_fine < 0 || p.max_steps_coarse_winding < 0)
     return Status::failure ("step limits must be >= 0");
   if (!(p.tolerance >= 0.0))
     return Status::failure ("tolerance must be >= 0");
@@ -747,7 +747,9 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     DistanceCache cache (rbf, xform);
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
                                 p.curvature_compensation};
-    const int max_steps = l == 0 ? p.max_steps_coarse : p.max_steps_fine;
+    const int max_steps = l > 0 ? p.max_steps_fine
+                                : stats.winding_number && res.size () > 1 ? std::min (p.max_steps_coarse, p.max_steps_coarse_winding)
+                                                                                  : p.max_steps_coarse;
     std::unique_ptr<Band> band;
     BandSystem sys;
     std::vector<float> x, x_old;

@@ -39,6 +39,12 @@ struct LevelSetPDEParameters
   /** Maximum flow steps at the coarsest level (it starts tag_threshold voxels from the data).
     * Default 8. */
   int max_steps_coarse = 8;
+  /** Maximum flow steps at the coarsest level when the winding number initialised it and finer
+    * levels follow (a single level keeps max_steps_coarse). Default 2:
+    * that surface already lies within tag_threshold of the data everywhere (no closing to travel
+    * back from), and more coarse steps pinch thin parts and close small handles that the finer
+    * levels cannot reopen (corpus, 96 inputs: see the README for the measured counts). */
+  int max_steps_coarse_winding = 2;
   /** Maximum flow steps at every finer level. Default 4 (a finer level starts from the upsampled
     * coarser surface, within a coarse voxel of the data; the projection does the last fraction). */
   int max_steps_fine = 4;
