@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 using pcl_ext::numerics::IndexedMesh;
@@ -30,6 +31,7 @@ constexpr double kMinFlaggedShare = 0.6;    ///< of all outliers (the rest lie n
 constexpr double kMeanErrorCells = 0.25;    ///< mean |sdf| of the vertices, in finest cells
 constexpr double kStrayDistance = 30.0;     ///< strays at 30 bounding-box diagonals
 constexpr double kHoleVolumeRelTol = 0.05;  ///< |V - V_torus| / V_torus with eight faired holes
+constexpr int kSheetsResolution = 160;        ///< two plates 0.1 apart: 8 finest voxels, 5 coarsest
 
 std::vector<Eigen::Vector3d>
 positions (const pcl::PointCloud<pcl::PointNormal>& cloud)
@@ -215,25 +217,40 @@ cutHoles (const pcl::PointCloud<pcl::PointNormal>& cloud, int holes, double radi
   return out;
 }
 
-/// Two flat ellipsoids (semi-axes 1, 1, thickness / 2) stacked along z with \a gap between them:
-/// close parallel sheets. Normals from the implicit function's gradient.
+/// Two flat boxes 2 x 2 x \a thickness stacked along z with \a gap between them: close parallel
+/// sheets; \a n samples uniform by area with the faces' outward normals (raw mt19937 draws).
 pcl::PointCloud<pcl::PointNormal>::Ptr
 twoSheets (double thickness, double gap, int n)
 {
-  const auto unit = t::sphere ().sample (n / 2, kSeed);
+  std::mt19937 rng (kSeed);
+  auto u = [&rng] { return (static_cast<double> (rng ()) + 0.5) / 4294967296.0; };
+  const double h = 0.5 * thickness;
+  const double big = 4.0, side = 2.0 * thickness, total = 2.0 * big + 4.0 * side; // areas of the faces
   auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-  const double c = 0.5 * thickness;
-  for (int s = 0; s < 2; ++s)
+  for (int i = 0; i < n; ++i)
   {
-    const double z0 = (s == 0 ? -1.0 : 1.0) * (c + 0.5 * gap);
-    for (const auto& q : *unit)
+    const double z0 = (i % 2 == 0 ? -1.0 : 1.0) * (h + 0.5 * gap);
+    const double pick = u () * total, a = 2.0 * u () - 1.0, b = 2.0 * u () - 1.0;
+    Eigen::Vector3d p, nrm;
+    if (pick < 2.0 * big) // top or bottom
     {
-      pcl::PointNormal p = q;
-      p.z = static_cast<float> (z0 + c * q.z);
-      Eigen::Vector3f g (q.x, q.y, q.z / static_cast<float> (c)); // gradient of x^2 + y^2 + (z/c)^2
-      p.getNormalVector3fMap () = g.normalized ();
-      out->push_back (p);
+      const double sz = pick < big ? 1.0 : -1.0;
+      p = Eigen::Vector3d (a, b, z0 + sz * h);
+      nrm = Eigen::Vector3d (0, 0, sz);
     }
+    else
+    {
+      const int f = std::min (3, static_cast<int> ((pick - 2.0 * big) / side));
+      const double t = b * h; // height on the side face
+      const double sgn = f % 2 == 0 ? 1.0 : -1.0;
+      p = f < 2 ? Eigen::Vector3d (sgn, a, z0 + t) : Eigen::Vector3d (a, sgn, z0 + t);
+      nrm = f < 2 ? Eigen::Vector3d (sgn, 0, 0) : Eigen::Vector3d (0, sgn, 0);
+    }
+    pcl::PointNormal q;
+    q.getVector3fMap () = p.cast<float> ();
+    q.getNormalVector3fMap () = nrm.cast<float> ();
+    q.curvature = 0.f;
+    out->push_back (q);
   }
   out->width = static_cast<std::uint32_t> (out->size ());
   out->height = 1;
@@ -296,12 +313,11 @@ TEST (LevelSetPDE, ThinTubeStaysWhole)
 
 TEST (LevelSetPDE, CloseParallelSheetsStayApart)
 {
-  // Two sheets 0.1 thick, 0.1 apart, on a box of 2: at 160 the gap is 8 finest voxels (5 at the
-  // coarsest level). (At 128, a gap of 6.4 finest and 4 coarsest voxels, the flow fuses them.)
-  const auto cloud = twoSheets (0.1, 0.1, 60000);
+  // Two plates 2 x 2 x 0.1, 0.1 apart: the gap is 8 finest voxels at 160 (5 at the coarsest level).
+  const auto cloud = twoSheets (0.1, 0.1, 30000);
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   lsp.setInputCloud (cloud);
-  lsp.setResolution (160);
+  lsp.setResolution (kSheetsResolution);
   pcl::PolygonMesh mesh;
   lsp.reconstruct (mesh);
   const IndexedMesh m = toIndexed (mesh);
