@@ -144,6 +144,7 @@ struct Options
   bool corpus = false;                      // -corpus: every shape x every variant
   std::vector<std::string> shapes, variants; // subsets of the corpus (empty: all)
   std::string spr;                          // PoissonRecon binary ("": $PCL_EXT_SPR or the default build path)
+  int winding_steps = -1;                   // levelset: passed as -winding_steps (a sweep), -1 = default
 };
 
 /** Where ../shared/peers/build_spr.sh puts the PoissonRecon binary by default. */
@@ -387,7 +388,7 @@ printHelp (const char* argv0)
   std::printf (
     "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N[,N...]] [-quick] [-samples N]\n"
     "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n"
-    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH]\n\n"
+    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH] [-winding_steps W]\n\n"
     "Generates the inputs, runs every method on every input in its own process and prints a\n"
     "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
     "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with\n"
@@ -401,6 +402,8 @@ printHelp (const char* argv0)
     "  -spr         Screened Poisson binary (PoissonRecon 18.75; default $PCL_EXT_SPR or the\n"
     "               path ../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2,\n"
     "               'not available' in the table when missing\n"
+    "  -winding_steps  levelset: coarsest-level steps after the winding number (a sweep of the\n"
+    "               default max_steps_coarse_winding; rows keep the name levelset)\n"
     "  -methods     subset of the methods of 'bench_run -list' (default all)\n"
     "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
     "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
@@ -492,6 +495,15 @@ parseOptions (int argc, char** argv, Options& o)
       o.variants = splitList (value);
     else if (flag == "-spr")
       o.spr = value;
+    else if (flag == "-winding_steps")
+    {
+      o.winding_steps = static_cast<int> (std::strtol (value.c_str (), &end, 10));
+      if (end == value.c_str () || *end != '\0' || o.winding_steps < 1 || o.winding_steps > 1000)
+      {
+        std::fprintf (stderr, "bench_all: -winding_steps needs an integer in [1, 1000]\n");
+        return false;
+      }
+    }
     else
     {
       std::fprintf (stderr, "bench_all: unknown flag '%s' (see -h)\n", flag.c_str ());
@@ -909,6 +921,8 @@ main (int argc, char** argv)
         args = {opt.spr, "--in", input_ply[in->name], "--out", run.mesh_path, "--depth", "8", "--parallel", "2"};
       if (m.follows_resolution)
         args.insert (args.end (), {"-resolution", std::to_string (m.resolution)});
+      if (m.name == "levelset" && opt.winding_steps > 0)
+        args.insert (args.end (), {"-winding_steps", std::to_string (opt.winding_steps)});
       std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name.c_str (), m.label.c_str ());
       run.child = runChild (args, run.log_path, opt.timeout);
       run.report = readReport (run.log_path);

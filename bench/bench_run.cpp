@@ -26,12 +26,13 @@ enum ExitCode { kOk = 0, kUsage = 1, kFailed = 2, kNeedsNormals = 3 };
 void
 printHelp (const char* argv0)
 {
-  std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D]\n"
+  std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D] [-winding_steps W]\n"
                "       %s -list\n\n"
                "Runs one surface reconstruction and writes the mesh as binary PLY.\n"
                "  -resolution N  levelset: cells along the longest side (default 256);\n"
                "                 hoppe: grid cells per axis (default 128)\n"
                "  -depth D       poisson: octree depth (default 8)\n"
+               "  -winding_steps W  levelset: coarsest-level steps after the winding number (sweeps)\n"
                "  -list          print the methods: name, needs_normals (0/1),\n"
                "                 follows_resolution (0/1), description\n"
                "Exit codes: 0 ok, 1 usage, 2 failed, 3 method needs normals the input lacks.\n"
@@ -91,7 +92,10 @@ run (int argc, char** argv)
   for (int i = 4; i < argc; ++i)
   {
     const std::string flag = argv[i];
-    int* target = flag == "-resolution" ? &options.resolution : flag == "-depth" ? &options.depth : nullptr;
+    int* target = flag == "-resolution"      ? &options.resolution
+                  : flag == "-depth"         ? &options.depth
+                  : flag == "-winding_steps" ? &options.winding_steps
+                                             : nullptr;
     if (!target || i + 1 >= argc || !parsePositive (argv[i + 1], *target))
     {
       std::fprintf (stderr, "bench_run: bad argument '%s'%s\n", flag.c_str (),

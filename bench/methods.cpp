@@ -76,6 +76,12 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   pcl::LevelSetPDE<PointT> ls;
   if (options.resolution > 0)
     ls.setResolution (options.resolution);
+  if (options.winding_steps > 0)
+  {
+    auto p = ls.getParameters ();
+    p.max_steps_coarse_winding = options.winding_steps;
+    ls.setParameters (p);
+  }
   // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
   ls.setInputCloud (convert<PointT> (input));
   ls.reconstruct (output);
@@ -95,7 +101,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
   }
   std::ostringstream s;
-  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", "
+  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", winding steps "
+    << ls.getParameters ().max_steps_coarse_winding << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
   report.settings = s.str ();
 }

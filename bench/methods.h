@@ -21,6 +21,7 @@ struct MethodOptions
 {
   int resolution = -1; ///< grid cells along the longest side (levelset) / per axis (hoppe)
   int depth = -1;      ///< octree depth (poisson)
+  int winding_steps = -1; ///< levelset: max_steps_coarse_winding (-1: the class default; a sweep)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */
