@@ -50,6 +50,17 @@ toIndexed (const pcl::PolygonMesh& mesh)
   return out;
 }
 
+/// reconstruct() of any of the classes at \a resolution, as an IndexedMesh.
+template <typename Reconstructor, typename CloudPtr> IndexedMesh
+reconstructAt (Reconstructor& r, const CloudPtr& cloud, int resolution)
+{
+  r.setInputCloud (cloud);
+  r.setResolution (resolution);
+  pcl::PolygonMesh mesh;
+  r.reconstruct (mesh);
+  return toIndexed (mesh);
+}
+
 void
 expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
 {
@@ -158,12 +169,8 @@ TEST (LevelSetPDE, FarStraysDoNotDecideTheDomain)
   const auto clean = shape.sample (10000, kSeed);
   const auto cloud = t::addStrays (*clean, 5, kStrayDistance, kSeed);
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
-  lsp.setInputCloud (t::dropNormals (*cloud));
-  lsp.setResolution (64);
-  pcl::PolygonMesh mesh;
-  lsp.reconstruct (mesh);
+  const IndexedMesh m = reconstructAt (lsp, t::dropNormals (*cloud), 64);
   EXPECT_EQ (lsp.getLastResult ().outliers_removed, 5u);
-  const IndexedMesh m = toIndexed (mesh);
   ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
   t::expectClosedManifold (analyzeMesh (m), 1);
   expectOnShape (m, shape, t::cellSize (*clean, 64));
@@ -175,12 +182,8 @@ TEST (TVSpline, OutliersAndStraysMakeNoComponents)
   const auto clean = shape.sample (20000, kSeed);
   const auto cloud = t::addStrays (*t::addOutliers (*clean, kOutlierFraction, kSeed), 5, kStrayDistance, kSeed + 1);
   pcl::TVSpline<pcl::PointNormal> tvs;
-  tvs.setInputCloud (cloud);
-  tvs.setResolution (32);
-  pcl::PolygonMesh mesh;
-  tvs.reconstruct (mesh);
+  const IndexedMesh m = reconstructAt (tvs, cloud, 32);
   EXPECT_GT (tvs.getLastResult ().outliers_removed, 5u);
-  const IndexedMesh m = toIndexed (mesh);
   ASSERT_FALSE (m.triangles.empty ()) << tvs.getLastError ();
   t::expectClosedManifold (analyzeMesh (m), 0);
   expectOnShape (m, shape, t::cellSize (*clean, 32));

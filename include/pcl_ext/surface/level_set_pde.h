@@ -165,7 +165,7 @@ private:
   bool run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame);
   bool solve (const pcl_ext::detail::PreparedInput& in, const pcl_ext::numerics::NeighborSearch& search,
               std::chrono::steady_clock::time_point t0, pcl_ext::numerics::IndexedMesh& mesh,
-              pcl_ext::numerics::Frame& frame);
+              pcl_ext::numerics::Frame& frame, const std::vector<Eigen::Vector3d>& oriented_normals);
   void fail (const std::string& message);
 
   Parameters params_;
@@ -175,7 +175,6 @@ private:
   std::string last_error_;
   bool smoothed_ = false;
   pcl_ext::numerics::NoiseEstimate noise_;
-  std::vector<Eigen::Vector3d> oriented_normals_; ///< for the winding number (empty: none)
 };
 
 } // namespace pcl

@@ -60,14 +60,11 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
   noise_ = noise;
   smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
-  // Oriented normals for the winding-number initialisation: the input's, when it has them.
-  oriented_normals_.clear ();
-  if (!in.normals.empty ())
-    oriented_normals_ = in.normals;
+  // Oriented normals for the winding-number initialisation: the input's, when it has them (empty
+  // otherwise).
   if (!smoothed_)
   {
-    const bool ok = solve (in, search, t0, mesh, frame);
-    oriented_normals_.clear ();
+    const bool ok = solve (in, search, t0, mesh, frame, in.normals);
     result_.outliers_removed = in.outliers;
     return ok;
   }
@@ -89,26 +86,27 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     all[i] = static_cast<pcl::index_t> (i);
   pcl_ext::detail::prepareInput (*smooth, all, true, sin);
   // MLS normals are PCA normals of either sign: orient each by the input normal of its point.
+  std::vector<Eigen::Vector3d> oriented_normals;
   {
     const pcl::PointIndicesPtr corresponding = mls.getCorrespondingIndices ();
     std::vector<Eigen::Vector3d> oriented;
-    if (!oriented_normals_.empty () && corresponding && corresponding->indices.size () == smooth->size () &&
+    if (!in.normals.empty () && corresponding && corresponding->indices.size () == smooth->size () &&
         sin.points.size () == smooth->size ())
     {
       oriented = sin.normals;
       for (std::size_t i = 0; i < oriented.size (); ++i)
       {
         const int c = in.compact[corresponding->indices[i]];
-        if (c < 0 || oriented_normals_[c].squaredNorm () == 0.0)
+        if (c < 0 || in.normals[c].squaredNorm () == 0.0)
         {
           oriented.clear ();
           break;
         }
-        if (oriented[i].dot (oriented_normals_[c]) < 0.0)
+        if (oriented[i].dot (in.normals[c]) < 0.0)
           oriented[i] = -oriented[i];
       }
     }
-    oriented_normals_.swap (oriented);
+    oriented_normals.swap (oriented);
   }
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin.points, 10); !s.ok)
   {
@@ -118,8 +116,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   pcl::search::KdTree<pcl::PointNormal> smooth_tree (false);
   smooth_tree.setInputCloud (smooth);
   pcl_ext::detail::PclNeighborSearch<pcl::PointNormal> smooth_search (smooth_tree, sin);
-  const bool ok = solve (sin, smooth_search, t0, mesh, frame);
-  oriented_normals_.clear ();
+  const bool ok = solve (sin, smooth_search, t0, mesh, frame, oriented_normals);
   result_.outliers_removed = in.outliers;
   return ok;
 }
@@ -128,7 +125,8 @@ template <typename PointT> bool
 pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
                                  const pcl_ext::numerics::NeighborSearch& search,
                                  std::chrono::steady_clock::time_point t0,
-                                 pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
+                                 pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame,
+                                 const std::vector<Eigen::Vector3d>& oriented_normals)
 {
   pcl_ext::numerics::RbfDistance rbf;
   pcl_ext::numerics::RbfDistanceParameters rbf_params = params_.rbf;
@@ -143,7 +141,7 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
-  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_, oriented_normals_);
+  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_, oriented_normals);
       !s.ok)
   {
     pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
