@@ -36,6 +36,7 @@ add_library(pcl_ext_numerics
   src/numerics/mesh_fairing.cpp
   src/numerics/tv_spline.cpp
   src/numerics/winding_number.cpp
+  src/numerics/winding_interior.cpp
 )
 add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
 set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)

@@ -145,6 +145,7 @@ struct Options
   std::vector<std::string> shapes, variants; // subsets of the corpus (empty: all)
   std::string spr;                          // PoissonRecon binary ("": $PCL_EXT_SPR or the default build path)
   int winding_steps = -1;                   // levelset: passed as -winding_steps (a sweep), -1 = default
+  bool winding_coarse = false;              // levelset: passed as -winding_coarse 1 (a sweep)
 };
 
 /** Where ../shared/peers/build_spr.sh puts the PoissonRecon binary by default. */
@@ -388,7 +389,8 @@ printHelp (const char* argv0)
   std::printf (
     "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N[,N...]] [-quick] [-samples N]\n"
     "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-bench_run PATH] [-sample_mesh PATH]\n"
-    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH] [-winding_steps W]\n\n"
+    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH] [-winding_steps W]\n"
+    "          [-winding_coarse]\n\n"
     "Generates the inputs, runs every method on every input in its own process and prints a\n"
     "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
     "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with\n"
@@ -404,7 +406,10 @@ printHelp (const char* argv0)
     "               'not available' in the table when missing\n"
     "  -winding_steps  levelset: coarsest-level steps after the winding number (a sweep of the\n"
     "               default max_steps_coarse_winding; rows keep the name levelset)\n"
-    "  -methods     subset of the methods of 'bench_run -list' (default all)\n"
+    "  -winding_coarse  levelset: the winding number on the coarsest level, then every level\n"
+    "               (winding_finest = false: the runner-up of that default)\n"
+    "  -methods     subset of the methods of 'bench_run -list' (default all); name@R runs that\n"
+    "               method at resolution R, labelled name@R (tvspline@48,tvspline@64: a sweep)\n"
     "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
     "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
     "  -quick       smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples\n"
@@ -435,6 +440,11 @@ parseOptions (int argc, char** argv, Options& o)
     if (flag == "-corpus")
     {
       o.corpus = true;
+      continue;
+    }
+    if (flag == "-winding_coarse")
+    {
+      o.winding_coarse = true;
       continue;
     }
     if (i + 1 >= argc)
@@ -788,6 +798,24 @@ main (int argc, char** argv)
   }
   if (opt.methods.empty () && opt.corpus)
     opt.methods = {"levelset", "tvspline", "poisson", "spr"};
+  // "name@R" in -methods: that method at resolution R (passed as -resolution), labelled name@R;
+  // a sweep of a method that does not follow -resolution (tvspline@32,tvspline@64).
+  std::vector<std::pair<std::string, int>> pinned;
+  for (auto& name : opt.methods)
+  {
+    const std::size_t at = name.find ('@');
+    if (at == std::string::npos)
+      continue;
+    char* end = nullptr;
+    const long r = std::strtol (name.c_str () + at + 1, &end, 10);
+    if (end == name.c_str () + at + 1 || *end != '\0' || r <= 0 || r > 4096)
+    {
+      std::fprintf (stderr, "bench_all: '%s': the resolution after @ must be a positive integer\n", name.c_str ());
+      return 1;
+    }
+    pinned.emplace_back (name.substr (0, at), static_cast<int> (r));
+    name = name.substr (0, at);
+  }
   for (const auto& name : opt.methods)
     if (std::none_of (all_methods.begin (), all_methods.end (), [&] (const MethodInfo& m) { return m.name == name; }))
     {
@@ -800,6 +828,19 @@ main (int argc, char** argv)
   for (const auto& m : all_methods)
     if (opt.methods.empty () || contains (opt.methods, m.name))
     {
+      bool was_pinned = false;
+      for (const auto& p : pinned)
+        if (p.first == m.name && !m.external)
+        {
+          MethodInfo at = m;
+          at.resolution = p.second;
+          at.label = m.name + "@" + std::to_string (p.second);
+          if (std::none_of (methods.begin (), methods.end (), [&] (const MethodInfo& x) { return x.label == at.label; }))
+            methods.push_back (at);
+          was_pinned = true;
+        }
+      if (was_pinned)
+        continue;
       if (!m.follows_resolution)
       {
         MethodInfo fixed = m;
@@ -919,10 +960,12 @@ main (int argc, char** argv)
       std::vector<std::string> args = {opt.bench_run, m.name, input_path[in->name], run.mesh_path};
       if (m.external)
         args = {opt.spr, "--in", input_ply[in->name], "--out", run.mesh_path, "--depth", "8", "--parallel", "2"};
-      if (m.follows_resolution)
+      if (!m.external && m.resolution > 0)
         args.insert (args.end (), {"-resolution", std::to_string (m.resolution)});
       if (m.name == "levelset" && opt.winding_steps > 0)
         args.insert (args.end (), {"-winding_steps", std::to_string (opt.winding_steps)});
+      if (m.name == "levelset" && opt.winding_coarse)
+        args.insert (args.end (), {"-winding_coarse", "1"});
       std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name.c_str (), m.label.c_str ());
       run.child = runChild (args, run.log_path, opt.timeout);
       run.report = readReport (run.log_path);

@@ -27,12 +27,15 @@ void
 printHelp (const char* argv0)
 {
   std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D] [-winding_steps W]\n"
+               "          [-winding_coarse 1]\n"
                "       %s -list\n\n"
                "Runs one surface reconstruction and writes the mesh as binary PLY.\n"
                "  -resolution N  levelset: cells along the longest side (default 256);\n"
                "                 hoppe: grid cells per axis (default 128)\n"
                "  -depth D       poisson: octree depth (default 8)\n"
                "  -winding_steps W  levelset: coarsest-level steps after the winding number (sweeps)\n"
+               "  -winding_coarse 1 levelset: winding number on the coarsest level, then every level\n"
+               "                 (winding_finest = false; sweeps)\n"
                "  -list          print the methods: name, needs_normals (0/1),\n"
                "                 follows_resolution (0/1), description\n"
                "Exit codes: 0 ok, 1 usage, 2 failed, 3 method needs normals the input lacks.\n"
@@ -95,6 +98,7 @@ run (int argc, char** argv)
     int* target = flag == "-resolution"      ? &options.resolution
                   : flag == "-depth"         ? &options.depth
                   : flag == "-winding_steps" ? &options.winding_steps
+                  : flag == "-winding_coarse" ? &options.winding_coarse
                                              : nullptr;
     if (!target || i + 1 >= argc || !parsePositive (argv[i + 1], *target))
     {

@@ -82,6 +82,12 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     p.max_steps_coarse_winding = options.winding_steps;
     ls.setParameters (p);
   }
+  if (options.winding_coarse > 0)
+  {
+    auto p = ls.getParameters ();
+    p.winding_finest = false;
+    ls.setParameters (p);
+  }
   // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
   ls.setInputCloud (convert<PointT> (input));
   ls.reconstruct (output);
@@ -101,7 +107,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
   }
   std::ostringstream s;
-  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", winding steps "
+  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", winding number on the "
+    << (ls.getParameters ().winding_finest ? "finest" : "coarsest") << " level, winding steps "
     << ls.getParameters ().max_steps_coarse_winding << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
   report.settings = s.str ();

@@ -333,6 +333,7 @@ TEST (LevelSetPDE, DiscreteEnergyDoesNotIncrease)
   p.tolerance = 0.0;
   p.max_steps_coarse = 10;
   p.max_steps_fine = 5;
+  p.winding_finest = false; // both levels (the winding number on the finest runs that one alone)
   lsp.setParameters (p);
   run<pcl::PointNormal> (cloud, 64, lsp);
   const auto& stats = lsp.getLevelStatistics ();

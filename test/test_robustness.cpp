@@ -314,6 +314,34 @@ TEST (LevelSetPDE, ThinTubeStaysWhole)
   }
 }
 
+TEST (LevelSetPDE, NarrowHandleHoleStaysOpen)
+{
+  // A fat torus whose hole is 0.1 across on a box of 3.9: 5.1 voxels at 200, 3.2 at the coarsest
+  // level of two (125). Tagged on the coarse voxels, the shell around the samples and the coarse
+  // flow close the hole (genus 0); the winding number on the finest level keeps it.
+  const t::Shape shape = t::torus (1.0, 0.95);
+  const auto cloud = shape.sample (20000, kSeed);
+  for (bool finest : {true, false})
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    auto p = lsp.getParameters ();
+    p.winding_finest = finest;
+    lsp.setParameters (p);
+    lsp.setInputCloud (cloud);
+    lsp.setResolution (200);
+    pcl::PolygonMesh mesh;
+    lsp.reconstruct (mesh);
+    const IndexedMesh m = toIndexed (mesh);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    const auto topo = analyzeMesh (m);
+    ASSERT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+    if (finest)
+      t::expectClosedManifold (topo, 1);
+    else
+      EXPECT_EQ (topo.euler, 2) << "the coarse start no longer closes this hole: narrow it to keep the contrast";
+  }
+}
+
 TEST (LevelSetPDE, CloseParallelSheetsStayApart)
 {
   // Two plates 2 x 2 x 0.1, 0.1 apart: the gap is 8 finest voxels at 160 (5 at the coarsest level).
@@ -334,10 +362,11 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
 
 TEST (LevelSetPDE, ASplitByTheFlowIsReported)
 {
-  // The thin torus at 72: the tube is 4 finest voxels across (2.5 at the coarsest level), and the
-  // flow pinches it into pieces. The class cannot keep it whole there, so it must say so: the result counts the
-  // initial surface's components (1) and the final mesh's, and the caller sees the difference.
-  const auto cloud = t::torus (1.0, 0.06).sample (20000, kSeed);
+  // Two balls joined by a rod a voxel across at 72: the initial surface holds the rod (the shell
+  // around its samples), and the flow pinches it off - into pieces or away. The class cannot keep
+  // it whole there, so it must say so: the result counts the initial surface's components (1) and
+  // the final mesh's, and the caller sees the difference.
+  const auto cloud = t::dumbbell (0.02).sample (20000, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   lsp.setInputCloud (cloud);
   lsp.setResolution (72);

@@ -57,7 +57,8 @@ enum class Method { levelset, tvspline };
 /** Flags that only one method reads; giving one with the other method is an error. */
 const std::vector<std::string> kLevelSetOnlyFlags = {
   "-level_ratio", "-epsilon", "-time_step", "-max_steps", "-winding_steps", "-tolerance", "-band_width", "-fine_band_width",
-  "-max_hole_fill", "-max_hole_size", "-k", "-smoothing", "-no_curvature", "-no_fairing"};
+  "-max_hole_fill", "-max_hole_size", "-k", "-smoothing", "-no_curvature", "-no_fairing",
+  "-winding_coarse"};
 const std::vector<std::string> kTVSplineOnlyFlags = {
   "-alpha", "-lambda", "-mu", "-iterations", "-keep_sheets", "-orient_normals", "-normal_k"};
 
@@ -162,8 +163,11 @@ void printHelp (const char* name)
     << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
     << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
     << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
-    << "  -winding_steps W      step limit of the coarsest level when the winding number of oriented\n"
-    << "                        normals initialised it (default " << d.max_steps_coarse_winding << ")\n"
+    << "  -winding_coarse       with oriented normals, decide inside/outside by the winding number on\n"
+    << "                        the coarsest level and run every level (default: on the finest level,\n"
+    << "                        which then runs alone)\n"
+    << "  -winding_steps W      step limit of the level the winding number of oriented normals\n"
+    << "                        initialised (default " << d.max_steps_coarse_winding << ")\n"
     << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
     << "                        (RMS; default " << d.tolerance << ")\n"
     << "  -band_width B         narrow-band half width in voxels, coarsest level (default " << d.band_width << ")\n"
@@ -234,7 +238,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   std::string method = "levelset";
   int resolution = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
-       keep_outliers = false;
+       keep_outliers = false, winding_coarse = false;
   pcl_ext::tools::ArgParser parser;
   parser.addString ("-method", method);
   parser.addInt ("-resolution", resolution);
@@ -260,6 +264,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_curvature", no_curvature);
   parser.addSwitch ("-no_projection", no_projection);
   parser.addSwitch ("-no_fairing", no_fairing);
+  parser.addSwitch ("-winding_coarse", winding_coarse);
   parser.addSwitch ("-quiet", opt.quiet);
   parser.addSwitch ("-keep_outliers", keep_outliers);
   std::string screenshot_size;
@@ -337,6 +342,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.project_vertices = false;
     if (no_fairing)
       p.fair_unsupported = false;
+    if (winding_coarse)
+      p.winding_finest = false;
     if (keep_outliers)
       p.remove_outliers = false;
     const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
@@ -476,7 +483,8 @@ void printParameters (const Options& opt, const LoadedCloud& in)
   o << inputNotes (in) << "\noutput:     " << opt.output << "\n"
     << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
-    << "," << p.max_steps_fine << " (coarsest after the winding number " << p.max_steps_coarse_winding << ")" << ", tolerance " << p.tolerance << "\n"
+    << "," << p.max_steps_fine << " (" << p.max_steps_coarse_winding << " after the winding number, on the "
+    << (p.winding_finest ? "finest" : "coarsest") << " level)" << ", tolerance " << p.tolerance << "\n"
     << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
     << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)

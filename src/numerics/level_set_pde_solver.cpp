@@ -9,6 +9,7 @@
 #include <pcl_ext/numerics/winding_number.h>
 
 #include "parallel.h"
+#include "winding_interior.h"
 
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -274,8 +275,7 @@ constexpr double kInitialPartVoxels = 4.0;
 /// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
 openvdb::MaskGrid::Ptr
 tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
-             const openvdb::math::Transform::Ptr& xform, int& radius_used, const WindingNumber* winding,
-             LevelStatistics& stats)
+             const openvdb::math::Transform::Ptr& xform, int& radius_used)
 {
   const double h = xform->voxelSize ()[0];
   const int r_max = p.max_hole_size >= 0 ? p.max_hole_size : p.max_closing_radius;
@@ -360,42 +360,13 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   for (float d : dist)
     shell += d <= p.tag_threshold;
 
-  // |w| of oriented samples on a sub-grid (at most ~64 nodes per axis), trilinear in between:
-  // a barrier the flood may not cross where |w| >= 1/2, i.e. inside the sampled surface, also
-  // behind its holes and between sparse samples. |w| so that globally flipped normals work too.
-  std::vector<float> wsub;
-  int stride = 1, sx = 0, sy = 0, sz = 0;
-  if (winding && !winding->empty ())
-  {
-    stride = std::max (1, static_cast<int> (std::ceil (std::max ({nx, ny, nz}) / 64.0)));
-    sx = (nx - 1) / stride + 2;
-    sy = (ny - 1) / stride + 2;
-    sz = (nz - 1) / stride + 2;
-    wsub.assign (static_cast<std::size_t> (sx) * sy * sz, 0.f);
-    detail::parallelFor (static_cast<long> (wsub.size ()), [&] (long m) {
-      const int a = static_cast<int> (m % sx), b = static_cast<int> ((m / sx) % sy), c = static_cast<int> (m / (static_cast<long> (sx) * sy));
-      const Eigen::Vector3d x = centre (*xform, Coord (lo[0] + a * stride, lo[1] + b * stride, lo[2] + c * stride));
-      wsub[m] = static_cast<float> (std::abs (winding->evaluate (x)));
-    }, 64);
-  }
-  auto windingAt = [&] (int i, int j, int k) -> float {
-    const double fi = static_cast<double> (i) / stride, fj = static_cast<double> (j) / stride, fk = static_cast<double> (k) / stride;
-    const int a = std::min (static_cast<int> (fi), sx - 2), b = std::min (static_cast<int> (fj), sy - 2), c = std::min (static_cast<int> (fk), sz - 2);
-    const double u = fi - a, v = fj - b, t = fk - c;
-    auto at = [&] (int x, int y, int z) { return static_cast<double> (wsub[(static_cast<long> (z) * sy + y) * sx + x]); };
-    const double w00 = at (a, b, c) * (1 - u) + at (a + 1, b, c) * u, w10 = at (a, b + 1, c) * (1 - u) + at (a + 1, b + 1, c) * u;
-    const double w01 = at (a, b, c + 1) * (1 - u) + at (a + 1, b, c + 1) * u, w11 = at (a, b + 1, c + 1) * (1 - u) + at (a + 1, b + 1, c + 1) * u;
-    return static_cast<float> ((w00 * (1 - v) + w10 * v) * (1 - t) + (w01 * (1 - v) + w11 * v) * t);
-  };
-  bool barrier = false; // flood only where |w| < 1/2
-
   std::vector<char> exterior (total);
   auto flood = [&] (double threshold) {
     std::fill (exterior.begin (), exterior.end (), 0);
     std::vector<long> queue; // a stack: any visiting order gives the same flooded set
     auto push = [&] (int i, int j, int k) {
       const long m = lin (i, j, k);
-      if (!exterior[m] && dist[m] > threshold && (!barrier || windingAt (i, j, k) < 0.5f))
+      if (!exterior[m] && dist[m] > threshold)
       {
         exterior[m] = 1;
         queue.push_back (m);
@@ -493,43 +464,7 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   // few instead of one per radius.
   const int count = static_cast<int> (radii.size ());
   int found = -1;
-  // With oriented normals: the winding number decides, no closing. Accepted when it is decisive
-  // (|w| far from 1/2 on most voxels away from the data: consistent normals) and leaves an
-  // interior with real volume; otherwise (unoriented normals, open data) the closing search below.
-  if (!wsub.empty () && p.max_hole_size < 0)
-  {
-    long free_nodes = 0, decisive = 0;
-    for (int c = 0; c < sz; ++c)
-      for (int b = 0; b < sy; ++b)
-        for (int a = 0; a < sx; ++a)
-        {
-          const int i = std::min (a * stride, nx - 1), j = std::min (b * stride, ny - 1), k = std::min (c * stride, nz - 1);
-          if (dist[lin (i, j, k)] <= p.tag_threshold + 1.0)
-            continue;
-          const float w = wsub[(static_cast<long> (c) * sy + b) * sx + a];
-          ++free_nodes;
-          decisive += w < 0.25f || w > 0.75f;
-        }
-    stats.winding_decisive = free_nodes > 0 ? static_cast<double> (decisive) / free_nodes : 0.0;
-    if (stats.winding_decisive >= p.winding_decisive)
-    {
-      barrier = true;
-      if (encloses (0))
-      {
-        stats.winding_number = true;
-        radius_used = 0;
-        found = -2;
-      }
-      else
-      {
-        barrier = false;
-        flooded = -1; // that flood had the barrier
-      }
-    }
-  }
-  if (found == -2)
-    ; // the winding-number flood above is the exterior
-  else if (p.max_hole_size >= 0)
+  if (p.max_hole_size >= 0)
     found = 0;
   else
   {
@@ -662,18 +597,13 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.removed_components = 0;
   result.initial_components = 0;
   result.components = 0;
+  result.coarse_retry = false;
   result.faired_vertices = 0;
   result.fairing_seconds = 0.0;
   if (Status s = validate (p); !s.ok)
     return s;
 
-  const std::vector<int> res = levelResolutions (p);
-  // Progress weight of a level ~ its band size ~ resolution^2.
-  std::vector<double> weight (res.size ());
-  double wsum = 0.0;
-  for (std::size_t l = 0; l < res.size (); ++l)
-    wsum += (weight[l] = static_cast<double> (res[l]) * res[l]);
-  double done = 0.0;
+  std::vector<int> res = levelResolutions (p);
   auto report = [&] (double fraction, const std::string& phase) {
     if (progress && !progress (std::clamp (fraction, 0.0, 1.0), phase))
     {
@@ -683,13 +613,16 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     return true;
   };
 
-
   const auto t_flow = Clock::now ();
-  // Winding number of the oriented samples for the coarsest level's inside/outside (only when
-  // every sample has a usable normal: a partial set would leave holes in the dipole sheet).
-  WindingNumber winding;
-  if (p.winding_decisive <= 1.0 && !oriented_normals.empty () && oriented_normals.size () == rbf.points ().size ())
+  // Inside/outside by the winding number of the oriented samples (only when every sample has a
+  // usable normal: a partial set would leave holes in the dipole sheet), on the voxels of the
+  // finest level (winding_finest: then that level alone runs) or of the coarsest.
+  detail::WindingInterior winding_interior;
+  double winding_seconds = 0.0;
+  if (p.winding_decisive <= 1.0 && p.max_hole_size < 0 && !oriented_normals.empty () &&
+      oriented_normals.size () == rbf.points ().size ())
   {
+    const auto t_winding = Clock::now ();
     std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
     bool complete = true;
     for (std::size_t i = 0; i < unit.size () && complete; ++i)
@@ -700,8 +633,26 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
         unit[i] = oriented_normals[i] / len;
     }
     if (complete)
+    {
+      WindingNumber winding;
       winding.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
+      const int tag_res = p.winding_finest ? res.back () : res.front ();
+      const int pad = static_cast<int> (std::ceil (p.tag_threshold)) + static_cast<int> (std::ceil (p.band_width)) + 3;
+      auto xform = openvdb::math::Transform::createLinearTransform (1.0 / tag_res);
+      winding_interior = detail::windingInterior (winding, rbf.points (), unit, rbf.search (), *xform, p.tag_threshold, pad,
+                                                  p.winding_decisive);
+      if (winding_interior.mask && p.winding_finest)
+        res = {res.back ()};
+    }
+    winding_seconds = secondsSince (t_winding);
   }
+  // Progress weight of a level ~ its band size ~ resolution^2.
+  std::vector<double> weight (res.size ());
+  double wsum = 0.0;
+  for (std::size_t l = 0; l < res.size (); ++l)
+    wsum += (weight[l] = static_cast<double> (res[l]) * res[l]);
+  double done = 0.0;
+
   FloatGrid::Ptr u;
   float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
   for (std::size_t l = 0; l < res.size (); ++l)
@@ -720,7 +671,16 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
 
     if (l == 0)
     {
-      auto mask = tagInterior (rbf, p, xform, stats.closing_radius, winding.empty () ? nullptr : &winding, stats);
+      stats.winding_decisive = winding_interior.decisive;
+      openvdb::MaskGrid::Ptr mask;
+      if (winding_interior.mask)
+      {
+        mask = winding_interior.mask;
+        stats.winding_number = true;
+        stats.closing_radius = 0;
+      }
+      else
+        mask = tagInterior (rbf, p, xform, stats.closing_radius);
       if (mask->activeVoxelCount () == 0)
         return Status::failure ("the tagging initialisation found no interior");
       // The closing leaves the initial surface up to R voxels from the data (over the holes and
@@ -747,9 +707,12 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     DistanceCache cache (rbf, xform);
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
                                 p.curvature_compensation};
-    const int max_steps = l > 0 ? p.max_steps_fine
-                                : stats.winding_number && res.size () > 1 ? std::min (p.max_steps_coarse, p.max_steps_coarse_winding)
-                                                                                  : p.max_steps_coarse;
+    // A winding-number start lies within tag_threshold of the data (no closing to travel back
+    // from): that level takes max_steps_coarse_winding steps, whether finer levels follow or it
+    // is the finest itself (winding_finest).
+    const int max_steps = l > 0                 ? p.max_steps_fine
+                          : stats.winding_number ? std::min (p.max_steps_coarse, p.max_steps_coarse_winding)
+                                                  : p.max_steps_coarse;
     std::unique_ptr<Band> band;
     BandSystem sys;
     std::vector<float> x, x_old;
@@ -809,7 +772,7 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     }
     done += weight[l];
     final_bw = base_bw;
-    stats.seconds = secondsSince (t_level);
+    stats.seconds = secondsSince (t_level) + (l == 0 ? winding_seconds : 0.0);
     result.levels.push_back (stats);
   }
   result.flow_seconds = secondsSince (t_flow);
@@ -827,6 +790,34 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   {
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);
+  }
+  // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
+  // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)
+  // the coarse start - a coarser level first, whose surface is thicker - keeps parts whole more
+  // often: run it and keep whichever result has fewer components. (Only on a split: separate
+  // parts a few voxels apart - the initial surface has them already - the coarse start fuses.)
+  if (p.winding_finest && !result.levels.empty () && result.levels.front ().winding_number &&
+      levelResolutions (p).size () > 1 && result.components > result.initial_components)
+  {
+    LevelSetPDEParameters coarse = p;
+    coarse.winding_finest = false;
+    LevelSetPDEResult alt;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.09 * f, "retry: " + phase); };
+    const Status s = solveLevelSetPDE (rbf, coarse, alt, tail, oriented_normals);
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      return Status::failure ("cancelled");
+    }
+    if (s.ok && alt.components < result.components)
+    {
+      alt.flow_seconds += result.flow_seconds; // the time of both starts
+      alt.coarse_retry = true;
+      result = std::move (alt);
+      return s;
+    }
   }
 
   if (p.project_vertices && p.projection_iterations > 0)

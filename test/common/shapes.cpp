@@ -127,6 +127,50 @@ twoSpheres ()
 }
 
 Shape
+dumbbell (double rod)
+{
+  Shape s;
+  s.name = "dumbbell";
+  const Eigen::Vector3d a (-1.0, 0, 0), b (1.0, 0, 0);
+  const double r = 0.5;
+  auto rodSdf = [rod] (const Eigen::Vector3d& x) {
+    return std::max (std::hypot (x.y (), x.z ()) - rod, std::abs (x.x ()) - 1.0);
+  };
+  s.sdf = [=] (const Eigen::Vector3d& x) {
+    return std::min ({(x - a).norm () - r, (x - b).norm () - r, rodSdf (x)});
+  };
+  s.sample = [=] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    std::uniform_real_distribution<double> u (0.0, 1.0);
+    const double sphere_area = 4.0 * kPi * r * r, rod_area = 2.0 * kPi * rod * 1.0; // rod between the spheres
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    while (static_cast<int> (cloud->size ()) < n)
+    {
+      const double pick = u (rng) * (2.0 * sphere_area + rod_area);
+      Eigen::Vector3d p, nn;
+      if (pick < 2.0 * sphere_area)
+      {
+        nn = randomDirection (rng);
+        p = (pick < sphere_area ? a : b) + r * nn;
+        if (rodSdf (p) < 0.0)
+          continue; // where the rod enters
+      }
+      else
+      {
+        const double t = -0.5 + u (rng), phi = 2.0 * kPi * u (rng);
+        nn = Eigen::Vector3d (0.0, std::cos (phi), std::sin (phi));
+        p = Eigen::Vector3d (t, 0.0, 0.0) + rod * nn;
+        if ((p - a).norm () < r || (p - b).norm () < r)
+          continue; // inside a sphere
+      }
+      cloud->push_back (makePoint (p, nn));
+    }
+    return cloud;
+  };
+  return s;
+}
+
+Shape
 genusTwo ()
 {
   Shape s;

@@ -30,6 +30,9 @@ Shape sphere (double radius = 1.0);
 Shape torus (double major = 1.0, double minor = 0.4);
 Shape twoSpheres ();          ///< two overlapping unit spheres, centres 1.2 apart (genus 0)
 Shape genusTwo ();            ///< two tori whose tubes overlap in one region (genus 2)
+/** Two spheres of radius 0.5 centred at (+-1, 0, 0) joined by a rod of radius \a rod along x
+  * (genus 0; volume not set). */
+Shape dumbbell (double rod);
 /** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
 Shape sphereWithoutCaps (double cut = 0.92);
 

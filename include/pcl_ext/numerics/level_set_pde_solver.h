@@ -39,12 +39,13 @@ struct LevelSetPDEParameters
   /** Maximum flow steps at the coarsest level (it starts tag_threshold voxels from the data).
     * Default 8. */
   int max_steps_coarse = 8;
-  /** Maximum flow steps at the coarsest level when the winding number initialised it and finer
-    * levels follow (a single level keeps max_steps_coarse). Default 2:
-    * that surface already lies within tag_threshold of the data everywhere (no closing to travel
-    * back from), and more coarse steps pinch thin parts and close small handles that the finer
-    * levels cannot reopen (corpus, 96 inputs: see the README for the measured counts). */
-  int max_steps_coarse_winding = 2;
+  /** Maximum flow steps of the level the winding number initialised (the finest, alone, with
+    * winding_finest; else the coarsest, finer levels following). Default 4: that surface already
+    * lies within tag_threshold of the data everywhere (no closing to travel back from). (Corpus,
+    * 96 inputs, on the finest level: 4 steps 70 correct, median Chamfer / Screened Poisson 0.86;
+    * 2 steps 68 and 0.75 - fewer steps leave voxel-size bubbles and handles of the start. The
+    * former coarse start with 2 steps: 75 and 1.19. See the README.) */
+  int max_steps_coarse_winding = 4;
   /** Maximum flow steps at every finer level. Default 4 (a finer level starts from the upsampled
     * coarser surface, within a coarse voxel of the data; the projection does the last fraction). */
   int max_steps_fine = 4;
@@ -94,13 +95,20 @@ struct LevelSetPDEParameters
   int max_hole_size = -1;
   /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/10 of the box at 160). */
   int max_closing_radius = 16;
-  /** With oriented normals (given, or MLS normals oriented by the given ones), the coarsest level's
-    * inside/outside comes from the generalised winding number of the samples (Barill et al. 2018)
-    * instead of the closing search: the flood of the exterior stops where |w| >= 1/2, so holes
-    * and gaps between sparse samples do not let it into the body. Used when at least this share
-    * of the voxels away from the data have |w| < 1/4 or > 3/4 (consistent normals). Default 0.9;
-    * > 1 turns it off. */
+  /** With oriented normals (given, or MLS normals oriented by the given ones), the initial
+    * inside/outside comes from the generalised winding number of the samples (Barill et al.
+    * 2018) instead of the closing search: interior = the voxels within tag_threshold of a sample
+    * and those where |w| >= 1/2, on a sparse octree that splits cells only near the samples and
+    * where w is undecided (no dense box), so holes and gaps between sparse samples do not let the
+    * outside in. Used when at least this share of the volume away from the data has |w| < 1/4 or
+    * > 3/4 (consistent normals) and the interior has real volume. Default 0.9; > 1 turns it off. */
   double winding_decisive = 0.9;
+  /** Where the winding number decides the inside: true, on the finest level's voxels, and that
+    * level alone runs (max_steps_coarse_winding steps; handles and gaps down to a few finest
+    * voxels keep their topology), and if the flow split the surface (more components than the
+    * initial surface) the coarse start below is run too and the result with fewer components kept (coarse_retry in
+    * the result); false, on the coarsest level's, then every level. Default true. */
+  bool winding_finest = true;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -161,9 +169,9 @@ struct LevelStatistics
   double interface_motion = 0.0; ///< RMS motion of the zero level set at the last step, voxels
   bool converged = false;        ///< stopped by the tolerance (false: step limit)
   std::size_t band_voxels = 0;   ///< unknowns at the last step
-  int closing_radius = 0;        ///< coarsest level only: R used before the flood
-  bool winding_number = false;   ///< coarsest level only: inside/outside decided by the winding number
-  double winding_decisive = 0.0; ///< coarsest level only: share of voxels away from the data with |w| < 1/4 or > 3/4
+  int closing_radius = 0;        ///< first level only: R used before the flood
+  bool winding_number = false;   ///< first level only: inside/outside decided by the winding number
+  double winding_decisive = 0.0; ///< first level only: share of the volume away from the data with |w| < 1/4 or > 3/4
   double band_width = 0.0;       ///< narrow-band half width used, voxels
   double seconds = 0.0;          ///< wall time of the level
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
@@ -180,10 +188,14 @@ struct LevelSetPDEResult
   std::vector<LevelStatistics> levels;
   double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
-  /** Components of the initial surface (coarsest level, after the inside/outside tagging) and of
+  /** Components of the initial surface (first level, after the inside/outside tagging) and of
     * the final mesh. More at the end means the flow split the surface: parts thinner than about
     * two voxels pinched off (the PCL class warns; raise the resolution). */
   std::size_t initial_components = 0, components = 0;
+  /** The winding number's finest-level start split the surface (components > initial), so the
+    * coarse start (winding_finest = false) was run too and kept, having fewer components; the
+    * statistics are then those of that run. */
+  bool coarse_retry = false;
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
