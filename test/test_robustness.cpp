@@ -327,11 +327,7 @@ TEST (LevelSetPDE, NarrowHandleHoleStaysOpen)
     auto p = lsp.getParameters ();
     p.winding_finest = finest;
     lsp.setParameters (p);
-    lsp.setInputCloud (cloud);
-    lsp.setResolution (200);
-    pcl::PolygonMesh mesh;
-    lsp.reconstruct (mesh);
-    const IndexedMesh m = toIndexed (mesh);
+    const IndexedMesh m = reconstructAt (lsp, cloud, 200);
     ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
     const auto topo = analyzeMesh (m);
     ASSERT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
@@ -368,11 +364,7 @@ TEST (LevelSetPDE, ASplitByTheFlowIsReported)
   // the final mesh's, and the caller sees the difference.
   const auto cloud = t::dumbbell (0.02).sample (20000, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
-  lsp.setInputCloud (cloud);
-  lsp.setResolution (72);
-  pcl::PolygonMesh mesh;
-  lsp.reconstruct (mesh);
-  const IndexedMesh m = toIndexed (mesh);
+  const IndexedMesh m = reconstructAt (lsp, cloud, 72);
   ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
   const auto topo = analyzeMesh (m);
   const auto& r = lsp.getLastResult ();
