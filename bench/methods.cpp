@@ -100,7 +100,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_projection_seconds", r.projection_seconds},
                    {"phase_fairing_seconds", r.fairing_seconds},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
-                   {"initial_components", static_cast<double> (r.initial_components)}};
+                   {"initial_components", static_cast<double> (r.initial_components)},
+                   {"coarse_retry", r.coarse_retry ? 1.0 : 0.0}};
   if (!r.levels.empty ())
   {
     report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});

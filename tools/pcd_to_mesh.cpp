@@ -566,7 +566,9 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
     printLevelStatistics (lsp.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.params.remove_outliers);
     std::cout << "components: " << r.components << " (initial surface " << r.initial_components << "; "
-              << r.removed_components << " small bubbles removed)\n" << std::flush;
+              << r.removed_components << " small bubbles removed"
+              << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
+              << ")\n" << std::flush;
   }
   return mesh;
 }
