@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 //
-// LevelSetPDE driver: tagging initialisation with closing, coarse-to-fine semi-implicit co-volume
-// flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md sections 1-4 and 7).
+// LevelSetPDE driver: initialisation (winding number on a sparse octree with oriented normals,
+// winding_interior.cpp; else dense tagging with closing on the coarsest level), coarse-to-fine
+// semi-implicit co-volume flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md
+// sections 1-4 and 7).
 #include <pcl_ext/numerics/co_volume.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
 #include <pcl_ext/numerics/mesh_fairing.h>
@@ -266,11 +268,12 @@ interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const 
   return count > 0 ? std::sqrt (sum / count) / h : 0.0;
 }
 
-/// Components of the initial surface smaller than this along every axis (coarsest voxels) are
-/// not counted as parts (LevelSetPDEResult::initial_components).
+/// Components of the initial surface smaller than this along every axis (voxels of the first
+/// level run) are not counted as parts (LevelSetPDEResult::initial_components).
 constexpr double kInitialPartVoxels = 4.0;
 
-/// Dense tagging on the coarsest level: flood the exterior over voxels farther than
+/// Dense tagging on the coarsest level (the start without oriented normals, or when the winding
+/// number is not decisive): flood the exterior over voxels farther than
 /// (c + R) h from the data, grow it back by R (morphological closing of the data), and return the
 /// interior as a mask. Picks the smallest R that leaves an interior with real volume if R < 0.
 openvdb::MaskGrid::Ptr
