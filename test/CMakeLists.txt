@@ -37,7 +37,7 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
 endif()
 # Viewer tests: pcd_to_mesh -screenshot / -view and mesh_viewer, rendered under xvfb-run.
 if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
-  foreach(case screenshot mesh_viewer view_errors interactive)
+  foreach(case screenshot mesh_viewer view_errors screenshot_repeat interactive)
     add_test(NAME view.${case}
              COMMAND ${PROJECT_SOURCE_DIR}/tools/view_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:mesh_viewer> $<TARGET_FILE:png_stats>)

@@ -190,6 +190,22 @@ window_stays_open() {
   wait "$pid" 2>/dev/null || true
 }
 
+case_screenshot_repeat() {
+  # Each run gets a fresh Xvfb (xvfb-run without -noreset), the setting in which the display probe
+  # once made VTK connect during the server's reset and abort (exit 134) about one run in four.
+  write_sphere_xyz sphere.xyz 1000
+  run_tool "$pcd_to_mesh" sphere.xyz sphere.ply -resolution 24 -quiet
+  [[ $rc -eq 0 && -s sphere.ply ]] || { cat err.txt >&2; fail "pcd_to_mesh: exit code $rc"; }
+  local i
+  for i in $(seq 20); do
+    rm -f shot.png
+    xvfb "$mesh_viewer" sphere.ply -screenshot shot.png -screenshot_size 320x160
+    [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "mesh_viewer -screenshot, run $i of 20: exit code $rc"; }
+    expect_png shot.png 320 160 0.02 0.8 0.02 0.8 0 >/dev/null
+  done
+  echo "ok: 20 screenshots, each under its own Xvfb"
+}
+
 case_interactive() {
   # The window opens and stays up (there is no one to press q); the mesh is written before it
   # opens. Timed by what the tools print, not by a fixed delay (the machine may be loaded).
