@@ -12,10 +12,22 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(PCL_EXT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_EXT_BUILD_TOOLS "Build pcd_to_mesh" ON)
 option(PCL_EXT_BUILD_BENCH "Build the benchmark harness" ON)
+option(PCL_EXT_WITH_VIEWER "Build the viewer (pcd_to_mesh -view/-screenshot, mesh_viewer): needs PCL visualization, VTK rendering, X11" ON)
 
-# Order matters: TBB before OpenVDB, and both before PCL/VTK (see ARCHITECTURE.md).
+# Order matters: TBB before OpenVDB, and both before PCL/VTK (see doc/ARCHITECTURE.md).
 find_package(TBB CONFIG REQUIRED)
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# Debian ships OpenVDB's FindOpenVDB.cmake (no package config) under <prefix>/lib/<arch>/cmake/OpenVDB.
+# Searched under the prefixes CMake knows; PCL_EXT_OPENVDB_MODULE_DIR overrides the search.
+set(_pcl_ext_vdb_hints)
+foreach(_prefix IN LISTS CMAKE_PREFIX_PATH CMAKE_SYSTEM_PREFIX_PATH)
+  list(APPEND _pcl_ext_vdb_hints ${_prefix}/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB
+       ${_prefix}/lib/cmake/OpenVDB ${_prefix}/lib64/cmake/OpenVDB ${_prefix}/share/OpenVDB/cmake)
+endforeach()
+find_path(PCL_EXT_OPENVDB_MODULE_DIR FindOpenVDB.cmake HINTS ${_pcl_ext_vdb_hints}
+          DOC "Directory holding OpenVDB's FindOpenVDB.cmake")
+if(PCL_EXT_OPENVDB_MODULE_DIR)
+  list(APPEND CMAKE_MODULE_PATH ${PCL_EXT_OPENVDB_MODULE_DIR})
+endif()
 # Debian's FindOpenVDB.cmake sets BUILD_SHARED_LIBS ON in the caller's scope: keep ours.
 set(_pcl_ext_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
@@ -88,6 +100,7 @@ install(TARGETS pcl_ext_numerics pcl_ext_surface EXPORT pcl_extTargets
 install(DIRECTORY include/pcl_ext DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT pcl_extTargets NAMESPACE pcl_ext::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_ext)
+set(PCL_EXT_OPENVDB_MODULE_DIR_FOR_CONFIG "${PCL_EXT_OPENVDB_MODULE_DIR}")
 configure_package_config_file(cmake/pcl_extConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/pcl_extConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_ext)

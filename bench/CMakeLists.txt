@@ -3,8 +3,9 @@
 # which has already found TBB, OpenVDB, Eigen3 and PCL (common search kdtree features io
 # surface) and defined pcl_ext_numerics, pcl_ext_surface and (tools/) pcl_ext_sampling, sample_mesh.
 
-set(PCL_EXT_BENCH_DATA_DIR "/work/shared/data" CACHE PATH
-    "Directory holding the ground-truth meshes bunny00.off and elephant.off")
+set(PCL_EXT_BENCH_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Directory of the ground-truth meshes (bunny00.off, elephant.off, the corpus); default: the
+    shared/data beside the checkout; bench_all -data DIR overrides it at run time")
 
 if(NOT TARGET pcl_ext_sampling OR NOT TARGET pcl_ext_numerics)
   message(WARNING "bench/: needs pcl_ext_sampling (tools/) and pcl_ext_numerics; not built")
@@ -14,7 +15,7 @@ endif()
 # OpenMP only parallelises the metric queries (optional: without it they run serially).
 find_package(OpenMP COMPONENTS CXX QUIET)
 
-# ---- metrics: exact mesh-to-mesh distances, F-score, normals, topology (QUALITY.md) ----
+# ---- metrics: exact mesh-to-mesh distances, F-score, normals, topology (doc/QUALITY.md) ----
 add_library(pcl_ext_bench_metrics STATIC mesh_metrics.cpp)
 target_include_directories(pcl_ext_bench_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(pcl_ext_bench_metrics SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})

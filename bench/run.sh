@@ -5,7 +5,7 @@
 #   bench/run.sh -quick               smoke run   -> bench/results/tmp/quick.md
 #   bench/run.sh -inputs clean,noisy -methods levelset,poisson -resolution 128
 # Environment: BUILD_DIR (default <repo>/build-bench), JOBS (default 2),
-#              DATA_DIR (ground-truth meshes, default /work/shared/data).
+#              DATA_DIR (ground-truth meshes, default <repo>/../shared/data).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

@@ -4,12 +4,12 @@
 # area-weighted from the closed Stanford bunny with the project's sample_mesh tool.
 #
 # usage: scripts/make_sample_cloud.sh [BUNNY.off] [SAMPLE_MESH]
-#   BUNNY.off    default /work/shared/data/bunny00.off (CGAL 5.5 data/meshes/bunny00.off)
+#   BUNNY.off    default <repo>/../shared/data/bunny00.off (CGAL 5.5 data/meshes/bunny00.off)
 #   SAMPLE_MESH  default build/tools/sample_mesh, built into build-sample/ if missing
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-mesh=${1:-/work/shared/data/bunny00.off}
+mesh=${1:-$root/../shared/data/bunny00.off}
 tool=${2:-}
 
 if [[ ! -f $mesh ]]; then

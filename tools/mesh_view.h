@@ -15,6 +15,10 @@
   * Rendering needs an X display (Debian's VTK 9.1 renders through GLX, offscreen too); without
   * one, run under `xvfb-run -a -s "-screen 0 1600x1200x24" ...`. This header includes no VTK or
   * PCL visualization header (they compile slowly): only mesh_view.cpp does.
+  *
+  * Built with -DPCL_EXT_WITH_VIEWER=OFF (no VTK rendering, no X), the library has the same
+  * interface: displayProblem() then says that the viewer was not built, and saveScreenshot() and
+  * showInteractive() throw ViewError with that reason (view_headless.cpp).
   */
 
 #include <pcl/PolygonMesh.h>
@@ -77,6 +81,9 @@ void showInteractive (const Scene& scene, const ViewOptions& options);
   * (pcl::KdTreeFLANN), in the clouds' units. Empty when the clouds have no finite point. */
 std::vector<float> vertexDistances (const pcl::PolygonMesh& mesh,
                                     const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& clouds);
+
+/** \brief The vertices of \a mesh as points (PCL's field-mapping warnings muted). */
+pcl::PointCloud<pcl::PointXYZ> meshVertices (const pcl::PolygonMesh& mesh);
 
 /** \brief The key bindings, for the tools' help texts (several lines). */
 std::string keyHelp ();

@@ -95,7 +95,7 @@ public:
   void setFineBandWidth (double voxels) { params_.fine_band_width = voxels; }
   double getFineBandWidth () const { return params_.fine_band_width; }
 
-  /** \brief Cap of the edge weight in voxels (hole-fill cap d_max). Default 3, range [1, 20]. */
+  /** \brief Cap of the edge weight in voxels (hole-fill cap d_max). Default 8, range [1, 20]. */
   void setMaxHoleFill (double voxels) { params_.max_hole_fill = voxels; }
   double getMaxHoleFill () const { return params_.max_hole_fill; }
 
@@ -179,10 +179,13 @@ private:
 
 } // namespace pcl
 
-#ifndef PCL_EXT_NO_PRECOMPILE
+// PCL's pattern: the implementation is compiled once in the library for the point types below;
+// user code parses only this header. For another point type, define PCL_NO_PRECOMPILE (or
+// PCL_EXT_NO_PRECOMPILE) before including it, and the implementation is included here.
+#if defined(PCL_NO_PRECOMPILE) || defined(PCL_EXT_NO_PRECOMPILE)
+#include <pcl_ext/surface/impl/level_set_pde.hpp>
+#else
 extern template class pcl::LevelSetPDE<pcl::PointXYZ>;
 extern template class pcl::LevelSetPDE<pcl::PointNormal>;
 extern template class pcl::LevelSetPDE<pcl::PointXYZRGBNormal>;
 #endif
-
-#include <pcl_ext/surface/impl/level_set_pde.hpp>

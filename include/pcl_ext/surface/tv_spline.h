@@ -63,7 +63,7 @@ public:
   /** \brief Weight of the normal term; <= 0 automatic (see Parameters). Default -1. */
   void setAlpha (double a) { params_.alpha = a; }
   double getAlpha () const { return params_.alpha; }
-  /** \brief Weight of the total variation; < 0 automatic (alpha / 10), 0 none. Default -1. */
+  /** \brief Weight of the total variation; < 0 automatic (0.05 alpha: TVSplineParameters::lambda_ratio), 0 none. Default -1. */
   void setLambda (double l) { params_.lambda = l; }
   double getLambda () const { return params_.lambda; }
   /** \brief Split Bregman penalty mu as a multiple of lambda. Default 10, > 0. */
@@ -116,9 +116,12 @@ private:
 
 } // namespace pcl
 
-#ifndef PCL_EXT_NO_PRECOMPILE
+// PCL's pattern: the implementation is compiled once in the library for the point types below;
+// user code parses only this header. For another point type, define PCL_NO_PRECOMPILE (or
+// PCL_EXT_NO_PRECOMPILE) before including it, and the implementation is included here.
+#if defined(PCL_NO_PRECOMPILE) || defined(PCL_EXT_NO_PRECOMPILE)
+#include <pcl_ext/surface/impl/tv_spline.hpp>
+#else
 extern template class pcl::TVSpline<pcl::PointNormal>;
 extern template class pcl::TVSpline<pcl::PointXYZRGBNormal>;
 #endif
-
-#include <pcl_ext/surface/impl/tv_spline.hpp>
