@@ -42,7 +42,7 @@ namespace {
 using pcl_ext::bench::GroundTruth;
 using pcl_ext::bench::MeshMetrics;
 
-/** One benchmark condition (QUALITY.md "Inputs"). Same sampler seed for all, so e.g. "noisy"
+/** One benchmark condition (doc/QUALITY.md "Inputs"). Same sampler seed for all, so e.g. "noisy"
   * perturbs exactly the points of "clean". */
 struct InputSpec
 {
@@ -392,7 +392,7 @@ printHelp (const char* argv0)
     "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH] [-winding_steps W]\n"
     "          [-winding_coarse]\n\n"
     "Generates the inputs, runs every method on every input in its own process and prints a\n"
-    "markdown table of cost and quality (bench/README.md, QUALITY.md).\n"
+    "markdown table of cost and quality (bench/README.md, doc/QUALITY.md).\n"
     "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with\n"
     "               -corpus, names SHAPE-VARIANT\n"
     "  -corpus      the validation corpus: every shape x every variant (clean, noise, holes,\n"
@@ -413,7 +413,7 @@ printHelp (const char* argv0)
     "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
     "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
     "  -quick       smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples\n"
-    "  -samples     metric samples per side (default 200 000; QUALITY.md asks >= 1e5)\n"
+    "  -samples     metric samples per side (default 200 000; doc/QUALITY.md asks >= 1e5)\n"
     "  -timeout     seconds per reconstruction before it is killed (default 3600)\n"
     "  -data        ground-truth directory (default %s)\n"
     "  -tmp         inputs, meshes and logs (default %s)\n"

@@ -2,7 +2,7 @@
 #pragma once
 
 /** \file mesh_metrics.h
-  * \brief Reconstruction-versus-ground-truth metrics of /work/shared/design/QUALITY.md.
+  * \brief Reconstruction-versus-ground-truth metrics of doc/QUALITY.md.
   *
   * Every distance is an exact point-to-triangle distance found through a bounding-volume
   * hierarchy (branch and bound on box distances, so no candidate is ever missed). Surfaces are
@@ -95,7 +95,7 @@ bool sampleSurface (const Mesh& mesh, std::size_t count, std::uint32_t seed, Sur
 
 struct MetricParameters
 {
-  /** Samples per side. QUALITY.md asks for >= 1e5. */
+  /** Samples per side. doc/QUALITY.md asks for >= 1e5. */
   std::size_t samples = 200000;
   std::uint32_t seed = 20240601;
   /** F-score thresholds (fractions of the diagonal). */
@@ -107,7 +107,7 @@ struct MetricParameters
   double weld_tolerance = 1e-6;
 };
 
-/** \brief Everything QUALITY.md measures on a mesh (lengths: fractions of the GT diagonal). */
+/** \brief Everything doc/QUALITY.md measures on a mesh (lengths: fractions of the GT diagonal). */
 struct MeshMetrics
 {
   bool valid = false;            ///< false: empty or area-less reconstruction

@@ -197,7 +197,7 @@ TEST_F (Shapes, ScaledByOnePercent)
 {
   // For a convex polyhedron K scaled by s about its centre, every directed distance lies between
   // (s - 1) h and (s - 1) R: h = the smallest facet-plane distance from the centre, R = the
-  // vertex radius (QUALITY.md's "GT scaled by 1.01" check, with its bounds in closed form).
+  // vertex radius (doc/QUALITY.md's "GT scaled by 1.01" check, with its bounds in closed form).
   const Mesh& m = sphere ();
   const double s = 1.01;
   const GroundTruth gt (m, params (100000));

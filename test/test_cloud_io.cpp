@@ -98,7 +98,9 @@ expectPoints (const LoadedCloud& c, const Reference& ref, bool normals, const Ei
     {
       EXPECT_NEAR (q[a], ref.p[i][a] + shift[a], tolerance) << "point " << i << " axis " << a;
       if (normals)
+      {
         EXPECT_NEAR (nrm[a], ref.n[i][a], kFloatRel) << "normal " << i << " axis " << a;
+      }
     }
   }
 }

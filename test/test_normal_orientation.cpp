@@ -16,6 +16,7 @@ namespace {
 constexpr double kMinOutwardShare = 0.99;    ///< share of normals with a positive dot with the analytic one
 constexpr double kMaxMeanAngleDeg = 3.0;     ///< mean angle between estimated and analytic normal (clean samples)
 constexpr double kUnitLength = 1e-5;         ///< | |n| - 1 | of every output normal (float)
+constexpr double kMinCopyCosine = 0.9;      ///< cos of the angle of a coincident copy's normal to the radius
 constexpr double kKeptDirection = 1e-4;      ///< 1 - |n_out . n_in| when input normals are re-oriented
 constexpr double kPropagationAgreement = 0.9999; ///< min_agreement that leaves many points to the propagation
 constexpr int kPoints = 4000;
@@ -176,13 +177,24 @@ TEST (NormalOrientation, CoincidentPointsGetAUsableNormalOrAreDropped)
   pcl_ext::NormalOrientationResult r;
   std::string error;
   ASSERT_TRUE (pcl_ext::estimateOrientedNormals (*xyz, out, {}, &r, &error)) << error;
-  EXPECT_EQ (r.replaced_by_field + r.dropped, r.invalid_pca);
-  EXPECT_EQ (out.size (), xyz->size () - r.dropped);
+  // All 31 copies have a degenerate neighbourhood (their 16 nearest neighbours are copies), and
+  // the copies that are kept get the field's direction there: outward along the sphere's radius.
+  constexpr std::size_t kCopies = 31;
+  EXPECT_GE (r.invalid_pca, kCopies);
+  EXPECT_LT (r.dropped, kCopies) << "every copy dropped: the field gradient was not used";
+  const Eigen::Vector3f at = (*xyz)[0].getVector3fMap ();
+  std::size_t kept_copies = 0;
   for (const auto& p : out)
   {
     ASSERT_TRUE (p.getNormalVector3fMap ().allFinite ());
     ASSERT_NEAR (p.getNormalVector3fMap ().norm (), 1.0, kUnitLength);
+    if ((p.getVector3fMap () - at).norm () < 1e-6f)
+    {
+      ++kept_copies;
+      EXPECT_GT (p.getNormalVector3fMap ().dot (at.normalized ()), kMinCopyCosine);
+    }
   }
+  EXPECT_EQ (kept_copies + r.dropped, kCopies);
   std::cout << "[          ] coincident: invalid PCA " << r.invalid_pca << ", replaced by field "
             << r.replaced_by_field << ", dropped " << r.dropped << "\n";
 }

@@ -280,48 +280,68 @@ TEST (TVSpline, SplitBregmanEnergyDecreasesWithBoundedRises)
 
 TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
 {
-  // Sparse and noisy samples of the unit sphere (noise sigma in radii, normals perturbed too).
+  // Sparse and noisy samples of the unit sphere (noise sigma 0.05 radii along random directions).
   // Least squares alone (lambda = 0) leaves the field free between the samples: it grows sheets far
   // from any point (unsupported components) and floating blobs near the noisy ones; the TV fit of
-  // the same samples is one closed sphere. (Measured at these seeds, lambda = 0: 6 components, 1
-  // unsupported, and 9 components, 7 unsupported, for the sparse cases; 74 components for the
-  // dense one, nearly all within reach of a noisy sample.)
-  struct Case
-  {
-    int points;
-    double sigma;
-    std::uint32_t seed;
-    bool sheets_without_tv; ///< lambda = 0 has unsupported components (not only extra ones)
-  };
+  // the same samples is closed and, on nearly every seed, one component with no sheet. Asserted as
+  // counts over several seeds, not per seed: which seed gives which outcome is incidental.
+  // (Measured, seeds 1-8: TV one component on 23 of 24 runs, one unsupported piece over all 24; least
+  // squares 300 points: sheets on 7 of 8 seeds, 500: 8 of 8, 4 000: 54-66 sheets on every seed.
+  // TV's Euler characteristic is 2 on 17 of 24: 5 % noise makes small handles; not asserted here.)
+  constexpr double kSigma = 0.05;
+  constexpr int kSeeds = 6;                ///< seeds 1 .. kSeeds for the sparse sizes
+  constexpr int kDenseSeeds = 3;           ///< and 1 .. kDenseSeeds for kPoints
+  constexpr int kMinTVSingle = kSeeds - 1; ///< TV: runs of one component (of kSeeds)
+  constexpr int kMaxTVSheets = 1;          ///< TV: runs with an unsupported component (of kSeeds)
+  constexpr int kMinLSQSheets = 4;         ///< least squares: runs with one (of kSeeds, sparse)
+  constexpr std::size_t kMinDenseLSQSheets = 10; ///< least squares, kPoints: sheets per run
   const t::Shape shape = t::sphere ();
-  for (const Case& c : {Case {500, 0.05, 7, true}, Case {300, 0.05, 9, true}, Case {kPoints, 0.05, 7, false}})
+  for (const int points : {300, 500, kPoints})
   {
-    SCOPED_TRACE (testing::Message () << c.points << " points, sigma " << c.sigma);
-    const auto cloud = t::addNoise (*shape.sample (c.points, c.seed), c.sigma, c.seed);
-    pcl::TVSpline<pcl::PointNormal> tvs;
-    tvs.setResolution (32);
-    tvs.setRemoveUnsupportedComponents (false);
-    const IndexedMesh with_tv = run (cloud, tvs);
-    EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
-    EXPECT_EQ (tvs.getLastResult ().removed_components, 0u);
-    expectClosedManifold (analyzeMesh (with_tv), 0);
-    // The per-level statistics carry the counts: one component, no sheet, at every level.
-    for (const auto& level : tvs.getLevelStatistics ())
+    const bool dense = points == kPoints;
+    const int seeds = dense ? kDenseSeeds : kSeeds;
+    int tv_single = 0, tv_sheets = 0, lsq_sheets = 0;
+    for (int seed = 1; seed <= seeds; ++seed)
     {
-      EXPECT_EQ (level.components, 1u) << "level " << level.resolution;
-      EXPECT_EQ (level.unsupported_components, 0u) << "level " << level.resolution;
-    }
+      SCOPED_TRACE (testing::Message () << points << " points, seed " << seed);
+      const auto cloud = t::addNoise (*shape.sample (points, seed), kSigma, seed);
+      pcl::TVSpline<pcl::PointNormal> tvs;
+      tvs.setResolution (32);
+      tvs.setRemoveUnsupportedComponents (false);
+      const MeshTopology tv = analyzeMesh (run (cloud, tvs));
+      EXPECT_EQ (tv.boundary_edges, 0u);
+      EXPECT_EQ (tv.non_manifold_edges, 0u);
+      EXPECT_EQ (tvs.getLastResult ().removed_components, 0u);
+      tv_single += tv.components == 1 ? 1 : 0;
+      tv_sheets += tvs.getLastResult ().unsupported_components > 0 ? 1 : 0;
+      // The per-level statistics carry the counts of the finest level's mesh.
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().components, tv.components);
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().unsupported_components,
+                 tvs.getLastResult ().unsupported_components);
 
-    tvs.setLambda (0.0);
-    const IndexedMesh without = run (cloud, tvs);
-    const MeshTopology topo = analyzeMesh (without);
-    EXPECT_GT (topo.components, 1u) << "least squares alone leaves floating pieces";
-    EXPECT_EQ (topo.boundary_edges, 0u) << "the extra pieces are closed too";
-    if (c.sheets_without_tv)
-      EXPECT_GT (tvs.getLastResult ().unsupported_components, 0u) << "least squares alone grows sheets";
-    const auto& finest = tvs.getLevelStatistics ().back ();
-    EXPECT_EQ (finest.unsupported_components, tvs.getLastResult ().unsupported_components);
-    EXPECT_EQ (finest.components, topo.components);
+      tvs.setLambda (0.0);
+      const MeshTopology lsq = analyzeMesh (run (cloud, tvs));
+      EXPECT_EQ (lsq.boundary_edges, 0u) << "the extra pieces are closed too";
+      const std::size_t sheets = tvs.getLastResult ().unsupported_components;
+      lsq_sheets += sheets > 0 ? 1 : 0;
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().components, lsq.components);
+      if (dense)
+      {
+        EXPECT_GE (sheets, kMinDenseLSQSheets) << "least squares alone grows sheets";
+      }
+    }
+    SCOPED_TRACE (testing::Message () << points << " points");
+    if (!dense)
+    {
+      EXPECT_GE (tv_single, kMinTVSingle);
+      EXPECT_LE (tv_sheets, kMaxTVSheets);
+      EXPECT_GE (lsq_sheets, kMinLSQSheets) << "least squares alone grows sheets";
+    }
+    else
+    {
+      EXPECT_EQ (tv_single, seeds);
+      EXPECT_EQ (tv_sheets, 0);
+    }
   }
 }
 

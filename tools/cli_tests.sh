@@ -219,10 +219,13 @@ case_sample_mesh() {
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
   [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
   run_tool "$sample_mesh" octa.off b.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
   cmp -s a.pcd b.pcd || fail "same arguments gave different bytes"
   run_tool "$sample_mesh" octa.off c.pcd -n 2000 -seed 8 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
   ! cmp -s a.pcd c.pcd || fail "different seeds gave the same bytes"
   run_tool "$sample_mesh" octa.off p.xyz -n 500 -no_normals
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
   [[ $(wc -l <p.xyz) -eq 500 && $(awk 'NF != 3' p.xyz | wc -l) -eq 0 ]] || fail "-no_normals xyz is not 500 lines of x y z"
   # every point lies on the octahedron |x| + |y| + |z| = 1
   awk '{ s = ($1 < 0 ? -$1 : $1) + ($2 < 0 ? -$2 : $2) + ($3 < 0 ? -$3 : $3);
@@ -253,6 +256,8 @@ case_tvspline_sphere() {
   [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
   expect_nonempty_ply sphere2.ply
   run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets: exit code $rc"; }
+  expect_nonempty_ply sphere3.ply
   grep -q 'alpha 0.004, lambda 0, ' out.txt || { cat out.txt; fail "given alpha/lambda not printed"; }
   grep -q 'unsupported components kept' out.txt || fail "-keep_sheets not printed"
 }

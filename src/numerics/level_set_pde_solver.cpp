@@ -2,7 +2,7 @@
 //
 // LevelSetPDE driver: initialisation (winding number on a sparse octree with oriented normals,
 // winding_interior.cpp; else dense tagging with closing on the coarsest level), coarse-to-fine
-// semi-implicit co-volume flow on a sparse narrow band, meshing and projection (LEVEL_SET_PDE.md
+// semi-implicit co-volume flow on a sparse narrow band, meshing and projection (doc/LEVEL_SET_PDE.md
 // sections 1-4 and 7).
 #include <pcl_ext/numerics/co_volume.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
@@ -163,7 +163,7 @@ struct StepSettings
   bool compensate;
 };
 
-/// Assemble the semi-implicit system of one step (LEVEL_SET_PDE.md section 3) and return the
+/// Assemble the semi-implicit system of one step (doc/LEVEL_SET_PDE.md section 3) and return the
 /// discrete energy sum_T g_T |grad u_T|_eps |T| of the current u.
 double
 assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& s,

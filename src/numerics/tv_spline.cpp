@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // TVSpline: tricubic B-spline fitted to points and normals with a total-variation penalty, solved
-// by split Bregman coarse to fine (TV_SPLINE.md sections 1-5).
+// by split Bregman coarse to fine (doc/TV_SPLINE.md sections 1-5).
 #include <pcl_ext/numerics/mesh_topology.h>
 #include <pcl_ext/numerics/rbf_distance.h>
 #include <pcl_ext/numerics/tv_spline.h>
@@ -32,7 +32,7 @@ secondsSince (Clock::time_point t0)
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
 
-// ---- 1-D cubic B-spline basis (TV_SPLINE.md section 2) --------------------------------------------
+// ---- 1-D cubic B-spline basis (doc/TV_SPLINE.md section 2) --------------------------------------------
 
 inline void
 basisValues (double t, double* b)

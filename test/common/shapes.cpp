@@ -24,13 +24,37 @@ makePoint (const Eigen::Vector3d& p, const Eigen::Vector3d& n)
   return q;
 }
 
-Eigen::Vector3d
-randomDirection (std::mt19937& rng)
+/// Uniform in (0, 1) from one raw 32-bit draw (the same on every standard library).
+double
+rawUniform (std::mt19937& rng)
 {
-  std::normal_distribution<double> g;
-  Eigen::Vector3d d (g (rng), g (rng), g (rng));
-  return d.normalized ();
+  return (static_cast<double> (rng ()) + 0.5) / 4294967296.0;
 }
+
+Eigen::Vector3d
+rawDirection (std::mt19937& rng)
+{
+  const double z = 2.0 * rawUniform (rng) - 1.0;
+  const double phi = 2.0 * kPi * rawUniform (rng);
+  const double r = std::sqrt (std::max (0.0, 1.0 - z * z));
+  return {r * std::cos (phi), r * std::sin (phi), z};
+}
+
+/// Standard normal from two raw draws (Box-Muller), the same on every standard library.
+double
+rawNormal (std::mt19937& rng)
+{
+  const double u1 = rawUniform (rng), u2 = rawUniform (rng);
+  return std::sqrt (-2.0 * std::log (u1)) * std::cos (2.0 * kPi * u2);
+}
+
+/// Uniform integer in [0, n) from one raw draw (n small: the bias is below 1e-9).
+int
+rawIndex (std::mt19937& rng, int n)
+{
+  return std::min (n - 1, static_cast<int> (rawUniform (rng) * n));
+}
+
 
 double
 torusSdf (const Eigen::Vector3d& x, const Eigen::Vector3d& c, double R, double r)
@@ -44,7 +68,7 @@ torusSdf (const Eigen::Vector3d& x, const Eigen::Vector3d& c, double R, double r
 void
 sampleTorus (std::mt19937& rng, const Eigen::Vector3d& c, double R, double r, Eigen::Vector3d& p, Eigen::Vector3d& n)
 {
-  std::uniform_real_distribution<double> u (0.0, 1.0);
+  const auto u = [] (std::mt19937& g) { return rawUniform (g); };
   double theta;
   do
     theta = 2.0 * kPi * u (rng);
@@ -68,7 +92,7 @@ sphere (double radius)
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     for (int i = 0; i < n; ++i)
     {
-      const Eigen::Vector3d d = randomDirection (rng);
+      const Eigen::Vector3d d = rawDirection (rng);
       cloud->push_back (makePoint (radius * d, d));
     }
     return cloud;
@@ -110,12 +134,12 @@ twoSpheres ()
   s.sdf = [a, b] (const Eigen::Vector3d& x) { return std::min ((x - a).norm () - 1.0, (x - b).norm () - 1.0); };
   s.sample = [a, b] (int n, std::uint32_t seed) {
     std::mt19937 rng (seed);
-    std::uniform_int_distribution<int> pick (0, 1);
+    const auto pick = [] (std::mt19937& g) { return rawIndex (g, 2); };
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     while (static_cast<int> (cloud->size ()) < n)
     {
       const bool first = pick (rng) == 0;
-      const Eigen::Vector3d dir = randomDirection (rng);
+      const Eigen::Vector3d dir = rawDirection (rng);
       const Eigen::Vector3d p = (first ? a : b) + dir;
       if (((first ? b : a) - p).norm () < 1.0)
         continue; // inside the other sphere
@@ -141,7 +165,7 @@ dumbbell (double rod)
   };
   s.sample = [=] (int n, std::uint32_t seed) {
     std::mt19937 rng (seed);
-    std::uniform_real_distribution<double> u (0.0, 1.0);
+    const auto u = [] (std::mt19937& g) { return rawUniform (g); };
     const double sphere_area = 4.0 * kPi * r * r, rod_area = 2.0 * kPi * rod * 1.0; // rod between the spheres
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     while (static_cast<int> (cloud->size ()) < n)
@@ -150,7 +174,7 @@ dumbbell (double rod)
       Eigen::Vector3d p, nn;
       if (pick < 2.0 * sphere_area)
       {
-        nn = randomDirection (rng);
+        nn = rawDirection (rng);
         p = (pick < sphere_area ? a : b) + r * nn;
         if (rodSdf (p) < 0.0)
           continue; // where the rod enters
@@ -182,7 +206,7 @@ genusTwo ()
   s.sdf = [=] (const Eigen::Vector3d& x) { return std::min (torusSdf (x, a, R, r), torusSdf (x, b, R, r)); };
   s.sample = [=] (int n, std::uint32_t seed) {
     std::mt19937 rng (seed);
-    std::uniform_int_distribution<int> pick (0, 1);
+    const auto pick = [] (std::mt19937& g) { return rawIndex (g, 2); };
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     Eigen::Vector3d p, nn;
     while (static_cast<int> (cloud->size ()) < n)
@@ -208,7 +232,7 @@ sphereWithoutCaps (double cut)
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     while (static_cast<int> (cloud->size ()) < n)
     {
-      const Eigen::Vector3d d = randomDirection (rng);
+      const Eigen::Vector3d d = rawDirection (rng);
       if (std::abs (d.z ()) > cut)
         continue;
       cloud->push_back (makePoint (d, d));
@@ -240,10 +264,14 @@ pcl::PointCloud<pcl::PointNormal>::Ptr
 addNoise (const pcl::PointCloud<pcl::PointNormal>& cloud, double sigma, std::uint32_t seed)
 {
   std::mt19937 rng (seed);
-  std::normal_distribution<double> g (0.0, sigma);
+  const auto g = [sigma] (std::mt19937& r) { return sigma * rawNormal (r); };
   auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
   for (auto& p : *out)
-    p.getVector3fMap () += (g (rng) * randomDirection (rng)).cast<float> ();
+  {
+    const double amount = g (rng); // two statements: the draws in a fixed order
+    const Eigen::Vector3d direction = rawDirection (rng);
+    p.getVector3fMap () += (amount * direction).cast<float> ();
+  }
   return out;
 }
 
@@ -281,22 +309,6 @@ expectClosedManifold (const numerics::MeshTopology& topo, int genus)
 }
 
 namespace {
-
-/// Uniform in (0, 1) from one raw 32-bit draw (the same on every standard library).
-double
-rawUniform (std::mt19937& rng)
-{
-  return (static_cast<double> (rng ()) + 0.5) / 4294967296.0;
-}
-
-Eigen::Vector3d
-rawDirection (std::mt19937& rng)
-{
-  const double z = 2.0 * rawUniform (rng) - 1.0;
-  const double phi = 2.0 * kPi * rawUniform (rng);
-  const double r = std::sqrt (std::max (0.0, 1.0 - z * z));
-  return {r * std::cos (phi), r * std::sin (phi), z};
-}
 
 void
 boundingBox (const pcl::PointCloud<pcl::PointNormal>& cloud, Eigen::Vector3d& lo, Eigen::Vector3d& hi)
@@ -345,7 +357,10 @@ addStrays (const pcl::PointCloud<pcl::PointNormal>& cloud, int count, double dis
   const double diagonal = (hi - lo).norm ();
   auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
   for (int i = 0; i < count; ++i)
-    out->push_back (makePoint (centre + distance * diagonal * rawDirection (rng), rawDirection (rng)));
+  {
+    const Eigen::Vector3d where = rawDirection (rng); // two statements: the draws in a fixed order
+    out->push_back (makePoint (centre + distance * diagonal * where, rawDirection (rng)));
+  }
   out->width = static_cast<std::uint32_t> (out->size ());
   out->height = 1;
   return out;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Shared test fixtures: analytic shapes with a signed distance (negative inside) and area-weighted
-// samples with outward normals, built with fixed seeds.
+// samples with outward normals, built with fixed seeds. Every draw is a raw std::mt19937 value
+// (no std::*_distribution, whose output differs between standard libraries), so a seed gives
+// the same samples everywhere.
 #pragma once
 
 #include <pcl_ext/numerics/mesh_topology.h>

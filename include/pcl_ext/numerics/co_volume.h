@@ -36,8 +36,7 @@ extern const int kFaceOffsets[6][3];
   * \param[in] u    27 values, layout as above
   * \param[in] h    voxel size
   * \param[in] eps  regularisation of |grad u|
-  * \param[out] corner_index  if not null, for each face and tetrahedron the two corner ids
-  *                 (0..7, bit 0: +x, bit 1: +y, bit 2: +z) of c_l, c_{l+1}. */
+  * \param[out] out  the stencil (the corners of each face's tetrahedra: faceCorners()). */
 void computeStencil (const double u[27], double h, double eps, CoVolumeStencil& out);
 
 /** \brief The two corners (ids 0..7, bit0 +x, bit1 +y, bit2 +z) of tetrahedron l of face z. */

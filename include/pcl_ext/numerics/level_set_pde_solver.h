@@ -203,7 +203,7 @@ struct LevelSetPDEResult
 };
 
 /** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
-  * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see LEVEL_SET_PDE.md. */
+  * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see doc/LEVEL_SET_PDE.md. */
 Status solveLevelSetPDE (const RbfDistance& distance, const LevelSetPDEParameters& params,
                          LevelSetPDEResult& result, const ProgressCallback& progress = {},
                          const std::vector<Eigen::Vector3d>& oriented_normals = {});

@@ -13,7 +13,7 @@ namespace numerics {
 /** \brief Wendland C2 kernel phi(r) = (1 - r)^4_+ (4 r + 1), positive definite in R^3. */
 inline double wendlandC2 (double r) { if (r >= 1.0) return 0.0; const double a = 1.0 - r; return a * a * a * a * (4.0 * r + 1.0); }
 
-/** \brief Parameters of the local RBF distance (LEVEL_SET_PDE.md section 2). */
+/** \brief Parameters of the local RBF distance (doc/LEVEL_SET_PDE.md section 2). */
 struct RbfDistanceParameters
 {
   /** Neighbours per local patch, including the centre. Default 12, range [4, 64]. */

@@ -19,7 +19,7 @@ namespace numerics {
   * f(x) = sum_ijk c_ijk B_i(x) B_j(y) B_k(z). The box has cells[a] cells of side h along axis a,
   * starting at origin; cells[a] + 3 coefficients per axis (z fastest in coef). In cell i with local
   * t in [0, 1) the four non-zero basis functions are those of coefficients i .. i + 3
-  * (TV_SPLINE.md section 2).
+  * (doc/TV_SPLINE.md section 2).
   */
 struct BSplineVolume
 {
@@ -46,7 +46,7 @@ struct BSplineVolume
 };
 
 /** \brief Parameters of the TVSpline fit, in the unit frame (longest side of the data's bounding
-  * box = 1). Defaults follow TV_SPLINE.md section 6 where not measured otherwise. */
+  * box = 1). Defaults follow doc/TV_SPLINE.md section 6 where not measured otherwise. */
 struct TVSplineParameters
 {
   /** Spline cells along the longest side of the data's bounding box at the finest level.
@@ -62,7 +62,7 @@ struct TVSplineParameters
     * (Measured, 50 000-point bunny, 64 cells, lambda = alpha / 10, fixed alpha, Chamfer per mille
     * of the diagonal: 0.1 -> 0.25, 0.01 -> 0.094, 2e-3 -> 0.076, 1e-3 -> 0.071; pcl::Poisson
     * depth 8 0.076. A fixed small alpha on sparse samples breaks the surface into a bubble per
-    * point; TV_SPLINE.md's fixed 1e-2 - 1e-1 costs accuracy.) */
+    * point; doc/TV_SPLINE.md's fixed 1e-2 - 1e-1 costs accuracy.) */
   double alpha = -1.0;
   /** alpha_length of the automatic alpha, in cells (or spacings). Default 2. */
   double alpha_length = 2.0;
@@ -178,7 +178,7 @@ struct TVSplineResult
   * the operator applied matrix-free: the data part point by point (64 coefficients each), the TV
   * part as a sum of Kronecker products of 1-D banded matrices. Coarse to fine by exact subdivision.
   * \note Based on "Implicit surface reconstruction with total variation regularization", CAGD
-  *       52-53 (2017) 135-153; see TV_SPLINE.md. */
+  *       52-53 (2017) 135-153; see doc/TV_SPLINE.md. */
 Status solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
                       const NeighborSearch& search, const TVSplineParameters& params,
                       TVSplineResult& result, const ProgressCallback& progress = {});
