@@ -12,6 +12,7 @@
 #include "mesh_view.h"
 
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/numerics/timing.h>
 #include <pcl_ext/surface/normal_orientation.h>
 #include <pcl_ext/surface/tv_spline.h>
 
@@ -96,18 +97,8 @@ struct Timings
   double normals = 0, solve = 0; // -method tvspline
 };
 
-double secondsSince (std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double> (std::chrono::steady_clock::now () - start).count ();
-}
-
-std::string lowerExtension (const std::string& path)
-{
-  std::string ext = fs::path (path).extension ().string ();
-  std::transform (ext.begin (), ext.end (), ext.begin (),
-                  [] (unsigned char c) { return static_cast<char> (std::tolower (c)); });
-  return ext;
-}
+using pcl_ext::numerics::secondsSince;
+using pcl_ext::tools::lowerExtension;
 
 std::string onOff (bool b) { return b ? "on" : "off"; }
 

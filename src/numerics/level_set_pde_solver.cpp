@@ -5,6 +5,7 @@
 // semi-implicit co-volume flow on a sparse narrow band, meshing and projection (doc/LEVEL_SET_PDE.md
 // sections 1-4 and 7).
 #include <pcl_ext/numerics/co_volume.h>
+#include <pcl_ext/numerics/timing.h>
 #include <pcl_ext/numerics/level_set_pde_solver.h>
 #include <pcl_ext/numerics/mesh_fairing.h>
 #include <pcl_ext/numerics/mesh_topology.h>
@@ -52,12 +53,6 @@ const struct ChamferSteps
 
 /// Side, in voxels, of the cubes whose points share one neighbour query (RbfDistance::evaluateBatch).
 constexpr double kBatchBlockVoxels = 4.0;
-
-double
-secondsSince (Clock::time_point t0)
-{
-  return std::chrono::duration<double> (Clock::now () - t0).count ();
-}
 
 Eigen::Vector3d
 centre (const openvdb::math::Transform& xform, const Coord& c)

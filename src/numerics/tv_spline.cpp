@@ -2,6 +2,7 @@
 // TVSpline: tricubic B-spline fitted to points and normals with a total-variation penalty, solved
 // by split Bregman coarse to fine (doc/TV_SPLINE.md sections 1-5).
 #include <pcl_ext/numerics/mesh_topology.h>
+#include <pcl_ext/numerics/timing.h>
 #include <pcl_ext/numerics/rbf_distance.h>
 #include <pcl_ext/numerics/tv_spline.h>
 
@@ -26,12 +27,6 @@ namespace numerics {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double
-secondsSince (Clock::time_point t0)
-{
-  return std::chrono::duration<double> (Clock::now () - t0).count ();
-}
-
 // ---- 1-D cubic B-spline basis (doc/TV_SPLINE.md section 2) --------------------------------------------
 
 inline void

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/surface/normal_orientation.h>
+#include <pcl_ext/numerics/timing.h>
 #include <pcl_ext/surface/level_set_pde.h>
 
 #include <pcl/common/point_tests.h>
@@ -19,12 +20,7 @@ namespace pcl_ext {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double
-secondsSince (Clock::time_point start)
-{
-  return std::chrono::duration<double> (Clock::now () - start).count ();
-}
+using pcl_ext::numerics::secondsSince;
 
 bool
 fail (std::string* error, const std::string& message)
