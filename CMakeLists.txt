@@ -40,6 +40,8 @@ set(PCL_EXT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
 # ---- numerics: PCL-free building blocks (no PCL include path on purpose) ----
 add_library(pcl_ext_numerics
+  src/numerics/types.cpp
+  src/numerics/point_statistics.cpp
   src/numerics/rbf_distance.cpp
   src/numerics/co_volume.cpp
   src/numerics/level_set_pde_solver.cpp

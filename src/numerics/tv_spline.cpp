@@ -3,7 +3,7 @@
 // by split Bregman coarse to fine (doc/TV_SPLINE.md sections 1-5).
 #include <pcl_ext/numerics/mesh_topology.h>
 #include <pcl_ext/numerics/timing.h>
-#include <pcl_ext/numerics/rbf_distance.h>
+#include <pcl_ext/numerics/point_statistics.h>
 #include <pcl_ext/numerics/tv_spline.h>
 
 #include "parallel.h"

@@ -19,15 +19,10 @@ struct LevelSetPDEParameters
   /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
   int resolution = 256;
   /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
-    * (Our choice, measured: starting the flow at n/8 loses thin parts - the bunny's ears - and
-    * closes handles - the elephant's - that finer levels cannot bring back.) */
+    * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
   int levels = 2;
   /** Resolution of a level over that of the next finer one. Default 0.625 (160 -> 256), range
-    * [0.25, 0.9]. (Our choice, measured with the benchmark at 256, Chamfer in per mille of the
-    * diagonal: 0.5 (128 -> 256) fuses two parts of the elephant at 128 - chi -2 instead of -4,
-    * Chamfer 0.63 - and no finer level reopens the bridge; 0.625 keeps chi -4 (0.24), improves
-    * the clean, holed and sparse bunnies (0.043 -> 0.034, 1.9 -> 1.5, 1.25 -> 1.02) and costs about
-    * 20 % more time; the noisy bunny gets worse, 0.83 -> 0.94.) */
+    * [0.25, 0.9]. (0.5 fused two parts of the elephant; doc/TUNING.md.) */
   double level_ratio = 0.625;
   /** Coarse levels below this resolution are skipped: thin parts must survive the tagging and the
     * first flow. Default 32, range [8, 256]. */
@@ -41,10 +36,8 @@ struct LevelSetPDEParameters
   int max_steps_coarse = 8;
   /** Maximum flow steps of the level the winding number initialised (the finest, alone, with
     * winding_finest; else the coarsest, finer levels following). Default 4: that surface already
-    * lies within tag_threshold of the data everywhere (no closing to travel back from). (Corpus,
-    * 96 inputs, on the finest level: 4 steps 70 correct, median Chamfer / Screened Poisson 0.86;
-    * 2 steps 68 and 0.75 - fewer steps leave voxel-size bubbles and handles of the start. The
-    * former coarse start with 2 steps: 75 and 1.19. See the README.) */
+    * lies within tag_threshold of the data everywhere (no closing to travel back from). (Chosen
+    * on the corpus against 2 steps; doc/TUNING.md.) */
   int max_steps_coarse_winding = 4;
   /** Maximum flow steps at every finer level. Default 4 (a finer level starts from the upsampled
     * coarser surface, within a coarse voxel of the data; the projection does the last fraction). */
@@ -60,31 +53,18 @@ struct LevelSetPDEParameters
   /** Narrow-band half width in voxels at the coarsest level (unknowns: |u| < band_width h).
     * Default 3, range [2, 8]. */
   double band_width = 3.0;
-  /** Narrow-band half width at the finer levels, voxels. Default 2, range [2, 8]. (Measured with
-    * the benchmark inputs at 256, Chamfer per mille of the diagonal, both levels at 2 against both
-    * at 3: clean 0.032 / 0.034, sparse 0.75 / 1.02, elephant 0.17 / 0.24, 20 % faster and 13 %
-    * less memory, but the holed bunny 2.01 / 1.50: the holes need the wider band where the
-    * surface still travels, at the coarsest level.) */
+  /** Narrow-band half width at the finer levels, voxels. Default 2, range [2, 8]. (Narrower than
+    * the coarsest: faster and more accurate where the surface no longer travels; doc/TUNING.md.) */
   double fine_band_width = 2.0;
   /** The coarsest band is at least this times the closing radius R wide (capped at 8 voxels).
-    * Default 1/3. (Measured, six-hole bunny at 256 (R = 15 at 160), Chamfer per mille of the
-    * diagonal: coarsest band 3 -> 1.57, 5 -> 1.25, 6 -> 1.20, 8 -> 1.16, at 0.7, 1.7 and 3.7 s
-    * more; a band of 5 on every input instead closes a handle of the elephant and worsens the
-    * clean bunny, so it widens with R only.) */
+    * Default 1/3. (A large closing leaves the surface far to travel; doc/TUNING.md.) */
   double closing_band_factor = 1.0 / 3.0;
   /** Re-distance the band every this many steps. Default 4. (By OpenVDB's LevelSetTracker, or by
-    * levelSetRebuild where the coarsest band was widened for a large closing. Measured against
-    * levelSetRebuild everywhere, Chamfer per mille at 256: clean 0.033 -> 0.032, noisy 0.668 ->
-    * 0.654, sparse 0.95 -> 0.82, elephant 0.22 -> 0.16; the tracker on the six-hole bunny too would
-    * take it from 1.57 to 1.8-2.0 - there the surface still travels far.) */
+    * levelSetRebuild where the coarsest band was widened for a large closing; doc/TUNING.md.) */
   int redistance_interval = 4;
   /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
     * flow is pure minimal-surface flow, so holes get a smooth patch. Default 8, range [1, 20].
-    * Measured (50 000-point bunny at 256, 8 + 4 steps, levels 128 -> 256, Chamfer in per mille
-    * of the diagonal): the six-hole bunny 1.91 (cap 3), 1.60 (5), 1.54 (8), 1.53 (12 and 20),
-    * the clean bunny 0.043 for all of them. A low cap leaves the webs the closing spans across
-    * concavities: beyond the cap the flow feels no pull towards the data behind them. (With 12
-    * coarse steps, cap 6 smoothed the clean bunny to 0.13: more steps, not the cap, did that.) */
+    * (A low cap leaves webs across concavities; doc/TUNING.md.) */
   double max_hole_fill = 8.0;
   /** Floor g_min of the weight in voxels. Default 1e-3. */
   double min_weight = 1e-3;
@@ -112,15 +92,12 @@ struct LevelSetPDEParameters
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
-    * Default false: there the patches' curvature follows the noise the smoothing left. (Measured,
-    * noisy 50 000-point bunny at 256, Chamfer per mille of the diagonal: 0.91 with, 0.73 without;
-    * Poisson depth 8 0.47.) Applied by the PCL class, which does the smoothing. */
+    * Default false: there the patches' curvature follows the noise the smoothing left
+    * (doc/TUNING.md). Applied by the PCL class, which does the smoothing. */
   bool compensate_smoothed_input = false;
   /** Tikhonov regularisation of the local RBF systems (relative to their diagonal) on input
     * smoothed because it is noisy: the patches approximate instead of interpolating. Default 10,
-    * >= 0. (Measured as above: 1e-9 (interpolation) 0.73, 0.1 0.71, 1 0.69, 10 0.668, 100 0.664;
-    * on the clean bunny 1 would cost 0.033 -> 0.041, which is why clean input interpolates.)
-    * Applied by the PCL class. */
+    * >= 0. (Clean input keeps interpolating; doc/TUNING.md.) Applied by the PCL class. */
   double smoothed_regularization = 10.0;
   /** Newton-project the final vertices onto the RBF zero set. Default true. */
   bool project_vertices = true;
@@ -132,13 +109,10 @@ struct LevelSetPDEParameters
   /** Fair the surface where it has no data (holes, gaps of sparse samples): the vertices farther
     * than fairing_distance from every input point are placed by bi-harmonic fairing
     * (fairVertices) with the rest fixed, so the patches continue the surface's tangent plane
-    * instead of spanning the hole as the flow's minimal surface. Default true. (Measured,
-    * 50 000-point bunny at 256, Chamfer per mille of the diagonal, without -> with: six holes
-    * 1.25 -> 0.82, 3 000 points 0.82 -> 0.80, elephant 0.16 -> 0.13, clean 0.032 -> 0.031.) */
+    * instead of spanning the hole as the flow's minimal surface. Default true (doc/TUNING.md). */
   bool fair_unsupported = true;
   /** Distance from the data beyond which a vertex is faired, in multiples of max(finest voxel,
-    * mean distance between nearest input points). Default 2 (six-hole bunny as above: 1.5 -> 0.82,
-    * 2 -> 0.82, 3 -> 0.85, 4 -> 0.90). */
+    * mean distance between nearest input points). Default 2 (doc/TUNING.md). */
   double fairing_distance = 2.0;
   /** Smoothing of noisy input before the RBF by PCL's MovingLeastSquares (in the PCL glue):
     * -1 automatic (when estimateNoise's sigma / spacing exceeds noise_ratio), 0 off, 1 always.
@@ -147,9 +121,8 @@ struct LevelSetPDEParameters
   /** sigma / spacing above which the automatic smoothing starts. Default 0.15 (smooth clean
     * samples measure a few hundredths). */
   double noise_ratio = 0.15;
-  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. (Noisy 50 000-point
-    * bunny at 256, Chamfer in per mille of the diagonal: 1.5 -> 10.8, 2 -> 2.16, 2.5 -> 0.83,
-    * 3 -> 0.85, 3.5 -> 0.93, 5 -> 1.17; below 2 the fit follows the noise.) */
+  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. (Below 2 the fit
+    * follows the noise; doc/TUNING.md.) */
   double smoothing_radius = 2.5;
   /** Drop outliers before anything else (in the PCL glue, pcl_ext::detail::findOutliers: points
     * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
@@ -176,9 +149,6 @@ struct LevelStatistics
   double seconds = 0.0;          ///< wall time of the level
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
 };
-
-/** \brief Progress report: fraction in [0, 1] and phase name; return false to cancel. */
-using ProgressCallback = std::function<bool (double fraction, const std::string& phase)>;
 
 /** \brief Output of solveLevelSetPDE. */
 struct LevelSetPDEResult

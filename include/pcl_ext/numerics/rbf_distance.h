@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <pcl_ext/numerics/point_statistics.h>
 #include <pcl_ext/numerics/types.h>
 
 #include <Eigen/Core>
@@ -27,9 +28,8 @@ struct RbfDistanceParameters
   /** Radius of the partition-of-unity weight of a patch, as a multiple of its radius.
     * Default 1.5, must stay below support_factor. */
   double blend_factor = 1.5;
-  /** Number of nearest patches blended at a query point. Default 6, range [1, 16]. (Measured by
-    * the benchmark at 256: 4 with k = 10 is about 8 % faster with the same Chamfer on the bunny
-    * inputs, but the elephant loses one more handle: chi 0 instead of -2.) */
+  /** Number of nearest patches blended at a query point. Default 6, range [1, 16]
+    * (doc/TUNING.md). */
   int blend_patches = 6;
   /** Tikhonov regularisation of the local systems, relative to the diagonal. Default 1e-9. */
   double regularization = 1e-9;
@@ -50,25 +50,6 @@ struct RbfSample
     * Euclidean distance to the nearest sample). */
   bool supported = false;
 };
-
-/** \brief Sample spacing and noise of a point set, from the PCA of neighbourhoods. */
-struct NoiseEstimate
-{
-  double spacing = 0.0; ///< median distance to the neighbours (unit frame)
-  double sigma = 0.0;   ///< median RMS distance of the neighbours to their PCA plane (unit frame)
-  double ratio () const { return spacing > 0.0 ? sigma / spacing : 0.0; }
-};
-
-/** \brief Estimate spacing and noise on up to \a samples evenly spread points, k neighbours each.
-  * On a smooth clean surface sigma / spacing is a few hundredths (curvature only); noise of the
-  * order of the spacing gives a ratio of the order of 0.5. */
-NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
-                             int k = 16, int samples = 2000);
-
-/** \brief Mean distance from a point to its nearest other point, over every \a stride-th point
-  * (unit frame; 0 for fewer than two points). */
-double nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
-                       int stride = 7);
 
 /** \brief Smooth distance to the data from local RBF interpolants blended by a partition of unity.
   *

@@ -2,7 +2,7 @@
 #pragma once
 
 #include <pcl_ext/numerics/implicit_field.h>
-#include <pcl_ext/numerics/level_set_pde_solver.h>
+#include <pcl_ext/numerics/point_statistics.h>
 #include <pcl_ext/numerics/types.h>
 
 #include <array>
@@ -59,10 +59,7 @@ struct TVSplineParameters
     * (alpha_length * max(h, s))^2 with h the level's cell and s the mean distance between nearest
     * input points. Default -1. alpha sets the length sqrt(alpha) below which the fit prefers the
     * points to the normals, so it must grow with the cell and with the gaps between samples.
-    * (Measured, 50 000-point bunny, 64 cells, lambda = alpha / 10, fixed alpha, Chamfer per mille
-    * of the diagonal: 0.1 -> 0.25, 0.01 -> 0.094, 2e-3 -> 0.076, 1e-3 -> 0.071; pcl::Poisson
-    * depth 8 0.076. A fixed small alpha on sparse samples breaks the surface into a bubble per
-    * point; doc/TV_SPLINE.md's fixed 1e-2 - 1e-1 costs accuracy.) */
+    * (A fixed small alpha breaks sparse samples into bubbles; doc/TUNING.md.) */
   double alpha = -1.0;
   /** alpha_length of the automatic alpha, in cells (or spacings). Default 2. */
   double alpha_length = 2.0;
@@ -71,26 +68,18 @@ struct TVSplineParameters
     * sheets. Default -1. */
   double lambda = -1.0;
   /** lambda / alpha of the automatic lambda. Default 0.05. TV biases the surface inwards where it
-    * curves (bunny, 50 000 points, 64 cells, sparse finer levels, Chamfer per mille of the diagonal
-    * by the benchmark's metric: ratio 0.3 -> 0.137, 0.1 -> 0.084, 0.05 -> 0.074, 0.03 -> 0.071), and
-    * too little leaves floating blobs on noisy input (0.03: a second component on the noisy
-    * bunny; 0.05: none). */
+    * curves, and too little leaves floating blobs on noisy input (doc/TUNING.md). */
   double lambda_ratio = 0.05;
   /** The finer levels solve only near the data: on blocks of 8^3 cells within active_margin cells
     * of a cell holding a point; the other coefficients keep the values subdivided from the level
     * below (the coarsest level solves on the whole box, so sheets far from the data are the coarse
-    * level's to suppress). Default 3; < 0: every level on the whole box. (Clean bunny at 64: 79 % and
-    * 45 % of the cells of levels 32 and 64, fit 5.5 s against 7.9 s on the whole box (50 / 10
-    * iterations), Chamfer 0.074 against 0.069 per mille, the same topology; the data term over all
-    * points, the same at both, is most of the rest.) */
+    * level's to suppress). Default 3; < 0: every level on the whole box (doc/TUNING.md). */
   int active_margin = 3;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
   /** Split Bregman iterations at the coarsest level / at each finer level. Default 30 / 5. The
     * finer levels start from the subdivided coarse fit, and more TV iterations there mostly add
-    * its bias (bunny, Chamfer per mille clean / noisy / six holes / 3 000 points: 50 / 10 ->
-    * 0.074 / 0.311 / 0.631 / 0.505; 30 / 5 -> 0.074 / 0.311 / 0.581 / 0.495 in 60-70 % of the
-    * time; 50 / 3 leaves an unsupported sheet on the holed bunny). */
+    * its bias (doc/TUNING.md). */
   int iterations_coarse = 30;
   int iterations_fine = 5;
   /** Stop a level when the relative change of the coefficients is below this. Default 1e-4. */

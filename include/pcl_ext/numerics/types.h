@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct Frame
   /** \brief Frame of the bounding box of \a points (longest side -> 1). scale is 1 if degenerate. */
   static Frame fromBoundingBox (const std::vector<Eigen::Vector3d>& points);
 };
+
+/** \brief Progress report: fraction in [0, 1] and phase name; return false to cancel. */
+using ProgressCallback = std::function<bool (double fraction, const std::string& phase)>;
 
 /** \brief Outcome of a numerics routine (the numerics never log; the glue turns this into PCL_ERROR). */
 struct Status
