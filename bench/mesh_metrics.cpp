@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "mesh_metrics.h"
 
+#include "cloud_io.h"
+
 #include "mesh_sampling.h"
 
 #include <pcl/PolygonMesh.h>
@@ -43,19 +45,6 @@ squaredBoxDistance (const Eigen::Vector3d& q, const Eigen::Vector3d& lo, const E
     d2 += e * e;
   }
   return d2;
-}
-
-std::string
-lowerExtension (const std::string& path)
-{
-  const std::size_t dot = path.find_last_of ('.');
-  const std::size_t slash = path.find_last_of ('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return "";
-  std::string ext = path.substr (dot + 1);
-  for (char& c : ext)
-    c = static_cast<char> (std::tolower (static_cast<unsigned char> (c)));
-  return ext;
 }
 
 } // namespace
@@ -492,17 +481,12 @@ bool
 loadMesh (const std::string& path, Mesh& mesh, std::string& error)
 {
   mesh.clear ();
-  const std::string ext = lowerExtension (path);
-  if (ext == "off")
+  const std::string ext = tools::lowerExtension (path);
+  if (ext == ".off")
   {
-    tools::TriangleMesh tm;
-    if (!tools::readOFF (path, tm, error))
-      return false;
-    mesh.vertices = std::move (tm.vertices);
-    mesh.triangles = std::move (tm.triangles);
-    return true;
+    return tools::readOFF (path, mesh, error);
   }
-  if (ext != "ply")
+  if (ext != ".ply")
   {
     error = "unsupported mesh format '" + path + "' (.ply or .off)";
     return false;

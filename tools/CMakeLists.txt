@@ -2,22 +2,22 @@
 # Command-line tools. Included from the top level with add_subdirectory(tools), which has already
 # found PCL (with io), Eigen and OpenVDB and defined pcl_ext::surface.
 
-# ---- pcl_ext_sampling: OFF reader + reproducible mesh sampling (also linked by bench/) ----
-add_library(pcl_ext_sampling STATIC mesh_sampling.cpp)
-target_include_directories(pcl_ext_sampling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pcl_ext_sampling PUBLIC pcl_common pcl_io Eigen3::Eigen)
-target_compile_options(pcl_ext_sampling PRIVATE ${PCL_EXT_WARNINGS})
-
-add_executable(sample_mesh sample_mesh.cpp)
-target_link_libraries(sample_mesh PRIVATE pcl_ext_sampling)
-target_compile_options(sample_mesh PRIVATE ${PCL_EXT_WARNINGS})
-
 # ---- pcl_ext_cloud_io: the tools' cloud reader (.pcd, .ply, .xyz/.txt) ----
 add_library(pcl_ext_cloud_io STATIC cloud_io.cpp)
 target_include_directories(pcl_ext_cloud_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(pcl_ext_cloud_io SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_ext_cloud_io PUBLIC pcl_common pcl_io)
 target_compile_options(pcl_ext_cloud_io PRIVATE ${PCL_EXT_WARNINGS})
+
+# ---- pcl_ext_sampling: OFF reader + reproducible mesh sampling (also linked by bench/) ----
+add_library(pcl_ext_sampling STATIC mesh_sampling.cpp)
+target_include_directories(pcl_ext_sampling PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pcl_ext_sampling PUBLIC pcl_ext_numerics pcl_ext_cloud_io pcl_common pcl_io Eigen3::Eigen)
+target_compile_options(pcl_ext_sampling PRIVATE ${PCL_EXT_WARNINGS})
+
+add_executable(sample_mesh sample_mesh.cpp)
+target_link_libraries(sample_mesh PRIVATE pcl_ext_sampling)
+target_compile_options(sample_mesh PRIVATE ${PCL_EXT_WARNINGS})
 
 # ---- pcl_ext_view: viewer and offscreen PNG screenshots (PCLVisualizer, VTK 9, X11) ----
 # Only mesh_view.cpp includes the visualization headers. Rendering needs an X display (Debian's

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "mesh_sampling.h"
 
+#include "cloud_io.h"
+
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
@@ -78,18 +80,6 @@ bool nextDataLine (std::istream& in, std::string& line, std::size_t& line_number
       return true;
   }
   return false;
-}
-
-std::string lowerExtension (const std::string& path)
-{
-  const std::size_t slash = path.find_last_of ('/');
-  const std::size_t dot = path.find_last_of ('.');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return "";
-  std::string ext = path.substr (dot + 1);
-  std::transform (ext.begin (), ext.end (), ext.begin (),
-                  [] (unsigned char c) { return static_cast<char> (std::tolower (c)); });
-  return ext;
 }
 
 bool writeXYZ (const std::string& path, const SampledCloud& samples, bool with_normals)
@@ -406,26 +396,26 @@ bool saveSamples (const std::string& path, const SampledCloud& samples, bool wit
                   std::string& error)
 {
   const std::string ext = lowerExtension (path);
-  if (ext != "pcd" && ext != "ply" && ext != "xyz" && ext != "txt")
+  if (ext != ".pcd" && ext != ".ply" && ext != ".xyz" && ext != ".txt")
   {
     error = "unknown output extension of '" + path + "' (use .pcd, .ply, .xyz or .txt)";
     return false;
   }
   const std::string tmp = path + ".tmp-" + std::to_string (static_cast<long> (::getpid ()));
   bool ok = false;
-  if (ext == "xyz" || ext == "txt")
+  if (ext == ".xyz" || ext == ".txt")
     ok = writeXYZ (tmp, samples, with_normals);
   else if (with_normals)
   {
     pcl::PointCloud<pcl::PointNormal> cloud;
     toPointCloud (samples, cloud);
-    ok = (ext == "pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
+    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
   }
   else
   {
     pcl::PointCloud<pcl::PointXYZ> cloud;
     toPointCloud (samples, cloud);
-    ok = (ext == "pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
+    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp, cloud) : pcl::io::savePLYFileBinary (tmp, cloud)) == 0;
   }
   if (ok && std::rename (tmp.c_str (), path.c_str ()) == 0)
     return true;

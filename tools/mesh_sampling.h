@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <pcl_ext/numerics/types.h>
+
 /** \file mesh_sampling.h
   * \brief Reading OFF meshes and sampling reproducible point clouds from them (used by the
   * `sample_mesh` tool and by the benchmark; library `pcl_ext_sampling`).
@@ -26,11 +28,7 @@ namespace tools {
 
 /** \brief Triangle mesh as read from an OFF file.
   * V  #V vertex positions;  T  #T triangles, indices into V (polygons are fan-triangulated). */
-struct TriangleMesh
-{
-  std::vector<Eigen::Vector3d> vertices;
-  std::vector<Eigen::Vector3i> triangles;
-};
+using TriangleMesh = numerics::IndexedMesh; ///< vertices and counter-clockwise triangles
 
 /** \brief Read an ASCII OFF file ("OFF" header, optional '#' comments, polygons of any size).
   * Vertex lines may carry extra values (colours, normals): only the first three are used.
