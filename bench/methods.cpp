@@ -138,17 +138,30 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     tvs.setResolution (options.resolution);
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::NormalOrientationResult orientation;
+  // pcd_to_mesh's rule (pcl_ext::chooseNormalSource): given, re-oriented when some are invalid, or
+  // estimated.
+  pcl_ext::NormalSource source = pcl_ext::NormalSource::estimate;
   if (has_normals)
+  {
     cloud = convert<pcl::PointNormal> (input);
-  else
+    std::size_t finite = 0, valid = 0;
+    pcl_ext::countNormals (*cloud, finite, valid);
+    source = pcl_ext::chooseNormalSource (finite, valid);
+  }
+  std::string error;
+  if (source == pcl_ext::NormalSource::estimate)
   {
     cloud.reset (new pcl::PointCloud<pcl::PointNormal>);
-    std::string error;
     if (!pcl_ext::estimateOrientedNormals (*convert<pcl::PointXYZ> (input), *cloud, {}, &orientation, &error))
     {
       report.error = "normal estimation: " + error;
       return;
     }
+  }
+  else if (source == pcl_ext::NormalSource::orient && !pcl_ext::orientNormals (*cloud, {}, &orientation, &error))
+  {
+    report.error = "normal orientation: " + error;
+    return;
   }
   tvs.setInputCloud (cloud);
   tvs.reconstruct (output);
@@ -161,7 +174,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)}};
-  if (!has_normals)
+  if (source != pcl_ext::NormalSource::input)
   {
     report.values.push_back ({"phase_normals_seconds", orientation.field_seconds + orientation.estimation_seconds +
                                                            orientation.orientation_seconds});
@@ -169,7 +182,9 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     report.values.push_back ({"normals_unresolved", static_cast<double> (orientation.unresolved)});
   }
   std::ostringstream s;
-  s << (has_normals ? "input normals" : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
+  s << (source == pcl_ext::NormalSource::input    ? "input normals"
+        : source == pcl_ext::NormalSource::orient ? "input normals, invalid ones estimated, all re-oriented by a LevelSetPDE field at 128"
+                                                  : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
     << ", resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())

@@ -260,3 +260,25 @@ TEST (NormalOrientation, ProgressCallbackCancels)
   EXPECT_NE (error.find ("cancel"), std::string::npos) << error;
   EXPECT_TRUE (out.empty ());
 }
+
+TEST (NormalOrientation, TheNormalSourceRuleOfTheToolAndTheBenchmark)
+{
+  auto cloud = t::sphere ().sample (100, kSeed);
+  std::size_t finite = 0, valid = 0;
+  pcl_ext::countNormals (*cloud, finite, valid);
+  EXPECT_EQ (finite, 100u);
+  EXPECT_EQ (valid, 100u);
+  EXPECT_EQ (pcl_ext::chooseNormalSource (finite, valid), pcl_ext::NormalSource::input);
+  EXPECT_EQ (pcl_ext::chooseNormalSource (finite, valid, true), pcl_ext::NormalSource::orient);
+  // A zero and a NaN normal: TVSpline would reject them, so the cloud is re-oriented.
+  (*cloud)[3].normal_x = (*cloud)[3].normal_y = (*cloud)[3].normal_z = 0.f;
+  (*cloud)[7].normal_y = std::numeric_limits<float>::quiet_NaN ();
+  // A point with a NaN coordinate counts neither as finite nor as valid.
+  (*cloud)[9].x = std::numeric_limits<float>::quiet_NaN ();
+  pcl_ext::countNormals (*cloud, finite, valid);
+  EXPECT_EQ (finite, 99u);
+  EXPECT_EQ (valid, 97u);
+  EXPECT_EQ (pcl_ext::chooseNormalSource (finite, valid), pcl_ext::NormalSource::orient);
+  EXPECT_EQ (pcl_ext::chooseNormalSource (finite, 0), pcl_ext::NormalSource::estimate);
+  EXPECT_EQ (pcl_ext::chooseNormalSource (finite, 0, true), pcl_ext::NormalSource::estimate);
+}

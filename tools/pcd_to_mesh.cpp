@@ -568,16 +568,12 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
 // -method tvspline
 
 /** Where the normals TVSpline gets come from. */
-enum class NormalSource { input, estimate, orient };
+using pcl_ext::NormalSource;
 
 NormalSource normalSource (const Options& opt, const LoadedCloud& in)
 {
-  if (!in.with_normals)
-    return NormalSource::estimate;
-  // TVSpline rejects a zero or non-finite normal: the invalid ones are estimated, all re-oriented.
-  if (opt.orient_normals || in.valid_normals < in.finite_points)
-    return NormalSource::orient;
-  return NormalSource::input;
+  return in.with_normals ? pcl_ext::chooseNormalSource (in.finite_points, in.valid_normals, opt.orient_normals)
+                         : NormalSource::estimate;
 }
 
 void printTVSplineParameters (const Options& opt, const LoadedCloud& in)

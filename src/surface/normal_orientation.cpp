@@ -340,4 +340,27 @@ orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientation
   return ok;
 }
 
+NormalSource
+chooseNormalSource (std::size_t finite_points, std::size_t valid_normals, bool reorient)
+{
+  if (valid_normals == 0)
+    return NormalSource::estimate;
+  if (reorient || valid_normals < finite_points)
+    return NormalSource::orient;
+  return NormalSource::input;
+}
+
+void
+countNormals (const pcl::PointCloud<pcl::PointNormal>& cloud, std::size_t& finite_points, std::size_t& valid_normals)
+{
+  finite_points = valid_normals = 0;
+  for (const auto& p : cloud)
+  {
+    if (!pcl::isFinite (p))
+      continue;
+    ++finite_points;
+    valid_normals += usableNormal (p.getNormalVector3fMap ()) ? 1 : 0;
+  }
+}
+
 } // namespace pcl_ext

@@ -98,4 +98,23 @@ bool
 orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientationOptions& opts = {},
                NormalOrientationResult* result = nullptr, std::string* error = nullptr);
 
+/** \brief Where pcl::TVSpline's normals come from for a cloud (the one rule of pcd_to_mesh and the
+  * benchmark). */
+enum class NormalSource
+{
+  input,    ///< every finite point has a valid normal: used as given
+  orient,   ///< some have none (TVSpline rejects a zero or non-finite normal), or re-orientation was
+            ///< asked for: orientNormals() estimates the missing ones and orients all
+  estimate  ///< no valid normal at all: estimateOrientedNormals()
+};
+
+/** \brief The rule above, from the counts of finite points and of those with a valid (finite,
+  * non-zero) normal; \a reorient forces orient when there are normals. */
+NormalSource chooseNormalSource (std::size_t finite_points, std::size_t valid_normals, bool reorient = false);
+
+/** \brief Counts for chooseNormalSource(): finite points of \a cloud, and those with a finite
+  * normal longer than 1e-6. */
+void countNormals (const pcl::PointCloud<pcl::PointNormal>& cloud, std::size_t& finite_points,
+                   std::size_t& valid_normals);
+
 } // namespace pcl_ext
