@@ -2,6 +2,7 @@
 // Point-cloud reading shared by pcd_to_mesh and mesh_viewer (moved out of pcd_to_mesh.cpp).
 
 #include "cloud_io.h"
+#include "pcl_verbosity.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
@@ -175,8 +176,7 @@ LoadedCloud loadCloud (const std::string& path, bool use_normals)
     int rc = -1;
     {
       // The readers print their own errors; we report one line instead.
-      const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+      const ScopedPclVerbosity quiet;
       if (ext == ".pcd")
       {
         // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
@@ -194,7 +194,6 @@ LoadedCloud loadCloud (const std::string& path, bool use_normals)
       }
       else
         rc = pcl::PLYReader ().read (path, blob);
-      pcl::console::setVerbosityLevel (level);
     }
     if (rc < 0)
       throw InputError ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");

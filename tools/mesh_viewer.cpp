@@ -7,6 +7,7 @@
 #include "cli_args.h"
 #include "cloud_io.h"
 #include "mesh_view.h"
+#include "pcl_verbosity.h"
 
 #include <pcl/console/print.h>
 #include <pcl/io/obj_io.h>
@@ -62,8 +63,7 @@ void loadFile (const std::string& path, pcl_ext::view::Scene& scene)
     auto mesh = std::make_shared<pcl::PolygonMesh> ();
     int rc = -1;
     {
-      const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+      const pcl_ext::tools::ScopedPclVerbosity quiet;
       const int warnings = vtkObject::GetGlobalWarningDisplay ();
       vtkObject::GlobalWarningDisplayOff ();
       if (ext == ".ply")
@@ -73,7 +73,6 @@ void loadFile (const std::string& path, pcl_ext::view::Scene& scene)
       else
         rc = pcl::io::loadPolygonFile (path, *mesh) > 0 ? 0 : -1;
       vtkObject::SetGlobalWarningDisplay (warnings);
-      pcl::console::setVerbosityLevel (level);
     }
     if (rc < 0)
       throw Failure ("cannot read '" + path + "' (not a valid " + ext.substr (1) + " file?)");

@@ -9,6 +9,7 @@
 
 #include "cli_args.h"
 #include "cloud_io.h"
+#include "pcl_verbosity.h"
 #include "mesh_view.h"
 
 #include <pcl_ext/surface/level_set_pde.h>
@@ -38,6 +39,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -449,6 +451,15 @@ private:
   std::string phase_;
 };
 
+/** The library's progress shown on \a bar; a SIGINT / SIGTERM cancels the run. */
+std::function<bool (double, const std::string&)> reportTo (ProgressBar& bar)
+{
+  return [&bar] (double fraction, const std::string& phase) {
+    bar.update (fraction, phase);
+    return g_interrupted == 0;
+  };
+}
+
 /** " (fields ignored: rgb label)" and the shift of far-away coordinates, for the input line. */
 std::string inputNotes (const LoadedCloud& in)
 {
@@ -524,19 +535,15 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   lsp.setUseNormals (opt.use_normals);
   lsp.setInputCloud (cloud);
   ProgressBar bar (!opt.quiet);
-  lsp.setProgressCallback ([&bar] (double fraction, const std::string& phase) {
-    bar.update (fraction, phase);
-    return g_interrupted == 0;
-  });
+  lsp.setProgressCallback (reportTo (bar));
 
   pcl::PolygonMesh mesh;
-  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-  if (opt.quiet)
-    pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
-  const auto start = std::chrono::steady_clock::now ();
-  lsp.reconstruct (mesh);
-  t.reconstruct = secondsSince (start);
-  pcl::console::setVerbosityLevel (level);
+  {
+    const pcl_ext::tools::ScopedPclVerbosity quiet (opt.quiet);
+    const auto start = std::chrono::steady_clock::now ();
+    lsp.reconstruct (mesh);
+    t.reconstruct = secondsSince (start);
+  }
   bar.finish ();
 
   const auto& r = lsp.getLastResult ();
@@ -616,27 +623,24 @@ pcl::PointCloud<pcl::PointNormal>::Ptr prepareNormals (const Options& opt, const
 
   pcl_ext::NormalOrientationOptions no = opt.normals;
   ProgressBar bar (!opt.quiet);
-  no.progress = [&bar] (double fraction, const std::string& phase) {
-    bar.update (fraction, phase);
-    return g_interrupted == 0;
-  };
+  no.progress = reportTo (bar);
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
   pcl_ext::NormalOrientationResult r;
   std::string error;
   // Errors come back in 'error' (one line below); the inner level set's PCL messages repeat them.
-  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
-  const auto start = std::chrono::steady_clock::now ();
   bool ok = false;
-  if (source == NormalSource::estimate)
-    ok = pcl_ext::estimateOrientedNormals (*in.xyz, *cloud, no, &r, &error);
-  else
   {
-    *cloud = *in.with_normals;
-    ok = pcl_ext::orientNormals (*cloud, no, &r, &error);
+    const pcl_ext::tools::ScopedPclVerbosity quiet;
+    const auto start = std::chrono::steady_clock::now ();
+    if (source == NormalSource::estimate)
+      ok = pcl_ext::estimateOrientedNormals (*in.xyz, *cloud, no, &r, &error);
+    else
+    {
+      *cloud = *in.with_normals;
+      ok = pcl_ext::orientNormals (*cloud, no, &r, &error);
+    }
+    t.normals = secondsSince (start);
   }
-  t.normals = secondsSince (start);
-  pcl::console::setVerbosityLevel (level);
   bar.finish ();
   if (g_interrupted)
     throw Failure ("interrupted");
@@ -685,19 +689,16 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   tvs.setParameters (opt.tv);
   tvs.setInputCloud (cloud);
   ProgressBar bar (!opt.quiet);
-  tvs.setProgressCallback ([&bar] (double fraction, const std::string& phase) {
-    bar.update (fraction, phase);
-    return g_interrupted == 0;
-  });
+  tvs.setProgressCallback (reportTo (bar));
 
   pcl::PolygonMesh mesh;
   // Its only messages are the error reported below from getLastError() and the cancel warning.
-  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
-  const auto start = std::chrono::steady_clock::now ();
-  tvs.reconstruct (mesh);
-  t.reconstruct = secondsSince (start);
-  pcl::console::setVerbosityLevel (level);
+  {
+    const pcl_ext::tools::ScopedPclVerbosity quiet;
+    const auto start = std::chrono::steady_clock::now ();
+    tvs.reconstruct (mesh);
+    t.reconstruct = secondsSince (start);
+  }
   bar.finish ();
 
   const auto& r = tvs.getLastResult ();
@@ -834,21 +835,21 @@ void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Ei
     shifted.polygons = mesh.polygons;
     to_write = &shifted;
   }
-  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
   bool ok = false;
   const pcl::PolygonMesh& mesh_out = *to_write;
-  if (ext == ".ply" && !origin.isZero ())
-    ok = savePLYDouble (tmp.path (), mesh, origin);
-  else if (ext == ".ply")
-    ok = pcl::io::savePLYFileBinary (tmp.path (), mesh) == 0;
-  else if (ext == ".obj")
-    ok = pcl::io::saveOBJFile (tmp.path (), mesh_out) == 0;
-  else if (ext == ".vtk")
-    ok = pcl::io::saveVTKFile (tmp.path (), mesh_out) == 0;
-  else if (ext == ".stl")
-    ok = pcl::io::savePolygonFileSTL (tmp.path (), mesh_out, true);
-  pcl::console::setVerbosityLevel (level);
+  {
+    const pcl_ext::tools::ScopedPclVerbosity quiet;
+    if (ext == ".ply" && !origin.isZero ())
+      ok = savePLYDouble (tmp.path (), mesh, origin);
+    else if (ext == ".ply")
+      ok = pcl::io::savePLYFileBinary (tmp.path (), mesh) == 0;
+    else if (ext == ".obj")
+      ok = pcl::io::saveOBJFile (tmp.path (), mesh_out) == 0;
+    else if (ext == ".vtk")
+      ok = pcl::io::saveVTKFile (tmp.path (), mesh_out) == 0;
+    else if (ext == ".stl")
+      ok = pcl::io::savePolygonFileSTL (tmp.path (), mesh_out, true);
+  }
   std::error_code ec;
   if (!ok || !fs::is_regular_file (tmp.path (), ec) || fs::file_size (tmp.path (), ec) == 0)
     throw Failure ("writing '" + output + "' failed");

@@ -3,6 +3,7 @@
 // key help. Built with the viewer and without it (PCL_EXT_WITH_VIEWER=OFF).
 
 #include "mesh_view.h"
+#include "pcl_verbosity.h"
 
 #include <pcl/common/point_tests.h>
 #include <pcl/console/print.h>
@@ -21,10 +22,8 @@ namespace view {
 pcl::PointCloud<pcl::PointXYZ> meshVertices (const pcl::PolygonMesh& mesh)
 {
   pcl::PointCloud<pcl::PointXYZ> v;
-  const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel ();
-  pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  const tools::ScopedPclVerbosity quiet;
   pcl::fromPCLPointCloud2 (mesh.cloud, v);
-  pcl::console::setVerbosityLevel (level);
   return v;
 }
 
