@@ -51,3 +51,6 @@ if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
 endif()
 add_test(NAME consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(consumer PROPERTIES TIMEOUT 900)
+# The build without the viewer (PCL_EXT_WITH_VIEWER=OFF) in a temporary tree: pcd_to_mesh only.
+add_test(NAME headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/headless/run_headless_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(headless PROPERTIES TIMEOUT 1500)
