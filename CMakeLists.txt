@@ -51,6 +51,7 @@ add_library(pcl_ext_numerics
   src/numerics/tv_spline.cpp
   src/numerics/winding_number.cpp
   src/numerics/winding_interior.cpp
+  src/numerics/closing_interior.cpp
 )
 add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
 set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)
