@@ -49,6 +49,7 @@ add_library(pcl_ext_numerics
   src/numerics/mesh_topology.cpp
   src/numerics/mesh_fairing.cpp
   src/numerics/tv_spline.cpp
+  src/numerics/tv_spline_diagnostics.cpp
   src/numerics/winding_number.cpp
   src/numerics/winding_interior.cpp
   src/numerics/closing_interior.cpp
