@@ -40,25 +40,32 @@ set(PCL_EXT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
 # ---- numerics: PCL-free building blocks (no PCL include path on purpose) ----
 add_library(pcl_ext_numerics
-  src/numerics/types.cpp
-  src/numerics/point_statistics.cpp
-  src/numerics/rbf_distance.cpp
-  src/numerics/co_volume.cpp
-  src/numerics/level_set_pde_solver.cpp
-  src/numerics/implicit_field.cpp
-  src/numerics/mesh_topology.cpp
-  src/numerics/mesh_fairing.cpp
-  src/numerics/tv_spline.cpp
-  src/numerics/tv_spline_diagnostics.cpp
-  src/numerics/winding_number.cpp
-  src/numerics/winding_interior.cpp
-  src/numerics/closing_interior.cpp
+  src/core/types.cpp
+  src/geometry/point_statistics.cpp
+  src/geometry/mesh_topology.cpp
+  src/geometry/mesh_fairing.cpp
+  src/geometry/winding_number.cpp
+  src/geometry/mesh_sampling.cpp
+  src/geometry/triangle_distance.cpp
+  src/geometry/vertex_welding.cpp
+  src/geometry/mesh_metrics.cpp
+  src/grid/implicit_field.cpp
+  src/grid/vertex_projection.cpp
+  src/level_set_pde/rbf_distance.cpp
+  src/level_set_pde/co_volume.cpp
+  src/level_set_pde/winding_interior.cpp
+  src/level_set_pde/closing_interior.cpp
+  src/level_set_pde/solver.cpp
+  src/tv_spline/solver.cpp
+  src/tv_spline/diagnostics.cpp
 )
 add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
 set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)
 target_include_directories(pcl_ext_numerics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The private headers of src/ are included by their directory ("core/parallel.h").
+target_include_directories(pcl_ext_numerics PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb
                                        )
 target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
@@ -83,8 +90,23 @@ target_link_libraries(pcl_ext_surface PUBLIC pcl_ext_numerics pcl_common pcl_sea
                                       )
 target_compile_options(pcl_ext_surface PRIVATE ${PCL_EXT_WARNINGS})
 
+# ---- io: clouds and meshes from and to files by extension, atomic writes (PCL io) ----
+add_library(pcl_ext_io
+  src/io/cloud_io.cpp
+  src/io/mesh_io.cpp
+)
+add_library(pcl_ext::io ALIAS pcl_ext_io)
+set_target_properties(pcl_ext_io PROPERTIES EXPORT_NAME io)
+target_include_directories(pcl_ext_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(pcl_ext_io SYSTEM PUBLIC
+  $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
+target_link_libraries(pcl_ext_io PUBLIC pcl_ext_numerics pcl_common pcl_io)
+target_compile_options(pcl_ext_io PRIVATE ${PCL_EXT_WARNINGS})
+
 if(PCL_EXT_BUILD_TOOLS)
-  add_subdirectory(tools)
+  add_subdirectory(apps)
 endif()
 if(PCL_EXT_BUILD_TESTS)
   enable_testing()
@@ -94,9 +116,9 @@ if(PCL_EXT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.t
   add_subdirectory(bench)
 endif()
 
-# ---- install / export: find_package(pcl_ext) gives pcl_ext::surface ----
+# ---- install / export: find_package(pcl_ext) gives pcl_ext::surface, pcl_ext::io, pcl_ext::numerics ----
 include(CMakePackageConfigHelpers)
-install(TARGETS pcl_ext_numerics pcl_ext_surface EXPORT pcl_extTargets
+install(TARGETS pcl_ext_numerics pcl_ext_surface pcl_ext_io EXPORT pcl_extTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

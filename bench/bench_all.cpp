@@ -7,7 +7,12 @@
 // size of the forked copy of the parent, so every child is started while this process is still
 // small (before any ground-truth mesh or metric structure is loaded).
 
-#include "mesh_metrics.h"
+#include "cli_args.h"
+#include "readme_markers.h"
+
+#include <pcl_ext/geometry/mesh_metrics.h>
+
+#include <pcl_ext/io/mesh_io.h>
 
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
@@ -39,8 +44,8 @@
 
 namespace {
 
-using pcl_ext::bench::GroundTruth;
-using pcl_ext::bench::MeshMetrics;
+using pcl_ext::numerics::GroundTruth;
+using pcl_ext::numerics::MeshMetrics;
 
 /** One benchmark condition (doc/QUALITY.md "Inputs"). Same sampler seed for all, so e.g. "noisy"
   * perturbs exactly the points of "clean". */
@@ -427,103 +432,69 @@ printHelp (const char* argv0)
 bool
 parseOptions (int argc, char** argv, Options& o)
 {
-  for (int i = 1; i < argc; ++i)
+  using pcl_ext::tools::parseInteger;
+  pcl_ext::tools::ArgParser parser;
+  parser.addSwitch ("-quick", o.quick);
+  parser.addSwitch ("-corpus", o.corpus);
+  parser.addSwitch ("-winding_coarse", o.winding_coarse);
+  const auto list = [] (std::vector<std::string>& target) {
+    return [&target] (const std::string& v) { target = splitList (v); return true; };
+  };
+  parser.addCustom ("-inputs", list (o.inputs), "a comma-separated list");
+  parser.addCustom ("-methods", list (o.methods), "a comma-separated list");
+  parser.addCustom ("-shapes", list (o.shapes), "a comma-separated list");
+  parser.addCustom ("-variants", list (o.variants), "a comma-separated list");
+  parser.addCustom ("-resolution", [&o] (const std::string& v) {
+    const std::vector<std::string> items = splitList (v);
+    for (const std::string& item : items)
+    {
+      long long r = 0;
+      if (!parseInteger (item, 1, 1 << 20, r))
+        return false;
+      o.resolutions.push_back (static_cast<int> (r));
+    }
+    return !items.empty ();
+  }, "positive integers, comma-separated");
+  parser.addCustom ("-samples", [&o] (const std::string& v) {
+    long long n = 0;
+    if (!parseInteger (v, 1, 1 << 20, n))
+      return false;
+    o.samples = static_cast<std::size_t> (n);
+    return true;
+  }, "a positive integer");
+  parser.addCustom ("-timeout", [&o] (const std::string& v) {
+    return pcl_ext::tools::parseDouble (v, o.timeout) && o.timeout > 0.0;
+  }, "a positive number of seconds");
+  parser.addCustom ("-winding_steps", [&o] (const std::string& v) {
+    long long w = 0;
+    if (!parseInteger (v, 1, 1000, w))
+      return false;
+    o.winding_steps = static_cast<int> (w);
+    return true;
+  }, "an integer in [1, 1000]");
+  parser.addString ("-data", o.data_dir);
+  parser.addString ("-tmp", o.tmp_dir);
+  parser.addString ("-o", o.output);
+  parser.addString ("-bench_run", o.bench_run);
+  parser.addString ("-sample_mesh", o.sample_mesh);
+  parser.addString ("-spr", o.spr);
+  parser.addString ("-readme", o.readme);
+  std::vector<std::string> positionals;
+  std::string error;
+  if (!parser.parse (argc, argv, positionals, error))
   {
-    const std::string flag = argv[i];
-    if (flag == "-h" || flag == "--help")
-    {
-      printHelp (argv[0]);
-      std::exit (0);
-    }
-    if (flag == "-quick")
-    {
-      o.quick = true;
-      continue;
-    }
-    if (flag == "-corpus")
-    {
-      o.corpus = true;
-      continue;
-    }
-    if (flag == "-winding_coarse")
-    {
-      o.winding_coarse = true;
-      continue;
-    }
-    if (i + 1 >= argc)
-    {
-      std::fprintf (stderr, "bench_all: '%s' needs a value (or is unknown; see -h)\n", flag.c_str ());
-      return false;
-    }
-    const std::string value = argv[++i];
-    char* end = nullptr;
-    if (flag == "-inputs")
-      o.inputs = splitList (value);
-    else if (flag == "-methods")
-      o.methods = splitList (value);
-    else if (flag == "-resolution" || flag == "-samples")
-    {
-      const std::vector<std::string> items = flag == "-resolution" ? splitList (value) : std::vector<std::string>{value};
-      if (items.empty ())
-      {
-        std::fprintf (stderr, "bench_all: %s needs a value\n", flag.c_str ());
-        return false;
-      }
-      for (const std::string& item : items)
-      {
-        const long v = std::strtol (item.c_str (), &end, 10);
-        if (end == item.c_str () || *end != '\0' || v <= 0 || v > 1 << 20)
-        {
-          std::fprintf (stderr, "bench_all: %s needs positive integers, got '%s'\n", flag.c_str (), value.c_str ());
-          return false;
-        }
-        if (flag == "-resolution")
-          o.resolutions.push_back (static_cast<int> (v));
-        else
-          o.samples = static_cast<std::size_t> (v);
-      }
-    }
-    else if (flag == "-timeout")
-    {
-      o.timeout = std::strtod (value.c_str (), &end);
-      if (end == value.c_str () || *end != '\0' || !(o.timeout > 0.0))
-      {
-        std::fprintf (stderr, "bench_all: -timeout needs a positive number of seconds\n");
-        return false;
-      }
-    }
-    else if (flag == "-data")
-      o.data_dir = value;
-    else if (flag == "-tmp")
-      o.tmp_dir = value;
-    else if (flag == "-o")
-      o.output = value;
-    else if (flag == "-bench_run")
-      o.bench_run = value;
-    else if (flag == "-sample_mesh")
-      o.sample_mesh = value;
-    else if (flag == "-shapes")
-      o.shapes = splitList (value);
-    else if (flag == "-variants")
-      o.variants = splitList (value);
-    else if (flag == "-spr")
-      o.spr = value;
-    else if (flag == "-readme")
-      o.readme = value;
-    else if (flag == "-winding_steps")
-    {
-      o.winding_steps = static_cast<int> (std::strtol (value.c_str (), &end, 10));
-      if (end == value.c_str () || *end != '\0' || o.winding_steps < 1 || o.winding_steps > 1000)
-      {
-        std::fprintf (stderr, "bench_all: -winding_steps needs an integer in [1, 1000]\n");
-        return false;
-      }
-    }
-    else
-    {
-      std::fprintf (stderr, "bench_all: unknown flag '%s' (see -h)\n", flag.c_str ());
-      return false;
-    }
+    std::fprintf (stderr, "bench_all: %s\n", error.c_str ());
+    return false;
+  }
+  if (parser.help ())
+  {
+    printHelp (argv[0]);
+    std::exit (0);
+  }
+  if (!positionals.empty ())
+  {
+    std::fprintf (stderr, "bench_all: unexpected argument '%s' (see -h)\n", positionals[0].c_str ());
+    return false;
   }
   for (const auto& name : o.shapes)
     if (std::none_of (std::begin (kCorpusShapes), std::end (kCorpusShapes), [&name] (const char* c) { return name == c; }))
@@ -840,7 +811,7 @@ main (int argc, char** argv)
     return 1;
   if (opt.resolutions.empty ())
     opt.resolutions.push_back (opt.quick ? 128 : 256);
-  pcl_ext::bench::MetricParameters metric_params;
+  pcl_ext::numerics::MetricParameters metric_params;
   if (opt.samples > 0)
     metric_params.samples = opt.samples;
   else if (opt.quick)
@@ -1066,11 +1037,12 @@ main (int argc, char** argv)
   {
     if (truths.count (in->shape))
       continue;
-    pcl_ext::bench::Mesh gt;
+    pcl_ext::numerics::IndexedMesh gt;
     const std::string off = opt.data_dir + "/" + in->shape + ".off";
-    if (!pcl_ext::bench::loadMesh (off, gt, error))
+    const pcl_ext::numerics::Status read = pcl_ext::io::loadMesh (off, gt);
+    if (!read.ok)
     {
-      std::fprintf (stderr, "bench_all: %s\n", error.c_str ());
+      std::fprintf (stderr, "bench_all: %s\n", read.message.c_str ());
       return 1;
     }
     truths[in->shape].reset (new GroundTruth (gt, metric_params));
@@ -1085,10 +1057,11 @@ main (int argc, char** argv)
   {
     if (run.not_applicable || !run.failure.empty ())
       continue;
-    pcl_ext::bench::Mesh mesh;
-    if (!pcl_ext::bench::loadMesh (run.mesh_path, mesh, error))
+    pcl_ext::numerics::IndexedMesh mesh;
+    const pcl_ext::numerics::Status read = pcl_ext::io::loadMesh (run.mesh_path, mesh);
+    if (!read.ok)
     {
-      run.failure = error;
+      run.failure = read.message;
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now ();

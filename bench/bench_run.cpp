@@ -2,7 +2,10 @@
 // bench_run: one reconstruction per process, so that bench_all can measure its wall time, CPU time
 // and peak memory from outside (wait4). Prints "bench_run: key value" lines on stdout.
 
+#include "cli_args.h"
 #include "methods.h"
+
+#include <pcl_ext/io/mesh_io.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
@@ -14,6 +17,8 @@
 #include <cstdlib>
 #include <exception>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -45,18 +50,6 @@ printHelp (const char* argv0)
     std::printf ("  %-10s %s%s\n", m.name, m.description, m.needs_normals ? " (needs normals)" : "");
 }
 
-/** Strict positive integer (PCL's parse_argument accepts "12abc" and cannot tell missing from bad). */
-bool
-parsePositive (const char* text, int& value)
-{
-  char* end = nullptr;
-  const long v = std::strtol (text, &end, 10);
-  if (end == text || *end != '\0' || v <= 0 || v > 1 << 20)
-    return false;
-  value = static_cast<int> (v);
-  return true;
-}
-
 bool
 hasNormals (const pcl::PCLPointCloud2& cloud)
 {
@@ -67,47 +60,55 @@ hasNormals (const pcl::PCLPointCloud2& cloud)
 int
 run (int argc, char** argv)
 {
-  if (argc >= 2 && (std::string (argv[1]) == "-h" || std::string (argv[1]) == "--help"))
+  MethodOptions options;
+  pcl_ext::tools::ArgParser parser;
+  bool list = false;
+  parser.addSwitch ("-list", list);
+  for (const auto& flag : std::vector<std::pair<const char*, int*>>{{"-resolution", &options.resolution},
+                                                                   {"-depth", &options.depth},
+                                                                   {"-winding_steps", &options.winding_steps},
+                                                                   {"-winding_coarse", &options.winding_coarse}})
+  {
+    int* target = flag.second;
+    parser.addCustom (flag.first, [target] (const std::string& v) {
+      long long value = 0;
+      if (!pcl_ext::tools::parseInteger (v, 1, 1 << 20, value))
+        return false;
+      *target = static_cast<int> (value);
+      return true;
+    }, "a positive integer");
+  }
+  std::vector<std::string> positionals;
+  std::string error;
+  if (!parser.parse (argc, argv, positionals, error))
+  {
+    std::fprintf (stderr, "bench_run: %s\n", error.c_str ());
+    return kUsage;
+  }
+  if (parser.help ())
   {
     printHelp (argv[0]);
     return kOk;
   }
-  if (argc == 2 && std::string (argv[1]) == "-list")
+  if (list)
   {
     for (const auto& m : pcl_ext::bench::methods ())
       std::printf ("%s %d %d %s\n", m.name, m.needs_normals ? 1 : 0, m.follows_resolution ? 1 : 0,
                    m.description);
     return kOk;
   }
-  if (argc < 4)
+  if (positionals.size () != 3)
   {
     printHelp (argv[0]);
     return kUsage;
   }
-  const Method* method = pcl_ext::bench::findMethod (argv[1]);
+  const Method* method = pcl_ext::bench::findMethod (positionals[0]);
   if (!method)
   {
-    std::fprintf (stderr, "bench_run: unknown method '%s' (see -list)\n", argv[1]);
+    std::fprintf (stderr, "bench_run: unknown method '%s' (see -list)\n", positionals[0].c_str ());
     return kUsage;
   }
-  const std::string input_path = argv[2], output_path = argv[3];
-  MethodOptions options;
-  for (int i = 4; i < argc; ++i)
-  {
-    const std::string flag = argv[i];
-    int* target = flag == "-resolution"      ? &options.resolution
-                  : flag == "-depth"         ? &options.depth
-                  : flag == "-winding_steps" ? &options.winding_steps
-                  : flag == "-winding_coarse" ? &options.winding_coarse
-                                             : nullptr;
-    if (!target || i + 1 >= argc || !parsePositive (argv[i + 1], *target))
-    {
-      std::fprintf (stderr, "bench_run: bad argument '%s'%s\n", flag.c_str (),
-                    target ? " (needs a positive integer)" : "");
-      return kUsage;
-    }
-    ++i;
-  }
+  const std::string input_path = positionals[1], output_path = positionals[2];
 
   pcl::PCLPointCloud2 input;
   if (pcl::io::loadPCDFile (input_path, input) < 0 || input.width * input.height == 0)
@@ -140,9 +141,10 @@ run (int argc, char** argv)
     std::printf ("bench_run: error %s\n", report.error.empty () ? "empty mesh" : report.error.c_str ());
     return kFailed;
   }
-  if (pcl::io::savePLYFileBinary (output_path, mesh) < 0)
+  const pcl_ext::numerics::Status saved = pcl_ext::io::saveMesh (output_path, mesh);
+  if (!saved.ok)
   {
-    std::fprintf (stderr, "bench_run: cannot write '%s'\n", output_path.c_str ());
+    std::fprintf (stderr, "bench_run: %s\n", saved.message.c_str ());
     return kFailed;
   }
   return kOk;

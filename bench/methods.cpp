@@ -148,20 +148,24 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     pcl_ext::countNormals (*cloud, finite, valid);
     source = pcl_ext::chooseNormalSource (finite, valid);
   }
-  std::string error;
   if (source == pcl_ext::NormalSource::estimate)
   {
     cloud.reset (new pcl::PointCloud<pcl::PointNormal>);
-    if (!pcl_ext::estimateOrientedNormals (*convert<pcl::PointXYZ> (input), *cloud, {}, &orientation, &error))
+    const pcl_ext::numerics::Status s = pcl_ext::estimateOrientedNormals (*convert<pcl::PointXYZ> (input), *cloud, {}, &orientation);
+    if (!s.ok)
     {
-      report.error = "normal estimation: " + error;
+      report.error = "normal estimation: " + s.message;
       return;
     }
   }
-  else if (source == pcl_ext::NormalSource::orient && !pcl_ext::orientNormals (*cloud, {}, &orientation, &error))
+  else if (source == pcl_ext::NormalSource::orient)
   {
-    report.error = "normal orientation: " + error;
-    return;
+    const pcl_ext::numerics::Status s = pcl_ext::orientNormals (*cloud, {}, &orientation);
+    if (!s.ok)
+    {
+      report.error = "normal orientation: " + s.message;
+      return;
+    }
   }
   tvs.setInputCloud (cloud);
   tvs.reconstruct (output);

@@ -19,9 +19,10 @@ if [[ -n "${DATA_DIR:-}" ]]; then
 fi
 cmake "${config[@]}"
 # Only what the benchmark needs (bench_all depends on bench_run and sample_mesh).
-cmake --build "$build" -j "$jobs" --target bench_all test_metrics
+cmake --build "$build" -j "$jobs" --target bench_all test_readme_markers test_mesh_metrics
 
-# The metric code first: if it is wrong, the table is worthless.
-"$build/bench/test_metrics" --gtest_brief=1
+# The metric code first (the library's, test/geometry/test_mesh_metrics.cpp): if it is wrong, the table is worthless.
+"$build/test/test_mesh_metrics" --gtest_brief=1
+"$build/bench/test_readme_markers" --gtest_brief=1
 
 exec "$build/bench/bench_all" "$@"

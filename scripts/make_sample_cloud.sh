@@ -5,7 +5,7 @@
 #
 # usage: scripts/make_sample_cloud.sh [BUNNY.off] [SAMPLE_MESH]
 #   BUNNY.off    default <repo>/../shared/data/bunny00.off (CGAL 5.5 data/meshes/bunny00.off)
-#   SAMPLE_MESH  default build/tools/sample_mesh, built into build-sample/ if missing
+#   SAMPLE_MESH  default build/apps/sample_mesh, built into build-sample/ if missing
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -17,8 +17,8 @@ if [[ ! -f $mesh ]]; then
   exit 1
 fi
 if [[ -z $tool ]]; then
-  for candidate in "$root/build/tools/sample_mesh" "$root/build-tool/tools/sample_mesh" \
-                   "$root/build-sample/tools/sample_mesh"; do
+  for candidate in "$root/build/apps/sample_mesh" "$root/build-tool/apps/sample_mesh" \
+                   "$root/build-sample/apps/sample_mesh"; do
     if [[ -x $candidate ]]; then tool=$candidate; break; fi
   done
 fi
@@ -26,7 +26,7 @@ if [[ -z $tool ]]; then
   cmake -S "$root" -B "$root/build-sample" -DCMAKE_BUILD_TYPE=Release \
         -DPCL_EXT_BUILD_TESTS=OFF -DPCL_EXT_BUILD_BENCH=OFF >/dev/null
   cmake --build "$root/build-sample" -j2 --target sample_mesh
-  tool=$root/build-sample/tools/sample_mesh
+  tool=$root/build-sample/apps/sample_mesh
 fi
 
 "$tool" "$mesh" "$root/data/bunny_sample.pcd" -n 20000 -seed 1 -no_normals

@@ -8,23 +8,26 @@ target_link_libraries(pcl_ext_test_common PUBLIC pcl_ext_surface GTest::gtest GT
 target_compile_options(pcl_ext_test_common PRIVATE ${PCL_EXT_WARNINGS})
 
 # One executable per source file under test. Numerics tests must not need PCL.
-function(pcl_ext_add_test name)
-  add_executable(${name} ${name}.cpp)
+# Sources mirror include/pcl_ext/: test/<room>/test_<piece>.cpp.
+function(pcl_ext_add_test room name)
+  add_executable(${name} ${room}/${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN})
   target_compile_options(${name} PRIVATE ${PCL_EXT_WARNINGS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
-pcl_ext_add_test(test_co_volume pcl_ext_numerics GTest::gtest_main)
-pcl_ext_add_test(test_mesh_topology pcl_ext_numerics GTest::gtest_main)
-pcl_ext_add_test(test_rbf_distance pcl_ext_test_common)
-pcl_ext_add_test(test_level_set_pde pcl_ext_test_common)
-pcl_ext_add_test(test_tv_spline pcl_ext_test_common)
-pcl_ext_add_test(test_normal_orientation pcl_ext_test_common)
-pcl_ext_add_test(test_robustness pcl_ext_test_common)
-pcl_ext_add_test(test_custom_point pcl_ext_test_common)
-if(TARGET pcl_ext_cloud_io)
-  pcl_ext_add_test(test_cloud_io pcl_ext_cloud_io GTest::gtest_main)
+pcl_ext_add_test(level_set_pde test_co_volume pcl_ext_numerics GTest::gtest_main)
+pcl_ext_add_test(geometry test_mesh_topology pcl_ext_numerics GTest::gtest_main)
+pcl_ext_add_test(geometry test_mesh_metrics pcl_ext_numerics GTest::gtest_main)
+pcl_ext_add_test(level_set_pde test_rbf_distance pcl_ext_test_common)
+pcl_ext_add_test(surface test_level_set_pde pcl_ext_test_common)
+pcl_ext_add_test(surface test_tv_spline pcl_ext_test_common)
+pcl_ext_add_test(surface test_normal_orientation pcl_ext_test_common)
+pcl_ext_add_test(surface test_robustness pcl_ext_test_common)
+pcl_ext_add_test(surface test_custom_point pcl_ext_test_common)
+if(TARGET pcl_ext_io)
+  pcl_ext_add_test(io test_cloud_io pcl_ext_io GTest::gtest_main)
+  pcl_ext_add_test(io test_mesh_io pcl_ext_io GTest::gtest_main)
 endif()
 
 # Command-line tool and installed-package tests (shell drivers).
@@ -33,7 +36,7 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
                valid_sphere valid_bunny output_formats normals_input sample_mesh
                tvspline_sphere tvspline_no_normals tvspline_bad_flag far_from_origin)
     add_test(NAME cli.${case}
-             COMMAND ${PROJECT_SOURCE_DIR}/tools/cli_tests.sh ${case}
+             COMMAND ${PROJECT_SOURCE_DIR}/test/cli/cli_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)
     set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
   endforeach()
@@ -42,7 +45,7 @@ endif()
 if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
   foreach(case screenshot mesh_viewer view_errors screenshot_repeat interactive)
     add_test(NAME view.${case}
-             COMMAND ${PROJECT_SOURCE_DIR}/tools/view_tests.sh ${case}
+             COMMAND ${PROJECT_SOURCE_DIR}/test/cli/view_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:mesh_viewer> $<TARGET_FILE:png_stats>)
     # One at a time: concurrent "xvfb-run -a" can pick the same display number, and the server
     # of one test then dies under another (seen once: a screenshot aborted with -j2).

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/surface/normal_orientation.h>
-#include <pcl_ext/numerics/timing.h>
+#include <pcl_ext/core/timing.h>
 #include <pcl_ext/surface/level_set_pde.h>
 
 #include <pcl/common/point_tests.h>
@@ -297,13 +297,14 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
 
 } // namespace
 
-bool
+numerics::Status
 estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::PointCloud<pcl::PointNormal>& out,
-                         const NormalOrientationOptions& opts, NormalOrientationResult* result, std::string* error)
+                         const NormalOrientationOptions& opts, NormalOrientationResult* result)
 {
   NormalOrientationResult res;
   pcl::PointCloud<pcl::PointNormal> tmp;
-  const bool ok = estimateAndOrient (cloud, {}, {}, tmp, opts, res, error);
+  std::string error;
+  const bool ok = estimateAndOrient (cloud, {}, {}, tmp, opts, res, &error);
   if (result)
     *result = res;
   out.clear ();
@@ -311,12 +312,12 @@ estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::Point
     out = std::move (tmp);
   else
     out.header = cloud.header;
-  return ok;
+  return ok ? numerics::Status::success () : numerics::Status::failure (error);
 }
 
-bool
+numerics::Status
 orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientationOptions& opts,
-               NormalOrientationResult* result, std::string* error)
+               NormalOrientationResult* result)
 {
   pcl::PointCloud<pcl::PointXYZ> xyz;
   xyz.header = cloud.header;
@@ -332,12 +333,13 @@ orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientation
   }
   NormalOrientationResult res;
   pcl::PointCloud<pcl::PointNormal> tmp;
-  const bool ok = estimateAndOrient (xyz, std::move (normals), std::move (curvature), tmp, opts, res, error);
+  std::string error;
+  const bool ok = estimateAndOrient (xyz, std::move (normals), std::move (curvature), tmp, opts, res, &error);
   if (result)
     *result = res;
   if (ok)
     cloud = std::move (tmp);
-  return ok;
+  return ok ? numerics::Status::success () : numerics::Status::failure (error);
 }
 
 NormalSource

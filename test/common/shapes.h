@@ -5,8 +5,8 @@
 // the same samples everywhere.
 #pragma once
 
-#include <pcl_ext/numerics/mesh_topology.h>
-#include <pcl_ext/numerics/types.h>
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/core/types.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

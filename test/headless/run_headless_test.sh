@@ -20,8 +20,8 @@ cmake -S "$src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DPCL_EXT_WITH_VIEWE
   { cat "$work/configure.log"; fail "configure"; }
 cmake --build "$work/build" -j2 --target pcd_to_mesh >"$work/build.log" ||
   { tail -40 "$work/build.log"; fail "build"; }
-tool=$work/build/tools/pcd_to_mesh
-[[ ! -e $work/build/tools/mesh_viewer ]] || fail "mesh_viewer built without the viewer"
+tool=$work/build/apps/pcd_to_mesh
+[[ ! -e $work/build/apps/mesh_viewer ]] || fail "mesh_viewer built without the viewer"
 if ldd "$tool" | grep -E 'libX11|libvtkRenderingOpenGL2|libpcl_visualization'; then
   fail "pcd_to_mesh links X11 or VTK OpenGL rendering"
 fi

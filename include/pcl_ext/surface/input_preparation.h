@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-#include <pcl_ext/numerics/types.h>
+#include <pcl_ext/core/types.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/point_tests.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-#include <pcl_ext/numerics/level_set_pde_solver.h>
+#include <pcl_ext/level_set_pde/solver.h>
 #include <pcl_ext/surface/input_preparation.h>
 
 #include <pcl/point_types.h>

@@ -7,6 +7,8 @@
   * pcl::LevelSetPDE field, which needs no normals.
   */
 
+#include <pcl_ext/core/types.h>
+
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -78,14 +80,13 @@ struct NormalOrientationResult
   * \param[out] out finite points with oriented unit normals (order of \a cloud kept)
   * \param[in] opts options
   * \param[out] result counts and times (may be null)
-  * \param[out] error why it failed (may be null)
-  * \return false (with \a error, \a out empty) when the cloud has fewer than 10 finite points, is
-  *         flat, the options are invalid, the level set failed or \a opts.progress cancelled.
+  * \return a failure (with the reason; \a out empty) when the cloud has fewer than 10 finite
+  *         points, is flat, the options are invalid, the level set failed or \a opts.progress
+  *         cancelled.
   */
-bool
+numerics::Status
 estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::PointCloud<pcl::PointNormal>& out,
-                         const NormalOrientationOptions& opts = {}, NormalOrientationResult* result = nullptr,
-                         std::string* error = nullptr);
+                         const NormalOrientationOptions& opts = {}, NormalOrientationResult* result = nullptr);
 
 /** \brief Re-orient the normals \a cloud already has, keeping their directions.
   *
@@ -94,9 +95,9 @@ estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::Point
   * coordinates, and points whose normal can be neither estimated nor taken from the field, are
   * removed from \a cloud. On failure \a cloud is left unchanged.
   */
-bool
+numerics::Status
 orientNormals (pcl::PointCloud<pcl::PointNormal>& cloud, const NormalOrientationOptions& opts = {},
-               NormalOrientationResult* result = nullptr, std::string* error = nullptr);
+               NormalOrientationResult* result = nullptr);
 
 /** \brief Where pcl::TVSpline's normals come from for a cloud (the one rule of pcd_to_mesh and the
   * benchmark). */

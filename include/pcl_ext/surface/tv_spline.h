@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-#include <pcl_ext/numerics/tv_spline.h>
+#include <pcl_ext/tv_spline/solver.h>
 #include <pcl_ext/surface/input_preparation.h>
 
 #include <pcl/point_types.h>

@@ -1,0 +1,173 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file cli_args.h
+  * \brief Strict command-line parsing shared by the tools.
+  *
+  * pcl::console::parse_argument (PCL 1.13) returns -1 both for a missing flag and for a malformed
+  * value and keeps a partially parsed float ("-epsilon 0.1x" gives 0.1). Here every token is
+  * looked at once: a flag must be known and given at most once, a value must parse completely,
+  * and everything else is a positional argument.
+  */
+
+#include <cerrno>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace tools {
+
+/** \brief Parse all of \a s as a base-10 integer in [lo, hi]. */
+inline bool parseInteger (const std::string& s, long long lo, long long hi, long long& value)
+{
+  if (s.empty () || std::isspace (static_cast<unsigned char> (s[0])))
+    return false;
+  errno = 0;
+  char* end = nullptr;
+  const long long v = std::strtoll (s.c_str (), &end, 10);
+  if (errno != 0 || end != s.c_str () + s.size () || v < lo || v > hi)
+    return false;
+  value = v;
+  return true;
+}
+
+inline bool parseInt (const std::string& s, int& value)
+{
+  long long v = 0;
+  if (!parseInteger (s, INT32_MIN, INT32_MAX, v))
+    return false;
+  value = static_cast<int> (v);
+  return true;
+}
+
+/** \brief Parse all of \a s as a finite floating-point number. */
+inline bool parseDouble (const std::string& s, double& value)
+{
+  if (s.empty () || std::isspace (static_cast<unsigned char> (s[0])))
+    return false;
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod (s.c_str (), &end);
+  if (errno == ERANGE || end != s.c_str () + s.size () || !std::isfinite (v))
+    return false;
+  value = v;
+  return true;
+}
+
+/** \brief Table of flags; parse() fills the targets through the registered setters. */
+class ArgParser
+{
+public:
+  /** Setter for a flag with a value: returns false if the value is malformed; \a expected says
+    * what was expected, for the error message. */
+  using Setter = std::function<bool (const std::string&)>;
+
+  /** \brief The flags added from now on belong to \a group ("" = to every use of the tool); see
+    * givenIn(). A tool with several methods tags each method's flags with the method's name. */
+  void setGroup (const std::string& group) { group_ = group; }
+
+  void addSwitch (const std::string& name, bool& target)
+  {
+    flags_[name] = {false, [&target] (const std::string&) { target = true; return true; }, "", group_};
+  }
+  void addInt (const std::string& name, int& target)
+  {
+    flags_[name] = {true, [&target] (const std::string& v) { return parseInt (v, target); }, "an integer", group_};
+  }
+  void addDouble (const std::string& name, double& target)
+  {
+    flags_[name] = {true, [&target] (const std::string& v) { return parseDouble (v, target); }, "a number", group_};
+  }
+  void addString (const std::string& name, std::string& target)
+  {
+    flags_[name] = {true, [&target] (const std::string& v) { target = v; return !v.empty (); }, "a non-empty string", group_};
+  }
+  void addCustom (const std::string& name, Setter setter, const std::string& expected)
+  {
+    flags_[name] = {true, std::move (setter), expected, group_};
+  }
+
+  /** \brief Parse argv[1..argc). "-h" and "--help" set help(). \return false with \a error. */
+  bool parse (int argc, const char* const* argv, std::vector<std::string>& positionals, std::string& error)
+  {
+    std::set<std::string> seen;
+    for (int i = 1; i < argc; ++i)
+    {
+      const std::string token = argv[i];
+      if (token == "-h" || token == "--help")
+      {
+        help_ = true;
+        continue;
+      }
+      if (token.size () < 2 || token[0] != '-')
+      {
+        positionals.push_back (token);
+        continue;
+      }
+      const auto it = flags_.find (token);
+      if (it == flags_.end ())
+      {
+        error = "unknown option '" + token + "' (see -h)";
+        return false;
+      }
+      if (!seen.insert (token).second)
+      {
+        error = "option '" + token + "' given more than once";
+        return false;
+      }
+      if (!it->second.takes_value)
+      {
+        it->second.set ("");
+        continue;
+      }
+      if (i + 1 >= argc || flags_.count (argv[i + 1]) != 0)
+      {
+        error = "option '" + token + "' needs a value (" + it->second.expected + ")";
+        return false;
+      }
+      const std::string value = argv[++i];
+      if (!it->second.set (value))
+      {
+        error = "bad value '" + value + "' for option '" + token + "' (expected " + it->second.expected + ")";
+        return false;
+      }
+    }
+    given_ = seen;
+    return true;
+  }
+
+  bool help () const { return help_; }
+  bool given (const std::string& name) const { return given_.count (name) != 0; }
+  /** \brief The flags of \a group that were given, in alphabetical order. */
+  std::vector<std::string> givenIn (const std::string& group) const
+  {
+    std::vector<std::string> out;
+    for (const std::string& name : given_)
+      if (flags_.at (name).group == group)
+        out.push_back (name);
+    return out;
+  }
+
+private:
+  struct Flag
+  {
+    bool takes_value = false;
+    Setter set;
+    std::string expected;
+    std::string group;
+  };
+  std::map<std::string, Flag> flags_;
+  std::string group_;
+  std::set<std::string> given_;
+  bool help_ = false;
+};
+
+} // namespace tools
+} // namespace pcl_ext

@@ -1,0 +1,887 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// pcd_to_mesh: watertight mesh from a point cloud with pcl::LevelSetPDE or pcl::TVSpline.
+//
+// Exit codes: 0 success, 1 error (bad arguments, unreadable input, reconstruction failed, write
+// failed), 130 interrupted. On any error a single line "pcd_to_mesh: error: ..." goes to stderr
+// and no output file is created: the mesh is written to OUTPUT.tmp-<pid> and renamed at the end.
+// -screenshot / -view (pcl_ext_view) come after the mesh is written: their failure exits 1 with
+// one line but keeps the mesh. Without an X display they are refused before the reconstruction.
+
+#include "cli_args.h"
+#include "mesh_view.h"
+
+#include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/core/timing.h>
+#include <pcl_ext/io/cloud_io.h>
+#include <pcl_ext/io/mesh_io.h>
+#include <pcl_ext/io/pcl_verbosity.h>
+#include <pcl_ext/surface/normal_orientation.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/console/print.h>
+#include <pcl/io/obj_io.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/io/vtk_io.h>
+#include <pcl/io/vtk_lib_io.h>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Parameters = pcl_ext::numerics::LevelSetPDEParameters;
+using TVParameters = pcl_ext::numerics::TVSplineParameters;
+
+enum class Method { levelset, tvspline };
+
+/** Flags that only one method reads; giving one with the other method is an error. */
+constexpr const char* kDemoInput = "bunny_sample.pcd";
+constexpr const char* kDemoOutput = "bunny_mesh.ply";
+
+/** Every failure is thrown as this and turned into one stderr line and exit code 1 by main. */
+struct Failure : std::runtime_error
+{
+  explicit Failure (const std::string& what) : std::runtime_error (what) {}
+};
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void onInterrupt (int) { g_interrupted = 1; }
+
+struct Options
+{
+  std::string input, output;
+  Method method = Method::levelset;
+  Parameters params;              ///< -method levelset
+  TVParameters tv;                ///< -method tvspline
+  pcl_ext::NormalOrientationOptions normals; ///< -method tvspline, input without (usable) normals
+  bool orient_normals = false;    ///< -method tvspline: re-orient the input's normals
+  bool use_normals = true;
+  bool quiet = false;
+  bool demo = false;
+  bool view = false;               ///< -view: window after the reconstruction
+  std::string screenshot;          ///< -screenshot FILE.png (empty: none)
+  pcl_ext::view::ViewOptions view_options; ///< -screenshot_size, -distance_colors
+};
+
+struct Timings
+{
+  double load = 0, normals = 0, reconstruct = 0, save = 0; // normals: -method tvspline, outside reconstruct
+  /** The method's own phases, in the order they are printed ("rbf", "flow", ... or "normals", "solve", ...). */
+  std::vector<std::pair<std::string, double>> phases;
+};
+
+using pcl_ext::numerics::secondsSince;
+using pcl_ext::io::lowerExtension;
+
+std::string onOff (bool b) { return b ? "on" : "off"; }
+
+std::string formatNumber (double v)
+{
+  std::ostringstream o;
+  o << v;
+  return o.str ();
+}
+
+void printHelp (const char* name)
+{
+  // Defaults come from the class (which takes them from LevelSetPDEParameters), never from here.
+  const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
+  const Parameters& d = defaults.getParameters ();
+  const pcl::TVSpline<pcl::PointNormal> tv_defaults;
+  const TVParameters& tv = tv_defaults.getParameters ();
+  const pcl_ext::NormalOrientationOptions nd;
+  std::ostringstream o;
+  o << "Usage: " << name << " [INPUT OUTPUT] [options]\n\n"
+    << "Reconstructs a watertight triangle mesh from a point cloud.\n"
+    << "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
+    << "          used when present, finite and non-zero (else levelset uses PCA normals inside the\n"
+    << "          library, tvspline estimates and orients them, see below)\n"
+    << "  OUTPUT  .ply (binary), .obj, .vtk or .stl (binary), chosen by the extension\n"
+    << "Without INPUT and OUTPUT it runs the demo: data/" << kDemoInput << " -> ./" << kDemoOutput << "\n\n"
+    << "Options of both methods:\n"
+    << "  -method M             levelset (pcl::LevelSetPDE, default) or tvspline (pcl::TVSpline)\n"
+    << "  -resolution N         cells along the longest side of the bounding box\n"
+    << "                        (default levelset " << d.resolution << ", tvspline " << tv.resolution << ")\n"
+    << "  -levels N             coarse-to-fine levels (default levelset " << d.levels << ", tvspline " << tv.levels << ")\n"
+    << "  -no_normals           ignore the input's normals (tvspline: estimate and orient new ones)\n"
+    << "  -no_projection        no final projection of the vertices onto the surface (default "
+    << onOff (d.project_vertices) << ";\n"
+    << "                        tvspline: " << tv.projection_iterations << " Newton iterations -> 0)\n"
+    << "  -keep_outliers        keep every point (default: isolated points and clusters under "
+    << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the\n"
+    << "                        points, linked at " << pcl_ext::detail::kOutlierLinkFactor << " median "
+    << pcl_ext::detail::kOutlierK << "-NN distances, are dropped)\n"
+    << "  -quiet                print errors only\n"
+    << "  -h                    this help\n\n"
+    << "Viewer (after the mesh is written; needs an X display, else run under\n"
+    << "xvfb-run -a -s \"-screen 0 1600x1200x24\"):\n"
+    << "  -view                 open a window: input points left, mesh right, one camera\n"
+    << "  -screenshot FILE.png  render that view offscreen to FILE.png\n"
+    << "  -screenshot_size WxH  size of the image and the window (default 1200x600)\n"
+    << "  -distance_colors      colour the mesh by the distance of each vertex to the nearest input\n"
+    << "                        point, in % of the input's bounding-box diagonal (window: key d)\n"
+    << pcl_ext::view::keyHelp () << "\n"
+    << "Options of -method levelset (defaults from pcl::LevelSetPDE):\n"
+    << "  -level_ratio R        resolution ratio between successive levels (default " << d.level_ratio << ")\n"
+    << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
+    << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
+    << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
+    << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
+    << "  -winding_coarse       with oriented normals, decide inside/outside by the winding number on\n"
+    << "                        the coarsest level and run every level (default: on the finest level,\n"
+    << "                        which then runs alone)\n"
+    << "  -winding_steps W      step limit of the level the winding number of oriented normals\n"
+    << "                        initialised (default " << d.max_steps_coarse_winding << ")\n"
+    << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
+    << "                        (RMS; default " << d.tolerance << ")\n"
+    << "  -band_width B         narrow-band half width in voxels, coarsest level (default " << d.band_width << ")\n"
+    << "  -fine_band_width B    narrow-band half width in voxels, finer levels (default " << d.fine_band_width << ")\n"
+    << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
+    << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
+    << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
+    << "  -smoothing M          MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " << d.smoothing << ")\n"
+    << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation)
+    << ", but off on input smoothed for noise)\n"
+    << "  -no_fairing           no bi-harmonic fairing of the surface far from the data (default "
+    << onOff (d.fair_unsupported) << ")\n\n"
+    << "Options of -method tvspline (defaults from pcl::TVSpline):\n"
+    << "  -alpha A              weight of the normal term, > 0, or auto (default auto: per level\n"
+    << "                        (" << tv.alpha_length << " x max(cell, point spacing))^2)\n"
+    << "  -lambda L             weight of the total variation, >= 0 (0: none), or auto (default auto: "
+    << tv.lambda_ratio << " x alpha)\n"
+    << "  -mu F                 split Bregman penalty in multiples of lambda (default " << tv.mu_factor << ")\n"
+    << "  -iterations C,F       split Bregman iterations, coarsest level and finer levels (default "
+    << tv.iterations_coarse << "," << tv.iterations_fine << ")\n"
+    << "  -keep_sheets          keep the mesh components no input point supports (default: removed)\n"
+    << "  -orient_normals       re-orient the input's normals (directions kept, invalid ones estimated)\n"
+    << "  -normal_k K           neighbours of the PCA normals (default " << nd.k_neighbors << ")\n"
+    << "  TVSpline needs oriented normals: when the input has none (or -no_normals) they are estimated\n"
+    << "  by PCA (pcl::NormalEstimationOMP) and oriented outward by a coarse pcl::LevelSetPDE field\n"
+    << "  (resolution " << nd.field_resolution << "); normals the input has are used as given unless -orient_normals.\n\n"
+    << "Exit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n";
+  std::cout << o.str ();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Arguments
+
+/** Locate the demo cloud: the source tree baked in at configure time, then beside the executable
+  * (build tree: <build>/apps/pcd_to_mesh; install tree: <prefix>/bin/pcd_to_mesh). */
+std::string findDemoInput ()
+{
+  std::vector<fs::path> candidates = {fs::path (PCL_EXT_SOURCE_DIR) / "data" / kDemoInput};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink ("/proc/self/exe", ec);
+  if (!ec)
+  {
+    const fs::path dir = exe.parent_path ();
+    candidates.push_back (dir / ".." / ".." / "data" / kDemoInput);
+    candidates.push_back (dir / ".." / PCL_EXT_INSTALL_DATADIR / kDemoInput);
+  }
+  std::string looked;
+  for (const auto& c : candidates)
+  {
+    if (fs::is_regular_file (c, ec))
+      return c.lexically_normal ().string ();
+    looked += (looked.empty () ? "" : ", ") + c.lexically_normal ().string ();
+  }
+  throw Failure ("demo input " + std::string (kDemoInput) + " not found (looked in " + looked + ")");
+}
+
+/** Returns false when -h was given (help printed). */
+bool parseArguments (int argc, char** argv, Options& opt)
+{
+  const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
+  opt.params = defaults.getParameters ();
+  opt.use_normals = defaults.getUseNormals ();
+  Parameters& p = opt.params;
+  const pcl::TVSpline<pcl::PointNormal> tv_defaults;
+  opt.tv = tv_defaults.getParameters ();
+  TVParameters& tv = opt.tv;
+
+  std::string method = "levelset";
+  int resolution = 0, levels = 0;
+  bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
+       keep_outliers = false, winding_coarse = false;
+  // One table: each flag is registered once, under the method it belongs to ("" = both).
+  pcl_ext::tools::ArgParser parser;
+  parser.addString ("-method", method);
+  parser.addInt ("-resolution", resolution);
+  parser.addInt ("-levels", levels);
+  parser.addSwitch ("-no_normals", no_normals);
+  parser.addSwitch ("-no_projection", no_projection);
+  parser.addSwitch ("-quiet", opt.quiet);
+  parser.addSwitch ("-keep_outliers", keep_outliers);
+  std::string screenshot_size;
+  parser.addSwitch ("-view", opt.view);
+  parser.addString ("-screenshot", opt.screenshot);
+  parser.addString ("-screenshot_size", screenshot_size);
+  parser.addSwitch ("-distance_colors", opt.view_options.distance_colors);
+  parser.setGroup ("levelset");
+  parser.addDouble ("-level_ratio", p.level_ratio);
+  parser.addDouble ("-epsilon", p.epsilon);
+  parser.addDouble ("-time_step", p.time_step);
+  parser.addCustom ("-max_steps", [&p] (const std::string& v) {
+                      const std::size_t comma = v.find (',');
+                      return comma != std::string::npos &&
+                             pcl_ext::tools::parseInt (v.substr (0, comma), p.max_steps_coarse) &&
+                             pcl_ext::tools::parseInt (v.substr (comma + 1), p.max_steps_fine); },
+                    "two integers C,F");
+  parser.addInt ("-winding_steps", p.max_steps_coarse_winding);
+  parser.addDouble ("-tolerance", p.tolerance);
+  parser.addDouble ("-band_width", p.band_width);
+  parser.addDouble ("-fine_band_width", p.fine_band_width);
+  parser.addDouble ("-max_hole_fill", p.max_hole_fill);
+  parser.addInt ("-max_hole_size", p.max_hole_size);
+  parser.addInt ("-k", p.rbf.k_neighbors);
+  parser.addInt ("-smoothing", p.smoothing);
+  parser.addSwitch ("-no_curvature", no_curvature);
+  parser.addSwitch ("-no_fairing", no_fairing);
+  parser.addSwitch ("-winding_coarse", winding_coarse);
+  parser.setGroup ("tvspline");
+  parser.addCustom ("-alpha", [&tv] (const std::string& v) {
+                      if (v == "auto")
+                      {
+                        tv.alpha = -1.0;
+                        return true;
+                      }
+                      return pcl_ext::tools::parseDouble (v, tv.alpha) && tv.alpha > 0.0; },
+                    "a number > 0 or auto");
+  parser.addCustom ("-lambda", [&tv] (const std::string& v) {
+                      if (v == "auto")
+                      {
+                        tv.lambda = -1.0;
+                        return true;
+                      }
+                      return pcl_ext::tools::parseDouble (v, tv.lambda) && tv.lambda >= 0.0; },
+                    "a number >= 0 or auto");
+  parser.addDouble ("-mu", tv.mu_factor);
+  parser.addCustom ("-iterations", [&tv] (const std::string& v) {
+                      const std::size_t comma = v.find (',');
+                      return comma != std::string::npos &&
+                             pcl_ext::tools::parseInt (v.substr (0, comma), tv.iterations_coarse) &&
+                             pcl_ext::tools::parseInt (v.substr (comma + 1), tv.iterations_fine); },
+                    "two integers C,F");
+  parser.addSwitch ("-keep_sheets", keep_sheets);
+  parser.addSwitch ("-orient_normals", opt.orient_normals);
+  parser.addInt ("-normal_k", opt.normals.k_neighbors);
+
+  std::vector<std::string> files;
+  std::string error;
+  if (!parser.parse (argc, argv, files, error))
+    throw Failure (error);
+  if (parser.help ())
+  {
+    printHelp (argv[0]);
+    return false;
+  }
+  if (method == "levelset")
+    opt.method = Method::levelset;
+  else if (method == "tvspline")
+    opt.method = Method::tvspline;
+  else
+    throw Failure ("unknown method '" + method + "' (use levelset or tvspline)");
+  const std::string other = opt.method == Method::levelset ? "tvspline" : "levelset";
+  const std::vector<std::string> foreign = parser.givenIn (other);
+  if (!foreign.empty ())
+    throw Failure ("option '" + foreign.front () + "' belongs to -method " + other + ", not " + method);
+  if (no_normals)
+    opt.use_normals = false;
+  if (parser.given ("-screenshot") && lowerExtension (opt.screenshot) != ".png")
+    throw Failure ("-screenshot '" + opt.screenshot + "' must end in .png");
+  if (parser.given ("-screenshot_size") &&
+      !pcl_ext::view::parseSize (screenshot_size, opt.view_options.width, opt.view_options.height))
+    throw Failure ("invalid -screenshot_size '" + screenshot_size + "' (expected WxH, each 16 to 8192)");
+  if ((parser.given ("-screenshot_size") || parser.given ("-distance_colors")) && !opt.view &&
+      opt.screenshot.empty ())
+    throw Failure ("-screenshot_size and -distance_colors need -screenshot or -view");
+  if (opt.method == Method::levelset)
+  {
+    if (parser.given ("-resolution"))
+      p.resolution = resolution;
+    if (parser.given ("-levels"))
+      p.levels = levels;
+    if (no_curvature)
+      p.curvature_compensation = false;
+    if (no_projection)
+      p.project_vertices = false;
+    if (no_fairing)
+      p.fair_unsupported = false;
+    if (winding_coarse)
+      p.winding_finest = false;
+    if (keep_outliers)
+      p.remove_outliers = false;
+    const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (p);
+    if (!status.ok)
+      throw Failure ("invalid parameters: " + status.message);
+  }
+  else
+  {
+    if (parser.given ("-resolution"))
+      tv.resolution = resolution;
+    if (parser.given ("-levels"))
+      tv.levels = levels;
+    if (no_projection)
+      tv.projection_iterations = 0;
+    if (keep_sheets)
+      tv.remove_unsupported = false;
+    if (keep_outliers)
+      tv.remove_outliers = false;
+    if (no_normals && opt.orient_normals)
+      throw Failure ("-no_normals (estimate new normals) and -orient_normals (re-orient the input's) exclude each other");
+    if (opt.normals.k_neighbors < 3 || opt.normals.k_neighbors > 256)
+      throw Failure ("invalid parameters: -normal_k must be in [3, 256]");
+    const pcl_ext::numerics::Status status = pcl_ext::numerics::validate (tv);
+    if (!status.ok)
+      throw Failure ("invalid parameters: " + status.message);
+  }
+
+  if (files.empty ())
+  {
+    opt.demo = true;
+    opt.input = findDemoInput ();
+    opt.output = kDemoOutput;
+  }
+  else if (files.size () == 2)
+  {
+    opt.input = files[0];
+    opt.output = files[1];
+  }
+  else
+    throw Failure ("expected INPUT and OUTPUT, got " + std::to_string (files.size ()) +
+                   " file argument(s) (see -h)");
+
+  const std::string ext = lowerExtension (opt.output);
+  if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
+    throw Failure ("unknown output extension '" + ext + "' of '" + opt.output + "' (use .ply, .obj, .vtk or .stl)");
+  std::error_code ec;
+  if (fs::exists (opt.output, ec) && fs::equivalent (opt.input, opt.output, ec))
+    throw Failure ("output '" + opt.output + "' is the input file");
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input
+
+using pcl_ext::io::LoadedCloud;
+
+LoadedCloud loadCloud (const std::string& path, bool use_normals)
+{
+  LoadedCloud in;
+  const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, use_normals, in);
+  if (!s.ok)
+    throw Failure (s.message);
+  return in;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reconstruction
+
+/** Progress on stderr: a redrawn bar on a terminal, one line per phase (and per 25%) otherwise. */
+class ProgressBar
+{
+public:
+  explicit ProgressBar (bool enabled) : enabled_ (enabled), tty_ (::isatty (STDERR_FILENO) != 0) {}
+
+  void update (double fraction, const std::string& phase)
+  {
+    if (!enabled_)
+      return;
+    const int percent = static_cast<int> (std::lround (100.0 * std::clamp (fraction, 0.0, 1.0)));
+    if (tty_)
+    {
+      if (percent == percent_ && phase == phase_)
+        return;
+      constexpr int width = 40;
+      const int filled = percent * width / 100;
+      std::fprintf (stderr, "\r  %-12.12s [%s%s] %3d%%", phase.c_str (), std::string (filled, '#').c_str (),
+                    std::string (width - filled, '.').c_str (), percent);
+      open_line_ = true;
+    }
+    else if (phase != phase_ || percent / 25 != percent_ / 25)
+      std::fprintf (stderr, "  progress: %-12s %3d%%\n", phase.c_str (), percent);
+    std::fflush (stderr);
+    percent_ = percent;
+    phase_ = phase;
+  }
+
+  /** End the bar's line so that what follows starts in column 0. */
+  void finish ()
+  {
+    if (open_line_)
+      std::fputc ('\n', stderr);
+    open_line_ = false;
+  }
+
+private:
+  bool enabled_, tty_;
+  bool open_line_ = false;
+  int percent_ = -1;
+  std::string phase_;
+};
+
+/** The library's progress shown on \a bar; a SIGINT / SIGTERM cancels the run. */
+std::function<bool (double, const std::string&)> reportTo (ProgressBar& bar)
+{
+  return [&bar] (double fraction, const std::string& phase) {
+    bar.update (fraction, phase);
+    return g_interrupted == 0;
+  };
+}
+
+/** " (fields ignored: rgb label)" and the shift of far-away coordinates, for the input line. */
+std::string inputNotes (const LoadedCloud& in)
+{
+  std::ostringstream o;
+  if (!in.ignored_fields.empty ())
+    o << "\n            fields ignored: " << in.ignored_fields;
+  if (!in.origin.isZero ())
+    o << std::setprecision (15) << "\n            far from the origin: shifted by (" << in.origin.x () << ", "
+      << in.origin.y () << ", " << in.origin.z () << ") in double before the reconstruction, shifted back on output";
+  return o.str ();
+}
+
+/** The "input:" and "output:" lines of both methods; \a normals says what happens to the normals. */
+std::string describeInput (const Options& opt, const LoadedCloud& in, const std::string& normals)
+{
+  std::ostringstream o;
+  o << "input:      " << opt.input << (opt.demo ? " (demo)" : "") << ": " << in.points << " points, "
+    << in.finite_points << " finite, normals: " << normals << inputNotes (in) << "\noutput:     " << opt.output << "\n";
+  return o.str ();
+}
+
+/** "none", "ignored" or "none valid": why the input's normals are not used. */
+std::string missingNormals (const Options& opt, const LoadedCloud& in)
+{
+  return in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none";
+}
+
+void printParameters (const Options& opt, const LoadedCloud& in)
+{
+  const Parameters& p = opt.params;
+  std::ostringstream o;
+  o << describeInput (opt, in, in.with_normals ? std::to_string (in.valid_normals) + " valid (pcl::PointNormal)"
+                                               : missingNormals (opt, in) + " -> PCA (pcl::PointXYZ)")
+    << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
+    << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
+    << "," << p.max_steps_fine << " (" << p.max_steps_coarse_winding << " after the winding number, on the "
+    << (p.winding_finest ? "finest" : "coarsest") << " level)" << ", tolerance " << p.tolerance << "\n"
+    << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
+    << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
+    << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
+    << ", projection " << onOff (p.project_vertices) << ", fairing " << onOff (p.fair_unsupported) << ", smoothing "
+    << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
+    << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
+    << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
+    << ", redistance_interval " << p.redistance_interval << "\n";
+  std::cout << o.str () << std::flush;
+}
+
+void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>& levels)
+{
+  std::ostringstream o;
+  o << "levels:\n"
+    << "  level  res  steps  converged  pcg_its  max_residual  motion_vox  band_voxels  band  closing  seconds\n";
+  for (std::size_t i = 0; i < levels.size (); ++i)
+  {
+    const auto& s = levels[i];
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (7) << s.steps
+      << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
+      << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
+      << std::fixed << std::setprecision (4) << std::setw (12) << s.interface_motion
+      << std::defaultfloat << std::setw (13) << s.band_voxels
+      << std::setw (6) << std::setprecision (3) << s.band_width
+      << std::setw (9) << (i > 0 ? std::string ("-") : s.winding_number ? std::string ("winding") : std::to_string (s.closing_radius))
+      << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
+  }
+  std::cout << o.str () << std::flush;
+}
+
+void printOutliers (std::size_t removed, bool enabled)
+{
+  if (!enabled)
+    std::cout << "outliers:   kept (-keep_outliers)\n" << std::flush;
+  else
+    std::cout << "outliers:   " << removed << " points dropped (isolated, or in clusters under "
+              << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the points)\n" << std::flush;
+}
+
+/** The part both methods share: progress bar, PCL's messages (silenced when \a silence_pcl),
+  * the timed reconstruct(), the interrupt check and the one-line error of an empty result. */
+template <typename Reconstructor>
+pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, bool silence_pcl, Timings& t)
+{
+  ProgressBar bar (!opt.quiet);
+  method.setProgressCallback (reportTo (bar));
+  pcl::PolygonMesh mesh;
+  {
+    const pcl_ext::io::ScopedPclVerbosity quiet (silence_pcl);
+    const auto start = std::chrono::steady_clock::now ();
+    method.reconstruct (mesh);
+    t.reconstruct = secondsSince (start);
+  }
+  bar.finish ();
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (mesh.polygons.empty () || mesh.cloud.width * mesh.cloud.height == 0)
+  {
+    const std::string why = method.getLastError ();
+    throw Failure ("reconstruction produced an empty mesh" + (why.empty () ? std::string () : ": " + why));
+  }
+  return mesh;
+}
+
+template <typename PointT>
+pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, const Options& opt, Timings& t)
+{
+  pcl::LevelSetPDE<PointT> lsp;
+  lsp.setParameters (opt.params);
+  lsp.setUseNormals (opt.use_normals);
+  lsp.setInputCloud (cloud);
+  // -quiet silences PCL's messages too; otherwise its warnings about the input reach the user.
+  const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, opt.quiet, t);
+  const auto& r = lsp.getLastResult ();
+  t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
+              {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
+  if (!opt.quiet)
+  {
+    printLevelStatistics (lsp.getLevelStatistics ());
+    printOutliers (r.outliers_removed, opt.params.remove_outliers);
+    std::cout << "components: " << r.components << " (initial surface " << r.initial_components << "; "
+              << r.removed_components << " small bubbles removed"
+              << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
+              << ")\n" << std::flush;
+  }
+  return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
+// -method tvspline
+
+/** Where the normals TVSpline gets come from. */
+using pcl_ext::NormalSource;
+
+NormalSource normalSource (const Options& opt, const LoadedCloud& in)
+{
+  return in.with_normals ? pcl_ext::chooseNormalSource (in.finite_points, in.valid_normals, opt.orient_normals)
+                         : NormalSource::estimate;
+}
+
+void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
+{
+  const TVParameters& p = opt.tv;
+  const NormalSource source = normalSource (opt, in);
+  const std::string normals =
+    source == NormalSource::input    ? std::to_string (in.valid_normals) + " valid, used as given"
+    : source == NormalSource::orient ? std::to_string (in.valid_normals) + " valid -> " +
+                                         (opt.orient_normals ? "" : "invalid ones estimated, ") + "re-oriented"
+                                     : missingNormals (opt, in) + " -> estimated and oriented";
+  std::ostringstream o;
+  o << describeInput (opt, in, normals + " (pcl::PointNormal)")
+    << "parameters: method tvspline, resolution " << p.resolution << ", levels " << p.levels << ", alpha "
+    << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
+    << (p.lambda < 0 ? "auto (" + formatNumber (p.lambda_ratio) + " x alpha)" : formatNumber (p.lambda))
+    << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine << "\n"
+    << "            tolerance " << p.tolerance << ", solver_tolerance " << p.solver_tolerance
+    << ", solver_max_iterations " << p.solver_max_iterations << ", padding " << p.padding << ", sampling "
+    << p.sampling << ", projection " << p.projection_iterations << " iterations, support_distance "
+    << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept") << "\n";
+  if (source != NormalSource::input)
+    o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
+      << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "
+      << opt.normals.field_resolution << ", min agreement " << opt.normals.min_agreement << "\n";
+  std::cout << o.str () << std::flush;
+}
+
+/** The cloud TVSpline gets: the input's when its normals are all valid (and no -orient_normals),
+  * else a copy with estimated and/or re-oriented normals. */
+pcl::PointCloud<pcl::PointNormal>::Ptr prepareNormals (const Options& opt, const LoadedCloud& in, Timings& t)
+{
+  const NormalSource source = normalSource (opt, in);
+  if (source == NormalSource::input)
+    return in.with_normals;
+
+  pcl_ext::NormalOrientationOptions no = opt.normals;
+  ProgressBar bar (!opt.quiet);
+  no.progress = reportTo (bar);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  pcl_ext::NormalOrientationResult r;
+  // Errors come back in the Status (one line below); the inner level set's PCL messages repeat them.
+  pcl_ext::numerics::Status status;
+  {
+    const pcl_ext::io::ScopedPclVerbosity quiet;
+    const auto start = std::chrono::steady_clock::now ();
+    if (source == NormalSource::estimate)
+      status = pcl_ext::estimateOrientedNormals (*in.xyz, *cloud, no, &r);
+    else
+    {
+      *cloud = *in.with_normals;
+      status = pcl_ext::orientNormals (*cloud, no, &r);
+    }
+    t.normals = secondsSince (start);
+  }
+  bar.finish ();
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (!status.ok)
+    throw Failure (status.message);
+  if (!opt.quiet)
+  {
+    std::ostringstream o;
+    o << "normals:    " << (source == NormalSource::estimate ? "estimated" : "re-oriented") << " for "
+      << r.output_points << " points (" << r.estimated << " by PCA), oriented: " << r.oriented_by_field
+      << " by the field, " << r.propagated << " propagated, " << r.unresolved << " unresolved; " << r.flipped
+      << " flipped\n"
+      << "            " << r.invalid_pca << " PCA normals zero or NaN (" << r.replaced_by_field
+      << " set to the field gradient, " << r.dropped << " points dropped), " << r.non_finite_points
+      << " non-finite points dropped; " << std::fixed << std::setprecision (3) << t.normals << " s (pca "
+      << r.estimation_seconds << ", field " << r.field_seconds << ", orientation " << r.orientation_seconds << ")\n";
+    std::cout << o.str () << std::flush;
+  }
+  return cloud;
+}
+
+void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStatistics>& levels)
+{
+  std::ostringstream o;
+  o << "levels:\n"
+    << "  level  res         cells  active      alpha     lambda  iterations  converged  pcg_its  max_residual  last_change"
+       "  components  unsupported  seconds\n";
+  for (std::size_t i = 0; i < levels.size (); ++i)
+  {
+    const auto& s = levels[i];
+    const std::string cells = std::to_string (s.cells[0]) + "x" + std::to_string (s.cells[1]) + "x" +
+                              std::to_string (s.cells[2]);
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells << std::fixed
+      << std::setprecision (2) << std::setw (8) << s.active_fraction << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
+      << std::setw (12) << s.iterations << std::setw (11) << (s.converged ? "yes" : "no")
+      << std::setw (9) << s.solver_iterations << std::setw (14) << s.max_solver_residual
+      << std::setw (13) << s.last_change << std::setw (12) << s.components << std::setw (13)
+      << s.unsupported_components << std::fixed << std::setw (9) << s.seconds << std::defaultfloat << "\n";
+  }
+  std::cout << o.str () << std::flush;
+}
+
+pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, const Options& opt, Timings& t)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setParameters (opt.tv);
+  tvs.setInputCloud (cloud);
+  // Its only messages are the error reported from getLastError() and the cancel warning.
+  const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, true, t);
+  const auto& r = tvs.getLastResult ();
+  t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
+              {"projection", r.projection_seconds}};
+  if (!opt.quiet)
+  {
+    printTVSplineLevels (tvs.getLevelStatistics ());
+    printOutliers (r.outliers_removed, opt.tv.remove_outliers);
+    std::ostringstream o;
+    o << "components: " << r.unsupported_components << " unsupported (fewer than max("
+      << opt.tv.min_support_points << ", " << 100.0 * opt.tv.min_support_fraction
+      << " %) of the points within " << opt.tv.support_distance << " cells nearest to them), " << r.removed_components << " of them removed"
+      << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
+      << " small bubbles removed\n";
+    std::cout << o.str () << std::flush;
+  }
+  return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output
+
+/** OUTPUT.tmp-<pid> created now (fails before a long run when the directory is not writable). */
+void probeWritable (const std::string& path)
+{
+  pcl_ext::io::AtomicOutput probe (path);
+  const pcl_ext::numerics::Status s = probe.open ();
+  if (!s.ok)
+    throw Failure (s.message);
+}
+
+/** Through OUTPUT.tmp-<pid>, renamed at the end (never a partial OUTPUT); shifted back by
+  * \a origin (in double for .ply). Not renamed when interrupted meanwhile. */
+void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Eigen::Vector3d& origin)
+{
+  pcl_ext::io::AtomicOutput tmp (output);
+  pcl_ext::numerics::Status s = tmp.open ();
+  if (!s.ok)
+    throw Failure (s.message);
+  const std::string ext = lowerExtension (output);
+  if (!origin.isZero () && ext != ".ply")
+    std::cerr << "pcd_to_mesh: warning: " << ext.substr (1)
+              << " holds float coordinates: far from the origin they are rounded (write .ply for double)\n";
+  if (!pcl_ext::io::writeMesh (tmp.temporaryPath (), mesh, origin, ext).ok)
+    throw Failure ("writing '" + output + "' failed");
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  s = tmp.commit ();
+  if (!s.ok)
+    throw Failure (s.message);
+}
+
+/** -screenshot and -view: the mesh is already written, a failure here keeps it. */
+void showResult (const Options& opt, const LoadedCloud& in, const pcl::PolygonMesh& mesh, const Timings& t)
+{
+  pcl_ext::view::Scene scene;
+  auto points = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  if (in.with_normals)
+    pcl::copyPointCloud (*in.with_normals, *points);
+  else
+    *points = *in.xyz;
+  scene.clouds.push_back (points);
+  scene.meshes.push_back (std::make_shared<pcl::PolygonMesh> (mesh));
+  const int resolution = opt.method == Method::tvspline ? opt.tv.resolution : opt.params.resolution;
+  std::ostringstream title;
+  title << "pcd_to_mesh: " << (opt.method == Method::tvspline ? "tvspline" : "levelset") << ", resolution "
+        << resolution << ", " << std::fixed << std::setprecision (2) << t.normals + t.reconstruct << " s - "
+        << fs::path (opt.input).filename ().string ();
+  scene.title = title.str ();
+  scene.cloud_label = "input: " + std::to_string (in.finite_points) + " points";
+  scene.mesh_label = "mesh: " + std::to_string (mesh.cloud.width * mesh.cloud.height) + " vertices, " +
+                     std::to_string (mesh.polygons.size ()) + " triangles";
+  const char* phase = "-screenshot";
+  try
+  {
+    if (!opt.screenshot.empty ())
+    {
+      const pcl_ext::view::DistanceSummary d = pcl_ext::view::saveScreenshot (scene, opt.view_options, opt.screenshot);
+      if (!opt.quiet)
+      {
+        std::ostringstream o;
+        o << "screenshot: " << opt.screenshot << " (" << opt.view_options.width << "x" << opt.view_options.height << ")";
+        if (opt.view_options.distance_colors && d.computed)
+          o << ", distance of the vertices to the input: max " << d.max_percent << " %, mean " << d.mean_percent
+            << " % of the diagonal " << d.diagonal;
+        std::cout << o.str () << "\n" << std::flush;
+      }
+    }
+    if (opt.view)
+    {
+      phase = "-view";
+      // The mesh is written: Ctrl-C may end the program again while the window is open.
+      std::signal (SIGINT, SIG_DFL);
+      std::signal (SIGTERM, SIG_DFL);
+      if (!opt.quiet)
+        std::cout << pcl_ext::view::keyHelp () << std::flush;
+      pcl_ext::view::showInteractive (scene, opt.view_options);
+    }
+  }
+  catch (const pcl_ext::view::ViewError& e)
+  {
+    throw Failure (std::string (phase) + ": " + e.what () +
+                   " (the mesh '" + opt.output + "' was written)");
+  }
+}
+
+int run (int argc, char** argv)
+{
+  Options opt;
+  if (!parseArguments (argc, argv, opt))
+    return 0;
+  probeWritable (opt.output);
+  if (opt.view || !opt.screenshot.empty ())
+  {
+    const std::string problem = pcl_ext::view::displayProblem ();
+    if (!problem.empty ())
+      throw Failure ((opt.view ? "-view: " : "-screenshot: ") + problem);
+    if (!opt.screenshot.empty ())
+      probeWritable (opt.screenshot);
+  }
+
+  struct sigaction action = {};
+  action.sa_handler = onInterrupt;
+  sigemptyset (&action.sa_mask);
+  sigaction (SIGINT, &action, nullptr);
+  sigaction (SIGTERM, &action, nullptr);
+
+  Timings t;
+  auto start = std::chrono::steady_clock::now ();
+  const LoadedCloud in = loadCloud (opt.input, opt.use_normals);
+  t.load = secondsSince (start);
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  pcl::PolygonMesh mesh;
+  if (opt.method == Method::tvspline)
+  {
+    if (!opt.quiet)
+      printTVSplineParameters (opt, in);
+    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, in, t);
+    mesh = computeTVSpline (cloud, opt, t);
+  }
+  else
+  {
+    if (!opt.quiet)
+      printParameters (opt, in);
+    mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t)
+                           : compute<pcl::PointXYZ> (in.xyz, opt, t);
+  }
+  start = std::chrono::steady_clock::now ();
+  saveMesh (mesh, opt.output, in.origin);
+  t.save = secondsSince (start);
+
+  if (!opt.quiet)
+  {
+    std::ostringstream o;
+    o << std::fixed << std::setprecision (3);
+    o << "time [s]:   load " << t.load;
+    for (const auto& phase : t.phases)
+      o << ", " << phase.first << " " << phase.second;
+    o << ", save " << t.save << " (reconstruct " << t.reconstruct << ", total "
+      << t.load + t.normals + t.reconstruct + t.save << ")\n";
+    o << "wrote:      " << opt.output << ": " << mesh.cloud.width * mesh.cloud.height << " vertices, "
+      << mesh.polygons.size () << " triangles\n";
+    std::cout << o.str () << std::flush;
+  }
+  if (opt.view || !opt.screenshot.empty ())
+    showResult (opt, in, mesh, t);
+  return 0;
+}
+
+} // namespace
+
+int main (int argc, char** argv)
+{
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const Failure& e)
+  {
+    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
+    return g_interrupted ? 130 : 1;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
+  }
+  catch (...)
+  {
+    std::cerr << "pcd_to_mesh: error: unknown exception" << std::endl;
+  }
+  return 1;
+}

@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/core/types.h>
+
+#include <cstddef>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief Combinatorial and volumetric summary of a triangle mesh. */
+struct MeshTopology
+{
+  std::size_t vertices = 0;            ///< referenced vertices
+  std::size_t edges = 0;               ///< undirected edges
+  std::size_t faces = 0;               ///< triangles (degenerate index triples excluded)
+  std::size_t boundary_edges = 0;      ///< edges with one incident triangle (0 = watertight)
+  std::size_t non_manifold_edges = 0;  ///< edges with more than two incident triangles
+  std::size_t non_manifold_vertices = 0; ///< vertices whose incident triangles form > 1 fan
+  std::size_t inconsistent_edges = 0;  ///< interior edges traversed twice in the same direction
+  std::size_t components = 0;          ///< connected components (through shared vertices)
+  long euler = 0;                      ///< chi = V - E + F
+  double signed_volume = 0.0;          ///< divergence theorem; > 0 for outward orientation
+  double area = 0.0;
+
+  bool closed () const { return boundary_edges == 0 && faces > 0; }
+  bool manifold () const { return non_manifold_edges == 0 && non_manifold_vertices == 0; }
+};
+
+/** \brief Analyse \a mesh (vertex positions only matter for volume and area). */
+MeshTopology analyzeMesh (const IndexedMesh& mesh);
+
+/** \brief Per-triangle component label (0-based) through shared vertices; returns the count. */
+std::size_t labelComponents (const IndexedMesh& mesh, std::vector<int>& triangle_label);
+
+/** \brief Remove the components k with drop[k] (labels from labelComponents) and the vertices no
+  * triangle uses any more; returns the number of components removed. */
+std::size_t removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label,
+                              const std::vector<char>& drop);
+
+/** \brief Remove the components whose bounding box is smaller than \a extent along every axis,
+  * and the vertices no triangle uses any more; returns the number of components removed. */
+std::size_t removeSmallComponents (IndexedMesh& mesh, double extent);
+
+/** \brief Length of the diagonal of the axis-aligned bounding box of the vertices that triangles
+  * reference (0 without triangles): the length unit of the benchmark's metrics and of the
+  * sampler's noise and hole sizes. */
+double boundingBoxDiagonal (const IndexedMesh& mesh);
+
+} // namespace numerics
+} // namespace pcl_ext

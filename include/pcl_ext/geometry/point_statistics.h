@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file point_statistics.h
+  * \brief Statistics of a point set through the NeighborSearch: sample spacing and noise. Used by
+  * both methods (LevelSetPDE's smoothing decision and fairing distance, TVSpline's weights). */
+
+#include <pcl_ext/core/types.h>
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief Sample spacing and noise of a point set, from the PCA of neighbourhoods. */
+struct NoiseEstimate
+{
+  double spacing = 0.0; ///< median distance to the neighbours (unit frame)
+  double sigma = 0.0;   ///< median RMS distance of the neighbours to their PCA plane (unit frame)
+  double ratio () const { return spacing > 0.0 ? sigma / spacing : 0.0; }
+};
+
+/** \brief Estimate spacing and noise on up to \a samples evenly spread points, k neighbours each.
+  * On a smooth clean surface sigma / spacing is a few hundredths (curvature only); noise of the
+  * order of the spacing gives a ratio of the order of 0.5. */
+NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
+                             int k = 16, int samples = 2000);
+
+/** \brief Mean distance from a point to its nearest other point, over every \a stride-th point
+  * (unit frame; 0 for fewer than two points). */
+double nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
+                       int stride = 7);
+
+} // namespace numerics
+} // namespace pcl_ext

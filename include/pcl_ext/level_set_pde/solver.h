@@ -1,0 +1,185 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/grid/implicit_field.h>
+#include <pcl_ext/level_set_pde/rbf_distance.h>
+#include <pcl_ext/core/types.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief Every parameter of LevelSetPDE, with its default (the single place defaults live).
+  * Lengths in "voxels" are multiples of the voxel size h of the level concerned. */
+struct LevelSetPDEParameters
+{
+  /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
+  int resolution = 256;
+  /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
+    * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
+  int levels = 2;
+  /** Resolution of a level over that of the next finer one. Default 0.625 (160 -> 256), range
+    * [0.25, 0.9]. (0.5 fused two parts of the elephant; doc/TUNING.md.) */
+  double level_ratio = 0.625;
+  /** Coarse levels below this resolution are skipped: thin parts must survive the tagging and the
+    * first flow. Default 32, range [8, 256]. */
+  int min_coarse_resolution = 32;
+  /** epsilon of |grad u|_eps = sqrt(eps^2 + |grad u|^2) (dimensionless, |grad u| ~ 1). Default 0.05. */
+  double epsilon = 0.05;
+  /** Time step in voxels (tau = time_step * h). Default 1.0, range (0, 10]. */
+  double time_step = 1.0;
+  /** Maximum flow steps at the coarsest level (it starts tag_threshold voxels from the data).
+    * Default 8. */
+  int max_steps_coarse = 8;
+  /** Maximum flow steps of the level the winding number initialised (the finest, alone, with
+    * winding_finest; else the coarsest, finer levels following). Default 4: that surface already
+    * lies within tag_threshold of the data everywhere (no closing to travel back from). (Chosen
+    * on the corpus against 2 steps; doc/TUNING.md.) */
+  int max_steps_coarse_winding = 4;
+  /** Maximum flow steps at every finer level. Default 4 (a finer level starts from the upsampled
+    * coarser surface, within a coarse voxel of the data; the projection does the last fraction). */
+  int max_steps_fine = 4;
+  /** Stop a level when the zero level set moves less than this per step (RMS, voxels). Default
+    * 0.02. (Our choice: the paper's ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band is dominated by
+    * the level sets compressing around the data, which re-distancing resets: it never settles.) */
+  double tolerance = 0.02;
+  /** Relative residual of the inner PCG solve. Default 1e-4, range [1e-6, 1e-1] (float vectors). */
+  double solver_tolerance = 1e-4;
+  /** Maximum PCG iterations per step. Default 200. */
+  int solver_max_iterations = 200;
+  /** Narrow-band half width in voxels at the coarsest level (unknowns: |u| < band_width h).
+    * Default 3, range [2, 8]. */
+  double band_width = 3.0;
+  /** Narrow-band half width at the finer levels, voxels. Default 2, range [2, 8]. (Narrower than
+    * the coarsest: faster and more accurate where the surface no longer travels; doc/TUNING.md.) */
+  double fine_band_width = 2.0;
+  /** The coarsest band is at least this times the closing radius R wide (capped at 8 voxels).
+    * Default 1/3. (A large closing leaves the surface far to travel; doc/TUNING.md.) */
+  double closing_band_factor = 1.0 / 3.0;
+  /** Re-distance the band every this many steps. Default 4. (By OpenVDB's LevelSetTracker, or by
+    * levelSetRebuild where the coarsest band was widened for a large closing; doc/TUNING.md.) */
+  int redistance_interval = 4;
+  /** Cap d_max of the edge weight g = clamp(d, g_min, d_max), in voxels of the level: beyond it the
+    * flow is pure minimal-surface flow, so holes get a smooth patch. Default 8, range [1, 20].
+    * (A low cap leaves webs across concavities; doc/TUNING.md.) */
+  double max_hole_fill = 8.0;
+  /** Floor g_min of the weight in voxels. Default 1e-3. */
+  double min_weight = 1e-3;
+  /** Flood threshold c of the tagging initialisation, in coarsest voxels. Default 1.0 (a 6-connected flood cannot cross a surface for c >= 0.5; smaller c lets narrower gaps - the elephant's handles at 128 - stay open). */
+  double tag_threshold = 1.0;
+  /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
+    * an interior with real volume (automatic). Default -1. */
+  int max_hole_size = -1;
+  /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/10 of the box at 160). */
+  int max_closing_radius = 16;
+  /** With oriented normals (given, or MLS normals oriented by the given ones), the initial
+    * inside/outside comes from the generalised winding number of the samples (Barill et al.
+    * 2018) instead of the closing search: interior = the voxels within tag_threshold of a sample
+    * and those where |w| >= 1/2, on a sparse octree that splits cells only near the samples and
+    * where w is undecided (no dense box), so holes and gaps between sparse samples do not let the
+    * outside in. Used when at least this share of the volume away from the data has |w| < 1/4 or
+    * > 3/4 (consistent normals) and the interior has real volume. Default 0.9; > 1 turns it off. */
+  double winding_decisive = 0.9;
+  /** Where the winding number decides the inside: true, on the finest level's voxels, and that
+    * level alone runs (max_steps_coarse_winding steps; handles and gaps down to a few finest
+    * voxels keep their topology), and if the flow split the surface (more components than the
+    * initial surface) the coarse start below is run too and the result with fewer components kept (coarse_retry in
+    * the result); false, on the coarsest level's, then every level. Default true. */
+  bool winding_finest = true;
+  /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
+  bool curvature_compensation = true;
+  /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
+    * Default false: there the patches' curvature follows the noise the smoothing left
+    * (doc/TUNING.md). Applied by the PCL class, which does the smoothing. */
+  bool compensate_smoothed_input = false;
+  /** Tikhonov regularisation of the local RBF systems (relative to their diagonal) on input
+    * smoothed because it is noisy: the patches approximate instead of interpolating. Default 10,
+    * >= 0. (Clean input keeps interpolating; doc/TUNING.md.) Applied by the PCL class. */
+  double smoothed_regularization = 10.0;
+  /** Newton-project the final vertices onto the RBF zero set. Default true. */
+  bool project_vertices = true;
+  /** Newton iterations of the projection. Default 2 (3 gives the same Chamfer on the benchmark
+    * inputs, to 0.002 per mille, for 4 % more time). */
+  int projection_iterations = 2;
+  /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
+  double max_projection = 1.5;
+  /** Fair the surface where it has no data (holes, gaps of sparse samples): the vertices farther
+    * than fairing_distance from every input point are placed by bi-harmonic fairing
+    * (fairVertices) with the rest fixed, so the patches continue the surface's tangent plane
+    * instead of spanning the hole as the flow's minimal surface. Default true (doc/TUNING.md). */
+  bool fair_unsupported = true;
+  /** Distance from the data beyond which a vertex is faired, in multiples of max(finest voxel,
+    * mean distance between nearest input points). Default 2 (doc/TUNING.md). */
+  double fairing_distance = 2.0;
+  /** Smoothing of noisy input before the RBF by PCL's MovingLeastSquares (in the PCL glue):
+    * -1 automatic (when estimateNoise's sigma / spacing exceeds noise_ratio), 0 off, 1 always.
+    * Default -1. */
+  int smoothing = -1;
+  /** sigma / spacing above which the automatic smoothing starts. Default 0.15 (smooth clean
+    * samples measure a few hundredths). */
+  double noise_ratio = 0.15;
+  /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. (Below 2 the fit
+    * follows the noise; doc/TUNING.md.) */
+  double smoothing_radius = 2.5;
+  /** Drop outliers before anything else (in the PCL glue, pcl_ext::detail::findOutliers: points
+    * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
+    * that strays neither decide the bounding box nor grow blobs. Default true. */
+  bool remove_outliers = true;
+  /** The local RBF interpolants. */
+  RbfDistanceParameters rbf;
+};
+
+/** \brief What one level did. */
+struct LevelStatistics
+{
+  int resolution = 0;            ///< cells along the longest side
+  int steps = 0;                 ///< flow steps taken
+  int solver_iterations = 0;     ///< PCG iterations summed over the steps
+  double max_solver_residual = 0.0; ///< worst final relative residual of the steps' solves
+  double interface_motion = 0.0; ///< RMS motion of the zero level set at the last step, voxels
+  bool converged = false;        ///< stopped by the tolerance (false: step limit)
+  std::size_t band_voxels = 0;   ///< unknowns at the last step
+  int closing_radius = 0;        ///< first level only: R used before the flood
+  bool winding_number = false;   ///< first level only: inside/outside decided by the winding number
+  double winding_decisive = 0.0; ///< first level only: share of the volume away from the data with |w| < 1/4 or > 3/4
+  double band_width = 0.0;       ///< narrow-band half width used, voxels
+  double seconds = 0.0;          ///< wall time of the level
+  std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
+};
+
+/** \brief Output of solveLevelSetPDE. */
+struct LevelSetPDEResult
+{
+  ImplicitField field;             ///< final u (unit frame; frame set by the caller)
+  IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
+  std::vector<LevelStatistics> levels;
+  double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
+  /** Components of the initial surface (first level, after the inside/outside tagging) and of
+    * the final mesh. More at the end means the flow split the surface: parts thinner than about
+    * two voxels pinched off (the PCL class warns; raise the resolution). */
+  std::size_t initial_components = 0, components = 0;
+  /** The winding number's finest-level start split the surface (components > initial), so the
+    * coarse start (winding_finest = false) was run too and kept, having fewer components; the
+    * statistics are then those of that run. */
+  bool coarse_retry = false;
+  std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
+  double fairing_seconds = 0.0;
+  std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  bool cancelled = false;
+};
+
+/** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
+  * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see doc/LEVEL_SET_PDE.md. */
+Status solveLevelSetPDE (const RbfDistance& distance, const LevelSetPDEParameters& params,
+                         LevelSetPDEResult& result, const ProgressCallback& progress = {},
+                         const std::vector<Eigen::Vector3d>& oriented_normals = {});
+
+/** \brief Check \a params (returns the first problem found). */
+Status validate (const LevelSetPDEParameters& params);
+
+} // namespace numerics
+} // namespace pcl_ext

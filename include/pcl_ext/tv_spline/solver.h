@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <pcl_ext/grid/implicit_field.h>
+#include <pcl_ext/geometry/point_statistics.h>
+#include <pcl_ext/core/types.h>
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace numerics {
+
+/** \brief A tricubic uniform B-spline function on a box (unit frame).
+  *
+  * f(x) = sum_ijk c_ijk B_i(x) B_j(y) B_k(z). The box has cells[a] cells of side h along axis a,
+  * starting at origin; cells[a] + 3 coefficients per axis (z fastest in coef). In cell i with local
+  * t in [0, 1) the four non-zero basis functions are those of coefficients i .. i + 3
+  * (doc/TV_SPLINE.md section 2).
+  */
+struct BSplineVolume
+{
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
+  double h = 1.0;
+  std::array<int, 3> cells {{1, 1, 1}};
+  std::vector<double> coef;
+
+  int size (int axis) const { return cells[axis] + 3; }
+  std::size_t numCoefficients () const
+  {
+    return static_cast<std::size_t> (size (0)) * size (1) * size (2);
+  }
+  std::size_t index (int i, int j, int k) const
+  {
+    return (static_cast<std::size_t> (i) * size (1) + j) * size (2) + k;
+  }
+  /** \brief f(x), and its gradient if \a gradient is given. Points outside the box are evaluated
+    * on the polynomial of the nearest cell. */
+  double evaluate (const Eigen::Vector3d& x, Eigen::Vector3d* gradient = nullptr) const;
+  /** \brief The same function on cells twice as small (exact cubic B-spline refinement, applied
+    * separably: c'_{2j-1} = (c_{j-1} + 6 c_j + c_{j+1}) / 8, c'_{2j} = (c_j + c_{j+1}) / 2). */
+  BSplineVolume subdivided () const;
+};
+
+/** \brief Parameters of the TVSpline fit, in the unit frame (longest side of the data's bounding
+  * box = 1). Defaults follow doc/TV_SPLINE.md section 6 where not measured otherwise. */
+struct TVSplineParameters
+{
+  /** Spline cells along the longest side of the data's bounding box at the finest level.
+    * Default 64, range [8, 256]. */
+  int resolution = 64;
+  /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
+    * range [1, 6]; the coarsest must keep at least 4 cells. */
+  int levels = 3;
+  /** Weight alpha of the normal term (1/N) sum |grad f(p_i) - n_i|^2; <= 0 automatic, per level:
+    * (alpha_length * max(h, s))^2 with h the level's cell and s the mean distance between nearest
+    * input points. Default -1. alpha sets the length sqrt(alpha) below which the fit prefers the
+    * points to the normals, so it must grow with the cell and with the gaps between samples.
+    * (A fixed small alpha breaks sparse samples into bubbles; doc/TUNING.md.) */
+  double alpha = -1.0;
+  /** alpha_length of the automatic alpha, in cells (or spacings). Default 2. */
+  double alpha_length = 2.0;
+  /** Weight lambda of the total variation (1/|Omega|) int |grad f|; < 0 automatic:
+    * lambda_ratio * alpha. 0: plain least squares on points and normals, which grows spurious
+    * sheets. Default -1. */
+  double lambda = -1.0;
+  /** lambda / alpha of the automatic lambda. Default 0.05. TV biases the surface inwards where it
+    * curves, and too little leaves floating blobs on noisy input (doc/TUNING.md). */
+  double lambda_ratio = 0.05;
+  /** The finer levels solve only near the data: on blocks of 8^3 cells within active_margin cells
+    * of a cell holding a point; the other coefficients keep the values subdivided from the level
+    * below (the coarsest level solves on the whole box, so sheets far from the data are the coarse
+    * level's to suppress). Default 3; < 0: every level on the whole box (doc/TUNING.md). */
+  int active_margin = 3;
+  /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
+  double mu_factor = 10.0;
+  /** Split Bregman iterations at the coarsest level / at each finer level. Default 30 / 5. The
+    * finer levels start from the subdivided coarse fit, and more TV iterations there mostly add
+    * its bias (doc/TUNING.md). */
+  int iterations_coarse = 30;
+  int iterations_fine = 5;
+  /** Stop a level when the relative change of the coefficients is below this. Default 1e-4. */
+  double tolerance = 1e-4;
+  /** PCG of the c-step: relative residual and iteration cap. Defaults 1e-3, 200 (split Bregman
+    * corrects inexact c-steps: 1e-4 gives the same Chamfer on the clean bunny in 2.5x the time). */
+  double solver_tolerance = 1e-3;
+  int solver_max_iterations = 200;
+  /** Padding of the spline box around the data, in unit-frame lengths; at least 2 coarsest cells
+    * are used. Default 0.1. */
+  double padding = 0.1;
+  /** Mesh sampling: voxels per spline cell of the finest level. Default 2, range [1, 8]. */
+  int sampling = 2;
+  /** Newton iterations moving the mesh vertices onto f = 0. Default 2, >= 0. */
+  int projection_iterations = 2;
+  /** Support of a mesh component: the input points within this distance of the mesh (in finest
+    * spline cells) whose nearest vertex is on it. Default 2. */
+  double support_distance = 2.0;
+  /** A component with fewer supporting points than max(min_support_points, min_support_fraction
+    * x #points) is unsupported: a spurious sheet far from the data, or a bubble grown on a few
+    * outliers next to the surface. Defaults 10 and 0.002 (the outlier rule's cluster size). */
+  std::size_t min_support_points = 10;
+  double min_support_fraction = 0.002;
+  /** Remove the unsupported components from the mesh. Default true. */
+  bool remove_unsupported = true;
+  /** Count components and unsupported ones at the coarser levels too (per-level statistics).
+    * Default true. */
+  bool level_diagnostics = true;
+  /** Drop outliers before the fit (pcl_ext::detail::findOutliers: points in clusters of fewer
+    * than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so that strays neither
+    * decide the bounding box nor grow blobs. Default true. */
+  bool remove_outliers = true;
+};
+
+/** \brief What one level of the hierarchy did. */
+struct TVSplineLevelStatistics
+{
+  int resolution = 0;                 ///< cells along the longest side of the data's box
+  double alpha = 0.0, lambda = 0.0;   ///< the weights used at this level
+  std::array<int, 3> cells {{0, 0, 0}}; ///< cells of the spline box per axis (with padding)
+  double active_fraction = 1.0;       ///< fraction of the box's cells solved on (1: whole box)
+  int iterations = 0;                 ///< split Bregman iterations taken
+  int solver_iterations = 0;          ///< PCG iterations summed over them
+  double max_solver_residual = 0.0;   ///< worst final relative residual of the c-steps
+  double last_change = 0.0;           ///< relative change of c at the last iteration
+  bool converged = false;             ///< stopped by the tolerance (false: iteration limit)
+  std::vector<double> energy;         ///< E(c) after each iteration (data + normal + lambda TV)
+  /** Components of this level's zero set and how many of them are unsupported (no input point
+    * within support_distance cells). Coarser levels: the level's f meshed once per cell for the
+    * count only (with level_diagnostics); the finest level: the final mesh, after the removal of
+    * sub-resolution bubbles and before that of the unsupported components. */
+  std::size_t components = 0, unsupported_components = 0;
+  std::size_t removed_components = 0; ///< unsupported components removed (finest level only)
+  double seconds = 0.0;
+};
+
+/** \brief Output of solveTVSpline. */
+/// orientation_disagreement above which pcl::TVSpline warns that the normals are not oriented.
+constexpr double kOrientationDisagreementWarning = 0.1;
+
+struct TVSplineResult
+{
+  BSplineVolume spline;               ///< the final f (unit frame)
+  ImplicitField field;                ///< f sampled on the narrow band of the mesh grid (unit frame)
+  IndexedMesh mesh;                   ///< f = 0, unit frame, outward
+  std::vector<TVSplineLevelStatistics> levels;
+  std::size_t unsupported_components = 0; ///< components with no input point near them (sheets)
+  std::size_t removed_components = 0;     ///< of those, removed from the mesh
+  std::size_t small_components = 0;       ///< bubbles under two finest cells across, removed
+  /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
+    * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
+    * normals (thin parts aside), ~0.5 for randomly flipped ones. Above
+    * kOrientationDisagreementWarning the fit is garbage and the class warns. */
+  double orientation_disagreement = 0.0;
+  double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  bool cancelled = false;
+};
+
+/** \brief Fit f to points with oriented unit normals (unit frame) and mesh f = 0.
+  *
+  * Minimises E(c) = (1/N) sum f(p_i)^2 + (alpha/N) sum |grad f(p_i) - n_i|^2
+  * + (lambda/|Omega|) int |grad f| (TV by 2x2x2 Gauss points per cell) by split Bregman; the c-step
+  * (2H + mu sum_q w_q G_q^T G_q) c = rhs is solved by Jacobi-preconditioned CG, warm-started, with
+  * the operator applied matrix-free: the data part point by point (64 coefficients each), the TV
+  * part as a sum of Kronecker products of 1-D banded matrices. Coarse to fine by exact subdivision.
+  * \note Based on "Implicit surface reconstruction with total variation regularization", CAGD
+  *       52-53 (2017) 135-153; see doc/TV_SPLINE.md. */
+Status solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                      const NeighborSearch& search, const TVSplineParameters& params,
+                      TVSplineResult& result, const ProgressCallback& progress = {});
+
+/** \brief Check \a params (returns the first problem found). */
+Status validate (const TVSplineParameters& params);
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/geometry/point_statistics.h>
+
+#include "core/parallel.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+
+namespace pcl_ext {
+namespace numerics {
+
+double
+nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int stride)
+{
+  stride = std::max (1, stride);
+  const long count = (static_cast<long> (points.size ()) + stride - 1) / stride;
+  if (points.size () < 2)
+    return 0.0;
+  const double sum = detail::parallelSum<double> (count, 256, [&] (long b, long e) {
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    double acc = 0.0;
+    for (long i = b; i < e; ++i)
+    {
+      search.knn (points[i * stride], 2, idx, sqd);
+      if (sqd.size () == 2)
+        acc += std::sqrt (sqd[1]);
+    }
+    return acc;
+  });
+  return sum / static_cast<double> (count);
+}
+
+NoiseEstimate
+estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int k, int samples)
+{
+  NoiseEstimate est;
+  const long n = static_cast<long> (points.size ());
+  if (n < k || k < 4)
+    return est;
+  const long stride = std::max<long> (1, n / std::max (1, samples));
+  const long m = (n + stride - 1) / stride;
+  std::vector<double> spacing (m, 0.0), sigma (m, 0.0);
+  detail::parallelFor (m, [&] (long s) {
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> sqd;
+    const long i = s * stride;
+    search.knn (points[i], k, idx, sqd);
+    if (idx.size () < 4)
+      return;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+    for (int j : idx)
+      mean += points[j];
+    mean /= static_cast<double> (idx.size ());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+    double d = 0.0;
+    for (std::size_t a = 0; a < idx.size (); ++a)
+    {
+      cov += (points[idx[a]] - mean) * (points[idx[a]] - mean).transpose ();
+      d += std::sqrt (sqd[a]);
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect (cov / static_cast<double> (idx.size ()));
+    sigma[s] = std::sqrt (std::max (0.0, es.eigenvalues ()[0]));
+    spacing[s] = d / static_cast<double> (idx.size () - 1);
+  }, 64);
+  std::nth_element (spacing.begin (), spacing.begin () + m / 2, spacing.end ());
+  std::nth_element (sigma.begin (), sigma.begin () + m / 2, sigma.end ());
+  est.spacing = spacing[m / 2];
+  est.sigma = sigma[m / 2];
+  return est;
+}
+
+} // namespace numerics
+} // namespace pcl_ext

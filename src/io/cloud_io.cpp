@@ -1,0 +1,408 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Point-cloud reading shared by pcd_to_mesh and mesh_viewer (moved out of pcd_to_mesh.cpp).
+
+#include <pcl_ext/io/cloud_io.h>
+#include <pcl_ext/io/mesh_io.h>
+#include <pcl_ext/io/pcl_verbosity.h>
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace pcl_ext {
+namespace io {
+
+namespace {
+
+/** Every problem with the input file, as one line (turned into the Status of loadCloud). */
+struct InputError : std::runtime_error
+{
+  explicit InputError (const std::string& what) : std::runtime_error (what) {}
+};
+
+bool validNormal (float nx, float ny, float nz)
+{
+  return std::isfinite (nx) && std::isfinite (ny) && std::isfinite (nz) && (nx * nx + ny * ny + nz * nz) > 1e-20f;
+}
+
+/** Parse "x y z" or "x y z nx ny nz" lines ('#' comments and blank lines skipped, ',' allowed as a
+  * separator; "nan" is accepted and treated as a missing value later). Values stay double. */
+void readXYZ (const std::string& path, std::vector<double>& xyz, std::vector<float>& normals, bool& has_normals)
+{
+  std::ifstream in (path);
+  if (!in)
+    throw InputError ("cannot read input '" + path + "'");
+  std::string line;
+  std::size_t line_number = 0;
+  int columns = 0;
+  std::vector<double> values;
+  while (std::getline (in, line))
+  {
+    ++line_number;
+    const std::size_t hash = line.find ('#');
+    if (hash != std::string::npos)
+      line.erase (hash);
+    std::replace (line.begin (), line.end (), ',', ' ');
+    std::istringstream ls (line);
+    values.clear ();
+    std::string token;
+    while (ls >> token)
+    {
+      char* end = nullptr;
+      const double v = std::strtod (token.c_str (), &end);
+      if (end != token.c_str () + token.size ())
+        throw InputError ("input '" + path + "' line " + std::to_string (line_number) + ": '" + token + "' is not a number");
+      values.push_back (v);
+    }
+    if (values.empty ())
+      continue;
+    const int n = static_cast<int> (values.size ());
+    if (n != 3 && n != 6)
+      throw InputError ("input '" + path + "' line " + std::to_string (line_number) + ": expected 3 or 6 values, got " + std::to_string (n));
+    if (columns == 0)
+      columns = n;
+    else if (n != columns)
+      throw InputError ("input '" + path + "' line " + std::to_string (line_number) + ": " + std::to_string (n) +
+                     " values where earlier lines have " + std::to_string (columns));
+    xyz.insert (xyz.end (), values.begin (), values.begin () + 3);
+    for (int k = 3; k < 6; ++k)
+      normals.push_back (n == 6 ? static_cast<float> (values[k]) : 0.0f);
+  }
+  if (in.bad ())
+    throw InputError ("error while reading input '" + path + "'");
+  has_normals = columns == 6;
+}
+
+/** Size in bytes of a PCLPointField datatype, 0 if unknown. */
+std::size_t typeSize (std::uint8_t datatype)
+{
+  switch (datatype)
+  {
+    case pcl::PCLPointField::BOOL: case pcl::PCLPointField::INT8: case pcl::PCLPointField::UINT8: return 1;
+    case pcl::PCLPointField::INT16: case pcl::PCLPointField::UINT16: return 2;
+    case pcl::PCLPointField::INT32: case pcl::PCLPointField::UINT32: case pcl::PCLPointField::FLOAT32: return 4;
+    case pcl::PCLPointField::FLOAT64: case pcl::PCLPointField::INT64: case pcl::PCLPointField::UINT64: return 8;
+    default: return 0;
+  }
+}
+
+template <typename T>
+double as (const std::uint8_t* p)
+{
+  T v;
+  std::memcpy (&v, p, sizeof (T));
+  return static_cast<double> (v);
+}
+
+/** The value at \a p of a field of type \a datatype, as double (the blob is in host byte order:
+  * PCL's readers swap big-endian PLY). */
+double readValue (const std::uint8_t* p, std::uint8_t datatype)
+{
+  switch (datatype)
+  {
+    case pcl::PCLPointField::INT8: return as<std::int8_t> (p);
+    case pcl::PCLPointField::UINT8: return as<std::uint8_t> (p);
+    case pcl::PCLPointField::INT16: return as<std::int16_t> (p);
+    case pcl::PCLPointField::UINT16: return as<std::uint16_t> (p);
+    case pcl::PCLPointField::INT32: return as<std::int32_t> (p);
+    case pcl::PCLPointField::UINT32: return as<std::uint32_t> (p);
+    case pcl::PCLPointField::FLOAT32: return as<float> (p);
+    case pcl::PCLPointField::FLOAT64: return as<double> (p);
+    case pcl::PCLPointField::INT64: return as<std::int64_t> (p);
+    case pcl::PCLPointField::UINT64: return as<std::uint64_t> (p);
+    case pcl::PCLPointField::BOOL: return as<std::uint8_t> (p);
+    default: return std::numeric_limits<double>::quiet_NaN ();
+  }
+}
+
+/** Copy field \a name of every point of \a blob into out[3 i + component] as double. */
+void extractField (const pcl::PCLPointCloud2& blob, const pcl::PCLPointField& f, const std::string& path,
+                   int component, std::vector<double>& out)
+{
+  const std::size_t size = typeSize (f.datatype);
+  if (size == 0)
+    throw InputError ("input '" + path + "': field '" + f.name + "' has an unknown type (" +
+                      std::to_string (static_cast<int> (f.datatype)) + ")");
+  if (static_cast<std::size_t> (f.offset) + size > blob.point_step)
+    throw InputError ("input '" + path + "': field '" + f.name + "' lies outside the point record");
+  const std::size_t width = blob.width, height = blob.height;
+  if (height > 0 && (static_cast<std::size_t> (blob.row_step) < width * blob.point_step ||
+                     blob.data.size () < static_cast<std::size_t> (blob.row_step) * height))
+    throw InputError ("input '" + path + "': the data is shorter than its header declares");
+  for (std::size_t r = 0; r < height; ++r)
+    for (std::size_t c = 0; c < width; ++c)
+      out[3 * (r * width + c) + static_cast<std::size_t> (component)] =
+        readValue (blob.data.data () + r * blob.row_step + c * blob.point_step + f.offset, f.datatype);
+}
+
+LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
+{
+  std::error_code ec;
+  if (!fs::exists (path, ec))
+    throw InputError ("input '" + path + "' does not exist");
+  if (!fs::is_regular_file (path, ec))
+    throw InputError ("input '" + path + "' is not a regular file");
+  if (fs::file_size (path, ec) == 0)
+    throw InputError ("input '" + path + "' is empty");
+
+  const std::string ext = lowerExtension (path);
+  std::vector<double> xyz;    // 3 per point, file coordinates
+  std::vector<float> normals; // 3 per point (0 when the file has none)
+  bool has_normals = false;
+  LoadedCloud out;
+  if (ext == ".pcd" || ext == ".ply")
+  {
+    pcl::PCLPointCloud2 blob;
+    int rc = -1;
+    {
+      // The readers print their own errors; we report one line instead.
+      const ScopedPclVerbosity quiet;
+      if (ext == ".pcd")
+      {
+        // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
+        // file that is not a PCD): its readHeader accepts such a file, so check the header first.
+        pcl::PCDReader reader;
+        Eigen::Vector4f origin;
+        Eigen::Quaternionf orientation;
+        int version = 0, data_type = 0;
+        unsigned int data_index = 0;
+        rc = reader.readHeader (path, blob, origin, orientation, version, data_type, data_index);
+        if (rc >= 0 && (blob.fields.empty () || data_index == 0))
+          rc = -1;
+        if (rc >= 0)
+          rc = reader.read (path, blob);
+      }
+      else
+        rc = pcl::PLYReader ().read (path, blob);
+    }
+    if (rc < 0)
+      throw InputError ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");
+    // Fields by name, whatever their type (PCL's own conversion only copies a field whose type
+    // matches the point type's, so double or integer coordinates would all read as zero).
+    const char* const coordinate_names[3] = {"x", "y", "z"};
+    const char* const normal_names[3] = {"normal_x", "normal_y", "normal_z"};
+    const pcl::PCLPointField* coordinate[3] = {nullptr, nullptr, nullptr};
+    const pcl::PCLPointField* normal[3] = {nullptr, nullptr, nullptr};
+    for (const auto& f : blob.fields)
+    {
+      bool used = false;
+      for (int k = 0; k < 3; ++k)
+      {
+        if (f.name == coordinate_names[k] && !coordinate[k])
+          coordinate[k] = &f, used = true;
+        if (f.name == normal_names[k] && !normal[k])
+          normal[k] = &f, used = true;
+      }
+      if (!used)
+        out.ignored_fields += (out.ignored_fields.empty () ? "" : " ") + f.name;
+    }
+    if (!coordinate[0] || !coordinate[1] || !coordinate[2])
+      throw InputError ("input '" + path + "' has no x, y, z fields");
+    has_normals = normal[0] && normal[1] && normal[2];
+    const std::size_t n = static_cast<std::size_t> (blob.width) * blob.height;
+    xyz.assign (3 * n, 0.0);
+    for (int k = 0; k < 3; ++k)
+      extractField (blob, *coordinate[k], path, k, xyz);
+    normals.assign (3 * n, 0.0f);
+    if (has_normals)
+    {
+      std::vector<double> nd (3 * n, 0.0);
+      for (int k = 0; k < 3; ++k)
+        extractField (blob, *normal[k], path, k, nd);
+      for (std::size_t i = 0; i < nd.size (); ++i)
+        normals[i] = static_cast<float> (nd[i]);
+    }
+  }
+  else if (ext == ".xyz" || ext == ".txt")
+    readXYZ (path, xyz, normals, has_normals);
+  else
+    throw InputError ("unknown input extension '" + ext + "' of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
+
+  const std::size_t n = xyz.size () / 3;
+  out.points = n;
+  out.normal_fields = has_normals;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant (std::numeric_limits<double>::infinity ());
+  Eigen::Vector3d hi = -lo;
+  double largest = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3d q (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    if (!q.allFinite ())
+      continue;
+    ++out.finite_points;
+    lo = lo.cwiseMin (q);
+    hi = hi.cwiseMax (q);
+    largest = std::max (largest, q.cwiseAbs ().maxCoeff ());
+    if (has_normals && validNormal (normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]))
+      ++out.valid_normals;
+  }
+  if (out.points == 0)
+    throw InputError ("input '" + path + "' contains no points");
+  if (out.finite_points == 0)
+    throw InputError ("input '" + path + "' contains no finite points");
+
+  // Shift (in double) when float coordinates would be too coarse for the object: a float has 24
+  // bits, so at |x| > 8 diagonals its step exceeds 1e-6 of the diagonal. The median, not the box
+  // centre, so that a few strays far away do not move the origin off the object.
+  const double diagonal = (hi - lo).norm ();
+  if (largest > 8.0 * diagonal && largest > 0.0)
+  {
+    std::vector<double> axis;
+    axis.reserve (out.finite_points);
+    for (int k = 0; k < 3; ++k)
+    {
+      axis.clear ();
+      for (std::size_t i = 0; i < n; ++i)
+        if (std::isfinite (xyz[3 * i]) && std::isfinite (xyz[3 * i + 1]) && std::isfinite (xyz[3 * i + 2]))
+          axis.push_back (xyz[3 * i + static_cast<std::size_t> (k)]);
+      std::nth_element (axis.begin (), axis.begin () + static_cast<std::ptrdiff_t> (axis.size () / 2), axis.end ());
+      out.origin[k] = axis[axis.size () / 2];
+    }
+  }
+
+  pcl::PointCloud<pcl::PointNormal> cloud;
+  cloud.resize (n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    pcl::PointNormal& q = cloud[i];
+    q.x = static_cast<float> (xyz[3 * i] - out.origin[0]);
+    q.y = static_cast<float> (xyz[3 * i + 1] - out.origin[1]);
+    q.z = static_cast<float> (xyz[3 * i + 2] - out.origin[2]);
+    q.normal_x = normals[3 * i];
+    q.normal_y = normals[3 * i + 1];
+    q.normal_z = normals[3 * i + 2];
+    q.curvature = 0.0f;
+  }
+  cloud.width = static_cast<std::uint32_t> (n);
+  cloud.height = 1;
+  cloud.is_dense = out.finite_points == n;
+
+  if (use_normals && out.valid_normals > 0)
+    out.with_normals.reset (new pcl::PointCloud<pcl::PointNormal> (std::move (cloud)));
+  else
+  {
+    out.xyz.reset (new pcl::PointCloud<pcl::PointXYZ>);
+    pcl::copyPointCloud (cloud, *out.xyz);
+  }
+  return out;
+}
+
+bool writeXYZ (const std::string& path, const numerics::SampledCloud& samples, bool with_normals)
+{
+  std::FILE* file = std::fopen (path.c_str (), "w");
+  if (!file)
+    return false;
+  bool ok = true;
+  for (std::size_t i = 0; i < samples.points.size () && ok; ++i)
+  {
+    const Eigen::Vector3f& p = samples.points[i];
+    if (with_normals)
+    {
+      const Eigen::Vector3f& n = samples.normals[i];
+      ok = std::fprintf (file, "%.9g %.9g %.9g %.9g %.9g %.9g\n", p.x (), p.y (), p.z (), n.x (),
+                         n.y (), n.z ()) > 0;
+    }
+    else
+      ok = std::fprintf (file, "%.9g %.9g %.9g\n", p.x (), p.y (), p.z ()) > 0;
+  }
+  ok = (std::fclose (file) == 0) && ok;
+  return ok;
+}
+
+} // namespace
+
+numerics::Status loadCloud (const std::string& path, bool use_normals, LoadedCloud& out)
+{
+  out = LoadedCloud ();
+  try
+  {
+    out = loadCloudOrThrow (path, use_normals);
+  }
+  catch (const InputError& e)
+  {
+    return numerics::Status::failure (e.what ());
+  }
+  return numerics::Status::success ();
+}
+
+void toPointCloud (const numerics::SampledCloud& samples, pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  cloud.clear ();
+  cloud.reserve (samples.points.size ());
+  for (std::size_t i = 0; i < samples.points.size (); ++i)
+  {
+    pcl::PointNormal p;
+    p.getVector3fMap () = samples.points[i];
+    p.getNormalVector3fMap () = samples.normals[i];
+    p.curvature = 0.0f;
+    cloud.push_back (p);
+  }
+  cloud.width = static_cast<std::uint32_t> (cloud.size ());
+  cloud.height = 1;
+  cloud.is_dense = true;
+}
+
+void toPointCloud (const numerics::SampledCloud& samples, pcl::PointCloud<pcl::PointXYZ>& cloud)
+{
+  cloud.clear ();
+  cloud.reserve (samples.points.size ());
+  for (const auto& q : samples.points)
+    cloud.push_back (pcl::PointXYZ (q.x (), q.y (), q.z ()));
+  cloud.width = static_cast<std::uint32_t> (cloud.size ());
+  cloud.height = 1;
+  cloud.is_dense = true;
+}
+
+numerics::Status saveSamples (const std::string& path, const numerics::SampledCloud& samples,
+                              bool with_normals)
+{
+  const std::string ext = lowerExtension (path);
+  if (ext != ".pcd" && ext != ".ply" && ext != ".xyz" && ext != ".txt")
+    return numerics::Status::failure ("unknown output extension of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
+  const numerics::Status failed = numerics::Status::failure ("cannot write '" + path + "'");
+  AtomicOutput tmp (path);
+  if (!tmp.open ().ok)
+    return failed;
+  bool ok = false;
+  if (ext == ".xyz" || ext == ".txt")
+    ok = writeXYZ (tmp.temporaryPath (), samples, with_normals);
+  else if (with_normals)
+  {
+    pcl::PointCloud<pcl::PointNormal> cloud;
+    toPointCloud (samples, cloud);
+    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp.temporaryPath (), cloud)
+                        : pcl::io::savePLYFileBinary (tmp.temporaryPath (), cloud)) == 0;
+  }
+  else
+  {
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    toPointCloud (samples, cloud);
+    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp.temporaryPath (), cloud)
+                        : pcl::io::savePLYFileBinary (tmp.temporaryPath (), cloud)) == 0;
+  }
+  if (!ok || !tmp.commit ().ok)
+    return failed;
+  return numerics::Status::success ();
+}
+
+} // namespace io
+} // namespace pcl_ext

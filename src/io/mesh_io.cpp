@@ -1,0 +1,358 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/io/mesh_io.h>
+#include <pcl_ext/io/pcl_verbosity.h>
+
+#include <pcl/conversions.h>
+#include <pcl/io/obj_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/io/vtk_io.h>
+#include <pcl/io/vtk_lib_io.h>
+#include <pcl/point_types.h>
+
+#include <vtkObject.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace pcl_ext {
+namespace io {
+
+using numerics::Status;
+
+// ---------------------------------------------------------------------------------------------
+AtomicOutput::AtomicOutput (const std::string& final_path)
+  : final_ (final_path), path_ (final_path + ".tmp-" + std::to_string (static_cast<long> (::getpid ())))
+{
+}
+
+AtomicOutput::~AtomicOutput ()
+{
+  if (!committed_)
+    std::remove (path_.c_str ());
+}
+
+Status
+AtomicOutput::open ()
+{
+  std::FILE* f = std::fopen (path_.c_str (), "wb");
+  if (!f)
+    return Status::failure ("cannot write output '" + final_ + "': " + std::strerror (errno));
+  std::fclose (f);
+  return Status::success ();
+}
+
+Status
+AtomicOutput::commit ()
+{
+  if (std::rename (path_.c_str (), final_.c_str ()) != 0)
+    return Status::failure ("cannot rename '" + path_ + "' to '" + final_ + "': " + std::strerror (errno));
+  committed_ = true;
+  return Status::success ();
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+bool isCommentOrBlank (const std::string& line)
+{
+  for (const char c : line)
+  {
+    if (c == '#')
+      return true;
+    if (!std::isspace (static_cast<unsigned char> (c)))
+      return false;
+  }
+  return true;
+}
+
+/** Next line that is neither blank nor a comment; false at end of file. */
+bool nextDataLine (std::istream& in, std::string& line, std::size_t& line_number)
+{
+  while (std::getline (in, line))
+  {
+    ++line_number;
+    if (!isCommentOrBlank (line))
+      return true;
+  }
+  return false;
+}
+
+bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+{
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
+  std::ofstream out (path, std::ios::binary | std::ios::trunc);
+  if (!out)
+    return false;
+  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext pcd_to_mesh: double coordinates\n"
+      << "element vertex " << vertices.size () << "\nproperty double x\nproperty double y\nproperty double z\n"
+      << "element face " << mesh.polygons.size () << "\nproperty list uchar int vertex_indices\nend_header\n";
+  static_assert (sizeof (double) == 8 && sizeof (std::int32_t) == 4, "PLY types");
+  const std::uint16_t probe = 1;
+  const bool little = *reinterpret_cast<const std::uint8_t*> (&probe) == 1;
+  auto put = [&out, little] (const void* data, std::size_t size) {
+    char buf[8];
+    std::memcpy (buf, data, size);
+    if (!little)
+      std::reverse (buf, buf + size);
+    out.write (buf, static_cast<std::streamsize> (size));
+  };
+  for (const auto& v : vertices)
+  {
+    const double xyz[3] = {origin.x () + v.x, origin.y () + v.y, origin.z () + v.z};
+    for (double c : xyz)
+      put (&c, 8);
+  }
+  for (const auto& poly : mesh.polygons)
+  {
+    if (poly.vertices.size () > 255)
+      return false;
+    const std::uint8_t count = static_cast<std::uint8_t> (poly.vertices.size ());
+    out.write (reinterpret_cast<const char*> (&count), 1);
+    for (const auto idx : poly.vertices)
+    {
+      const std::int32_t i = static_cast<std::int32_t> (idx);
+      put (&i, 4);
+    }
+  }
+  out.close ();
+  return !out.fail ();
+}
+
+/** Every polygon fan-triangulated into \a mesh, vertices as the cloud's float x y z. */
+Status toIndexedMesh (const pcl::PolygonMesh& pm, const std::string& path, numerics::IndexedMesh& mesh)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (pm.cloud, cloud);
+  mesh.vertices.reserve (cloud.size ());
+  for (const auto& p : cloud)
+    mesh.vertices.emplace_back (p.x, p.y, p.z);
+  for (const auto& poly : pm.polygons)
+  {
+    const auto& v = poly.vertices;
+    for (std::size_t k = 1; k + 1 < v.size (); ++k)
+    {
+      const Eigen::Vector3i t (static_cast<int> (v[0]), static_cast<int> (v[k]),
+                               static_cast<int> (v[k + 1]));
+      if ((t.array () < 0).any () || (t.array () >= static_cast<int> (cloud.size ())).any ())
+        return Status::failure ("'" + path + "' has a vertex index out of range");
+      mesh.triangles.push_back (t);
+    }
+  }
+  return Status::success ();
+}
+
+void toPolygonMesh (const numerics::IndexedMesh& mesh, pcl::PolygonMesh& pm)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  cloud.reserve (mesh.vertices.size ());
+  for (const auto& v : mesh.vertices)
+    cloud.push_back (pcl::PointXYZ (static_cast<float> (v.x ()), static_cast<float> (v.y ()),
+                                    static_cast<float> (v.z ())));
+  pcl::toPCLPointCloud2 (cloud, pm.cloud);
+  pm.polygons.clear ();
+  pm.polygons.reserve (mesh.triangles.size ());
+  for (const auto& t : mesh.triangles)
+  {
+    pcl::Vertices f;
+    f.vertices = {t[0], t[1], t[2]};
+    pm.polygons.push_back (f);
+  }
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------
+std::string lowerExtension (const std::string& path)
+{
+  std::string ext = fs::path (path).extension ().string ();
+  std::transform (ext.begin (), ext.end (), ext.begin (),
+                  [] (unsigned char c) { return static_cast<char> (std::tolower (c)); });
+  return ext;
+}
+
+numerics::Status readOFF (const std::string& path, numerics::IndexedMesh& mesh)
+{
+  mesh = numerics::IndexedMesh ();
+  std::ifstream in (path);
+  if (!in)
+    return numerics::Status::failure ("cannot open '" + path + "'");
+  std::string line;
+  std::size_t line_number = 0;
+  if (!nextDataLine (in, line, line_number))
+    return numerics::Status::failure ("'" + path + "' is empty");
+  // Header: "OFF" (or COFF/NOFF/...), the counts may follow on the same line.
+  std::istringstream header (line);
+  std::string keyword;
+  header >> keyword;
+  if (keyword.size () < 3 || keyword.compare (keyword.size () - 3, 3, "OFF") != 0)
+    return numerics::Status::failure ("'" + path + "' is not an OFF file (header '" + keyword + "')");
+  if (keyword.find ("BINARY") != std::string::npos || line.find ("BINARY") != std::string::npos)
+    return numerics::Status::failure ("'" + path + "': binary OFF is not supported");
+  long long nv = -1, nf = -1, ne = 0;
+  if (!(header >> nv))
+  {
+    header.clear ();
+    if (!nextDataLine (in, line, line_number))
+      return numerics::Status::failure ("'" + path + "': missing vertex/face counts");
+    header.str (line);
+    header >> nv;
+  }
+  header >> nf >> ne;
+  if (!header || nv <= 0 || nf <= 0)
+    return numerics::Status::failure ("'" + path + "': bad vertex/face counts at line " + std::to_string (line_number));
+
+  mesh.vertices.reserve (static_cast<std::size_t> (nv));
+  for (long long i = 0; i < nv; ++i)
+  {
+    if (!nextDataLine (in, line, line_number))
+      return numerics::Status::failure ("'" + path + "': file ends after " + std::to_string (i) + " of " + std::to_string (nv) + " vertices");
+    std::istringstream ls (line);
+    Eigen::Vector3d v;
+    if (!(ls >> v.x () >> v.y () >> v.z ()) || !v.allFinite ())
+      return numerics::Status::failure ("'" + path + "': bad vertex at line " + std::to_string (line_number));
+    mesh.vertices.push_back (v);
+  }
+
+  mesh.triangles.reserve (static_cast<std::size_t> (nf));
+  std::vector<long long> ids;
+  for (long long f = 0; f < nf; ++f)
+  {
+    if (!nextDataLine (in, line, line_number))
+      return numerics::Status::failure ("'" + path + "': file ends after " + std::to_string (f) + " of " + std::to_string (nf) + " faces");
+    std::istringstream ls (line);
+    long long n = 0;
+    if (!(ls >> n) || n < 3)
+      return numerics::Status::failure ("'" + path + "': bad face at line " + std::to_string (line_number));
+    ids.assign (static_cast<std::size_t> (n), 0);
+    for (auto& id : ids)
+      if (!(ls >> id) || id < 0 || id >= nv)
+        return numerics::Status::failure ("'" + path + "': bad vertex index in face at line " + std::to_string (line_number));
+    // Fan triangulation keeps the polygon's orientation.
+    for (std::size_t k = 1; k + 1 < ids.size (); ++k)
+      mesh.triangles.emplace_back (static_cast<int> (ids[0]), static_cast<int> (ids[k]),
+                                   static_cast<int> (ids[k + 1]));
+  }
+  return numerics::Status::success ();
+}
+
+Status
+loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mesh)
+{
+  mesh = pcl::PolygonMesh ();
+  const std::string ext = lowerExtension (path);
+  if (ext == ".off")
+  {
+    numerics::IndexedMesh m;
+    const Status s = readOFF (path, m);
+    if (s.ok)
+      toPolygonMesh (m, mesh);
+    return s;
+  }
+  if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
+    return Status::failure ("unsupported mesh format '" + path + "' (.ply, .obj, .vtk, .stl or .off)");
+  int rc = -1;
+  {
+    const ScopedPclVerbosity quiet;
+    const int warnings = vtkObject::GetGlobalWarningDisplay ();
+    vtkObject::GlobalWarningDisplayOff ();
+    if (ext == ".ply")
+      rc = pcl::io::loadPLYFile (path, mesh);
+    else if (ext == ".obj")
+      rc = pcl::io::loadOBJFile (path, mesh);
+    else
+      rc = pcl::io::loadPolygonFile (path, mesh) > 0 ? 0 : -1;
+    vtkObject::SetGlobalWarningDisplay (warnings);
+  }
+  if (rc < 0)
+    return Status::failure ("cannot read '" + path + "' (not a valid " + ext.substr (1) + " file?)");
+  return Status::success ();
+}
+
+Status
+loadMesh (const std::string& path, numerics::IndexedMesh& mesh)
+{
+  mesh = numerics::IndexedMesh ();
+  if (lowerExtension (path) == ".off")
+    return readOFF (path, mesh);
+  pcl::PolygonMesh pm;
+  const Status s = loadPolygonMesh (path, pm);
+  if (!s.ok)
+    return s;
+  const Status t = toIndexedMesh (pm, path, mesh);
+  if (!t.ok)
+    mesh = numerics::IndexedMesh ();
+  return t;
+}
+
+Status
+writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin,
+           const std::string& extension)
+{
+  const std::string ext = extension.empty () ? lowerExtension (path) : extension;
+  pcl::PolygonMesh shifted;
+  const pcl::PolygonMesh* to_write = &mesh;
+  if (!origin.isZero () && ext != ".ply")
+  {
+    pcl::PointCloud<pcl::PointXYZ> vertices;
+    pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
+    for (auto& v : vertices)
+    {
+      v.x = static_cast<float> (origin.x () + v.x);
+      v.y = static_cast<float> (origin.y () + v.y);
+      v.z = static_cast<float> (origin.z () + v.z);
+    }
+    pcl::toPCLPointCloud2 (vertices, shifted.cloud);
+    shifted.polygons = mesh.polygons;
+    to_write = &shifted;
+  }
+  bool ok = false;
+  const pcl::PolygonMesh& mesh_out = *to_write;
+  {
+    const ScopedPclVerbosity quiet;
+    if (ext == ".ply" && !origin.isZero ())
+      ok = savePLYDouble (path, mesh, origin);
+    else if (ext == ".ply")
+      ok = pcl::io::savePLYFileBinary (path, mesh) == 0;
+    else if (ext == ".obj")
+      ok = pcl::io::saveOBJFile (path, mesh_out) == 0;
+    else if (ext == ".vtk")
+      ok = pcl::io::saveVTKFile (path, mesh_out) == 0;
+    else if (ext == ".stl")
+      ok = pcl::io::savePolygonFileSTL (path, mesh_out, true);
+    else
+      return Status::failure ("unknown output extension of '" + path + "' (use .ply, .obj, .vtk or .stl)");
+  }
+  std::error_code ec;
+  if (!ok || !fs::is_regular_file (path, ec) || fs::file_size (path, ec) == 0)
+    return Status::failure ("writing '" + path + "' failed");
+  return Status::success ();
+}
+
+Status
+saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+{
+  AtomicOutput tmp (path);
+  Status s = tmp.open ();
+  if (!s.ok)
+    return s;
+  s = writeMesh (tmp.temporaryPath (), mesh, origin, lowerExtension (path));
+  if (!s.ok)
+    return Status::failure ("writing '" + path + "' failed");
+  return tmp.commit ();
+}
+
+} // namespace io
+} // namespace pcl_ext

@@ -1,0 +1,223 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/level_set_pde/co_volume.h>
+
+#include "core/parallel.h"
+
+#include <cmath>
+
+namespace pcl_ext {
+namespace numerics {
+
+const int kFaceOffsets[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+namespace {
+
+inline int
+stencilIndex (int i, int j, int k)
+{
+  return (i + 1) + 3 * (j + 1) + 9 * (k + 1);
+}
+
+} // namespace
+
+namespace {
+
+void
+faceCornersImpl (int face, int l, int& c0, int& c1)
+{
+  // The face lies at +-h/2 along axis a; its four corners are visited cyclically in the two other
+  // axes (b, c) as (-,-), (+,-), (+,+), (-,+), so consecutive corners differ along one face edge.
+  static const int cyc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const int a = face / 2;
+  const int positive = face % 2;
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  auto corner = [&] (int m) {
+    return (positive << a) | (cyc[m][0] << b) | (cyc[m][1] << c);
+  };
+  c0 = corner (l);
+  c1 = corner ((l + 1) % 4);
+}
+
+struct CornerTable
+{
+  int c[6][4][2];
+  CornerTable ()
+  {
+    for (int z = 0; z < 6; ++z)
+      for (int l = 0; l < 4; ++l)
+        faceCornersImpl (z, l, c[z][l][0], c[z][l][1]);
+  }
+};
+
+const CornerTable kCorners;
+
+} // namespace
+
+void
+faceCorners (int face, int l, int& c0, int& c1)
+{
+  c0 = kCorners.c[face][l][0];
+  c1 = kCorners.c[face][l][1];
+}
+
+double
+cornerValue (const double u[27], int c)
+{
+  // Corner c sits at (+-1/2, +-1/2, +-1/2) voxels; bit set means the + side, so the voxels around
+  // it have offsets {0, 1} on that axis and {-1, 0} otherwise.
+  const int x0 = (c & 1) ? 0 : -1, y0 = (c & 2) ? 0 : -1, z0 = (c & 4) ? 0 : -1;
+  double s = 0.0;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        s += u[stencilIndex (x0 + i, y0 + j, z0 + k)];
+  return 0.125 * s;
+}
+
+void
+computeStencil (const double u[27], double h, double eps, CoVolumeStencil& out)
+{
+  double corners[8];
+  for (int c = 0; c < 8; ++c)
+    corners[c] = cornerValue (u, c);
+  const double up = u[13];
+  const double inv_h2 = 1.0 / (h * h);
+  const double eps2 = eps * eps;
+  double sum_grad = 0.0;
+  for (int z = 0; z < 6; ++z)
+  {
+    const double uq = u[stencilIndex (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2])];
+    for (int l = 0; l < 4; ++l)
+    {
+      int c0, c1;
+      faceCorners (z, l, c0, c1);
+      const double s0 = corners[c0], s1 = corners[c1];
+      const double d_normal = uq - up;
+      const double d_edge = s1 - s0;
+      const double d_cross = s0 + s1 - up - uq;
+      const double G = (d_normal * d_normal + d_edge * d_edge + d_cross * d_cross) * inv_h2;
+      out.grad[z][l] = std::sqrt (G);
+      out.grad_eps[z][l] = std::sqrt (eps2 + G);
+      sum_grad += out.grad[z][l];
+    }
+  }
+  const double mean = sum_grad / 24.0;
+  out.m = 1.0 / std::sqrt (eps2 + mean * mean);
+}
+
+namespace {
+
+/// Row r of A x.
+inline double
+rowProduct (const BandSystem& A, const std::vector<float>& x, long r)
+{
+  double s = static_cast<double> (A.diag[r]) * x[r];
+  for (int z = 0; z < 6; ++z)
+  {
+    const int32_t q = A.nbr[6 * r + z];
+    if (q >= 0)
+      s -= A.off[6 * r + z] * x[q];
+  }
+  return s;
+}
+
+} // namespace
+
+void
+BandSystem::multiply (const std::vector<float>& x, std::vector<float>& y) const
+{
+  y.resize (diag.size ());
+  detail::parallelFor (static_cast<long> (diag.size ()), [&] (long r) { y[r] = static_cast<float> (rowProduct (*this, x, r)); });
+}
+
+namespace {
+
+struct Sums
+{
+  double a = 0.0, b = 0.0, c = 0.0;
+  Sums operator+ (const Sums& o) const { return {a + o.a, b + o.b, c + o.c}; }
+};
+
+constexpr long kGrain = 4096;
+
+} // namespace
+
+SolverReport
+solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_iterations)
+{
+  SolverReport report;
+  const long n = static_cast<long> (A.size ());
+  x.resize (n, 0.f);
+  // z = D^-1 r is recomputed where needed instead of stored: one band-sized vector less.
+  std::vector<float> r (n), p (n), q (n);
+  A.multiply (x, q);
+  // a: |b|^2, b: r.z, c: |r|^2
+  const Sums s0 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
+    Sums s;
+    for (long i = b; i < e; ++i)
+    {
+      const double ri = static_cast<double> (A.rhs[i]) - q[i];
+      r[i] = static_cast<float> (ri);
+      p[i] = static_cast<float> (ri / A.diag[i]);
+      s.a += static_cast<double> (A.rhs[i]) * A.rhs[i];
+      s.b += ri * ri / A.diag[i];
+      s.c += ri * ri;
+    }
+    return s;
+  });
+  const double bnorm2 = s0.a > 0.0 ? s0.a : 1.0;
+  double rz = s0.b, rnorm2 = s0.c;
+  const double target = tolerance * tolerance * bnorm2;
+  int it = 0;
+  while (rnorm2 > target && it < max_iterations)
+  {
+    // q = A p and p.q in one pass.
+    const double pq = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
+      double acc = 0.0;
+      for (long i = b; i < e; ++i)
+      {
+        const double qi = rowProduct (A, p, i);
+        q[i] = static_cast<float> (qi);
+        acc += p[i] * qi;
+      }
+      return acc;
+    });
+    if (pq <= 0.0)
+      break;
+    const double alpha = rz / pq;
+    const Sums s1 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
+      Sums s;
+      for (long i = b; i < e; ++i)
+      {
+        x[i] = static_cast<float> (x[i] + alpha * p[i]);
+        const double ri = r[i] - alpha * q[i];
+        r[i] = static_cast<float> (ri);
+        s.b += ri * ri / A.diag[i];
+        s.c += ri * ri;
+      }
+      return s;
+    });
+    const double beta = s1.b / rz;
+    rz = s1.b;
+    rnorm2 = s1.c;
+    detail::parallelFor (n, [&] (long i) { p[i] = static_cast<float> (static_cast<double> (r[i]) / A.diag[i] + beta * p[i]); }, kGrain);
+    ++it;
+  }
+  report.iterations = it;
+  // The recurrence residual drifts from b - A x in float arithmetic: report the true one.
+  const double true2 = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
+    double acc = 0.0;
+    for (long i = b; i < e; ++i)
+    {
+      const double ri = static_cast<double> (A.rhs[i]) - rowProduct (A, x, i);
+      acc += ri * ri;
+    }
+    return acc;
+  });
+  report.relative_residual = std::sqrt (true2 / bnorm2);
+  report.converged = true2 <= target;
+  return report;
+}
+
+} // namespace numerics
+} // namespace pcl_ext

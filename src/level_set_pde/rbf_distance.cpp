@@ -1,0 +1,384 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/level_set_pde/rbf_distance.h>
+
+#include "core/parallel.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+namespace pcl_ext {
+namespace numerics {
+
+namespace {
+
+Eigen::Vector3d
+pcaNormal (const std::vector<Eigen::Vector3d>& pts, const std::vector<int>& idx)
+{
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (int j : idx)
+    mean += pts[j];
+  mean /= static_cast<double> (idx.size ());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+  for (int j : idx)
+  {
+    const Eigen::Vector3d d = pts[j] - mean;
+    cov += d * d.transpose ();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect (cov);
+  return es.eigenvectors ().col (0).normalized ();
+}
+
+bool
+usableNormal (const Eigen::Vector3d& n)
+{
+  return n.allFinite () && n.norm () > 1e-6;
+}
+
+} // namespace
+
+Status
+RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
+                    const std::vector<Eigen::Vector3d>& normals,
+                    const NeighborSearch& search,
+                    const RbfDistanceParameters& params)
+{
+  if (points.size () < 4)
+    return Status::failure ("the RBF distance needs at least 4 points");
+  if (params.k_neighbors < 4 || params.blend_patches < 1 || params.support_factor <= params.blend_factor ||
+      params.blend_factor <= 0.0 || params.offset_factor <= 0.0)
+    return Status::failure ("invalid RBF parameters (k >= 4, blend_patches >= 1, 0 < blend_factor < support_factor)");
+  points_ = &points;
+  search_ = &search;
+  params_ = params;
+  const long n = static_cast<long> (points.size ());
+  const int k = std::min<int> (params.k_neighbors, static_cast<int> (n));
+
+  // Pass 1: neighbourhoods and normals (given where usable, PCA otherwise).
+  std::vector<int> nbr_idx (static_cast<std::size_t> (n) * k, -1);
+  std::vector<int> nbr_count (n, 0);
+  normals_.assign (n, Eigen::Vector3d::UnitZ ());
+  const bool have_normals = normals.size () == points.size ();
+  const double spacing_sum = detail::parallelSum<double> (n, 256, [&] (long begin, long end) {
+    double spacing_sum = 0.0;
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    std::vector<int> kept;
+    for (long i = begin; i < end; ++i)
+    {
+      search.knn (points[i], k, idx, sqd);
+      // Drop exact duplicates of points already in the patch: they make the RBF system singular.
+      kept.clear ();
+      kept.push_back (static_cast<int> (i));
+      for (std::size_t a = 0; a < idx.size (); ++a)
+      {
+        const int j = idx[a];
+        if (j == i)
+          continue;
+        bool dup = false;
+        for (int b : kept)
+          if ((points[b] - points[j]).squaredNorm () < 1e-18)
+          {
+            dup = true;
+            break;
+          }
+        if (!dup)
+          kept.push_back (j);
+      }
+      nbr_count[i] = static_cast<int> (kept.size ());
+      std::copy (kept.begin (), kept.end (), nbr_idx.begin () + static_cast<std::size_t> (i) * k);
+      double mean = 0.0;
+      for (std::size_t a = 1; a < kept.size (); ++a)
+        mean += (points[kept[a]] - points[i]).norm ();
+      if (kept.size () > 1)
+        spacing_sum += mean / static_cast<double> (kept.size () - 1);
+      if (have_normals && usableNormal (normals[i]))
+        normals_[i] = normals[i].normalized ();
+      else if (kept.size () >= 3)
+        normals_[i] = pcaNormal (points, kept);
+    }
+    return spacing_sum;
+  });
+  mean_spacing_ = spacing_sum / static_cast<double> (n);
+
+  // Pass 2: one local interpolant per point.
+  const int max_nodes = 3 * k;
+  patches_.assign (n, Patch{});
+  members_.assign (static_cast<std::size_t> (n) * k, 0);
+  weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.f);
+  std::atomic<long> failed{0};
+  detail::parallelChunks (n, 256, [&] (long begin, long end) {
+    Eigen::MatrixXd A;
+    Eigen::VectorXd rhs;
+    for (long i = begin; i < end; ++i)
+    {
+      Patch& patch = patches_[i];
+      patch.first = static_cast<int> (i * max_nodes);
+      const int m = nbr_count[i];
+      const int* nb = &nbr_idx[static_cast<std::size_t> (i) * k];
+      double radius = 0.0, spacing = 0.0;
+      for (int a = 1; a < m; ++a)
+      {
+        const double d = (points[nb[a]] - points[i]).norm ();
+        radius = std::max (radius, d);
+        spacing += d;
+      }
+      if (m < 3 || radius <= 0.0)
+        continue; // isolated point: no patch, the Euclidean distance is used around it
+      spacing /= (m - 1);
+      const double eta = params.offset_factor * spacing;
+      patch.delta = params.support_factor * radius;
+      patch.radius = params.blend_factor * radius;
+      patch.eta = eta;
+      const Eigen::Vector3d& nc = normals_[i];
+      const int count = 3 * m;
+      // The nodes are not stored: a member index with the normal's flip, and evalPatch rebuilds
+      // them with the same operations (so the system is exact for the nodes it evaluates).
+      int32_t* member = &members_[static_cast<std::size_t> (i) * k];
+      thread_local std::vector<Eigen::Vector3d> node;
+      node.resize (count);
+      rhs.resize (count);
+      for (int a = 0; a < m; ++a)
+      {
+        const bool flip = normals_[nb[a]].dot (nc) < 0.0; // consistent inside the patch only
+        member[a] = 2 * nb[a] + (flip ? 1 : 0);
+        patchNodes (member[a], eta, &node[3 * a]);
+        rhs[3 * a] = 0.0;
+        rhs[3 * a + 1] = eta;
+        rhs[3 * a + 2] = -eta;
+      }
+      A.resize (count, count);
+      const double inv_delta = 1.0 / patch.delta;
+      for (int a = 0; a < count; ++a)
+      {
+        A (a, a) = 1.0 + params.regularization;
+        for (int b = a + 1; b < count; ++b)
+          A (a, b) = A (b, a) = wendlandC2 ((node[a] - node[b]).norm () * inv_delta);
+      }
+      Eigen::LLT<Eigen::MatrixXd> llt (A);
+      if (llt.info () != Eigen::Success)
+      {
+        A.diagonal ().array () += 1e-6;
+        llt.compute (A);
+        if (llt.info () != Eigen::Success)
+        {
+          ++failed;
+          continue;
+        }
+      }
+      const Eigen::VectorXd lambda = llt.solve (rhs);
+      for (int a = 0; a < count; ++a)
+        weights_[patch.first + a] = static_cast<float> (lambda[a]);
+      patch.count = count;
+      // Mean curvature of the patch's zero set at its centre, for the normal n_c (F grows along
+      // n_c by construction of the off-surface constraints).
+      double f;
+      Eigen::Vector3d g;
+      Eigen::Matrix3d H;
+      evalPatch (patch, points[i], f, g, &H);
+      const double g2 = g.squaredNorm ();
+      patch.curvature = g2 > 1e-24 ? (g2 * H.trace () - g.dot (H * g)) / (g2 * std::sqrt (g2)) : 0.0;
+      if (g.dot (nc) < 0.0)
+        patch.curvature = -patch.curvature;
+    }
+  });
+  std::vector<double> radii;
+  radii.reserve (patches_.size ());
+  for (const Patch& patch : patches_)
+    radii.push_back (patch.radius);
+  max_radius_ = *std::max_element (radii.begin (), radii.end ());
+  std::nth_element (radii.begin (), radii.begin () + radii.size () * 9 / 10, radii.end ());
+  typical_radius_ = radii[radii.size () * 9 / 10];
+  if (failed.load () == n)
+    return Status::failure ("no local RBF system could be solved");
+  return Status::success ();
+}
+
+void
+RbfDistance::evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f,
+                        Eigen::Vector3d& grad, Eigen::Matrix3d* hessian) const
+{
+  f = 0.0;
+  grad.setZero ();
+  if (hessian)
+    hessian->setZero ();
+  const double inv_delta = 1.0 / patch.delta;
+  const double c = 20.0 * inv_delta * inv_delta;
+  const int32_t* member = &members_[static_cast<std::size_t> (patch.first / 3)];
+  const float* lambda = &weights_[patch.first];
+  Eigen::Vector3d node[3];
+  for (int a = 0; a < patch.count; ++a)
+  {
+    if (a % 3 == 0)
+      patchNodes (member[a / 3], patch.eta, node);
+    const Eigen::Vector3d d = x - node[a % 3];
+    const double dist = d.norm ();
+    const double r = dist * inv_delta;
+    if (r >= 1.0)
+      continue;
+    const double s = 1.0 - r;
+    const double s3 = s * s * s;
+    f += lambda[a] * s3 * s * (4.0 * r + 1.0);
+    // grad phi = -(20 / delta^2) (1 - r)^3 (x - c)
+    grad -= (lambda[a] * c * s3) * d;
+    if (hessian && dist > 1e-14)
+    {
+      // H phi = -(20 / delta^2) [ (1 - r)^3 I - 3 (1 - r)^2 / (r delta^2) (x - c)(x - c)^T ]
+      const double t = 3.0 * s * s * inv_delta * inv_delta / r;
+      hessian->diagonal ().array () -= lambda[a] * c * s3;
+      hessian->noalias () += (lambda[a] * c * t) * (d * d.transpose ());
+    }
+    else if (hessian)
+      hessian->diagonal ().array () -= lambda[a] * c * s3;
+  }
+}
+
+double
+RbfDistance::patchValue (std::size_t i, const Eigen::Vector3d& x, Eigen::Vector3d* gradient) const
+{
+  double f;
+  Eigen::Vector3d g;
+  if (patches_[i].count == 0)
+  {
+    if (gradient)
+      gradient->setZero ();
+    return 0.0;
+  }
+  evalPatch (patches_[i], x, f, g, nullptr);
+  if (gradient)
+    *gradient = g;
+  return f;
+}
+
+RbfSample
+RbfDistance::evaluate (const Eigen::Vector3d& x, const Eigen::Vector3d& reference,
+                       bool want_curvature) const
+{
+  thread_local std::vector<int> idx;
+  thread_local std::vector<double> sqd;
+  search_->knn (x, params_.blend_patches, idx, sqd);
+  return blend (x, reference, want_curvature, idx.data (), sqd.data (), idx.size ());
+}
+
+RbfSample
+RbfDistance::blend (const Eigen::Vector3d& x, const Eigen::Vector3d& reference, bool want_curvature,
+                    const int* idx, const double* sqd, std::size_t count) const
+{
+  RbfSample out;
+  if (count == 0)
+  {
+    out.distance = std::numeric_limits<double>::infinity ();
+    return out;
+  }
+  const double euclid = std::sqrt (sqd[0]);
+  out.distance = euclid;
+  if (euclid > max_radius_)
+    return out;
+  double wsum = 0.0, dsum = 0.0, ksum = 0.0;
+  Eigen::Vector3d step = Eigen::Vector3d::Zero ();
+  for (std::size_t a = 0; a < count; ++a)
+  {
+    const Patch& patch = patches_[idx[a]];
+    if (patch.count == 0)
+      continue;
+    const double w = wendlandC2 (std::sqrt (sqd[a]) / patch.radius);
+    if (w <= 0.0)
+      continue;
+    double f;
+    Eigen::Vector3d g;
+    evalPatch (patch, x, f, g, nullptr);
+    const double g2 = g.squaredNorm ();
+    if (!(g2 > 1e-24))
+      continue;
+    const double gn = std::sqrt (g2);
+    wsum += w;
+    dsum += w * std::abs (f) / gn;
+    step -= w * (f / g2) * g;
+    // The data's curvature, from the patch centre: off the surface the interpolant's level sets
+    // are no longer those of a distance and their curvature is meaningless.
+    if (want_curvature)
+      ksum += w * (normals_[idx[a]].dot (reference) < 0.0 ? -patch.curvature : patch.curvature);
+  }
+  if (wsum <= 0.0)
+    return out;
+  out.supported = true;
+  out.distance = std::min (euclid, dsum / wsum);
+  out.projection_step = step / wsum;
+  out.curvature = ksum / wsum;
+  return out;
+}
+
+void
+RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& reference,
+                            bool want_curvature, double block, std::vector<RbfSample>& out) const
+{
+  const long n = static_cast<long> (x.size ());
+  out.assign (n, RbfSample{});
+  if (n == 0)
+    return;
+  // Sort the points by cube so that every cube is one contiguous run.
+  std::vector<std::pair<std::array<int, 3>, long>> keyed (n);
+  for (long i = 0; i < n; ++i)
+    keyed[i] = {{static_cast<int> (std::floor (x[i].x () / block)), static_cast<int> (std::floor (x[i].y () / block)),
+                 static_cast<int> (std::floor (x[i].z () / block))}, i};
+  std::sort (keyed.begin (), keyed.end ());
+  std::vector<long> starts;
+  for (long i = 0; i < n; ++i)
+    if (i == 0 || keyed[i].first != keyed[i - 1].first)
+      starts.push_back (i);
+  starts.push_back (n);
+  const double half_diagonal = 0.5 * std::sqrt (3.0) * block;
+  const double reach = std::min (max_radius_, 2.0 * typical_radius_);
+  const double radius = half_diagonal + reach;
+  const int k = params_.blend_patches;
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero ();
+  detail::parallelFor (static_cast<long> (starts.size ()) - 1, [&] (long b) {
+    thread_local std::vector<int> cand;
+    thread_local std::vector<double> cand_d2;
+    thread_local std::vector<std::pair<double, int>> local;
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> sqd;
+    const auto& key = keyed[starts[b]].first;
+    const Eigen::Vector3d centre ((key[0] + 0.5) * block, (key[1] + 0.5) * block, (key[2] + 0.5) * block);
+    search_->radius (centre, radius, cand, cand_d2);
+    for (long m = starts[b]; m < starts[b + 1]; ++m)
+    {
+      const long i = keyed[m].second;
+      const Eigen::Vector3d& ref = reference.empty () ? zero : reference[i];
+      local.clear ();
+      for (std::size_t a = 0; a < cand.size (); ++a)
+        local.emplace_back (((*points_)[cand[a]] - x[i]).squaredNorm (), cand[a]);
+      const std::size_t take = std::min<std::size_t> (k, local.size ());
+      std::partial_sort (local.begin (), local.begin () + take, local.end ());
+      // Every sample nearer than `reach` to x is a candidate; beyond it the answer could be wrong.
+      if (take == 0 || std::sqrt (local[0].first) > reach)
+      {
+        out[i] = evaluate (x[i], ref, want_curvature);
+        continue;
+      }
+      idx.resize (take);
+      sqd.resize (take);
+      for (std::size_t a = 0; a < take; ++a)
+      {
+        sqd[a] = local[a].first;
+        idx[a] = local[a].second;
+      }
+      out[i] = blend (x[i], ref, want_curvature, idx.data (), sqd.data (), take);
+    }
+  }, 1);
+}
+
+double
+RbfDistance::distance (const Eigen::Vector3d& x) const
+{
+  return evaluate (x, Eigen::Vector3d::Zero (), false).distance;
+}
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,614 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//
+// LevelSetPDE driver: initialisation (winding number on a sparse octree with oriented normals,
+// winding_interior.cpp; else dense tagging with closing on the coarsest level), coarse-to-fine
+// semi-implicit co-volume flow on a sparse narrow band, meshing and projection (doc/LEVEL_SET_PDE.md
+// sections 1-4 and 7).
+#include <pcl_ext/level_set_pde/co_volume.h>
+#include <pcl_ext/core/timing.h>
+#include <pcl_ext/level_set_pde/solver.h>
+#include <pcl_ext/grid/vertex_projection.h>
+#include <pcl_ext/geometry/mesh_fairing.h>
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/geometry/winding_number.h>
+
+#include "core/parallel.h"
+#include "level_set_pde/closing_interior.h"
+#include "grid/level_grid.h"
+#include "level_set_pde/winding_interior.h"
+
+#include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/TopologyToLevelSet.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <queue>
+
+namespace pcl_ext {
+namespace numerics {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::FloatGrid;
+using openvdb::Int32Grid;
+using Clock = std::chrono::steady_clock;
+using detail::centre;
+using detail::kBatchBlockVoxels;
+/// (not one of OpenVDB's predefined grid types, and never written to a file)
+using Vec2SGrid = openvdb::Grid<openvdb::tree::Tree4<openvdb::Vec2s, 5, 4, 3>::Type>;
+
+
+/// Lazily evaluated RBF distance d and oriented curvature kappa on the voxels of one level, in one
+/// grid of (d, kappa) pairs (one tree instead of two: they always share their topology).
+class DistanceCache
+{
+public:
+  DistanceCache (const RbfDistance& rbf, openvdb::math::Transform::Ptr xform)
+    : rbf_ (rbf), xform_ (std::move (xform)), dk_ (Vec2SGrid::create (openvdb::Vec2s (-1.f, 0.f)))
+  {}
+
+  /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
+  void ensure (const FloatGrid& u)
+  {
+    openvdb::MaskGrid mask;
+    mask.tree ().topologyUnion (u.tree ());
+    openvdb::tools::dilateActiveValues (mask.tree (), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                        openvdb::tools::IGNORE_TILES);
+    std::vector<Coord> todo;
+    {
+      auto acc = dk_->getConstAccessor ();
+      for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
+        if (acc.getValue (it.getCoord ())[0] < 0.f)
+          todo.push_back (it.getCoord ());
+    }
+    const double h = xform_->voxelSize ()[0];
+    auto acc = dk_->getAccessor ();
+    // In chunks (tree order keeps them compact in space) so the temporaries stay small.
+    constexpr long kChunk = 1 << 16;
+    std::vector<Eigen::Vector3d> x, grad;
+    std::vector<RbfSample> samples;
+    for (long first = 0; first < static_cast<long> (todo.size ()); first += kChunk)
+    {
+      const long n = std::min<long> (kChunk, static_cast<long> (todo.size ()) - first);
+      x.resize (n);
+      grad.resize (n);
+      detail::parallelChunks (n, 1024, [&] (long begin, long end) {
+        auto uacc = u.getConstAccessor ();
+        for (long i = begin; i < end; ++i)
+        {
+          const Coord& c = todo[first + i];
+          x[i] = centre (*xform_, c);
+          // grad u by central differences orients the curvature outward (u < 0 inside).
+          grad[i] = Eigen::Vector3d (
+              uacc.getValue (c.offsetBy (1, 0, 0)) - uacc.getValue (c.offsetBy (-1, 0, 0)),
+              uacc.getValue (c.offsetBy (0, 1, 0)) - uacc.getValue (c.offsetBy (0, -1, 0)),
+              uacc.getValue (c.offsetBy (0, 0, 1)) - uacc.getValue (c.offsetBy (0, 0, -1)));
+        }
+      });
+      rbf_.evaluateBatch (x, grad, true, kBatchBlockVoxels * h, samples);
+      for (long i = 0; i < n; ++i)
+      {
+        const RbfSample& smp = samples[i];
+        // Curvatures the grid cannot represent (|kappa| > 1/h) come from extrapolated patches,
+        // not from the data: clamp them. Only trusted where the RBF supports it.
+        const float kappa = (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
+                                ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
+                                : 0.f;
+        acc.setValue (todo[first + i], openvdb::Vec2s (static_cast<float> (std::min (smp.distance, 1e6 * h)), kappa));
+      }
+    }
+  }
+
+  /// (d, kappa) per voxel; d < 0 where not evaluated.
+  const Vec2SGrid& field () const { return *dk_; }
+
+private:
+  const RbfDistance& rbf_;
+  openvdb::math::Transform::Ptr xform_;
+  Vec2SGrid::Ptr dk_;
+};
+
+/// The unknowns of one step: the active voxels of u, numbered in tree order.
+struct Band
+{
+  std::vector<Coord> coords;
+  Int32Grid::Ptr index;
+
+  explicit Band (const FloatGrid& u)
+  {
+    index = Int32Grid::create (-1);
+    index->tree ().topologyUnion (u.tree ());
+    index->tree ().voxelizeActiveTiles ();
+    coords.reserve (index->activeVoxelCount ());
+    int32_t id = 0;
+    for (auto it = index->tree ().beginValueOn (); it; ++it)
+    {
+      it.setValue (id++);
+      coords.push_back (it.getCoord ());
+    }
+  }
+};
+
+struct StepSettings
+{
+  double h, tau, eps, g_min, g_max;
+  bool compensate;
+};
+
+/// Assemble the semi-implicit system of one step (doc/LEVEL_SET_PDE.md section 3) and return the
+/// discrete energy sum_T g_T |grad u_T|_eps |T| of the current u.
+double
+assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& s,
+          BandSystem& sys, std::vector<float>& x0)
+{
+  const long n = static_cast<long> (band.coords.size ());
+  sys.diag.assign (n, 0.f);
+  sys.rhs.assign (n, 0.f);
+  sys.off.assign (6 * n, 0.f);
+  sys.nbr.assign (6 * n, -1);
+  x0.resize (n);
+  const double h2 = s.h * s.h;
+  const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
+  return detail::parallelSum<double> (n, 2048, [&] (long begin, long end) {
+    double energy = 0.0;
+    auto uacc = u.getConstAccessor ();
+    auto dacc = cache.field ().getConstAccessor ();
+    auto iacc = band.index->getConstAccessor ();
+    double uu[27], gg[27];
+    CoVolumeStencil st;
+    for (long r = begin; r < end; ++r)
+    {
+      const Coord& p = band.coords[r];
+      for (int k = -1, m = 0; k <= 1; ++k)
+        for (int j = -1; j <= 1; ++j)
+          for (int i = -1; i <= 1; ++i, ++m)
+          {
+            const Coord c = p.offsetBy (i, j, k);
+            uu[m] = uacc.getValue (c);
+            const float d = dacc.getValue (c)[0];
+            gg[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
+          }
+      computeStencil (uu, s.h, s.eps, st);
+      double gc[8];
+      for (int c = 0; c < 8; ++c)
+        gc[c] = cornerValue (gg, c);
+      double diag = 0.0, rhs = 0.0;
+      for (int z = 0; z < 6; ++z)
+      {
+        const int qi = 13 + kFaceOffsets[z][0] + 3 * kFaceOffsets[z][1] + 9 * kFaceOffsets[z][2];
+        double a = 0.0, e = 0.0;
+        for (int l = 0; l < 4; ++l)
+        {
+          int c0, c1;
+          faceCorners (z, l, c0, c1);
+          const double gT = 0.25 * (gg[13] + gg[qi] + gc[c0] + gc[c1]);
+          a += gT / st.grad_eps[z][l];
+          e += gT * st.grad_eps[z][l];
+        }
+        a *= 0.25 * s.tau;
+        const int32_t q = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+        // Each face once: the + faces of every band voxel, and - faces towards Dirichlet voxels.
+        if ((z % 2) == 1 || q < 0)
+          energy += e * tet_volume;
+        diag += a;
+        if (q >= 0)
+        {
+          sys.off[6 * r + z] = static_cast<float> (a);
+          sys.nbr[6 * r + z] = q;
+        }
+        else
+          rhs += a * uu[qi];
+      }
+      const double mh2 = st.m * h2;
+      sys.diag[r] = static_cast<float> (diag + mh2);
+      rhs += mh2 * uu[13];
+      if (s.compensate)
+        rhs -= s.tau * h2 * gg[13] * dacc.getValue (p)[1];
+      sys.rhs[r] = static_cast<float> (rhs);
+      x0[r] = static_cast<float> (uu[13]);
+    }
+    return energy;
+  });
+}
+
+/// RMS motion of the zero level set in one step, in voxels: the distance to the surface
+/// u / |grad u| before and after, at band voxels within one voxel of it. (Our convergence measure:
+/// the flow keeps compressing the level sets around the data and re-distancing resets them, so the
+/// plain ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band never settles even when the surface has.)
+double
+interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const std::vector<float>& after,
+                 double h)
+{
+  double sum = 0.0;
+  std::size_t count = 0;
+  auto distance = [&] (const std::vector<float>& u, std::size_t r) {
+    const int32_t* nb = &sys.nbr[6 * r];
+    const Eigen::Vector3d g (u[nb[1]] - u[nb[0]], u[nb[3]] - u[nb[2]], u[nb[5]] - u[nb[4]]);
+    return u[r] / std::max (0.5 * g.norm () / h, 0.1);
+  };
+  for (std::size_t r = 0; r < before.size (); ++r)
+  {
+    if (std::abs (before[r]) >= h)
+      continue;
+    const int32_t* nb = &sys.nbr[6 * r];
+    if (std::min ({nb[0], nb[1], nb[2], nb[3], nb[4], nb[5]}) < 0)
+      continue;
+    const double d = distance (after, r) - distance (before, r);
+    sum += d * d;
+    ++count;
+  }
+  return count > 0 ? std::sqrt (sum / count) / h : 0.0;
+}
+
+/// Components of the initial surface smaller than this along every axis (voxels of the first
+/// level run) are not counted as parts (LevelSetPDEResult::initial_components).
+constexpr double kInitialPartVoxels = 4.0;
+
+
+std::string
+vanished (int resolution, bool coarsest)
+{
+  std::string msg = "the surface vanished during the flow at resolution " + std::to_string (resolution);
+  if (coarsest)
+    msg += " (the data enclose no volume at this resolution: holes wider than the closing radius, "
+           "or parts thinner than a few voxels; raise the maximum hole size or the resolution)";
+  return msg;
+}
+
+std::vector<int>
+levelResolutions (const LevelSetPDEParameters& p)
+{
+  std::vector<int> res;
+  for (int l = p.levels - 1; l >= 0; --l)
+  {
+    const int n = static_cast<int> (std::lround (p.resolution * std::pow (p.level_ratio, l)));
+    if (n >= p.min_coarse_resolution || l == 0)
+      res.push_back (n);
+  }
+  return res;
+}
+
+} // namespace
+
+Status
+validate (const LevelSetPDEParameters& p)
+{
+  if (p.resolution < 16 || p.resolution > 1024)
+    return Status::failure ("resolution must be in [16, 1024]");
+  if (p.levels < 1 || p.levels > 6)
+    return Status::failure ("levels must be in [1, 6]");
+  if (!(p.level_ratio >= 0.25 && p.level_ratio <= 0.9))
+    return Status::failure ("level ratio must be in [0.25, 0.9]");
+  if (p.min_coarse_resolution < 8 || p.min_coarse_resolution > 256)
+    return Status::failure ("minimum coarse resolution must be in [8, 256]");
+  if (!(p.epsilon > 0.0 && p.epsilon <= 1.0))
+    return Status::failure ("epsilon must be in (0, 1]");
+  if (!(p.time_step > 0.0 && p.time_step <= 10.0))
+    return Status::failure ("time step must be in (0, 10]");
+  if (p.max_steps_coarse < 0 || p.max_steps_fine < 0 || p.max_steps_coarse_winding < 0)
+    return Status::failure ("step limits must be >= 0");
+  if (!(p.tolerance >= 0.0))
+    return Status::failure ("tolerance must be >= 0");
+  if (!(p.solver_tolerance >= 1e-6 && p.solver_tolerance <= 1e-1))
+    return Status::failure ("solver tolerance must be in [1e-6, 1e-1] (the solver works in float)");
+  if (p.solver_max_iterations < 1)
+    return Status::failure ("solver iterations must be >= 1");
+  if (!(p.band_width >= 2.0 && p.band_width <= 8.0 && p.fine_band_width >= 2.0 && p.fine_band_width <= 8.0))
+    return Status::failure ("band width must be in [2, 8] voxels");
+  if (p.redistance_interval < 1)
+    return Status::failure ("redistance interval must be >= 1");
+  if (!(p.max_hole_fill >= 1.0 && p.max_hole_fill <= 20.0))
+    return Status::failure ("max hole fill must be in [1, 20] voxels");
+  if (!(p.min_weight > 0.0 && p.min_weight < p.max_hole_fill))
+    return Status::failure ("min weight must be in (0, max hole fill)");
+  if (!(p.tag_threshold > 0.0))
+    return Status::failure ("tag threshold must be > 0");
+  if (p.max_hole_size > 64 || p.max_closing_radius < 0 || p.max_closing_radius > 64)
+    return Status::failure ("closing radius must be <= 64 voxels");
+  if (p.smoothing < -1 || p.smoothing > 1 || !(p.noise_ratio > 0.0) || !(p.smoothing_radius > 0.0))
+    return Status::failure ("smoothing must be -1, 0 or 1 with positive noise ratio and radius");
+  if (!(p.closing_band_factor >= 0.0))
+    return Status::failure ("closing band factor must be >= 0");
+  if (!(p.smoothed_regularization >= 0.0))
+    return Status::failure ("smoothed regularization must be >= 0");
+  if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
+    return Status::failure ("projection settings must be >= 0");
+  if (!(p.fairing_distance >= 1.0 && p.fairing_distance <= 100.0))
+    return Status::failure ("fairing distance must be in [1, 100]");
+  return Status::success ();
+}
+
+Status
+solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
+                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+{
+  openvdb::initialize ();
+  result.levels.clear ();
+  result.mesh.clear ();
+  result.cancelled = false;
+  result.removed_components = 0;
+  result.initial_components = 0;
+  result.components = 0;
+  result.coarse_retry = false;
+  result.faired_vertices = 0;
+  result.fairing_seconds = 0.0;
+  if (Status s = validate (p); !s.ok)
+    return s;
+
+  std::vector<int> res = levelResolutions (p);
+  auto report = [&] (double fraction, const std::string& phase) {
+    if (progress && !progress (std::clamp (fraction, 0.0, 1.0), phase))
+    {
+      result.cancelled = true;
+      return false;
+    }
+    return true;
+  };
+
+  const auto t_flow = Clock::now ();
+  // Inside/outside by the winding number of the oriented samples (only when every sample has a
+  // usable normal: a partial set would leave holes in the dipole sheet), on the voxels of the
+  // finest level (winding_finest: then that level alone runs) or of the coarsest.
+  detail::WindingInterior winding_interior;
+  double winding_seconds = 0.0;
+  if (p.winding_decisive <= 1.0 && p.max_hole_size < 0 && !oriented_normals.empty () &&
+      oriented_normals.size () == rbf.points ().size ())
+  {
+    const auto t_winding = Clock::now ();
+    std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
+    bool complete = true;
+    for (std::size_t i = 0; i < unit.size () && complete; ++i)
+    {
+      const double len = oriented_normals[i].norm ();
+      complete = len > 1e-12 && std::isfinite (len);
+      if (complete)
+        unit[i] = oriented_normals[i] / len;
+    }
+    if (complete)
+    {
+      WindingNumber winding;
+      winding.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
+      const int tag_res = p.winding_finest ? res.back () : res.front ();
+      const int pad = static_cast<int> (std::ceil (p.tag_threshold)) + static_cast<int> (std::ceil (p.band_width)) + 3;
+      auto xform = openvdb::math::Transform::createLinearTransform (1.0 / tag_res);
+      winding_interior = detail::windingInterior (winding, rbf.points (), unit, rbf.search (), *xform, p.tag_threshold, pad,
+                                                  p.winding_decisive);
+      if (winding_interior.mask && p.winding_finest)
+        res = {res.back ()};
+    }
+    winding_seconds = secondsSince (t_winding);
+  }
+  // Progress weight of a level ~ its band size ~ resolution^2.
+  std::vector<double> weight (res.size ());
+  double wsum = 0.0;
+  for (std::size_t l = 0; l < res.size (); ++l)
+    wsum += (weight[l] = static_cast<double> (res[l]) * res[l]);
+  double done = 0.0;
+
+  FloatGrid::Ptr u;
+  float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
+  for (std::size_t l = 0; l < res.size (); ++l)
+  {
+    const auto t_level = Clock::now ();
+    LevelStatistics stats;
+    stats.resolution = res[l];
+    const double h = 1.0 / res[l];
+    auto xform = openvdb::math::Transform::createLinearTransform (h);
+    const std::string phase = "flow " + std::to_string (res[l]);
+    // This level's band half width; the coarsest may widen it below for a large closing.
+    const float base_bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
+    float bw = base_bw;
+    if (!report (done / wsum * 0.9, phase))
+      return Status::failure ("cancelled");
+
+    if (l == 0)
+    {
+      stats.winding_decisive = winding_interior.decisive;
+      openvdb::MaskGrid::Ptr mask;
+      if (winding_interior.mask)
+      {
+        mask = winding_interior.mask;
+        stats.winding_number = true;
+        stats.closing_radius = 0;
+      }
+      else
+        mask = detail::tagInterior (rbf, p, xform, stats.closing_radius);
+      if (mask->activeVoxelCount () == 0)
+        return Status::failure ("the tagging initialisation found no interior");
+      // The closing leaves the initial surface up to R voxels from the data (over the holes and
+      // the concavities it bridged); a wider band lets it travel that far in the same steps.
+      bw = static_cast<float> (std::clamp (p.closing_band_factor * stats.closing_radius, p.band_width, 8.0));
+      u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (bw)), 0, 0, 0);
+      if (u && u->activeVoxelCount () > 0)
+      {
+        // Components of the initial surface (coarse, cheap): the flow must not add any.
+        // Pockets a few voxels across (the shell encloses some in concave corners) are not parts:
+        // the flow removes them.
+        IndexedMesh initial;
+        meshNarrowBand (*u, initial);
+        removeSmallComponents (initial, kInitialPartVoxels * h);
+        std::vector<int> label;
+        result.initial_components = labelComponents (initial, label);
+      }
+    }
+    else
+      u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, xform.get ());
+    if (!u || u->activeVoxelCount () == 0)
+      return Status::failure (vanished (res[l], l == 0));
+
+    DistanceCache cache (rbf, xform);
+    const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
+                                p.curvature_compensation};
+    // A winding-number start lies within tag_threshold of the data (no closing to travel back
+    // from): that level takes max_steps_coarse_winding steps, whether finer levels follow or it
+    // is the finest itself (winding_finest).
+    const int max_steps = l > 0                 ? p.max_steps_fine
+                          : stats.winding_number ? std::min (p.max_steps_coarse, p.max_steps_coarse_winding)
+                                                  : p.max_steps_coarse;
+    std::unique_ptr<Band> band;
+    BandSystem sys;
+    std::vector<float> x, x_old;
+    for (int step = 0; step < max_steps; ++step)
+    {
+      if (!band)
+      {
+        band = std::make_unique<Band> (*u);
+        cache.ensure (*u);
+      }
+      stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
+      x_old = x;
+      const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+      stats.solver_iterations += rep.iterations;
+      stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
+      stats.interface_motion = interfaceMotion (sys, x_old, x, h);
+      {
+        auto acc = u->getAccessor ();
+        for (std::size_t i = 0; i < x.size (); ++i)
+          acc.setValueOnly (band->coords[i], static_cast<float> (x[i]));
+      }
+      stats.steps = step + 1;
+      stats.band_width = bw;
+      stats.band_voxels = x.size ();
+      if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
+      {
+        if (bw > base_bw)
+          // A band widened for a large closing: the surface still travels far, re-distance exactly.
+          u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
+        else
+        {
+          // Otherwise the surface is near its place: OpenVDB's tracker re-normalises and trims
+          // the band in place, at a tenth of the cost of a rebuild through a mesh.
+          openvdb::tools::LevelSetTracker<FloatGrid> tracker (*u);
+          tracker.track ();
+        }
+        if (!u || u->activeVoxelCount () == 0)
+          return Status::failure (vanished (res[l], l == 0));
+        band.reset ();
+      }
+      if (!report ((done + weight[l] * (step + 1) / std::max (1, max_steps)) / wsum * 0.9, phase))
+        return Status::failure ("cancelled");
+      if (stats.interface_motion < p.tolerance)
+      {
+        stats.converged = true;
+        break;
+      }
+    }
+    if (stats.steps > 0)
+    {
+      if (!band)
+      {
+        band = std::make_unique<Band> (*u);
+        cache.ensure (*u);
+      }
+      stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
+    }
+    done += weight[l];
+    final_bw = base_bw;
+    stats.seconds = secondsSince (t_level) + (l == 0 ? winding_seconds : 0.0);
+    result.levels.push_back (stats);
+  }
+  result.flow_seconds = secondsSince (t_flow);
+
+  if (!report (0.9, "mesh"))
+    return Status::failure ("cancelled");
+  const auto t_mesh = Clock::now ();
+  meshNarrowBand (*u, result.mesh);
+  // Bubbles smaller than the grid can resolve (two voxels across) are artefacts of the flow, not
+  // parts of the shape: a thin part that pinches off leaves a few triangles behind.
+  result.removed_components = removeSmallComponents (result.mesh, 2.0 / res.back ());
+  result.mesh_seconds = secondsSince (t_mesh);
+  if (result.mesh.empty ())
+    return Status::failure ("the zero level set is empty");
+  {
+    std::vector<int> label;
+    result.components = labelComponents (result.mesh, label);
+  }
+  // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
+  // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)
+  // the coarse start - a coarser level first, whose surface is thicker - keeps parts whole more
+  // often: run it and keep whichever result has fewer components. (Only on a split: separate
+  // parts a few voxels apart - the initial surface has them already - the coarse start fuses.)
+  if (p.winding_finest && !result.levels.empty () && result.levels.front ().winding_number &&
+      levelResolutions (p).size () > 1 && result.components > result.initial_components)
+  {
+    LevelSetPDEParameters coarse = p;
+    coarse.winding_finest = false;
+    LevelSetPDEResult alt;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.09 * f, "retry: " + phase); };
+    const Status s = solveLevelSetPDE (rbf, coarse, alt, tail, oriented_normals);
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      return Status::failure ("cancelled");
+    }
+    if (s.ok && alt.components < result.components)
+    {
+      alt.flow_seconds += result.flow_seconds; // the time of both starts
+      alt.coarse_retry = true;
+      result = std::move (alt);
+      return s;
+    }
+  }
+
+  if (p.project_vertices && p.projection_iterations > 0)
+  {
+    if (!report (0.95, "project"))
+      return Status::failure ("cancelled");
+    const auto t_proj = Clock::now ();
+    const double h = 1.0 / res.back ();
+    std::vector<RbfSample> samples;
+    // Vertices without data support (holes) stay where the flow put them; large jumps mean the
+    // Newton iteration left the patch: clamped.
+    projectVertices (result.mesh.vertices, p.projection_iterations, p.max_projection * h,
+                     ProjectionOvershoot::clamp_and_stop,
+                     [&] (const std::vector<Eigen::Vector3d>& v, std::vector<char>& active, std::vector<Eigen::Vector3d>& step) {
+                       rbf.evaluateBatch (v, {}, false, kBatchBlockVoxels * h, samples);
+                       detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
+                         if (!active[i] || !samples[i].supported)
+                           active[i] = 0;
+                         else
+                           step[i] = samples[i].projection_step;
+                       });
+                     });
+    result.projection_seconds = secondsSince (t_proj);
+  }
+  if (p.fair_unsupported)
+  {
+    if (!report (0.97, "fair"))
+      return Status::failure ("cancelled");
+    const auto t_fair = Clock::now ();
+    const std::vector<Eigen::Vector3d>& points = rbf.points ();
+    const NeighborSearch& search = rbf.search ();
+    const double spacing = nearestSpacing (points, search);
+    const double far2 = std::pow (p.fairing_distance * std::max (1.0 / res.back (), spacing), 2);
+    const std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
+    std::vector<char> movable (v.size (), 0);
+    detail::parallelChunks (static_cast<long> (v.size ()), 1024, [&] (long b, long e) {
+      std::vector<int> idx;
+      std::vector<double> sqd;
+      for (long i = b; i < e; ++i)
+      {
+        search.knn (v[i], 1, idx, sqd);
+        movable[i] = !sqd.empty () && sqd[0] > far2;
+      }
+    });
+    if (Status s = fairVertices (result.mesh, movable, result.faired_vertices); !s.ok)
+      return s;
+    result.fairing_seconds = secondsSince (t_fair);
+  }
+  // The field users query is the signed distance to the final (projected) mesh, so that its zero
+  // set is the surface returned; it is built at the first query.
+  result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), final_bw, Frame{});
+  report (1.0, "done");
+  return Status::success ();
+}
+
+} // namespace numerics
+} // namespace pcl_ext

@@ -1,0 +1,380 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// TVSpline: tricubic B-spline fitted to points and normals with a total-variation penalty, solved
+// by split Bregman coarse to fine (doc/TV_SPLINE.md sections 1-5).
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/core/timing.h>
+#include <pcl_ext/geometry/point_statistics.h>
+#include <pcl_ext/tv_spline/solver.h>
+#include <pcl_ext/grid/vertex_projection.h>
+
+#include "core/parallel.h"
+#include "tv_spline/basis.h"
+#include "tv_spline/diagnostics.h"
+#include "tv_spline/level.h"
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/SignedFloodFill.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <tuple>
+#include <unordered_map>
+
+namespace pcl_ext {
+namespace numerics {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace detail; // tv_spline/basis.h, level.h, diagnostics.h
+
+
+/// Sample f at the voxels of \a xform within \a band (unit lengths) of its zero set.
+openvdb::FloatGrid::Ptr
+sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
+{
+  auto grid = openvdb::FloatGrid::create (static_cast<float> (band));
+  grid->setTransform (openvdb::math::Transform::createLinearTransform (voxel));
+  grid->setGridClass (openvdb::GRID_LEVEL_SET);
+  // 1-D value matrices at the sample coordinates i * voxel inside the box.
+  Mat1D m[3];
+  int first[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double lo = s.origin[a], hi = s.origin[a] + s.cells[a] * s.h;
+    first[a] = static_cast<int> (std::ceil (lo / voxel));
+    const int last = static_cast<int> (std::floor (hi / voxel));
+    m[a].cols = s.size (a);
+    for (int i = first[a]; i <= last; ++i)
+    {
+      double t, b[4];
+      const int cell = locate (i * voxel, s.origin[a], s.h, s.cells[a], t);
+      basisValues (t, b);
+      for (int k = 0; k < 4; ++k)
+        m[a].add (cell + k, b[k]);
+      m[a].endRow ();
+    }
+  }
+  // x and y passes on the whole box (coefficients along z stay), z per sample row.
+  const Dims d {s.size (0), s.size (1), s.size (2)};
+  std::vector<double> a, xy;
+  Dims da, dxy;
+  applyAxis (m[1], 1, s.coef, d, a, da);
+  applyAxis (m[0], 0, a, da, xy, dxy);
+  a.clear ();
+  a.shrink_to_fit ();
+  // Slabs of constant x, three at a time, so that a sign change to any of the six neighbours puts
+  // both voxels in the band (a steep f can jump over the band between two samples; a crossing
+  // seen along one axis only would leave the flood fill inconsistent and the mesh open). Samples
+  // on the faces of the box are forced outside: f is not defined beyond it, and a zero set that
+  // reaches the box closes there instead of leaving the mesh open.
+  auto acc = grid->getAccessor ();
+  const int nx = dxy[0], ny = dxy[1], nz = m[2].rows;
+  const float fb = static_cast<float> (band);
+  const std::size_t slab_size = static_cast<std::size_t> (ny) * nz;
+  std::vector<float> slab[3];
+  for (auto& v : slab)
+    v.resize (slab_size);
+  auto compute = [&] (int i, std::vector<float>& out) {
+    for (int j = 0; j < ny; ++j)
+    {
+      const double* src = &xy[(static_cast<std::size_t> (i) * ny + j) * dxy[2]];
+      for (int k = 0; k < nz; ++k)
+      {
+        double f = 0.0;
+        for (int e = m[2].start[k]; e < m[2].start[k + 1]; ++e)
+          f += m[2].val[e] * src[m[2].col[e]];
+        const bool face = i == 0 || i == nx - 1 || j == 0 || j == ny - 1 || k == 0 || k == nz - 1;
+        out[static_cast<std::size_t> (j) * nz + k] = face ? fb : static_cast<float> (f);
+      }
+    }
+  };
+  if (nx > 0)
+    compute (0, slab[2]);
+  for (int i = 0; i < nx; ++i)
+  {
+    // previous <- current, current <- next; slab[2] is then free for the next slab
+    std::swap (slab[0], slab[1]);
+    std::swap (slab[1], slab[2]);
+    if (i + 1 < nx)
+      compute (i + 1, slab[2]);
+    const std::vector<float>& cur = slab[1];
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k)
+      {
+        const std::size_t q = static_cast<std::size_t> (j) * nz + k;
+        const float v = cur[q];
+        const bool neg = v < 0.0f;
+        bool crossing = (k > 0 && (cur[q - 1] < 0.0f) != neg) || (k + 1 < nz && (cur[q + 1] < 0.0f) != neg) ||
+                        (j > 0 && (cur[q - nz] < 0.0f) != neg) || (j + 1 < ny && (cur[q + nz] < 0.0f) != neg) ||
+                        (i > 0 && (slab[0][q] < 0.0f) != neg) || (i + 1 < nx && (slab[2][q] < 0.0f) != neg);
+        if (std::abs (v) < fb || crossing)
+          acc.setValue (openvdb::Coord (first[0] + i, first[1] + j, first[2] + k), std::clamp (v, -fb, fb));
+      }
+  }
+  openvdb::tools::signedFloodFill (grid->tree ());
+  return grid;
+}
+
+
+} // namespace
+
+// ---- BSplineVolume --------------------------------------------------------------------------
+
+double
+BSplineVolume::evaluate (const Eigen::Vector3d& x, Eigen::Vector3d* gradient) const
+{
+  int base[3];
+  double w[3][4], d[3][4];
+  for (int a = 0; a < 3; ++a)
+  {
+    double t;
+    base[a] = locate (x[a], origin[a], h, cells[a], t);
+    basisValues (t, w[a]);
+    basisDerivatives (t, d[a]);
+  }
+  double f = 0.0;
+  Eigen::Vector3d g = Eigen::Vector3d::Zero ();
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+    {
+      const std::size_t row = index (base[0] + i, base[1] + j, base[2]);
+      for (int k = 0; k < 4; ++k)
+      {
+        const double c = coef[row + k];
+        f += c * w[0][i] * w[1][j] * w[2][k];
+        if (gradient)
+          g += c * Eigen::Vector3d (d[0][i] * w[1][j] * w[2][k], w[0][i] * d[1][j] * w[2][k],
+                                    w[0][i] * w[1][j] * d[2][k]);
+      }
+    }
+  if (gradient)
+    *gradient = g / h;
+  return f;
+}
+
+BSplineVolume
+BSplineVolume::subdivided () const
+{
+  BSplineVolume fine;
+  fine.origin = origin;
+  fine.h = 0.5 * h;
+  Mat1D r[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    fine.cells[a] = 2 * cells[a];
+    r[a].cols = size (a);
+    // fine k: odd k = 2j - 1 <- (c_{j-1} + 6 c_j + c_{j+1}) / 8, even k = 2j <- (c_j + c_{j+1}) / 2
+    for (int k = 0; k < fine.size (a); ++k)
+    {
+      if (k % 2 == 1)
+      {
+        const int j = (k + 1) / 2;
+        r[a].add (j - 1, 0.125);
+        r[a].add (j, 0.75);
+        r[a].add (j + 1, 0.125);
+      }
+      else
+      {
+        const int j = k / 2;
+        r[a].add (j, 0.5);
+        r[a].add (j + 1, 0.5);
+      }
+      r[a].endRow ();
+    }
+  }
+  Dims od;
+  applyKron (r[0], r[1], r[2], coef, Dims {size (0), size (1), size (2)}, fine.coef, od);
+  return fine;
+}
+
+// ---- solver ---------------------------------------------------------------------------------
+
+Status
+validate (const TVSplineParameters& p)
+{
+  if (p.resolution < 8 || p.resolution > 256)
+    return Status::failure ("resolution must be in [8, 256]");
+  if (p.levels < 1 || p.levels > 6)
+    return Status::failure ("levels must be in [1, 6]");
+  if ((p.resolution >> (p.levels - 1)) < 4)
+    return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
+  if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))
+    return Status::failure ("alpha must be finite (<= 0: automatic) and alpha length > 0");
+  if (!std::isfinite (p.lambda) || !(p.lambda_ratio >= 0.0 && std::isfinite (p.lambda_ratio)))
+    return Status::failure ("lambda must be finite (< 0: automatic) and lambda ratio >= 0");
+  if (!(p.mu_factor > 0.0 && std::isfinite (p.mu_factor)))
+    return Status::failure ("mu factor must be > 0");
+  if (p.iterations_coarse < 1 || p.iterations_fine < 0)
+    return Status::failure ("iterations must be >= 1 (coarsest) and >= 0 (finer levels)");
+  if (!(p.tolerance >= 0.0))
+    return Status::failure ("tolerance must be >= 0");
+  if (!(p.solver_tolerance > 0.0 && p.solver_tolerance < 1.0) || p.solver_max_iterations < 1)
+    return Status::failure ("solver tolerance must be in (0, 1) and iterations >= 1");
+  if (!(p.padding >= 0.0 && p.padding <= 1.0))
+    return Status::failure ("padding must be in [0, 1]");
+  if (p.sampling < 1 || p.sampling > 8)
+    return Status::failure ("sampling must be in [1, 8]");
+  if (p.active_margin > 64)
+    return Status::failure ("active margin must be <= 64 cells (< 0: whole box)");
+  if (p.projection_iterations < 0)
+    return Status::failure ("projection iterations must be >= 0");
+  if (!(p.support_distance > 0.0))
+    return Status::failure ("support distance must be > 0");
+  if (!(p.min_support_fraction >= 0.0 && p.min_support_fraction < 0.5))
+    return Status::failure ("min support fraction must be in [0, 0.5)");
+  return Status::success ();
+}
+
+Status
+solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+               const NeighborSearch& search, const TVSplineParameters& p, TVSplineResult& result,
+               const ProgressCallback& progress)
+{
+  openvdb::initialize ();
+  result = TVSplineResult ();
+  if (Status s = validate (p); !s.ok)
+    return s;
+  if (points.empty () || normals.size () != points.size ())
+    return Status::failure ("TVSpline needs one oriented normal per point");
+  for (const auto& n : normals)
+    if (!n.allFinite () || std::abs (n.norm () - 1.0) > 1e-3)
+      return Status::failure ("TVSpline needs unit normals (a normal is zero, non-finite or not normalised)");
+  auto report = [&] (double fraction, const std::string& phase) {
+    if (progress && !progress (std::clamp (fraction, 0.0, 1.0), phase))
+    {
+      result.cancelled = true;
+      return false;
+    }
+    return true;
+  };
+  const auto t_solve = Clock::now ();
+
+  // The coarsest box: the data's box plus padding (whole coarse cells, at least two).
+  Eigen::Vector3d lo = points.front (), hi = lo;
+  for (const auto& x : points)
+  {
+    lo = lo.cwiseMin (x);
+    hi = hi.cwiseMax (x);
+  }
+  const int coarse = p.resolution >> (p.levels - 1);
+  const double spacing = nearestSpacing (points, search);
+  result.orientation_disagreement = orientationDisagreement (points, normals, search);
+  BSplineVolume spline;
+  spline.h = 1.0 / coarse;
+  const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));
+  for (int a = 0; a < 3; ++a)
+  {
+    spline.cells[a] = std::max (1, static_cast<int> (std::ceil ((hi[a] - lo[a]) / spline.h - 1e-9))) + 2 * pad;
+    spline.origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * spline.cells[a] * spline.h;
+  }
+  spline.coef.assign (spline.numCoefficients (), 0.0);
+
+  double done = 0.0, total = 0.0;
+  for (int l = 0; l < p.levels; ++l)
+    total += std::pow (8.0, l);
+  for (int l = 0; l < p.levels; ++l)
+  {
+    if (l > 0)
+      spline = spline.subdivided ();
+    const auto t_level = Clock::now ();
+    TVSplineLevelStatistics stats;
+    stats.resolution = coarse << l;
+    stats.cells = spline.cells;
+    const double weight = std::pow (8.0, l) / total;
+    stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
+    stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
+    Level level (spline, points, normals, p, stats.alpha, stats.lambda, l == 0 ? -1 : p.active_margin);
+    stats.active_fraction = level.activeFraction ();
+    const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
+    if (iterations > 0)
+    {
+      Status s = level.solve (spline.coef, iterations, stats, [&] (double f) {
+        return report (0.9 * (done + weight * f), "fit " + std::to_string (stats.resolution));
+      });
+      if (!s.ok)
+        return s;
+    }
+    done += weight;
+    stats.seconds = secondsSince (t_level);
+    // Sheets at the coarser levels: the level's zero set sampled once per cell (cheap next to the
+    // solve), components counted, nothing removed. The finest level gets the final mesh's counts.
+    if (l + 1 < p.levels && p.level_diagnostics)
+    {
+      IndexedMesh coarse_mesh;
+      openvdb::FloatGrid::Ptr g = sampleNarrowBand (spline, spline.h, 3.0 * spline.h);
+      meshNarrowBand (*g, coarse_mesh);
+      std::vector<int> label;
+      std::vector<char> unsupported;
+      stats.components = countUnsupported (coarse_mesh, points, p.support_distance * spline.h, p.min_support_points,
+                                           p.min_support_fraction, label, unsupported);
+      stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
+    }
+    result.levels.push_back (stats);
+  }
+  result.solve_seconds = secondsSince (t_solve);
+
+  if (!report (0.9, "mesh"))
+    return Status::failure ("cancelled");
+  const auto t_mesh = Clock::now ();
+  const double voxel = spline.h / p.sampling;
+  openvdb::FloatGrid::Ptr grid = sampleNarrowBand (spline, voxel, 3.0 * voxel);
+  meshNarrowBand (*grid, result.mesh);
+  if (result.mesh.empty ())
+    return Status::failure ("f has no zero level set inside the box");
+
+  // Bubbles under two spline cells across are below what the spline resolves (noise leaves a few
+  // next to the surface).
+  result.small_components = removeSmallComponents (result.mesh, 2.0 * spline.h);
+  // Spurious sheets and outlier bubbles: components too few input points support.
+  {
+    std::vector<int> label;
+    std::vector<char> unsupported;
+    const std::size_t n = countUnsupported (result.mesh, points, p.support_distance * spline.h, p.min_support_points,
+                                            p.min_support_fraction, label, unsupported);
+    result.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
+    if (p.remove_unsupported && result.unsupported_components < n)
+      result.removed_components = removeComponents (result.mesh, label, unsupported);
+    TVSplineLevelStatistics& finest = result.levels.back ();
+    finest.components = n;
+    finest.unsupported_components = result.unsupported_components;
+    finest.removed_components = result.removed_components;
+  }
+  result.mesh_seconds = secondsSince (t_mesh);
+
+  if (p.projection_iterations > 0)
+  {
+    if (!report (0.95, "project"))
+      return Status::failure ("cancelled");
+    const auto t_proj = Clock::now ();
+    // Newton steps f / |grad f|^2 along grad f. The marching-cubes vertex is within a voxel of
+    // f = 0; a longer path left the cell's polynomial: the original is kept.
+    projectVertices (result.mesh.vertices, p.projection_iterations, voxel, ProjectionOvershoot::restore_at_end,
+                     [&] (const std::vector<Eigen::Vector3d>& v, std::vector<char>& active, std::vector<Eigen::Vector3d>& step) {
+                       detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
+                         if (!active[i])
+                           return;
+                         Eigen::Vector3d g;
+                         const double f = spline.evaluate (v[i], &g);
+                         const double g2 = g.squaredNorm ();
+                         if (!(g2 > 1e-12))
+                           active[i] = 0;
+                         else
+                           step[i] = -((f / g2) * g);
+                       });
+                     });
+    result.projection_seconds = secondsSince (t_proj);
+  }
+  result.field = ImplicitField (grid, Frame {});
+  result.spline = std::move (spline);
+  report (1.0, "done");
+  return Status::success ();
+}
+
+} // namespace numerics
+} // namespace pcl_ext

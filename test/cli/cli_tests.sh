@@ -1,0 +1,320 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# Command-line tests of pcd_to_mesh and sample_mesh, one case per ctest test.
+#
+# usage: test/cli/cli_tests.sh CASE PCD_TO_MESH SAMPLE_MESH DATA_DIR
+#   CASE         one of the functions case_* below (without the prefix), or "all"
+#   DATA_DIR     the repository's data/ (holds bunny_sample.pcd); nothing outside the repository
+#                is used, the other inputs are written by the tests themselves
+# Every case runs in its own temporary directory, removed afterwards.
+set -euo pipefail
+
+if [[ $# -ne 4 ]]; then
+  echo "usage: $0 CASE PCD_TO_MESH SAMPLE_MESH DATA_DIR" >&2
+  exit 2
+fi
+case_name=$1
+pcd_to_mesh=$(realpath "$2")
+sample_mesh=$(realpath "$3")
+data_dir=$(realpath "$4")
+
+# fail, run_tool, write_sphere_xyz, run_cases
+source "$(dirname "${BASH_SOURCE[0]}")/test_lib.sh"
+
+# The same sphere with its exact outward normals (x y z nx ny nz per line).
+write_sphere_normals_xyz() {
+  awk -v n="$2" 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5));
+    for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z); x = r * cos(g * i); y = r * sin(g * i);
+      printf "%.7f %.7f %.7f %.7f %.7f %.7f\n", x, y, z, x, y, z } }' >"$1"
+}
+
+# Octahedron as an OFF mesh (outward faces).
+write_octahedron_off() {
+  cat >"$1" <<'END_OFF'
+OFF
+# octahedron
+6 8 0
+1 0 0
+-1 0 0
+0 1 0
+0 -1 0
+0 0 1
+0 0 -1
+3 0 2 4
+3 2 1 4
+3 1 3 4
+3 3 0 4
+3 2 0 5
+3 1 2 5
+3 3 1 5
+3 0 3 5
+END_OFF
+}
+
+# A failed run: exit code != 0, exactly one stderr line with the prefix, no output, no temp file.
+expect_error() {
+  local output=$1
+  shift
+  run_tool "$pcd_to_mesh" "$@"
+  [[ $rc -ne 0 ]] || fail "exit code 0 for: $*"
+  [[ $(wc -l <err.txt) -eq 1 ]] || { cat err.txt >&2; fail "expected one stderr line for: $*"; }
+  grep -q '^pcd_to_mesh: error: ' err.txt || { cat err.txt >&2; fail "no error prefix for: $*"; }
+  [[ ! -e $output ]] || fail "output '$output' exists after: $*"
+  ! compgen -G "$output.tmp-*" >/dev/null || fail "temporary file left after: $*"
+  echo "ok: $* -> rc $rc: $(cat err.txt)"
+}
+
+# A binary or ASCII PLY with at least one vertex and one face.
+expect_nonempty_ply() {
+  [[ -s $1 ]] || fail "'$1' missing or empty"
+  [[ $(head -n 1 "$1" | tr -d '\r') == ply ]] || fail "'$1' is not a PLY file"
+  local header vertices faces
+  header=$(sed -n '1,/^end_header/p' "$1" | tr -d '\r')
+  vertices=$(awk '$1 == "element" && $2 == "vertex" { print $3 }' <<<"$header")
+  faces=$(awk '$1 == "element" && $2 == "face" { print $3 }' <<<"$header")
+  [[ ${vertices:-0} -gt 0 && ${faces:-0} -gt 0 ]] || fail "'$1' has $vertices vertices, $faces faces"
+  echo "ok: $1: $vertices vertices, $faces faces"
+}
+
+# An OBJ mesh (as PCL writes it) is closed, consistently oriented, outward and of sphere topology:
+# every edge in exactly two faces, once in each direction, V - E + F = 2, signed volume > 0.
+# With a second argument R it also checks that the vertices lie within R of the unit sphere.
+expect_closed_obj() {
+  [[ -s $1 ]] || fail "'$1' missing or empty"
+  local report
+  report=$(awk -v tol="${2:-0}" '
+    $1 == "v" { ++V; x[V] = $2; y[V] = $3; z[V] = $4
+                r = sqrt($2 * $2 + $3 * $3 + $4 * $4) - 1; if (r < 0) r = -r; if (r > maxr) maxr = r }
+    $1 == "f" { if (NF != 4) nontri++
+                for (i = 2; i <= 4; ++i) { split($i, a, "/"); w[i - 1] = a[1] + 0 }
+                for (i = 1; i <= 3; ++i) { p = w[i]; q = w[i % 3 + 1]; d[p "," q]++
+                                           u[(p < q) ? p "," q : q "," p]++ }
+                vol += x[w[1]] * (y[w[2]] * z[w[3]] - z[w[2]] * y[w[3]]) - y[w[1]] * (x[w[2]] * z[w[3]] - z[w[2]] * x[w[3]]) \
+                     + z[w[1]] * (x[w[2]] * y[w[3]] - y[w[2]] * x[w[3]]); ++F }
+    END { for (e in u) { ++E; if (u[e] != 2) open++ } for (e in d) if (d[e] != 1) inconsistent++
+          printf "V %d F %d euler %d open_edges %d inconsistent %d non_triangles %d volume %.4f max_radius_error %.5f\n",
+                 V, F, V - E + F, open, inconsistent, nontri, vol / 6, maxr
+          exit !(F > 0 && V - E + F == 2 && open == 0 && inconsistent == 0 && nontri == 0 && vol > 0 && (tol == 0 || maxr <= tol)) }' "$1") ||
+    fail "'$1' is not a closed outward sphere-like mesh: $report"
+  echo "ok: $1: $report"
+}
+
+expect_success() {
+  local output=$1
+  shift
+  run_tool "$pcd_to_mesh" "$@"
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "exit code $rc for: $*"; }
+  ! compgen -G "$output.tmp-*" >/dev/null || fail "temporary file left after: $*"
+}
+
+# ---- cases ----------------------------------------------------------------------------------
+
+case_help() {
+  run_tool "$pcd_to_mesh" -h
+  [[ $rc -eq 0 ]] || fail "-h exit code $rc"
+  grep -q '^Usage:' out.txt || fail "-h prints no usage"
+  grep -q -- '-resolution' out.txt || fail "-h does not list -resolution"
+  grep -q -- '-method M .*tvspline' out.txt || fail "-h does not offer -method tvspline"
+  grep -q -- '-orient_normals' out.txt || fail "-h does not list -orient_normals"
+  [[ ! -e bunny_mesh.ply ]] || fail "-h ran the demo"
+  echo "ok: -h"
+}
+
+case_bad_flag() {
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -bogus
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 64 -resolution 64
+}
+
+case_bad_value() {
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 12x
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -epsilon 0.1x
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -max_steps 40
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 4   # out of range
+  expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -method nosuch
+}
+
+case_empty_input() {
+  : >empty.pcd
+  : >empty.xyz
+  printf '# comments only\n\n' >blank.xyz
+  printf 'not a pcd file\n' >garbage.pcd
+  expect_error out.ply empty.pcd out.ply
+  expect_error out.ply empty.xyz out.ply
+  expect_error out.ply blank.xyz out.ply
+  expect_error out.ply garbage.pcd out.ply
+}
+
+case_missing_input() {
+  expect_error out.ply does_not_exist.pcd out.ply
+  expect_error out.ply "$data_dir/bunny_sample.pcd"     # only one file
+}
+
+case_unknown_extension() {
+  expect_error out.xyz "$data_dir/bunny_sample.pcd" out.xyz
+  expect_error out "$data_dir/bunny_sample.pcd" out
+  cp "$data_dir/bunny_sample.pcd" cloud.las
+  expect_error out.ply cloud.las out.ply
+}
+
+case_valid_sphere() {
+  write_sphere_xyz sphere.xyz 3000
+  expect_success sphere.ply sphere.xyz sphere.ply -resolution 32
+  expect_nonempty_ply sphere.ply
+  grep -q 'pcl::PointXYZ' out.txt || fail "xyz without normals not loaded as pcl::PointXYZ"
+}
+
+case_valid_bunny() {
+  expect_success bunny.ply "$data_dir/bunny_sample.pcd" bunny.ply -resolution 32 -quiet
+  expect_nonempty_ply bunny.ply
+  [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
+}
+
+case_output_formats() {
+  write_sphere_xyz sphere.xyz 3000
+  local ext
+  for ext in obj vtk stl; do
+    expect_success "sphere.$ext" sphere.xyz "sphere.$ext" -resolution 32 -quiet
+    [[ -s sphere.$ext ]] || fail "sphere.$ext missing or empty"
+    echo "ok: sphere.$ext ($(wc -c <"sphere.$ext") bytes)"
+  done
+}
+
+case_normals_input() {
+  # sample_mesh output with normals (PCD, PLY, xyz) is read as pcl::PointNormal.
+  write_octahedron_off octa.off
+  local ext
+  for ext in pcd ply xyz; do
+    run_tool "$sample_mesh" octa.off "octa.$ext" -n 3000 -seed 3
+    [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh -> .$ext: exit code $rc"; }
+    expect_success octa_mesh.ply "octa.$ext" octa_mesh.ply -resolution 32
+    grep -q 'pcl::PointNormal' out.txt || fail ".$ext with normals not loaded as pcl::PointNormal"
+    expect_nonempty_ply octa_mesh.ply
+    rm -f octa_mesh.ply
+  done
+}
+
+case_far_from_origin() {
+  # A sphere at (6e5, 5e6, 300) m (a LiDAR tile's coordinates): read in double, shifted before the
+  # reconstruction, written back as double PLY; every vertex within 1 % of the radius of the sphere
+  # (float coordinates there would step by 0.06 m and 0.5 m).
+  write_sphere_xyz unit.xyz 3000
+  awk '{ printf "%.6f %.6f %.6f\n", $1 + 600000.123, $2 + 5000000.456, $3 + 300 }' unit.xyz >tile.xyz
+  expect_success tile.ply tile.xyz tile.ply -resolution 48
+  grep -q 'far from the origin: shifted by' out.txt || fail "no shift reported"
+  grep -aq 'property double x' tile.ply || fail "tile.ply has no double coordinates"
+  local header nv
+  header=$(grep -abo 'end_header' tile.ply | head -1 | cut -d: -f1)
+  nv=$(grep -a '^element vertex' tile.ply | awk '{ print $3 }')
+  [[ $nv -gt 100 ]] || fail "too few vertices ($nv)"
+  od -A n -v -t f8 -j $((header + 11)) -N $((24 * nv)) tile.ply | tr -s ' ' '\n' | awk 'NF' |
+    awk -v nv="$nv" '{ c[NR % 3] = $1 } NR % 3 == 0 { x = c[1] - 600000.123; y = c[2] - 5000000.456; z = c[0] - 300;
+           r = sqrt(x * x + y * y + z * z); if (r < 0.99 || r > 1.01) bad++; n++ }
+         END { if (n != nv || bad > 0) { print n " vertices, " bad " off the sphere" > "/dev/stderr"; exit 1 } }' ||
+    fail "vertices not on the sphere in world coordinates"
+}
+
+case_sample_mesh() {
+  write_octahedron_off octa.off
+  run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
+  run_tool "$sample_mesh" octa.off b.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
+  cmp -s a.pcd b.pcd || fail "same arguments gave different bytes"
+  run_tool "$sample_mesh" octa.off c.pcd -n 2000 -seed 8 -noise 0.01 -normal_noise 5 -holes 2
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
+  ! cmp -s a.pcd c.pcd || fail "different seeds gave the same bytes"
+  run_tool "$sample_mesh" octa.off p.xyz -n 500 -no_normals
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "sample_mesh exit code $rc"; }
+  [[ $(wc -l <p.xyz) -eq 500 && $(awk 'NF != 3' p.xyz | wc -l) -eq 0 ]] || fail "-no_normals xyz is not 500 lines of x y z"
+  # every point lies on the octahedron |x| + |y| + |z| = 1
+  awk '{ s = ($1 < 0 ? -$1 : $1) + ($2 < 0 ? -$2 : $2) + ($3 < 0 ? -$3 : $3);
+         if (s < 0.9999 || s > 1.0001) bad++ } END { exit bad > 0 }' p.xyz || fail "points off the mesh"
+  run_tool "$sample_mesh" octa.off o.xyz -n 1000 -outliers 0.05 -no_normals
+  [[ $rc -eq 0 && $(wc -l <o.xyz) -eq 1050 ]] || fail "-outliers 0.05 did not add 50 points"
+  run_tool "$sample_mesh" octa.off z.pcd -n 10x
+  [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted -n 10x"
+  run_tool "$sample_mesh" missing.off z.pcd -n 10
+  [[ $rc -ne 0 && ! -e z.pcd ]] || fail "sample_mesh accepted a missing mesh"
+  echo "ok: sample_mesh deterministic, on the surface, strict"
+}
+
+case_tvspline_sphere() {
+  # Oriented normals in the input: used as given, no estimation.
+  write_sphere_normals_xyz sphere.xyz 3000
+  expect_success sphere.obj sphere.xyz sphere.obj -method tvspline -resolution 32
+  grep -q 'normals: 3000 valid, used as given (pcl::PointNormal)' out.txt || { cat out.txt; fail "input normals not used as given"; }
+  ! grep -q '^normals:' out.txt || fail "normals estimated although the input has them"
+  grep -q '^parameters: method tvspline, resolution 32, levels 3, alpha auto' out.txt || { cat out.txt; fail "parameters not printed"; }
+  grep -q '^components: ' out.txt || fail "no component counts"
+  grep -q '^time \[s\]: .*normals .*solve .*mesh .*projection' out.txt || fail "no phase times"
+  grep -q '^  progress: fit' err.txt || fail "no progress on stderr"
+  expect_closed_obj sphere.obj 0.01
+  # Numbers override the automatic weights; -quiet prints nothing.
+  expect_success sphere2.ply sphere.xyz sphere2.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 \
+                 -mu 5 -iterations 20,5 -keep_sheets -levels 2 -quiet
+  [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
+  expect_nonempty_ply sphere2.ply
+  run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets: exit code $rc"; }
+  expect_nonempty_ply sphere3.ply
+  grep -q 'alpha 0.004, lambda 0, ' out.txt || { cat out.txt; fail "given alpha/lambda not printed"; }
+  grep -q 'unsupported components kept' out.txt || fail "-keep_sheets not printed"
+}
+
+case_tvspline_no_normals() {
+  # xyz without normals: estimated (PCA) and oriented by the coarse level set, then meshed.
+  write_sphere_xyz sphere.xyz 3000
+  expect_success sphere.obj sphere.xyz sphere.obj -method tvspline -resolution 32
+  grep -q 'normals: none -> estimated and oriented (pcl::PointNormal)' out.txt || { cat out.txt; fail "no estimation announced"; }
+  grep -q '^normals:    estimated for 3000 points (3000 by PCA), oriented: .* 0 unresolved' out.txt ||
+    { cat out.txt; fail "no normal estimation line with counts"; }
+  grep -q '^  progress: normals' err.txt || fail "no progress of the normal estimation"
+  grep -q '^time \[s\]:   load [0-9.]*, normals [0-9.]*, solve' out.txt || fail "no normals time"
+  expect_closed_obj sphere.obj 0.01
+  # The shipped cloud (PCD without normal fields), and -normal_k.
+  expect_success bunny.ply "$data_dir/bunny_sample.pcd" bunny.ply -method tvspline -resolution 32 -normal_k 12
+  grep -q 'normals: PCA k 12' out.txt || fail "-normal_k not used"
+  grep -q '^normals:    estimated for 20000 points' out.txt || { cat out.txt; fail "bunny normals not estimated"; }
+  expect_nonempty_ply bunny.ply
+  # Scrambled input normals: -orient_normals repairs them, -no_normals replaces them.
+  write_sphere_normals_xyz good.xyz 3000
+  awk 'NR % 2 == 0 { $4 = -$4; $5 = -$5; $6 = -$6 } { print }' good.xyz >scrambled.xyz
+  expect_success oriented.obj scrambled.xyz oriented.obj -method tvspline -resolution 32 -orient_normals
+  grep -q '^normals:    re-oriented for 3000 points (0 by PCA), .*; 1500 flipped' out.txt ||
+    { cat out.txt; fail "-orient_normals did not flip the 1500 reversed normals"; }
+  expect_closed_obj oriented.obj 0.01
+  expect_success fresh.obj scrambled.xyz fresh.obj -method tvspline -resolution 32 -no_normals
+  grep -q 'normals: ignored -> estimated and oriented' out.txt || { cat out.txt; fail "-no_normals did not re-estimate"; }
+  expect_closed_obj fresh.obj 0.01
+}
+
+case_tvspline_bad_flag() {
+  local in=$data_dir/bunny_sample.pcd
+  expect_error out.ply "$in" out.ply -method tvspline -lambda abc
+  expect_error out.ply "$in" out.ply -method tvspline -lambda -1
+  expect_error out.ply "$in" out.ply -method tvspline -alpha 0
+  expect_error out.ply "$in" out.ply -method tvspline -alpha
+  expect_error out.ply "$in" out.ply -method tvspline -mu 0
+  expect_error out.ply "$in" out.ply -method tvspline -iterations 5
+  expect_error out.ply "$in" out.ply -method tvspline -iterations 0,5
+  expect_error out.ply "$in" out.ply -method tvspline -normal_k 2
+  expect_error out.ply "$in" out.ply -method tvspline -resolution 4
+  expect_error out.ply "$in" out.ply -method tvspline -resolution 64 -levels 6
+  expect_error out.ply "$in" out.ply -method tvspline -no_normals -orient_normals
+  # Options of the other method are refused, both ways.
+  expect_error out.ply "$in" out.ply -method tvspline -epsilon 0.1
+  expect_error out.ply "$in" out.ply -method tvspline -no_fairing
+  grep -q "'-no_fairing' belongs to -method levelset" err.txt || fail "unclear message: $(cat err.txt)"
+  expect_error out.ply "$in" out.ply -keep_sheets
+  expect_error out.ply "$in" out.ply -method levelset -lambda 0.1
+  grep -q "'-lambda' belongs to -method tvspline" err.txt || fail "unclear message: $(cat err.txt)"
+  # Input the normal estimation cannot orient (a plane encloses no volume): one line, no output.
+  awk 'BEGIN { for (i = 0; i < 30; ++i) for (j = 0; j < 30; ++j) printf "%g %g 0\n", i / 30, j / 30 }' >plane.xyz
+  expect_error out.ply plane.xyz out.ply -method tvspline -resolution 32 -quiet
+  grep -q 'normal' err.txt || fail "the error does not say it was the normals: $(cat err.txt)"
+}
+
+# ---- driver ---------------------------------------------------------------------------------
+
+run_cases pcl_ext_cli

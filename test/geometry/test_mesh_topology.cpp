@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <pcl_ext/geometry/mesh_fairing.h>
+#include <pcl_ext/geometry/mesh_topology.h>
+
+#include <gtest/gtest.h>
+
+using namespace pcl_ext::numerics;
+
+namespace {
+
+constexpr double kExact = 1e-12;
+constexpr double kSolve = 1e-9; ///< sparse Cholesky round-off on a few hundred unknowns
+
+/// (n+1)^2 vertices on [-1, 1]^2 at height f(x, y), each square split along the same diagonal, so
+/// every interior vertex has the six neighbours (+-1, 0), (0, +-1), +-(1, 1).
+template <typename F> IndexedMesh
+heightGrid (int n, const F& f)
+{
+  IndexedMesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+    {
+      const double x = -1.0 + 2.0 * i / n, y = -1.0 + 2.0 * j / n;
+      m.vertices.emplace_back (x, y, f (x, y));
+    }
+  auto id = [n] (int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+    {
+      m.triangles.emplace_back (id (i, j), id (i + 1, j), id (i + 1, j + 1));
+      m.triangles.emplace_back (id (i, j), id (i + 1, j + 1), id (i, j + 1));
+    }
+  return m;
+}
+
+IndexedMesh
+tetrahedron (const Eigen::Vector3d& offset = Eigen::Vector3d::Zero ())
+{
+  IndexedMesh m;
+  m.vertices = {offset, offset + Eigen::Vector3d (1, 0, 0), offset + Eigen::Vector3d (0, 1, 0),
+                offset + Eigen::Vector3d (0, 0, 1)};
+  // Counter-clockwise seen from outside.
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  return m;
+}
+
+} // namespace
+
+TEST (MeshTopology, ClosedTetrahedron)
+{
+  const MeshTopology t = analyzeMesh (tetrahedron ());
+  EXPECT_EQ (t.vertices, 4u);
+  EXPECT_EQ (t.edges, 6u);
+  EXPECT_EQ (t.faces, 4u);
+  EXPECT_TRUE (t.closed ());
+  EXPECT_TRUE (t.manifold ());
+  EXPECT_EQ (t.inconsistent_edges, 0u);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.euler, 2);
+  EXPECT_NEAR (t.signed_volume, 1.0 / 6.0, kExact);
+}
+
+TEST (MeshTopology, OpenFlippedAndSeparateParts)
+{
+  IndexedMesh open = tetrahedron ();
+  open.triangles.pop_back ();
+  EXPECT_EQ (analyzeMesh (open).boundary_edges, 3u);
+
+  IndexedMesh flipped = tetrahedron ();
+  std::swap (flipped.triangles[0][1], flipped.triangles[0][2]);
+  EXPECT_EQ (analyzeMesh (flipped).inconsistent_edges, 3u);
+
+  IndexedMesh two = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (5, 0, 0));
+  for (const auto& t : other.triangles)
+    two.triangles.emplace_back (t + Eigen::Vector3i::Constant (4));
+  two.vertices.insert (two.vertices.end (), other.vertices.begin (), other.vertices.end ());
+  const MeshTopology t = analyzeMesh (two);
+  EXPECT_EQ (t.components, 2u);
+  EXPECT_EQ (t.euler, 4);
+  EXPECT_NEAR (t.signed_volume, 2.0 / 6.0, kExact);
+}
+
+TEST (MeshTopology, NonManifoldEdgeAndVertex)
+{
+  // Three triangles on one edge.
+  IndexedMesh fan;
+  fan.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  fan.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  EXPECT_EQ (analyzeMesh (fan).non_manifold_edges, 1u);
+
+  // Two tetrahedra sharing only vertex 0: a pinched vertex.
+  IndexedMesh pinch = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (-1, -1, -1));
+  pinch.vertices.insert (pinch.vertices.end (), other.vertices.begin () + 1, other.vertices.end ());
+  pinch.vertices[0] = Eigen::Vector3d::Zero ();
+  for (auto t : other.triangles)
+  {
+    for (int k = 0; k < 3; ++k)
+      t[k] = t[k] == 0 ? 0 : t[k] + 3;
+    pinch.triangles.push_back (t);
+  }
+  const MeshTopology t = analyzeMesh (pinch);
+  EXPECT_EQ (t.non_manifold_vertices, 1u);
+  EXPECT_EQ (t.non_manifold_edges, 0u);
+}
+
+TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)
+{
+  // A unit tetrahedron, a tetrahedron scaled to 0.1 far away, and an unused vertex.
+  IndexedMesh m = tetrahedron ();
+  IndexedMesh small = tetrahedron (Eigen::Vector3d (5, 5, 5));
+  for (Eigen::Vector3d& v : small.vertices)
+    v = Eigen::Vector3d (5, 5, 5) + 0.1 * (v - Eigen::Vector3d (5, 5, 5));
+  const int base = static_cast<int> (m.vertices.size ());
+  m.vertices.insert (m.vertices.end (), small.vertices.begin (), small.vertices.end ());
+  for (const Eigen::Vector3i& t : small.triangles)
+    m.triangles.push_back (t + Eigen::Vector3i::Constant (base));
+  EXPECT_EQ (removeSmallComponents (m, 0.5), 1u);
+  const MeshTopology t = analyzeMesh (m);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (m.vertices.size (), 4u);
+  EXPECT_NEAR (t.signed_volume, 1.0 / 6.0, kExact);
+  // Nothing under the threshold: unchanged.
+  EXPECT_EQ (removeSmallComponents (m, 0.5), 0u);
+  EXPECT_EQ (m.triangles.size (), 4u);
+}
+
+TEST (MeshFairing, BiharmonicFairingRestoresAQuadraticOverAHole)
+{
+  // On this grid the umbrella Laplacian of a quadratic is constant, so L^2 vanishes on it: a
+  // paraboloid is the exact solution over a hole, where a minimal surface would stay flat.
+  auto f = [] (double x, double y) { return 0.5 * x * x + 0.3 * x * y + 0.25 * y * y; };
+  const IndexedMesh exact = heightGrid (24, f);
+  IndexedMesh m = exact;
+  std::vector<char> movable (m.vertices.size (), 0);
+  double worst_before = 0.0;
+  for (std::size_t i = 0; i < m.vertices.size (); ++i)
+    if (m.vertices[i].head<2> ().norm () < 0.5) // the hole, well inside the grid's boundary
+    {
+      movable[i] = 1;
+      m.vertices[i] += Eigen::Vector3d (0.05, -0.03, -m.vertices[i].z ()); // flattened and shifted
+      worst_before = std::max (worst_before, (m.vertices[i] - exact.vertices[i]).norm ());
+    }
+  ASSERT_GT (worst_before, 0.05);
+  std::size_t moved = 0;
+  ASSERT_TRUE (fairVertices (m, movable, moved).ok);
+  EXPECT_GT (moved, 100u);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < m.vertices.size (); ++i)
+    worst = std::max (worst, (m.vertices[i] - exact.vertices[i]).norm ());
+  EXPECT_LT (worst, kSolve);
+  EXPECT_EQ (m.triangles, exact.triangles);
+}
+
+TEST (MeshFairing, ComponentWithoutFixedVertexIsLeftAlone)
+{
+  IndexedMesh m = tetrahedron ();
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (5, 0, 0));
+  m.vertices.insert (m.vertices.end (), other.vertices.begin (), other.vertices.end ());
+  for (const Eigen::Vector3i& t : other.triangles)
+    m.triangles.push_back (t + Eigen::Vector3i::Constant (4));
+  // First tetrahedron: one vertex movable, three fixed. Second: all movable (no boundary condition).
+  std::vector<char> movable = {0, 0, 0, 1, 1, 1, 1, 1};
+  const IndexedMesh before = m;
+  std::size_t moved = 0;
+  ASSERT_TRUE (fairVertices (m, movable, moved).ok);
+  EXPECT_EQ (moved, 1u);
+  EXPECT_EQ (movable, (std::vector<char>{0, 0, 0, 1, 0, 0, 0, 0}));
+  for (std::size_t i = 4; i < 8; ++i)
+    EXPECT_EQ (m.vertices[i], before.vertices[i]);
+  EXPECT_TRUE (m.vertices[3].allFinite ());
+  std::vector<char> wrong_size (3, 1);
+  EXPECT_FALSE (fairVertices (m, wrong_size, moved).ok);
+}

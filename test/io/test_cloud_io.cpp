@@ -1,0 +1,299 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The tools' reader on files as other tools write them: every numeric PLY/PCD property type, ASCII
+// and binary of both byte orders, extra properties, and coordinates far from the origin. The files
+// are written byte by byte here (not by PCL's writers, whose choices would hide the reader's).
+#include <pcl_ext/io/cloud_io.h>
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+using pcl_ext::io::LoadedCloud;
+
+namespace {
+
+/** The reader, failing the test on an error. */
+LoadedCloud loadCloud (const std::string& path, bool use_normals)
+{
+  LoadedCloud c;
+  const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, use_normals, c);
+  EXPECT_TRUE (s.ok) << path << ": " << s.message;
+  return c;
+}
+
+constexpr double kFloatRel = 1e-6;   ///< relative tolerance of float32 values
+constexpr double kTileOffset = 6.0e5; ///< a LiDAR tile's easting, metres
+constexpr double kMillimetre = 1e-3;
+
+/// Eight points of a small box with exact outward-ish normals; values exact in every type below.
+struct Reference
+{
+  std::vector<std::array<double, 3>> p, n;
+  Reference ()
+  {
+    for (int i = 0; i < 8; ++i)
+    {
+      const double x = (i & 1) ? 3 : -2, y = (i & 2) ? 5 : -1, z = (i & 4) ? 7 : -4;
+      p.push_back ({x, y, z});
+      const double len = std::sqrt (3.0);
+      n.push_back ({(x > 0 ? 1 : -1) / len, (y > 0 ? 1 : -1) / len, (z > 0 ? 1 : -1) / len});
+    }
+  }
+};
+
+std::string
+tempPath (const std::string& name)
+{
+  return ::testing::TempDir () + "/cloud_io_" + std::to_string (::getpid ()) + "_" + name;
+}
+
+template <typename T> void
+put (std::string& out, T v, bool big_endian)
+{
+  char buf[sizeof (T)];
+  std::memcpy (buf, &v, sizeof (T));
+  if (big_endian) // the test machine is little-endian (x86-64)
+    std::reverse (buf, buf + sizeof (T));
+  out.append (buf, sizeof (T));
+}
+
+void
+write (const std::string& path, const std::string& bytes)
+{
+  std::ofstream f (path, std::ios::binary);
+  f << bytes;
+  ASSERT_TRUE (f.good ());
+}
+
+/// The points of \a c (world = cloud + origin) against the reference.
+void
+expectPoints (const LoadedCloud& c, const Reference& ref, bool normals, const Eigen::Vector3d& shift,
+              double tolerance)
+{
+  ASSERT_EQ (c.points, ref.p.size ());
+  ASSERT_EQ (c.finite_points, ref.p.size ());
+  EXPECT_EQ (c.normal_fields, normals);
+  EXPECT_EQ (c.valid_normals, normals ? ref.p.size () : 0u);
+  for (std::size_t i = 0; i < ref.p.size (); ++i)
+  {
+    Eigen::Vector3d q;
+    Eigen::Vector3d nrm = Eigen::Vector3d::Zero ();
+    if (c.with_normals)
+    {
+      const auto& pt = (*c.with_normals)[i];
+      q = Eigen::Vector3d (pt.x, pt.y, pt.z);
+      nrm = Eigen::Vector3d (pt.normal_x, pt.normal_y, pt.normal_z);
+    }
+    else
+    {
+      ASSERT_TRUE (c.xyz);
+      const auto& pt = (*c.xyz)[i];
+      q = Eigen::Vector3d (pt.x, pt.y, pt.z);
+    }
+    q += c.origin;
+    for (int a = 0; a < 3; ++a)
+    {
+      EXPECT_NEAR (q[a], ref.p[i][a] + shift[a], tolerance) << "point " << i << " axis " << a;
+      if (normals)
+      {
+        EXPECT_NEAR (nrm[a], ref.n[i][a], kFloatRel) << "normal " << i << " axis " << a;
+      }
+    }
+  }
+}
+
+/// Binary PLY with the given property types of x y z (and nx ny nz), plus extra properties.
+template <typename C, typename N> std::string
+binaryPly (const Reference& ref, const char* ctype, const char* ntype, bool big_endian, bool with_normals,
+           const Eigen::Vector3d& shift = Eigen::Vector3d::Zero ())
+{
+  std::ostringstream h;
+  h << "ply\nformat " << (big_endian ? "binary_big_endian" : "binary_little_endian") << " 1.0\n"
+    << "comment written by another tool\nelement vertex " << ref.p.size () << "\n"
+    << "property " << ctype << " x\nproperty " << ctype << " y\nproperty " << ctype << " z\n";
+  if (with_normals)
+    h << "property " << ntype << " nx\nproperty " << ntype << " ny\nproperty " << ntype << " nz\n";
+  h << "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty int label\n"
+    << "element face 0\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string out = h.str ();
+  for (std::size_t i = 0; i < ref.p.size (); ++i)
+  {
+    for (int a = 0; a < 3; ++a)
+      put<C> (out, static_cast<C> (ref.p[i][a] + shift[a]), big_endian);
+    if (with_normals)
+      for (int a = 0; a < 3; ++a)
+        put<N> (out, static_cast<N> (ref.n[i][a]), big_endian);
+    put<std::uint8_t> (out, 200, big_endian);
+    put<std::uint8_t> (out, 10, big_endian);
+    put<std::uint8_t> (out, 99, big_endian);
+    put<std::int32_t> (out, 1000 + static_cast<std::int32_t> (i), big_endian);
+  }
+  return out;
+}
+
+} // namespace
+
+TEST (CloudIO, BinaryPlyDoubleCoordinatesAndNormalsWithColourAndLabel)
+{
+  const Reference ref;
+  const std::string path = tempPath ("double.ply");
+  write (path, binaryPly<double, double> (ref, "double", "double", false, true));
+  const LoadedCloud c = loadCloud (path, true);
+  expectPoints (c, ref, true, Eigen::Vector3d::Zero (), 1e-9);
+  EXPECT_NE (c.ignored_fields.find ("label"), std::string::npos) << c.ignored_fields;
+  EXPECT_TRUE (c.origin.isZero ());
+  std::remove (path.c_str ());
+}
+
+TEST (CloudIO, BinaryBigEndianPlyFloat64AndFloat32)
+{
+  const Reference ref;
+  const std::string path = tempPath ("big.ply");
+  write (path, binaryPly<double, float> (ref, "float64", "float32", true, true));
+  expectPoints (loadCloud (path, true), ref, true, Eigen::Vector3d::Zero (), 1e-9);
+  std::remove (path.c_str ());
+}
+
+TEST (CloudIO, BinaryPlyIntegerCoordinatesOfEverySize)
+{
+  const Reference ref;
+  const std::string paths[] = {tempPath ("i8.ply"), tempPath ("i16.ply"), tempPath ("i32.ply"),
+                               tempPath ("u16.ply")};
+  Reference positive = ref; // unsigned types: shift the box into positive values
+  for (auto& p : positive.p)
+    for (double& v : p)
+      v += 10.0;
+  write (paths[0], binaryPly<std::int8_t, float> (ref, "char", "float", false, false));
+  write (paths[1], binaryPly<std::int16_t, float> (ref, "short", "float", true, false));
+  write (paths[2], binaryPly<std::int32_t, float> (ref, "int32", "float", false, false));
+  write (paths[3], binaryPly<std::uint16_t, float> (positive, "ushort", "float", false, false));
+  for (int k = 0; k < 3; ++k)
+    expectPoints (loadCloud (paths[k], true), ref, false, Eigen::Vector3d::Zero (), 0.0);
+  expectPoints (loadCloud (paths[3], true), positive, false, Eigen::Vector3d::Zero (), 0.0);
+  for (const auto& p : paths)
+    std::remove (p.c_str ());
+}
+
+TEST (CloudIO, AsciiPlyWithDoubleAndExtraProperties)
+{
+  const Reference ref;
+  std::ostringstream f;
+  f << "ply\nformat ascii 1.0\nelement vertex 8\nproperty double x\nproperty double y\nproperty double z\n"
+    << "property float intensity\nproperty float nx\nproperty float ny\nproperty float nz\nend_header\n";
+  f.precision (17);
+  for (std::size_t i = 0; i < 8; ++i)
+    f << ref.p[i][0] << ' ' << ref.p[i][1] << ' ' << ref.p[i][2] << " 0.5 " << ref.n[i][0] << ' ' << ref.n[i][1]
+      << ' ' << ref.n[i][2] << "\n";
+  const std::string path = tempPath ("ascii.ply");
+  write (path, f.str ());
+  const LoadedCloud c = loadCloud (path, true);
+  expectPoints (c, ref, true, Eigen::Vector3d::Zero (), 1e-9);
+  EXPECT_NE (c.ignored_fields.find ("intensity"), std::string::npos) << c.ignored_fields;
+  std::remove (path.c_str ());
+}
+
+TEST (CloudIO, PcdAsciiBinaryAndCompressedWithDoubleAndIntegerFields)
+{
+  const Reference ref;
+  // ascii, x y z as F8, normals F4, an extra U1 field.
+  {
+    std::ostringstream f;
+    f << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z normal_x normal_y normal_z label\nSIZE 8 8 8 4 4 4 1\n"
+      << "TYPE F F F F F F U\nCOUNT 1 1 1 1 1 1 1\nWIDTH 8\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 8\nDATA ascii\n";
+    f.precision (17);
+    for (std::size_t i = 0; i < 8; ++i)
+      f << ref.p[i][0] << ' ' << ref.p[i][1] << ' ' << ref.p[i][2] << ' ' << ref.n[i][0] << ' ' << ref.n[i][1]
+        << ' ' << ref.n[i][2] << " 3\n";
+    const std::string path = tempPath ("ascii.pcd");
+    write (path, f.str ());
+    expectPoints (loadCloud (path, true), ref, true, Eigen::Vector3d::Zero (), 1e-9);
+    std::remove (path.c_str ());
+  }
+  // binary, x y z as I2 (int16), no normals.
+  {
+    std::string f = "VERSION 0.7\nFIELDS x y z\nSIZE 2 2 2\nTYPE I I I\nCOUNT 1 1 1\nWIDTH 8\nHEIGHT 1\n"
+                    "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 8\nDATA binary\n";
+    for (const auto& p : ref.p)
+      for (double v : p)
+        put<std::int16_t> (f, static_cast<std::int16_t> (v), false);
+    const std::string path = tempPath ("binary.pcd");
+    write (path, f);
+    expectPoints (loadCloud (path, true), ref, false, Eigen::Vector3d::Zero (), 0.0);
+    std::remove (path.c_str ());
+  }
+  // binary_compressed, x y z normals as F8 (through PCL's writer: the LZF body is PCL's format).
+  {
+    pcl::PCLPointCloud2 blob;
+    const char* names[6] = {"x", "y", "z", "normal_x", "normal_y", "normal_z"};
+    for (int k = 0; k < 6; ++k)
+    {
+      pcl::PCLPointField f;
+      f.name = names[k];
+      f.offset = 8 * k;
+      f.datatype = pcl::PCLPointField::FLOAT64;
+      f.count = 1;
+      blob.fields.push_back (f);
+    }
+    blob.width = 8;
+    blob.height = 1;
+    blob.point_step = 48;
+    blob.row_step = 48 * 8;
+    blob.is_dense = true;
+    blob.data.resize (blob.row_step);
+    for (std::size_t i = 0; i < 8; ++i)
+      for (int k = 0; k < 6; ++k)
+      {
+        const double v = k < 3 ? ref.p[i][k] : ref.n[i][k - 3];
+        std::memcpy (blob.data.data () + 48 * i + 8 * k, &v, 8);
+      }
+    const std::string path = tempPath ("compressed.pcd");
+    ASSERT_EQ (pcl::PCDWriter ().writeBinaryCompressed (path, blob), 0);
+    expectPoints (loadCloud (path, true), ref, true, Eigen::Vector3d::Zero (), 1e-12);
+    std::remove (path.c_str ());
+  }
+}
+
+TEST (CloudIO, FarFromTheOriginKeepsMillimetres)
+{
+  // A tile at (6e5, 5e6, 300) m: float32 steps there are 0.06 m and 0.5 m; the reader must shift
+  // in double before rounding to float.
+  const Reference ref;
+  const Eigen::Vector3d shift (kTileOffset + 0.123, 5.0e6 + 0.456, 300.0);
+  const std::string ply = tempPath ("tile.ply");
+  write (ply, binaryPly<double, float> (ref, "double", "float", false, true, shift));
+  const LoadedCloud c = loadCloud (ply, true);
+  EXPECT_FALSE (c.origin.isZero ());
+  expectPoints (c, ref, true, shift, kMillimetre);
+  std::remove (ply.c_str ());
+
+  std::ostringstream text;
+  text.precision (17);
+  for (const auto& p : ref.p)
+    text << p[0] + shift[0] << ' ' << p[1] + shift[1] << ' ' << p[2] + shift[2] << "\n";
+  const std::string xyz = tempPath ("tile.xyz");
+  write (xyz, text.str ());
+  expectPoints (loadCloud (xyz, true), ref, false, shift, kMillimetre);
+  std::remove (xyz.c_str ());
+}
+
+TEST (CloudIO, NearTheOriginNoShift)
+{
+  const Reference ref;
+  const std::string path = tempPath ("near.ply");
+  write (path, binaryPly<float, float> (ref, "float", "float", false, true));
+  const LoadedCloud c = loadCloud (path, true);
+  EXPECT_TRUE (c.origin.isZero ());
+  expectPoints (c, ref, true, Eigen::Vector3d::Zero (), 0.0);
+  std::remove (path.c_str ());
+}

@@ -1,0 +1,205 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The mesh reader and writer of pcl_ext_io: OFF parsing, every format round trip, double
+// coordinates far from the origin, and atomic output (no file, no temporary left on failure).
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/io/cloud_io.h>
+#include <pcl_ext/io/mesh_io.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_types.h>
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::Status;
+
+namespace {
+
+constexpr double kFloatRel = 1e-6;        ///< relative tolerance of float32 vertex coordinates
+constexpr double kTileOffset = 6.0e5;     ///< a LiDAR tile's easting, metres
+constexpr double kMillimetre = 1e-3;
+
+std::string
+tempPath (const std::string& name)
+{
+  return ::testing::TempDir () + "/mesh_io_" + std::to_string (::getpid ()) + "_" + name;
+}
+
+void
+write (const std::string& path, const std::string& text)
+{
+  std::ofstream f (path, std::ios::binary);
+  f << text;
+  ASSERT_TRUE (f.good ());
+}
+
+/// Files in the directory of \a path whose name starts with the name of \a path.
+std::size_t
+siblingsOf (const std::string& path)
+{
+  std::size_t n = 0;
+  const fs::path p (path);
+  for (const auto& e : fs::directory_iterator (p.parent_path ()))
+    if (e.path ().filename ().string ().rfind (p.filename ().string (), 0) == 0)
+      ++n;
+  return n;
+}
+
+/// A unit square pyramid: 5 vertices, a quad base and four triangles (closed, 6 triangles).
+const char* kPyramidOff = "OFF\n# a comment\n5 5 0\n"
+                          "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 0.5 1\n"
+                          "4 0 3 2 1\n3 0 1 4\n3 1 2 4\n3 2 3 4\n3 3 0 4\n";
+
+pcl::PolygonMesh
+pyramidAt (const Eigen::Vector3d& shift, Eigen::Vector3d& origin)
+{
+  IndexedMesh m;
+  const std::string path = tempPath ("pyr.off");
+  write (path, kPyramidOff);
+  EXPECT_TRUE (pcl_ext::io::readOFF (path, m).ok);
+  fs::remove (path);
+  origin = shift;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (const auto& v : m.vertices)
+    cloud.push_back (pcl::PointXYZ (static_cast<float> (v.x ()), static_cast<float> (v.y ()), static_cast<float> (v.z ())));
+  pcl::PolygonMesh pm;
+  pcl::toPCLPointCloud2 (cloud, pm.cloud);
+  for (const auto& t : m.triangles)
+  {
+    pcl::Vertices f;
+    f.vertices = {t[0], t[1], t[2]};
+    pm.polygons.push_back (f);
+  }
+  return pm;
+}
+
+} // namespace
+
+TEST (ReadOFF, CommentsPolygonsAndColours)
+{
+  const std::string path = tempPath ("a.off");
+  write (path, kPyramidOff);
+  IndexedMesh m;
+  const Status s = pcl_ext::io::readOFF (path, m);
+  ASSERT_TRUE (s.ok) << s.message;
+  EXPECT_EQ (m.vertices.size (), 5u);
+  EXPECT_EQ (m.triangles.size (), 6u); // the quad fan-triangulated
+  const auto topo = pcl_ext::numerics::analyzeMesh (m);
+  EXPECT_TRUE (topo.closed ());
+  EXPECT_EQ (topo.euler, 2);
+  EXPECT_NEAR (topo.signed_volume, 1.0 / 3.0, 1e-12); // outward orientation kept by the fan
+
+  // COFF: the colour values after x y z are ignored.
+  write (path, "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n3 0 1 2\n");
+  ASSERT_TRUE (pcl_ext::io::readOFF (path, m).ok);
+  EXPECT_EQ (m.triangles.size (), 1u);
+  EXPECT_DOUBLE_EQ (m.vertices[1].x (), 1.0);
+  fs::remove (path);
+}
+
+TEST (ReadOFF, MalformedFilesFailWithTheReason)
+{
+  const std::string path = tempPath ("bad.off");
+  IndexedMesh m;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+    {"", "is empty"},
+    {"PLY\n3 1 0\n", "not an OFF file"},
+    {"OFF\n3 1 0\n0 0 0\n1 0 0\n", "file ends after 2 of 3 vertices"},
+    {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "bad vertex index"},
+    {"OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "bad vertex"},
+  };
+  for (const auto& c : cases)
+  {
+    write (path, c.first);
+    const Status s = pcl_ext::io::readOFF (path, m);
+    EXPECT_FALSE (s.ok) << c.first;
+    EXPECT_NE (s.message.find (c.second), std::string::npos) << s.message;
+    EXPECT_TRUE (m.triangles.empty ());
+  }
+  fs::remove (path);
+  EXPECT_FALSE (pcl_ext::io::readOFF (path, m).ok); // missing
+}
+
+TEST (SaveMesh, EveryFormatRoundTrips)
+{
+  Eigen::Vector3d origin;
+  const pcl::PolygonMesh pm = pyramidAt (Eigen::Vector3d::Zero (), origin);
+  for (const std::string ext : {".ply", ".obj", ".vtk", ".stl", ".off"})
+  {
+    const std::string path = tempPath ("rt" + ext);
+    const Status w = pcl_ext::io::saveMesh (path, pm);
+    if (ext == ".off")
+    {
+      // No OFF writer: refused, and nothing is left behind.
+      EXPECT_FALSE (w.ok);
+      EXPECT_EQ (siblingsOf (path), 0u);
+      continue;
+    }
+    ASSERT_TRUE (w.ok) << ext << ": " << w.message;
+    EXPECT_EQ (siblingsOf (path), 1u) << "temporary file left beside " << path;
+    IndexedMesh back;
+    const Status r = pcl_ext::io::loadMesh (path, back);
+    ASSERT_TRUE (r.ok) << ext << ": " << r.message;
+    const auto topo = pcl_ext::numerics::analyzeMesh (back);
+    EXPECT_EQ (topo.faces, 6u) << ext;
+    // STL stores a triangle soup: PCL's reader merges the corners, the volume survives anyway.
+    EXPECT_NEAR (topo.signed_volume, 1.0 / 3.0, 1.0 / 3.0 * kFloatRel) << ext;
+    EXPECT_NEAR (pcl_ext::numerics::boundingBoxDiagonal (back), std::sqrt (3.0), kFloatRel) << ext;
+    fs::remove (path);
+  }
+}
+
+TEST (SaveMesh, PlyKeepsDoubleCoordinatesFarFromTheOrigin)
+{
+  // The mesh holds coordinates relative to a LiDAR tile's origin; the PLY must hold the world
+  // coordinates to the millimetre (float32 at 6e5 m is 6 cm coarse).
+  Eigen::Vector3d origin;
+  const pcl::PolygonMesh pm = pyramidAt (Eigen::Vector3d (kTileOffset + 0.123, 2 * kTileOffset + 0.456, 10.0), origin);
+  const std::string path = tempPath ("far.ply");
+  const Status w = pcl_ext::io::saveMesh (path, pm, origin);
+  ASSERT_TRUE (w.ok) << w.message;
+  pcl_ext::io::LoadedCloud back;
+  const Status r = pcl_ext::io::loadCloud (path, false, back);
+  ASSERT_TRUE (r.ok) << r.message;
+  ASSERT_EQ (back.points, 5u);
+  const Eigen::Vector3d apex = back.origin + back.xyz->points[4].getVector3fMap ().cast<double> ();
+  EXPECT_NEAR (apex.x (), origin.x () + 0.5, kMillimetre);
+  EXPECT_NEAR (apex.y (), origin.y () + 0.5, kMillimetre);
+  EXPECT_NEAR (apex.z (), origin.z () + 1.0, kMillimetre);
+  fs::remove (path);
+}
+
+TEST (AtomicOutput, NothingAppearsUnlessCommitted)
+{
+  const std::string path = tempPath ("atomic.ply");
+  {
+    pcl_ext::io::AtomicOutput out (path);
+    ASSERT_TRUE (out.open ().ok);
+    EXPECT_TRUE (fs::exists (out.temporaryPath ()));
+    EXPECT_FALSE (fs::exists (path));
+  } // destroyed uncommitted: the temporary is removed
+  EXPECT_EQ (siblingsOf (path), 0u);
+  {
+    pcl_ext::io::AtomicOutput out (path);
+    ASSERT_TRUE (out.open ().ok);
+    write (out.temporaryPath (), "x");
+    ASSERT_TRUE (out.commit ().ok);
+  }
+  EXPECT_TRUE (fs::exists (path));
+  EXPECT_EQ (siblingsOf (path), 1u);
+  fs::remove (path);
+
+  // An output directory that does not exist fails at open(), with the path in the message.
+  pcl_ext::io::AtomicOutput bad (tempPath ("no_such_dir") + "/x.ply");
+  const Status s = bad.open ();
+  EXPECT_FALSE (s.ok);
+  EXPECT_NE (s.message.find ("cannot write output"), std::string::npos) << s.message;
+}

@@ -1,0 +1,457 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "shapes.h"
+
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+
+#include <pcl/common/io.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::MeshTopology;
+using pcl_ext::numerics::analyzeMesh;
+namespace t = pcl_ext::test;
+
+namespace {
+
+// Named tolerances. Lengths in voxels of the finest level (h = longest bbox side / resolution), so
+// the bounds in world units halve when the resolution doubles.
+constexpr double kMeanErrorVoxels = 0.1;   ///< mean |sdf| of the vertices, smooth shapes
+constexpr double kMaxErrorVoxels = 0.5;    ///< max |sdf| of the vertices, smooth shapes
+constexpr double kHolePatchVoxels = 1.0;   ///< how far a patch over a hole may bulge past the shape
+constexpr double kFairedPatchVoxels = 0.5; ///< max |sdf| of a faired patch over a hole in a sphere
+constexpr double kCapVolumeMissed = 0.2;   ///< share of a removed cap's volume a faired patch may miss
+constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic surfaces meet in a crease
+constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
+constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
+constexpr double kFarFloatRounding = 0.5;  ///< two float ulps at |x| = 2e6, world units
+constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
+constexpr double kNoiseSigma = 0.03;        ///< noise of the noisy sphere (radius 1, spacing ~0.056)
+constexpr double kNoisyMeanErrorSigma = 0.5; ///< mean |sdf| after smoothing, in units of the noise
+constexpr int kPoints = 4000;
+constexpr std::uint32_t kSeed = 7;
+
+template <typename PointT> IndexedMesh
+run (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution, pcl::LevelSetPDE<PointT>& lsp)
+{
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (resolution);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  IndexedMesh out;
+  pcl_ext::fromPolygonMesh (mesh, out);
+  return out;
+}
+
+template <typename PointT> IndexedMesh
+run (const typename pcl::PointCloud<PointT>::Ptr& cloud, int resolution)
+{
+  pcl::LevelSetPDE<PointT> lsp;
+  return run<PointT> (cloud, resolution, lsp);
+}
+
+template <typename CloudT> double
+voxel (const CloudT& cloud, int resolution)
+{
+  return t::cellSize (cloud, resolution);
+}
+
+using t::expectClosedManifold;
+
+/// Largest |phi_b(v + shift)| over the vertices v of \a a: how far a's surface strays from the
+/// zero set of another reconstruction's field (vertex positions themselves differ by sampling).
+double
+surfaceGap (const IndexedMesh& a, const pcl_ext::numerics::ImplicitField& b,
+            const Eigen::Vector3d& shift = Eigen::Vector3d::Zero ())
+{
+  if (a.vertices.empty () || b.empty ())
+    return std::numeric_limits<double>::infinity ();
+  double worst = 0.0;
+  for (const auto& v : a.vertices)
+    worst = std::max (worst, std::abs (b.signedDistance (v + shift)));
+  return worst;
+}
+
+} // namespace
+
+// ---- point types ------------------------------------------------------------------------------
+
+template <typename PointT>
+class LevelSetPDETyped : public ::testing::Test
+{};
+using PointTypes = ::testing::Types<pcl::PointXYZ, pcl::PointNormal, pcl::PointXYZRGBNormal>;
+TYPED_TEST_SUITE (LevelSetPDETyped, PointTypes);
+
+TYPED_TEST (LevelSetPDETyped, SphereIsClosedAndOnTheSurface)
+{
+  const t::Shape shape = t::sphere ();
+  const auto source = shape.sample (kPoints, kSeed);
+  auto cloud = std::make_shared<pcl::PointCloud<TypeParam>> ();
+  pcl::copyPointCloud (*source, *cloud);
+  const int res = 32;
+  const IndexedMesh mesh = run<TypeParam> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  EXPECT_LT (err.mean, kMeanErrorVoxels * voxel (*source, res));
+}
+
+// ---- analytic shapes --------------------------------------------------------------------------
+
+TEST (LevelSetPDE, SphereErrorShrinksWithResolution)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  for (int res : {32, 64})
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    const double h = voxel (*cloud, res);
+    EXPECT_LT (err.mean, kMeanErrorVoxels * h) << "resolution " << res;
+    EXPECT_LT (err.max, kMaxErrorVoxels * h) << "resolution " << res;
+    EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+    // Statistics: one entry per level, finest last, every level took steps and solved.
+    const auto& stats = lsp.getLevelStatistics ();
+    ASSERT_FALSE (stats.empty ());
+    EXPECT_EQ (stats.back ().resolution, res);
+    for (const auto& s : stats)
+    {
+      EXPECT_GT (s.steps, 0);
+      EXPECT_GT (s.solver_iterations, 0);
+      EXPECT_LE (s.max_solver_residual, lsp.getSolverTolerance ());
+      EXPECT_GT (s.band_voxels, 0u);
+    }
+  }
+}
+
+/// \a shape sampled with kPoints at resolution 64: closed, manifold, of \a genus, mean error under
+/// kMeanErrorVoxels, max error under \a max_voxels, volume within kVolumeRelTol.
+static void
+expectShapeAt64 (const t::Shape& shape, int genus, double max_voxels, const char* max_note = "")
+{
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, genus);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = voxel (*cloud, res);
+  EXPECT_LT (err.mean, kMeanErrorVoxels * h);
+  EXPECT_LT (err.max, max_voxels * h) << max_note;
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+}
+
+TEST (LevelSetPDE, TorusHasGenusOne) { expectShapeAt64 (t::torus (), 1, kMaxErrorVoxels); }
+
+TEST (LevelSetPDE, TwoOverlappingSpheresAreOneSolid)
+{
+  expectShapeAt64 (t::twoSpheres (), 0, kCreaseMaxVoxels, "the concave crease is rounded by the RBF patches");
+}
+
+TEST (LevelSetPDE, PartsCloseTogetherStaySeparate)
+{
+  // Two unit spheres kGapVoxels finest voxels apart: the coarse level must not fuse them.
+  // (Measured at 128: with the default level ratio 0.625 they stay apart from a gap of 6 voxels;
+  // with 0.5 they fuse at 6 and stay apart at 8.)
+  constexpr double kGapVoxels = 6.0;
+  constexpr int kRes = 128;
+  const double gap = kGapVoxels * 4.0 / (kRes - kGapVoxels); // h = (4 + gap) / kRes
+  const auto a = t::sphere ().sample (kPoints, kSeed);
+  const auto b = t::sphere ().sample (kPoints, kSeed + 1);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*a);
+  for (pcl::PointNormal q : *b)
+  {
+    q.x += static_cast<float> (2.0 + gap);
+    cloud->push_back (q);
+  }
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, kRes);
+  const MeshTopology topo = analyzeMesh (mesh);
+  EXPECT_EQ (topo.components, 2u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+}
+
+TEST (LevelSetPDE, GenusTwoShape)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto cloud = shape.sample (6000, kSeed);
+  const int res = 64;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 2);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = voxel (*cloud, res);
+  EXPECT_LT (err.mean, 2.0 * kMeanErrorVoxels * h);
+  EXPECT_LT (err.max, kCreaseMaxVoxels * h);
+}
+
+TEST (LevelSetPDE, RemovedCapsAreClosed)
+{
+  const double cut = 0.92; // holes of radius sqrt(1 - cut^2) = 0.39 around both poles
+  const t::Shape shape = t::sphereWithoutCaps (cut);
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  const double pi = 3.14159265358979323846;
+  const double cap_height = 1.0 - cut, h = voxel (*cloud, res);
+  const double caps = 2.0 * pi * cap_height * cap_height * (3.0 - cap_height) / 3.0;
+
+  // With the fairing (default) the patches continue the sphere: on it, and the caps' volume back.
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 0);
+  // Oriented normals: the winding number keeps the flood out, no closing is needed; without
+  // normals the closing search must find a radius that bridges the holes.
+  EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+  {
+    pcl::LevelSetPDE<pcl::PointXYZ> xyz;
+    const IndexedMesh m = run<pcl::PointXYZ> (t::dropNormals (*cloud), res, xyz);
+    expectClosedManifold (analyzeMesh (m), 0);
+    EXPECT_FALSE (xyz.getLevelStatistics ().front ().winding_number);
+    EXPECT_GT (xyz.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
+  }
+  EXPECT_GT (lsp.getLastResult ().faired_vertices, 0u);
+  for (const auto& v : mesh.vertices)
+    ASSERT_LT (std::abs (shape.sdf (v)), kFairedPatchVoxels * h);
+  EXPECT_LT (std::abs (topo.signed_volume - shape.volume), kCapVolumeMissed * caps);
+
+  // Without it the flow's patch is a minimal surface: between the cut plane's flat patch and the
+  // sphere, and short of the caps' volume.
+  auto params = lsp.getParameters ();
+  params.fair_unsupported = false;
+  lsp.setParameters (params);
+  const IndexedMesh flow = run<pcl::PointNormal> (cloud, res, lsp);
+  const MeshTopology flow_topo = analyzeMesh (flow);
+  expectClosedManifold (flow_topo, 0);
+  for (const auto& v : flow.vertices)
+  {
+    ASSERT_LT (std::abs (shape.sdf (v)), cap_height + kHolePatchVoxels * h);
+    ASSERT_LT (std::abs (v.z ()), 1.0 + kHolePatchVoxels * h);
+  }
+  EXPECT_GT (flow_topo.signed_volume, (shape.volume - caps) * (1.0 - kVolumeRelTol));
+  EXPECT_LT (flow_topo.signed_volume, shape.volume - kCapVolumeMissed * caps);
+}
+
+TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
+{
+  // Noise of half the sample spacing: detected, smoothed by MLS, and the surface lands on the
+  // shape instead of on the noise's outer layer (which the same run without smoothing shows).
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::addNoise (*shape.sample (kPoints, kSeed), kNoiseSigma, kSeed + 1);
+  const int res = 32;
+  pcl::LevelSetPDE<pcl::PointNormal> smooth, raw;
+  raw.setSmoothing (0);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, res, smooth);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, res, raw);
+  EXPECT_TRUE (smooth.getLastSmoothed ());
+  EXPECT_GT (smooth.getLastNoise ().ratio (), smooth.getParameters ().noise_ratio);
+  EXPECT_FALSE (raw.getLastSmoothed ());
+  expectClosedManifold (analyzeMesh (a), 0);
+  const double ea = t::surfaceError (a, shape).mean, eb = t::surfaceError (b, shape).mean;
+  EXPECT_LT (ea, kNoisyMeanErrorSigma * kNoiseSigma);
+  EXPECT_LT (ea, 0.5 * eb) << "smoothing must at least halve the error";
+}
+
+TEST (LevelSetPDE, CleanInputIsNotSmoothed)
+{
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  run<pcl::PointNormal> (t::torus ().sample (kPoints, kSeed), 32, lsp);
+  EXPECT_FALSE (lsp.getLastSmoothed ());
+  EXPECT_LT (lsp.getLastNoise ().ratio (), lsp.getParameters ().noise_ratio);
+}
+
+// ---- invariances ------------------------------------------------------------------------------
+
+TEST (LevelSetPDE, UnorientedAndMissingNormalsGiveTheSameSurface)
+{
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 32;
+  const double h = voxel (*cloud, res);
+  pcl::LevelSetPDE<pcl::PointNormal> reference;
+  const IndexedMesh oriented = run<pcl::PointNormal> (cloud, res, reference);
+  const IndexedMesh scrambled = run<pcl::PointNormal> (t::scrambleOrientation (*cloud), res);
+  const IndexedMesh none = run<pcl::PointXYZ> (t::dropNormals (*cloud), res);
+  for (const IndexedMesh* m : {&oriented, &scrambled, &none})
+    expectClosedManifold (analyzeMesh (*m), 1);
+  EXPECT_LT (surfaceGap (scrambled, reference.getImplicitField ()), kSameSurfaceVoxels * h);
+  EXPECT_LT (surfaceGap (none, reference.getImplicitField ()), kSameSurfaceVoxels * h);
+}
+
+TEST (LevelSetPDE, FarFromTheOriginGivesTheSameMesh)
+{
+  // Radius 100 so that float coordinates near 1e6 (spacing 0.0625) still resolve the shape.
+  const double radius = 100.0;
+  const t::Shape shape = t::sphere (radius);
+  const Eigen::Vector3d shift (1e6, -2e6, 1e6);
+  auto far = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*shape.sample (kPoints, kSeed));
+  for (auto& p : *far)
+    p.getVector3fMap () = (p.getVector3fMap ().cast<double> () + shift).cast<float> ();
+  // The same points near the origin: far - shift is exact in float, so both clouds describe the
+  // same geometry and any difference comes from the pipeline, not from the input's rounding.
+  auto near = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (*far);
+  for (auto& p : *near)
+    p.getVector3fMap () = (p.getVector3fMap ().cast<double> () - shift).cast<float> ();
+  const int res = 32;
+  pcl::LevelSetPDE<pcl::PointNormal> lsp_far;
+  const IndexedMesh a = run<pcl::PointNormal> (near, res);
+  const IndexedMesh b = run<pcl::PointNormal> (far, res, lsp_far);
+  expectClosedManifold (analyzeMesh (b), 0);
+  // Same mesh: same triangles, vertices equal up to the shift and the float rounding of the
+  // output cloud at 2e6 (one ulp = 0.25).
+  ASSERT_EQ (a.vertices.size (), b.vertices.size ());
+  EXPECT_EQ (a.triangles, b.triangles);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.vertices.size (); ++i)
+    worst = std::max (worst, (b.vertices[i] - shift - a.vertices[i]).norm ());
+  EXPECT_LT (worst, kFarFloatRounding);
+  // The field answers in world coordinates: inside, outside, and zero on the surface.
+  const auto& field = lsp_far.getImplicitField ();
+  ASSERT_FALSE (field.empty ());
+  EXPECT_LT (field.signedDistance (shift), 0.0);
+  EXPECT_GT (field.signedDistance (shift + Eigen::Vector3d (1.2 * radius, 0, 0)), 0.0);
+  EXPECT_NEAR (field.signedDistance (shift + Eigen::Vector3d (0, radius, 0)), 0.0, voxel (*near, res));
+}
+
+// ---- the flow ---------------------------------------------------------------------------------
+
+TEST (LevelSetPDE, DiscreteEnergyDoesNotIncrease)
+{
+  // The plain model (no curvature compensation, no re-distancing inside a level) is the gradient
+  // flow of E(u) = sum_T g_T |grad u_T|_eps |T|.
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  auto p = lsp.getParameters ();
+  p.curvature_compensation = false;
+  p.redistance_interval = 1000;
+  p.tolerance = 0.0;
+  p.max_steps_coarse = 10;
+  p.max_steps_fine = 5;
+  p.winding_finest = false; // both levels (the winding number on the finest runs that one alone)
+  lsp.setParameters (p);
+  run<pcl::PointNormal> (cloud, 64, lsp);
+  const auto& stats = lsp.getLevelStatistics ();
+  ASSERT_EQ (stats.size (), 2u);
+  for (const auto& level : stats)
+  {
+    ASSERT_GE (level.energy.size (), 2u);
+    for (std::size_t s = 1; s < level.energy.size (); ++s)
+      EXPECT_LE (level.energy[s], level.energy[s - 1] * (1.0 + kEnergyRelTol))
+          << "resolution " << level.resolution << " step " << s;
+  }
+}
+
+TEST (LevelSetPDE, ProgressIsMonotoneAndCancelReturnsEmpty)
+{
+  const auto cloud = t::sphere ().sample (2000, kSeed);
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  std::vector<double> fractions;
+  lsp.setProgressCallback ([&] (double f, const std::string&) {
+    fractions.push_back (f);
+    return true;
+  });
+  const IndexedMesh full = run<pcl::PointXYZ> (t::dropNormals (*cloud), 32, lsp);
+  EXPECT_FALSE (full.empty ());
+  ASSERT_GE (fractions.size (), 3u);
+  for (std::size_t i = 1; i < fractions.size (); ++i)
+    EXPECT_GE (fractions[i], fractions[i - 1]);
+  EXPECT_DOUBLE_EQ (fractions.back (), 1.0);
+
+  int calls = 0;
+  lsp.setProgressCallback ([&] (double, const std::string&) { return ++calls < 3; });
+  const IndexedMesh cancelled = run<pcl::PointXYZ> (t::dropNormals (*cloud), 32, lsp);
+  EXPECT_TRUE (cancelled.empty ());
+  EXPECT_TRUE (cancelled.vertices.empty ());
+  EXPECT_EQ (calls, 3);
+  EXPECT_NE (lsp.getLastError ().find ("cancel"), std::string::npos);
+}
+
+// ---- bad input --------------------------------------------------------------------------------
+
+namespace {
+
+/// Reconstruct and expect an empty mesh plus a reason.
+void
+expectRejected (const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const std::string& why)
+{
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (32);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ()) << why;
+  EXPECT_EQ (mesh.cloud.width * mesh.cloud.height, 0u) << why;
+  EXPECT_FALSE (lsp.getLastError ().empty ()) << why;
+}
+
+} // namespace
+
+TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
+{
+  using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+  expectRejected (std::make_shared<Cloud> (), "empty cloud");
+
+  auto one = std::make_shared<Cloud> ();
+  one->emplace_back (1.f, 2.f, 3.f);
+  expectRejected (one, "one point");
+
+  auto same = std::make_shared<Cloud> ();
+  for (int i = 0; i < 100; ++i)
+    same->emplace_back (1.f, 2.f, 3.f);
+  expectRejected (same, "all points coincide");
+
+  auto plane = std::make_shared<Cloud> ();
+  auto line = std::make_shared<Cloud> ();
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j)
+    {
+      plane->emplace_back (0.1f * i, 0.1f * j, 5.f);
+      line->emplace_back (0.1f * i, 0.2f * i, 0.3f * i + 0.01f * j);
+    }
+  expectRejected (plane, "coplanar");
+  expectRejected (line, "collinear");
+
+  auto nan = std::make_shared<Cloud> ();
+  for (int i = 0; i < 100; ++i)
+    nan->emplace_back (std::numeric_limits<float>::quiet_NaN (), 0.f, std::numeric_limits<float>::infinity ());
+  expectRejected (nan, "no finite point");
+
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh); // no input at all
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_FALSE (lsp.getLastError ().empty ());
+
+  lsp.setInputCloud (t::dropNormals (*t::sphere ().sample (1000, kSeed)));
+  lsp.setResolution (5); // out of range: rejected at compute time, setting kept
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_EQ (lsp.getResolution (), 5);
+
+  lsp.setResolution (32);
+  lsp.setLevelRatio (1.0); // levels of the same resolution: rejected
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (lsp.getLastError ().find ("level ratio"), std::string::npos) << lsp.getLastError ();
+}
+
+TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
+{
+  const t::Shape shape = t::sphere ();
+  auto cloud = t::dropNormals (*shape.sample (kPoints, kSeed));
+  const std::size_t n = cloud->size ();
+  for (std::size_t i = 0; i < n; i += 3)
+    cloud->push_back ((*cloud)[i]); // duplicates
+  for (int i = 0; i < 50; ++i)
+    cloud->emplace_back (std::numeric_limits<float>::quiet_NaN (), 1.f, -std::numeric_limits<float>::infinity ());
+  const int res = 32;
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  EXPECT_LT (t::surfaceError (mesh, shape).mean, kMeanErrorVoxels * voxel (*shape.sample (kPoints, kSeed), res));
+}

@@ -1,0 +1,374 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Failure classes of issue 9 on procedural shapes: outliers must be dropped without losing surface
+// samples, strays far away must not decide the domain, and neither may add components.
+#include "shapes.h"
+
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::analyzeMesh;
+namespace t = pcl_ext::test;
+
+namespace {
+
+constexpr std::uint32_t kSeed = 11;
+constexpr double kOutlierFraction = 0.02;   ///< the corpus' outlier variant
+/// An outlier farther than this from the surface (radius-1 shapes, 20 000 points: spacing ~0.025,
+/// link distance ~0.12) has no surface sample within the link distance and must be flagged.
+constexpr double kClearlyOff = 0.25;
+constexpr double kMinFlaggedShare = 0.6;    ///< of all outliers (the rest lie near the surface)
+constexpr double kMeanErrorCells = 0.25;    ///< mean |sdf| of the vertices, in finest cells
+constexpr double kStrayDistance = 30.0;     ///< strays at 30 bounding-box diagonals
+constexpr double kHoleVolumeRelTol = 0.05;  ///< |V - V_torus| / V_torus with eight faired holes
+constexpr int kSheetsResolution = 160;        ///< two plates 0.1 apart: 8 finest voxels, 5 coarsest
+
+std::vector<Eigen::Vector3d>
+positions (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : cloud)
+    out.emplace_back (p.x, p.y, p.z);
+  return out;
+}
+
+IndexedMesh
+toIndexed (const pcl::PolygonMesh& mesh)
+{
+  IndexedMesh out;
+  pcl_ext::fromPolygonMesh (mesh, out);
+  return out;
+}
+
+/// reconstruct() of any of the classes at \a resolution, as an IndexedMesh.
+template <typename Reconstructor, typename CloudPtr> IndexedMesh
+reconstructAt (Reconstructor& r, const CloudPtr& cloud, int resolution)
+{
+  r.setInputCloud (cloud);
+  r.setResolution (resolution);
+  pcl::PolygonMesh mesh;
+  r.reconstruct (mesh);
+  return toIndexed (mesh);
+}
+
+void
+expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
+{
+  const t::SurfaceError e = t::surfaceError (mesh, shape);
+  EXPECT_LT (e.mean, kMeanErrorCells * cell) << shape.name;
+}
+
+} // namespace
+
+TEST (FindOutliers, CleanNoisyAndSparseShapesLoseNoPoint)
+{
+  struct Case
+  {
+    const char* what;
+    pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
+  };
+  const std::vector<Case> cases = {
+    {"sphere 20000", t::sphere ().sample (20000, kSeed)},
+    {"torus 20000", t::torus ().sample (20000, kSeed)},
+    {"genus two 20000", t::genusTwo ().sample (20000, kSeed)},
+    {"sparse sphere 300", t::sphere ().sample (300, kSeed)},
+    {"noisy sphere (sigma 2 % of the radius)", t::addNoise (*t::sphere ().sample (20000, kSeed), 0.02, kSeed)},
+    {"sphere with two caps removed", t::sphereWithoutCaps ().sample (20000, kSeed)},
+  };
+  for (const Case& c : cases)
+  {
+    std::vector<char> flags;
+    EXPECT_EQ (pcl_ext::detail::findOutliers (positions (*c.cloud), flags), 0u) << c.what;
+  }
+}
+
+TEST (FindOutliers, UniformOutliersAreFlaggedAndSurfaceSamplesKept)
+{
+  const t::Shape shape = t::sphere ();
+  const auto clean = shape.sample (20000, kSeed);
+  const auto noisy = t::addOutliers (*clean, kOutlierFraction, kSeed);
+  std::vector<char> flags;
+  const std::size_t count = pcl_ext::detail::findOutliers (positions (*noisy), flags);
+  const std::size_t n_outliers = noisy->size () - clean->size ();
+  std::size_t surface_flagged = 0, far = 0, far_flagged = 0;
+  for (std::size_t i = 0; i < noisy->size (); ++i)
+  {
+    if (i < clean->size ())
+    {
+      surface_flagged += flags[i];
+      continue;
+    }
+    const Eigen::Vector3d p ((*noisy)[i].x, (*noisy)[i].y, (*noisy)[i].z);
+    if (std::abs (shape.sdf (p)) > kClearlyOff)
+    {
+      ++far;
+      far_flagged += flags[i];
+    }
+  }
+  EXPECT_EQ (surface_flagged, 0u);
+  EXPECT_EQ (far_flagged, far) << "outliers farther than " << kClearlyOff << " from the sphere kept";
+  EXPECT_GE (static_cast<double> (count), kMinFlaggedShare * static_cast<double> (n_outliers));
+}
+
+TEST (LevelSetPDE, OutliersMakeNoComponents)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::addOutliers (*shape.sample (20000, kSeed), kOutlierFraction, kSeed);
+  for (bool normals : {true, false})
+  {
+    pcl::PolygonMesh mesh;
+    pcl::LevelSetPDE<pcl::PointXYZ> xyz;
+    pcl::LevelSetPDE<pcl::PointNormal> with;
+    if (normals)
+    {
+      with.setInputCloud (cloud);
+      with.setResolution (64);
+      with.reconstruct (mesh);
+      EXPECT_GT (with.getLastResult ().outliers_removed, 0u);
+    }
+    else
+    {
+      xyz.setInputCloud (t::dropNormals (*cloud));
+      xyz.setResolution (64);
+      xyz.reconstruct (mesh);
+      EXPECT_GT (xyz.getLastResult ().outliers_removed, 0u);
+    }
+    const IndexedMesh m = toIndexed (mesh);
+    ASSERT_FALSE (m.triangles.empty ()) << (normals ? "with normals" : "without normals");
+    t::expectClosedManifold (analyzeMesh (m), 0);
+    expectOnShape (m, shape, t::cellSize (*shape.sample (20000, kSeed), 64));
+  }
+}
+
+TEST (LevelSetPDE, OutlierRemovalCanBeTurnedOff)
+{
+  const auto cloud = t::addOutliers (*t::sphere ().sample (5000, kSeed), kOutlierFraction, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setRemoveOutliers (false);
+  EXPECT_FALSE (lsp.getRemoveOutliers ());
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (32);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_EQ (lsp.getLastResult ().outliers_removed, 0u);
+}
+
+TEST (LevelSetPDE, FarStraysDoNotDecideTheDomain)
+{
+  const t::Shape shape = t::torus ();
+  const auto clean = shape.sample (10000, kSeed);
+  const auto cloud = t::addStrays (*clean, 5, kStrayDistance, kSeed);
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  const IndexedMesh m = reconstructAt (lsp, t::dropNormals (*cloud), 64);
+  EXPECT_EQ (lsp.getLastResult ().outliers_removed, 5u);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  t::expectClosedManifold (analyzeMesh (m), 1);
+  expectOnShape (m, shape, t::cellSize (*clean, 64));
+}
+
+TEST (TVSpline, OutliersAndStraysMakeNoComponents)
+{
+  const t::Shape shape = t::sphere ();
+  const auto clean = shape.sample (20000, kSeed);
+  const auto cloud = t::addStrays (*t::addOutliers (*clean, kOutlierFraction, kSeed), 5, kStrayDistance, kSeed + 1);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  const IndexedMesh m = reconstructAt (tvs, cloud, 32);
+  EXPECT_GT (tvs.getLastResult ().outliers_removed, 5u);
+  ASSERT_FALSE (m.triangles.empty ()) << tvs.getLastError ();
+  t::expectClosedManifold (analyzeMesh (m), 0);
+  expectOnShape (m, shape, t::cellSize (*clean, 32));
+}
+
+namespace {
+
+/// \a holes holes of radius \a radius cut around farthest-point-spread samples (deterministic).
+pcl::PointCloud<pcl::PointNormal>::Ptr
+cutHoles (const pcl::PointCloud<pcl::PointNormal>& cloud, int holes, double radius)
+{
+  std::vector<Eigen::Vector3d> p = positions (cloud);
+  std::vector<double> d2 (p.size (), std::numeric_limits<double>::infinity ());
+  std::size_t seed = 0;
+  std::vector<Eigen::Vector3d> centres;
+  for (int h = 0; h < holes; ++h)
+  {
+    centres.push_back (p[seed]);
+    std::size_t far = 0;
+    for (std::size_t i = 0; i < p.size (); ++i)
+    {
+      d2[i] = std::min (d2[i], (p[i] - p[seed]).squaredNorm ());
+      if (d2[i] > d2[far])
+        far = i;
+    }
+    seed = far;
+  }
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  for (std::size_t i = 0; i < p.size (); ++i)
+    if (d2[i] > radius * radius)
+      out->push_back (cloud[i]);
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+/// Two flat boxes 2 x 2 x \a thickness stacked along z with \a gap between them: close parallel
+/// sheets; \a n samples uniform by area with the faces' outward normals (raw mt19937 draws).
+pcl::PointCloud<pcl::PointNormal>::Ptr
+twoSheets (double thickness, double gap, int n)
+{
+  std::mt19937 rng (kSeed);
+  auto u = [&rng] { return (static_cast<double> (rng ()) + 0.5) / 4294967296.0; };
+  const double h = 0.5 * thickness;
+  const double big = 4.0, side = 2.0 * thickness, total = 2.0 * big + 4.0 * side; // areas of the faces
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  for (int i = 0; i < n; ++i)
+  {
+    const double z0 = (i % 2 == 0 ? -1.0 : 1.0) * (h + 0.5 * gap);
+    const double pick = u () * total, a = 2.0 * u () - 1.0, b = 2.0 * u () - 1.0;
+    Eigen::Vector3d p, nrm;
+    if (pick < 2.0 * big) // top or bottom
+    {
+      const double sz = pick < big ? 1.0 : -1.0;
+      p = Eigen::Vector3d (a, b, z0 + sz * h);
+      nrm = Eigen::Vector3d (0, 0, sz);
+    }
+    else
+    {
+      const int f = std::min (3, static_cast<int> ((pick - 2.0 * big) / side));
+      const double t = b * h; // height on the side face
+      const double sgn = f % 2 == 0 ? 1.0 : -1.0;
+      p = f < 2 ? Eigen::Vector3d (sgn, a, z0 + t) : Eigen::Vector3d (a, sgn, z0 + t);
+      nrm = f < 2 ? Eigen::Vector3d (sgn, 0, 0) : Eigen::Vector3d (0, sgn, 0);
+    }
+    pcl::PointNormal q;
+    q.getVector3fMap () = p.cast<float> ();
+    q.getNormalVector3fMap () = nrm.cast<float> ();
+    q.curvature = 0.f;
+    out->push_back (q);
+  }
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+} // namespace
+
+TEST (LevelSetPDE, HolesDoNotLetTheOutsideFloodIn)
+{
+  // A torus (two "limbs" around the hole) with eight holes of radius 0.3 (7 % of the diagonal,
+  // 14 % of the samples): the winding number of the oriented samples keeps the flood out of the tube.
+  const t::Shape shape = t::torus ();
+  const auto full = shape.sample (20000, kSeed);
+  const auto cloud = cutHoles (*full, 8, 0.3);
+  ASSERT_LT (cloud->size (), full->size () * 0.9);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (96);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  ASSERT_FALSE (lsp.getLevelStatistics ().empty ());
+  EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+  EXPECT_EQ (lsp.getLevelStatistics ().front ().closing_radius, 0);
+  const auto topo = analyzeMesh (m);
+  t::expectClosedManifold (topo, 1);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kHoleVolumeRelTol * shape.volume);
+}
+
+TEST (LevelSetPDE, ThinTubeStaysWhole)
+{
+  // Tube diameter 0.12 on a box of 2.12: 7.2 finest voxels at 128, 4.5 at the coarsest level.
+  // (At 96, 3.4 coarsest voxels, the coarse flow collapses the tube and the class fails.)
+  const t::Shape shape = t::torus (1.0, 0.06);
+  const auto cloud = shape.sample (20000, kSeed);
+  for (bool normals : {true, false})
+  {
+    pcl::PolygonMesh mesh;
+    if (normals)
+    {
+      pcl::LevelSetPDE<pcl::PointNormal> lsp;
+      lsp.setInputCloud (cloud);
+      lsp.setResolution (128);
+      lsp.reconstruct (mesh);
+    }
+    else
+    {
+      pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+      lsp.setInputCloud (t::dropNormals (*cloud));
+      lsp.setResolution (128);
+      lsp.reconstruct (mesh);
+    }
+    const IndexedMesh m = toIndexed (mesh);
+    ASSERT_FALSE (m.triangles.empty ()) << (normals ? "with normals" : "without normals");
+    t::expectClosedManifold (analyzeMesh (m), 1);
+  }
+}
+
+TEST (LevelSetPDE, NarrowHandleHoleStaysOpen)
+{
+  // A fat torus whose hole is 0.1 across on a box of 3.9: 5.1 voxels at 200, 3.2 at the coarsest
+  // level of two (125). Tagged on the coarse voxels, the shell around the samples and the coarse
+  // flow close the hole (genus 0); the winding number on the finest level keeps it.
+  const t::Shape shape = t::torus (1.0, 0.95);
+  const auto cloud = shape.sample (20000, kSeed);
+  for (bool finest : {true, false})
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    auto p = lsp.getParameters ();
+    p.winding_finest = finest;
+    lsp.setParameters (p);
+    const IndexedMesh m = reconstructAt (lsp, cloud, 200);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    const auto topo = analyzeMesh (m);
+    ASSERT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+    if (finest)
+      t::expectClosedManifold (topo, 1);
+    else
+      EXPECT_EQ (topo.euler, 2) << "the coarse start no longer closes this hole: narrow it to keep the contrast";
+  }
+}
+
+TEST (LevelSetPDE, CloseParallelSheetsStayApart)
+{
+  // Two plates 2 x 2 x 0.1, 0.1 apart: the gap is 8 finest voxels at 160 (5 at the coarsest level).
+  const auto cloud = twoSheets (0.1, 0.1, 30000);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setResolution (kSheetsResolution);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  const IndexedMesh m = toIndexed (mesh);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  EXPECT_EQ (topo.components, 2u);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+  EXPECT_EQ (topo.euler, 4); // two spheres
+}
+
+TEST (LevelSetPDE, ASplitByTheFlowIsReported)
+{
+  // Two balls joined by a rod a voxel across at 72: the initial surface holds the rod (the shell
+  // around its samples), and the flow pinches it off - into pieces or away. The class cannot keep
+  // it whole there, so it must say so: the result counts the initial surface's components (1) and
+  // the final mesh's, and the caller sees the difference.
+  const auto cloud = t::dumbbell (0.02).sample (20000, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh m = reconstructAt (lsp, cloud, 72);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  const auto& r = lsp.getLastResult ();
+  EXPECT_EQ (r.initial_components, 1u);
+  EXPECT_EQ (r.components, topo.components);
+  EXPECT_GT (topo.components, 1u) << "the case no longer splits: pick a thinner tube to keep testing the report";
+}

@@ -1,0 +1,454 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "shapes.h"
+
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/tv_spline/solver.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/tv_spline.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+using pcl_ext::numerics::BSplineVolume;
+using pcl_ext::numerics::IndexedMesh;
+using pcl_ext::numerics::MeshTopology;
+using pcl_ext::numerics::analyzeMesh;
+namespace t = pcl_ext::test;
+
+namespace {
+
+// Named tolerances. Lengths in spline cells of the finest level (h = longest bbox side / resolution).
+constexpr double kExact = 1e-12;            ///< round-off of a few dozen products
+constexpr double kFiniteDifference = 1e-6; ///< central differences with step 1e-5 on a cubic
+constexpr double kMeanErrorCells = 0.05;   ///< mean |sdf| of the vertices, smooth shapes
+constexpr double kMaxErrorCells = 0.5;     ///< max |sdf| of the vertices, smooth shapes
+constexpr double kShrinkRatio = 0.7;       ///< mean error at 2n over that at n (at most), genus 2
+constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
+constexpr double kCapBulgeCells = 0.5;     ///< how far a patch over a removed cap may leave its plane
+/// Split Bregman minimises the energy only in the limit: E(c_k) is not monotone in theory, and with
+/// exact c-steps it rises by up to 7.4e-4 (relative) in a step near convergence on the torus below.
+constexpr double kEnergyRise = 2e-3;       ///< allowed relative increase of E in one step
+constexpr double kEnergyDrop = 0.9;        ///< E at the last step over E at the first (at most)
+constexpr double kActiveFraction = 0.6;    ///< cells solved on at the finest level, sphere at 64
+constexpr double kSparseVsDenseCells = 0.02; ///< |mean error near-data solve - whole-box solve|
+constexpr double kConsistentDisagreement = 0.02; ///< opposite neighbour pairs, oriented normals
+constexpr double kScrambledDisagreement = 0.3;   ///< at least, randomly flipped normals (~0.5)
+constexpr int kPoints = 4000;
+constexpr std::uint32_t kSeed = 7;
+
+IndexedMesh
+run (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, pcl::TVSpline<pcl::PointNormal>& tvs)
+{
+  tvs.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  tvs.reconstruct (mesh);
+  IndexedMesh out;
+  pcl_ext::fromPolygonMesh (mesh, out);
+  return out;
+}
+
+double
+cell (const pcl::PointCloud<pcl::PointNormal>& cloud, int resolution)
+{
+  return t::cellSize (cloud, resolution);
+}
+
+using t::expectClosedManifold;
+
+BSplineVolume
+randomSpline (std::uint32_t seed)
+{
+  BSplineVolume s;
+  s.origin = Eigen::Vector3d (-0.3, 0.1, -0.7);
+  s.h = 0.17;
+  s.cells = {{5, 4, 6}};
+  std::mt19937 rng (seed);
+  std::uniform_real_distribution<double> u (-1.0, 1.0);
+  s.coef.resize (s.numCoefficients ());
+  for (double& c : s.coef)
+    c = u (rng);
+  return s;
+}
+
+std::vector<Eigen::Vector3d>
+pointsInside (const BSplineVolume& s, int n, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  std::vector<Eigen::Vector3d> x (n);
+  for (auto& p : x)
+    for (int a = 0; a < 3; ++a)
+      p[a] = s.origin[a] + std::uniform_real_distribution<double> (0.0, s.cells[a] * s.h) (rng);
+  return x;
+}
+
+} // namespace
+
+// ---- the spline -------------------------------------------------------------------------------
+
+TEST (BSplineVolume, PartitionOfUnityAndZeroGradient)
+{
+  BSplineVolume s = randomSpline (1);
+  std::fill (s.coef.begin (), s.coef.end (), 1.0);
+  for (const auto& x : pointsInside (s, 200, 2))
+  {
+    Eigen::Vector3d g;
+    EXPECT_NEAR (s.evaluate (x, &g), 1.0, kExact);
+    EXPECT_LT (g.norm (), kExact);
+  }
+}
+
+TEST (BSplineVolume, GradientMatchesFiniteDifferences)
+{
+  const BSplineVolume s = randomSpline (3);
+  const double step = 1e-5;
+  for (const auto& x : pointsInside (s, 200, 4))
+  {
+    Eigen::Vector3d g;
+    s.evaluate (x, &g);
+    for (int a = 0; a < 3; ++a)
+    {
+      Eigen::Vector3d e = Eigen::Vector3d::Zero ();
+      e[a] = step;
+      const double fd = (s.evaluate (x + e) - s.evaluate (x - e)) / (2.0 * step);
+      EXPECT_NEAR (g[a], fd, kFiniteDifference * std::max (1.0, std::abs (fd)));
+    }
+  }
+}
+
+TEST (BSplineVolume, SubdivisionReproducesTheFunctionExactly)
+{
+  const BSplineVolume s = randomSpline (5);
+  const BSplineVolume fine = s.subdivided ();
+  ASSERT_EQ (fine.cells[0], 2 * s.cells[0]);
+  ASSERT_EQ (fine.coef.size (), fine.numCoefficients ());
+  const BSplineVolume finer = fine.subdivided ();
+  for (const auto& x : pointsInside (s, 500, 6))
+  {
+    Eigen::Vector3d g, gf, gff;
+    const double f = s.evaluate (x, &g);
+    EXPECT_NEAR (fine.evaluate (x, &gf), f, kExact);
+    EXPECT_NEAR (finer.evaluate (x, &gff), f, kExact);
+    EXPECT_LT ((gf - g).norm (), 1e3 * kExact);
+    EXPECT_LT ((gff - g).norm (), 1e3 * kExact);
+  }
+}
+
+// ---- the fit ----------------------------------------------------------------------------------
+
+TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
+{
+  // The bounds are fractions of the cell, so they halve as the resolution doubles. The sphere's
+  // error itself is already at ~2e-4 (radius 1) at 16 cells, the limit of 4000 samples: it does not
+  // shrink further (the genus-2 test below shows the shrinking where the cells limit the fit).
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  for (int res : {16, 32})
+  {
+    SCOPED_TRACE (res);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (res);
+    const IndexedMesh mesh = run (cloud, tvs);
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    const double h = cell (*cloud, res);
+    EXPECT_LT (err.mean, kMeanErrorCells * h);
+    EXPECT_LT (err.max, kMaxErrorCells * h);
+    EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+    EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
+    ASSERT_EQ (tvs.getLevelStatistics ().size (), 3u);
+    EXPECT_EQ (tvs.getLevelStatistics ().back ().resolution, res);
+  }
+}
+
+TEST (TVSpline, GenusTwoErrorShrinksAsTheResolutionDoubles)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto cloud = shape.sample (2 * kPoints, kSeed);
+  double previous = std::numeric_limits<double>::infinity ();
+  for (int res : {8, 16, 32})
+  {
+    SCOPED_TRACE (res);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (res);
+    tvs.setLevels (2);
+    const IndexedMesh mesh = run (cloud, tvs);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    EXPECT_LT (err.mean, kShrinkRatio * previous);
+    EXPECT_LT (err.mean, kMeanErrorCells * cell (*cloud, res));
+    previous = err.mean;
+  }
+}
+
+TEST (TVSpline, FineLevelsSolveOnlyNearTheData)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  const int res = 64;
+  const double h = cell (*cloud, res);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (res);
+  const IndexedMesh near_only = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (near_only), 0);
+  const auto levels = tvs.getLevelStatistics ();
+  ASSERT_EQ (levels.size (), 3u);
+  EXPECT_EQ (levels.front ().active_fraction, 1.0) << "the coarsest level solves on the whole box";
+  for (std::size_t l = 1; l < levels.size (); ++l)
+    EXPECT_LE (levels[l].active_fraction, levels[l - 1].active_fraction) << "level " << l;
+  EXPECT_LT (levels.back ().active_fraction, kActiveFraction);
+  const t::SurfaceError err = t::surfaceError (near_only, shape);
+  EXPECT_LT (err.mean, kMeanErrorCells * h);
+
+  auto p = tvs.getParameters ();
+  p.active_margin = -1;
+  tvs.setParameters (p);
+  const IndexedMesh whole = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (whole), 0);
+  for (const auto& level : tvs.getLevelStatistics ())
+    EXPECT_EQ (level.active_fraction, 1.0);
+  const t::SurfaceError err_whole = t::surfaceError (whole, shape);
+  EXPECT_NEAR (err.mean, err_whole.mean, kSparseVsDenseCells * h);
+  RecordProperty ("finest_active_fraction", std::to_string (levels.back ().active_fraction));
+}
+
+TEST (TVSpline, TorusAndGenusTwoHaveTheirGenus)
+{
+  for (const t::Shape& shape : {t::torus (), t::genusTwo ()})
+  {
+    SCOPED_TRACE (shape.name);
+    const auto cloud = shape.sample (2 * kPoints, kSeed);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (32);
+    const IndexedMesh mesh = run (cloud, tvs);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    const t::SurfaceError err = t::surfaceError (mesh, shape);
+    const double h = cell (*cloud, 32);
+    EXPECT_LT (err.mean, 2.0 * kMeanErrorCells * h);
+  }
+}
+
+TEST (TVSpline, RemovedCapIsClosedNearlyFlat)
+{
+  const double cut = 0.92;
+  const t::Shape shape = t::sphereWithoutCaps (cut);
+  const auto cloud = shape.sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (32);
+  const IndexedMesh mesh = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  const double h = cell (*cloud, 32);
+  double top = 0.0;
+  for (const auto& v : mesh.vertices)
+    top = std::max (top, std::abs (v.z ()));
+  EXPECT_LT (top, cut + kCapBulgeCells * h) << "the patch bulges towards the removed cap";
+  EXPECT_GT (top, cut - kCapBulgeCells * h) << "the patch sinks below the cut";
+}
+
+TEST (TVSpline, SplitBregmanEnergyDecreasesWithBoundedRises)
+{
+  const auto cloud = t::torus ().sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  auto p = tvs.getParameters ();
+  p.resolution = 16;
+  p.levels = 2;
+  p.solver_tolerance = 1e-8; // exact c-steps: the monotonicity is a property of the exact iteration
+  p.solver_max_iterations = 2000;
+  p.tolerance = 0.0;
+  p.iterations_coarse = 15;
+  p.iterations_fine = 5;
+  tvs.setParameters (p);
+  run (cloud, tvs);
+  ASSERT_EQ (tvs.getLevelStatistics ().size (), 2u);
+  for (const auto& level : tvs.getLevelStatistics ())
+  {
+    ASSERT_GE (level.energy.size (), 2u);
+    for (std::size_t i = 1; i < level.energy.size (); ++i)
+      EXPECT_LE (level.energy[i], level.energy[i - 1] * (1.0 + kEnergyRise)) << "step " << i;
+  }
+  // The coarse level starts from c = 0 and must come down by a clear margin.
+  const auto& coarse = tvs.getLevelStatistics ().front ();
+  EXPECT_LT (coarse.energy.back (), kEnergyDrop * coarse.energy.front ());
+  for (const auto& level : tvs.getLevelStatistics ())
+  {
+    EXPECT_LE (level.energy.back (), level.energy.front () * (1.0 + kEnergyRise));
+  }
+}
+
+TEST (TVSpline, TotalVariationRemovesSheetsOnSparseAndNoisySamples)
+{
+  // Sparse and noisy samples of the unit sphere (noise sigma 0.05 radii along random directions).
+  // Least squares alone (lambda = 0) leaves the field free between the samples: it grows sheets far
+  // from any point (unsupported components) and floating blobs near the noisy ones; the TV fit of
+  // the same samples is closed and, on nearly every seed, one component with no sheet. Asserted as
+  // counts over several seeds, not per seed: which seed gives which outcome is incidental.
+  // (Measured, seeds 1-8: TV one component on 23 of 24 runs, one unsupported piece over all 24; least
+  // squares 300 points: sheets on 7 of 8 seeds, 500: 8 of 8, 4 000: 54-66 sheets on every seed.
+  // TV's Euler characteristic is 2 on 17 of 24: 5 % noise makes small handles; not asserted here.)
+  constexpr double kSigma = 0.05;
+  constexpr int kSeeds = 6;                ///< seeds 1 .. kSeeds for the sparse sizes
+  constexpr int kDenseSeeds = 3;           ///< and 1 .. kDenseSeeds for kPoints
+  constexpr int kMinTVSingle = kSeeds - 1; ///< TV: runs of one component (of kSeeds)
+  constexpr int kMaxTVSheets = 1;          ///< TV: runs with an unsupported component (of kSeeds)
+  constexpr int kMinLSQSheets = 4;         ///< least squares: runs with one (of kSeeds, sparse)
+  constexpr std::size_t kMinDenseLSQSheets = 10; ///< least squares, kPoints: sheets per run
+  const t::Shape shape = t::sphere ();
+  for (const int points : {300, 500, kPoints})
+  {
+    const bool dense = points == kPoints;
+    const int seeds = dense ? kDenseSeeds : kSeeds;
+    int tv_single = 0, tv_sheets = 0, lsq_sheets = 0;
+    for (int seed = 1; seed <= seeds; ++seed)
+    {
+      SCOPED_TRACE (testing::Message () << points << " points, seed " << seed);
+      const auto cloud = t::addNoise (*shape.sample (points, seed), kSigma, seed);
+      pcl::TVSpline<pcl::PointNormal> tvs;
+      tvs.setResolution (32);
+      tvs.setRemoveUnsupportedComponents (false);
+      const MeshTopology tv = analyzeMesh (run (cloud, tvs));
+      EXPECT_EQ (tv.boundary_edges, 0u);
+      EXPECT_EQ (tv.non_manifold_edges, 0u);
+      EXPECT_EQ (tvs.getLastResult ().removed_components, 0u);
+      tv_single += tv.components == 1 ? 1 : 0;
+      tv_sheets += tvs.getLastResult ().unsupported_components > 0 ? 1 : 0;
+      // The per-level statistics carry the counts of the finest level's mesh.
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().components, tv.components);
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().unsupported_components,
+                 tvs.getLastResult ().unsupported_components);
+
+      tvs.setLambda (0.0);
+      const MeshTopology lsq = analyzeMesh (run (cloud, tvs));
+      EXPECT_EQ (lsq.boundary_edges, 0u) << "the extra pieces are closed too";
+      const std::size_t sheets = tvs.getLastResult ().unsupported_components;
+      lsq_sheets += sheets > 0 ? 1 : 0;
+      EXPECT_EQ (tvs.getLevelStatistics ().back ().components, lsq.components);
+      if (dense)
+      {
+        EXPECT_GE (sheets, kMinDenseLSQSheets) << "least squares alone grows sheets";
+      }
+    }
+    SCOPED_TRACE (testing::Message () << points << " points");
+    if (!dense)
+    {
+      EXPECT_GE (tv_single, kMinTVSingle);
+      EXPECT_LE (tv_sheets, kMaxTVSheets);
+      EXPECT_GE (lsq_sheets, kMinLSQSheets) << "least squares alone grows sheets";
+    }
+    else
+    {
+      EXPECT_EQ (tv_single, seeds);
+      EXPECT_EQ (tv_sheets, 0);
+    }
+  }
+}
+
+TEST (TVSpline, InconsistentOrientationIsDetected)
+{
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (16);
+  tvs.setLevels (2);
+  run (cloud, tvs);
+  EXPECT_LT (tvs.getLastResult ().orientation_disagreement, kConsistentDisagreement);
+  run (t::scrambleOrientation (*cloud), tvs);
+  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, kScrambledDisagreement);
+  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, pcl_ext::numerics::kOrientationDisagreementWarning)
+    << "the class warns above this";
+}
+
+TEST (TVSpline, ProgressIsMonotoneAndCancelReturnsEmpty)
+{
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (32);
+  std::vector<double> fractions;
+  std::vector<std::string> phases;
+  tvs.setProgressCallback ([&] (double f, const std::string& phase) {
+    fractions.push_back (f);
+    if (phases.empty () || phases.back () != phase)
+      phases.push_back (phase);
+    return true;
+  });
+  const IndexedMesh mesh = run (cloud, tvs);
+  EXPECT_FALSE (mesh.empty ());
+  ASSERT_GE (fractions.size (), 10u);
+  for (std::size_t i = 1; i < fractions.size (); ++i)
+    EXPECT_GE (fractions[i], fractions[i - 1]) << "call " << i;
+  EXPECT_DOUBLE_EQ (fractions.back (), 1.0);
+  EXPECT_GE (phases.size (), 4u) << "fit per level, mesh, done";
+
+  int calls = 0;
+  tvs.setProgressCallback ([&] (double, const std::string&) { return ++calls < 5; });
+  const IndexedMesh cancelled = run (cloud, tvs);
+  EXPECT_TRUE (cancelled.empty ());
+  EXPECT_TRUE (tvs.getLastResult ().cancelled);
+  EXPECT_NE (tvs.getLastError ().find ("cancel"), std::string::npos) << tvs.getLastError ();
+}
+
+TEST (TVSpline, PointTypeWithColourWorks)
+{
+  const auto cloud = t::sphere ().sample (kPoints, kSeed);
+  pcl::PointCloud<pcl::PointXYZRGBNormal>::Ptr rgb (new pcl::PointCloud<pcl::PointXYZRGBNormal>);
+  for (const auto& p : *cloud)
+  {
+    pcl::PointXYZRGBNormal q;
+    q.getVector3fMap () = p.getVector3fMap ();
+    q.getNormalVector3fMap () = p.getNormalVector3fMap ();
+    q.r = 200;
+    rgb->push_back (q);
+  }
+  pcl::TVSpline<pcl::PointXYZRGBNormal> tvs;
+  tvs.setInputCloud (rgb);
+  tvs.setResolution (16);
+  pcl::PolygonMesh mesh;
+  tvs.reconstruct (mesh);
+  IndexedMesh m;
+  pcl_ext::fromPolygonMesh (mesh, m);
+  expectClosedManifold (analyzeMesh (m), 0);
+}
+
+TEST (TVSpline, MissingNormalsAndBadInputAreRejected)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  pcl::PolygonMesh mesh;
+  // No input, empty input.
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_FALSE (tvs.getLastError ().empty ());
+  tvs.setInputCloud (pcl::PointCloud<pcl::PointNormal>::Ptr (new pcl::PointCloud<pcl::PointNormal>));
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  // One zero normal.
+  auto cloud = t::sphere ().sample (500, kSeed);
+  (*cloud)[17].normal_x = (*cloud)[17].normal_y = (*cloud)[17].normal_z = 0.0f;
+  tvs.setInputCloud (cloud);
+  tvs.setResolution (16);
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("normal"), std::string::npos) << tvs.getLastError ();
+  // Non-finite normal.
+  (*cloud)[17].normal_x = std::numeric_limits<float>::quiet_NaN ();
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  // Bad parameters.
+  (*cloud)[17].normal_x = 1.0f;
+  tvs.setResolution (4);
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("resolution"), std::string::npos);
+  tvs.setResolution (16);
+  tvs.setLambda (std::numeric_limits<double>::quiet_NaN ());
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("lambda"), std::string::npos) << tvs.getLastError ();
+  // Planar input encloses nothing.
+  tvs.setLambda (-1.0); // automatic
+  for (auto& p : *cloud)
+    p.z = 0.0f;
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+}
