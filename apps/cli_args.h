@@ -11,6 +11,8 @@
   */
 
 #include <cerrno>
+#include <exception>
+#include <iostream>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -168,6 +170,33 @@ private:
   std::set<std::string> given_;
   bool help_ = false;
 };
+
+/** \brief The main() of every tool: \a run (), and any exception that leaves it as one line
+  * "NAME: error: WHAT" on stderr and the exit code \a failure_code () (1 unless a tool says
+  * otherwise, e.g. 130 after SIGINT). */
+template <typename Run, typename FailureCode>
+int guardedMain (const char* name, const Run& run, const FailureCode& failure_code)
+{
+  try
+  {
+    return run ();
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << name << ": error: " << e.what () << std::endl;
+  }
+  catch (...)
+  {
+    std::cerr << name << ": error: unknown exception" << std::endl;
+  }
+  return failure_code ();
+}
+
+template <typename Run>
+int guardedMain (const char* name, const Run& run)
+{
+  return guardedMain (name, run, [] { return 1; });
+}
 
 } // namespace tools
 } // namespace pcl_ext

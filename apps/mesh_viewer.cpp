@@ -12,7 +12,6 @@
 
 #include <pcl/console/print.h>
 
-
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -142,17 +141,5 @@ int run (int argc, char** argv)
 
 int main (int argc, char** argv)
 {
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "mesh_viewer: error: " << e.what () << std::endl;
-  }
-  catch (...)
-  {
-    std::cerr << "mesh_viewer: error: unknown exception" << std::endl;
-  }
-  return 1;
+  return pcl_ext::tools::guardedMain ("mesh_viewer", [&] { return run (argc, argv); });
 }

@@ -866,22 +866,6 @@ int run (int argc, char** argv)
 
 int main (int argc, char** argv)
 {
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const Failure& e)
-  {
-    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
-    return g_interrupted ? 130 : 1;
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "pcd_to_mesh: error: " << e.what () << std::endl;
-  }
-  catch (...)
-  {
-    std::cerr << "pcd_to_mesh: error: unknown exception" << std::endl;
-  }
-  return 1;
+  return pcl_ext::tools::guardedMain ("pcd_to_mesh", [&] { return run (argc, argv); },
+                                      [] { return g_interrupted ? 130 : 1; });
 }

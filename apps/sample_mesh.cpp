@@ -123,17 +123,5 @@ int run (int argc, char** argv)
 
 int main (int argc, char** argv)
 {
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "sample_mesh: error: " << e.what () << "\n";
-  }
-  catch (...)
-  {
-    std::cerr << "sample_mesh: error: unknown exception\n";
-  }
-  return 1;
+  return pcl_ext::tools::guardedMain ("sample_mesh", [&] { return run (argc, argv); });
 }

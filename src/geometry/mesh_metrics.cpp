@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/geometry/mesh_metrics.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <pcl_ext/geometry/mesh_sampling.h>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/geometry/point_statistics.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <Eigen/Eigenvalues>
 

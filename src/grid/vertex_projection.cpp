@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/grid/vertex_projection.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 namespace pcl_ext {
 namespace numerics {

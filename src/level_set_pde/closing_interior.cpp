@@ -4,7 +4,7 @@
 #include "level_set_pde/closing_interior.h"
 
 #include "grid/level_grid.h"
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <algorithm>
 #include <cmath>

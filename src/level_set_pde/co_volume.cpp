@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/level_set_pde/co_volume.h>
+#include <pcl_ext/solvers/pcg.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <cmath>
 
@@ -132,47 +133,31 @@ BandSystem::multiply (const std::vector<float>& x, std::vector<float>& y) const
 
 namespace {
 
-struct Sums
-{
-  double a = 0.0, b = 0.0, c = 0.0;
-  Sums operator+ (const Sums& o) const { return {a + o.a, b + o.b, c + o.c}; }
-};
-
 constexpr long kGrain = 4096;
 
-} // namespace
-
-SolverReport
-solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_iterations)
+/** The band system as the operator of conjugateGradient (solvers/pcg.h), in float storage. */
+struct BandOperator
 {
-  SolverReport report;
-  const long n = static_cast<long> (A.size ());
-  x.resize (n, 0.f);
-  // z = D^-1 r is recomputed where needed instead of stored: one band-sized vector less.
-  std::vector<float> r (n), p (n), q (n);
-  A.multiply (x, q);
-  // a: |b|^2, b: r.z, c: |r|^2
-  const Sums s0 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
-    Sums s;
-    for (long i = b; i < e; ++i)
-    {
-      const double ri = static_cast<double> (A.rhs[i]) - q[i];
-      r[i] = static_cast<float> (ri);
-      p[i] = static_cast<float> (ri / A.diag[i]);
-      s.a += static_cast<double> (A.rhs[i]) * A.rhs[i];
-      s.b += ri * ri / A.diag[i];
-      s.c += ri * ri;
-    }
-    return s;
-  });
-  const double bnorm2 = s0.a > 0.0 ? s0.a : 1.0;
-  double rz = s0.b, rnorm2 = s0.c;
-  const double target = tolerance * tolerance * bnorm2;
-  int it = 0;
-  while (rnorm2 > target && it < max_iterations)
+  const BandSystem& A;
+
+  long size () const { return static_cast<long> (A.size ()); }
+  double rhsSquaredNorm () const
   {
-    // q = A p and p.q in one pass.
-    const double pq = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
+    return detail::parallelSum<double> (size (), kGrain, [&] (long b, long e) {
+      double acc = 0.0;
+      for (long i = b; i < e; ++i)
+        acc += static_cast<double> (A.rhs[i]) * A.rhs[i];
+      return acc;
+    });
+  }
+  void residual (const std::vector<float>& x, std::vector<float>& r) const
+  {
+    detail::parallelFor (size (), [&] (long i) { r[i] = static_cast<float> (static_cast<double> (A.rhs[i]) - rowProduct (A, x, i)); }, kGrain);
+  }
+  /// q = A p and p.q in one pass over the band.
+  double applyAndDot (const std::vector<float>& p, std::vector<float>& q) const
+  {
+    return detail::parallelSum<double> (size (), kGrain, [&] (long b, long e) {
       double acc = 0.0;
       for (long i = b; i < e; ++i)
       {
@@ -182,28 +167,23 @@ solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_
       }
       return acc;
     });
-    if (pq <= 0.0)
-      break;
-    const double alpha = rz / pq;
-    const Sums s1 = detail::parallelSum<Sums> (n, kGrain, [&] (long b, long e) {
-      Sums s;
-      for (long i = b; i < e; ++i)
-      {
-        x[i] = static_cast<float> (x[i] + alpha * p[i]);
-        const double ri = r[i] - alpha * q[i];
-        r[i] = static_cast<float> (ri);
-        s.b += ri * ri / A.diag[i];
-        s.c += ri * ri;
-      }
-      return s;
-    });
-    const double beta = s1.b / rz;
-    rz = s1.b;
-    rnorm2 = s1.c;
-    detail::parallelFor (n, [&] (long i) { p[i] = static_cast<float> (static_cast<double> (r[i]) / A.diag[i] + beta * p[i]); }, kGrain);
-    ++it;
   }
-  report.iterations = it;
+  double inverseDiagonal (long i) const { return 1.0 / A.diag[i]; }
+};
+
+} // namespace
+
+SolverReport
+solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_iterations)
+{
+  PCGOptions options;
+  options.tolerance = tolerance;
+  options.max_iterations = max_iterations;
+  options.grain = kGrain;
+  const long n = static_cast<long> (A.size ());
+  const PCGReport cg = conjugateGradient (BandOperator {A}, x, options);
+  SolverReport report;
+  report.iterations = cg.iterations;
   // The recurrence residual drifts from b - A x in float arithmetic: report the true one.
   const double true2 = detail::parallelSum<double> (n, kGrain, [&] (long b, long e) {
     double acc = 0.0;
@@ -214,8 +194,10 @@ solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_
     }
     return acc;
   });
+  const double b2 = BandOperator {A}.rhsSquaredNorm ();
+  const double bnorm2 = b2 > 0.0 ? b2 : 1.0;
   report.relative_residual = std::sqrt (true2 / bnorm2);
-  report.converged = true2 <= target;
+  report.converged = true2 <= tolerance * tolerance * bnorm2;
   return report;
 }
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/level_set_pde/rbf_distance.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>

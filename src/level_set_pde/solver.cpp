@@ -12,7 +12,7 @@
 #include <pcl_ext/geometry/mesh_topology.h>
 #include <pcl_ext/geometry/winding_number.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 #include "level_set_pde/closing_interior.h"
 #include "grid/level_grid.h"
 #include "level_set_pde/winding_interior.h"

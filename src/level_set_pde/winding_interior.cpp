@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "level_set_pde/winding_interior.h"
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 
 #include <pcl_ext/geometry/mesh_topology.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 
 #include <openvdb/openvdb.h>
 

@@ -4,7 +4,8 @@
 
 #include <pcl_ext/tv_spline/solver.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
+#include <pcl_ext/solvers/pcg.h>
 #include "tv_spline/basis.h"
 
 #include <tbb/enumerable_thread_specific.h>
@@ -314,63 +315,69 @@ private:
     });
   }
 
-  /// Jacobi PCG on the free coefficients only (vectors over free_list_; the fixed ones keep x).
-  void pcg (const std::vector<double>& b, std::vector<double>& x, int& iterations, double& residual) const
+  /// The level's normal equations restricted to the free coefficients, as the operator of
+  /// conjugateGradient (solvers/pcg.h); the fixed coefficients keep their values in \a x_full.
+  struct FreeOperator
   {
-    const std::size_t nf = free_list_.size ();
-    const long lf = static_cast<long> (nf);
-    std::vector<double> r (nf), z (nf), p (nf), ap (nf), dinv (nf);
-    if (xfull_.size () != x.size ())
-      xfull_.assign (x.size (), 0.0); // zero off the free coefficients, for good
-    apply (x, yfull_);
-    detail::parallelFor (lf, [&] (long k) {
-      const std::size_t i = free_list_[k];
-      r[k] = b[i] - yfull_[i];
-      dinv[k] = 1.0 / diag_[i];
-    });
-    auto dot = [lf] (const std::vector<double>& u, const std::vector<double>& v) {
-      return detail::parallelSum<double> (lf, 8192, [&] (long s, long e) {
+    const Level& level;
+    const std::vector<double>& b;
+    const std::vector<double>& x_full;
+
+    long size () const { return static_cast<long> (level.free_list_.size ()); }
+    double rhsSquaredNorm () const
+    {
+      return detail::parallelSum<double> (size (), 8192, [&] (long s, long e) {
         double acc = 0.0;
-        for (long i = s; i < e; ++i)
-          acc += u[i] * v[i];
+        for (long k = s; k < e; ++k)
+          acc += b[level.free_list_[k]] * b[level.free_list_[k]];
         return acc;
       });
-    };
-    double bn = std::sqrt (detail::parallelSum<double> (lf, 8192, [&] (long s, long e) {
-      double acc = 0.0;
-      for (long k = s; k < e; ++k)
-        acc += b[free_list_[k]] * b[free_list_[k]];
-      return acc;
-    }));
-    if (bn == 0.0)
-      bn = 1.0;
-    for (std::size_t k = 0; k < nf; ++k)
-      z[k] = r[k] * dinv[k];
-    p = z;
-    double rz = dot (r, z);
-    residual = std::sqrt (dot (r, r)) / bn;
-    iterations = 0;
+    }
+    /// r = b - A x over the free coefficients, A applied to the full vector (fixed ones included).
+    void residual (const std::vector<double>& x_free, std::vector<double>& r) const
+    {
+      std::vector<double> full = x_full;
+      detail::parallelFor (size (), [&] (long k) { full[level.free_list_[k]] = x_free[k]; });
+      level.apply (full, level.yfull_);
+      detail::parallelFor (size (), [&] (long k) {
+        const std::size_t i = level.free_list_[k];
+        r[k] = b[i] - level.yfull_[i];
+      });
+    }
+    double applyAndDot (const std::vector<double>& p, std::vector<double>& q) const
+    {
+      detail::parallelFor (size (), [&] (long k) { level.xfull_[level.free_list_[k]] = p[k]; });
+      level.apply (level.xfull_, level.yfull_);
+      detail::parallelFor (size (), [&] (long k) { q[k] = level.yfull_[level.free_list_[k]]; });
+      return detail::parallelSum<double> (size (), 8192, [&] (long s, long e) {
+        double acc = 0.0;
+        for (long k = s; k < e; ++k)
+          acc += p[k] * q[k];
+        return acc;
+      });
+    }
+    double inverseDiagonal (long k) const { return 1.0 / level.diag_[level.free_list_[k]]; }
+  };
+
+  /// Jacobi PCG on the free coefficients only (the fixed ones keep x).
+  void pcg (const std::vector<double>& b, std::vector<double>& x, int& iterations, double& residual) const
+  {
+    const long nf = static_cast<long> (free_list_.size ());
+    if (xfull_.size () != x.size ())
+      xfull_.assign (x.size (), 0.0); // zero off the free coefficients, for good
+    std::vector<double> x_free (nf);
+    detail::parallelFor (nf, [&] (long k) { x_free[k] = x[free_list_[k]]; });
+    PCGOptions options;
+    options.tolerance = p_.solver_tolerance;
+    options.max_iterations = p_.solver_max_iterations;
     // At least one iteration: a warm start already within the tolerance would otherwise leave c
     // unchanged and end the split Bregman loop on a false "converged".
-    while ((residual > p_.solver_tolerance || iterations == 0) && iterations < p_.solver_max_iterations &&
-           residual > 0.0)
-    {
-      detail::parallelFor (lf, [&] (long k) { xfull_[free_list_[k]] = p[k]; });
-      apply (xfull_, yfull_);
-      detail::parallelFor (lf, [&] (long k) { ap[k] = yfull_[free_list_[k]]; });
-      const double alpha = rz / dot (p, ap);
-      detail::parallelFor (lf, [&] (long k) {
-        x[free_list_[k]] += alpha * p[k];
-        r[k] -= alpha * ap[k];
-        z[k] = r[k] * dinv[k];
-      });
-      const double rz_new = dot (r, z);
-      const double beta = rz_new / rz;
-      rz = rz_new;
-      detail::parallelFor (lf, [&] (long k) { p[k] = z[k] + beta * p[k]; });
-      residual = std::sqrt (dot (r, r)) / bn;
-      ++iterations;
-    }
+    options.min_iterations = 1;
+    options.grain = 8192;
+    const PCGReport report = conjugateGradient (FreeOperator {*this, b, x}, x_free, options);
+    detail::parallelFor (nf, [&] (long k) { x[free_list_[k]] = x_free[k]; });
+    iterations = report.iterations;
+    residual = report.relative_residual;
   }
 
   /// grad f at the Gauss points of the blocks, block after block in g[0..2].

@@ -7,7 +7,7 @@
 #include <pcl_ext/tv_spline/solver.h>
 #include <pcl_ext/grid/vertex_projection.h>
 
-#include "core/parallel.h"
+#include <pcl_ext/core/parallel.h>
 #include "tv_spline/basis.h"
 #include "tv_spline/diagnostics.h"
 #include "tv_spline/level.h"

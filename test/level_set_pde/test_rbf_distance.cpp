@@ -3,6 +3,7 @@
 
 #include <pcl_ext/level_set_pde/rbf_distance.h>
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/pcl_search_adapter.h>
 
 #include <pcl/search/kdtree.h>
 

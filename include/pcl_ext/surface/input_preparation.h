@@ -1,19 +1,19 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+/** \file input_preparation.h
+  * \brief The input of both PCL classes as the numerics want it: finite points in the unit frame,
+  * outliers dropped, degenerate geometry rejected (private to the library: namespace detail).
+  * The neighbour search on the user's tree: pcl_search_adapter.h; the reporting and the output
+  * conversions of both classes: reconstruction_common.h. */
+
 #include <pcl_ext/core/types.h>
-#include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/point_tests.h>
-#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/search/search.h>
 #include <pcl/point_types.h>
-#include <pcl/Vertices.h>
 
 #include <cmath>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -113,165 +113,6 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
       }
     }
   }
-}
-
-/** \brief numerics::NeighborSearch on the user's pcl::search object (world coordinates). */
-template <typename PointT>
-class PclNeighborSearch : public numerics::NeighborSearch
-{
-public:
-  PclNeighborSearch (const pcl::search::Search<PointT>& tree, const PreparedInput& input)
-    : tree_ (tree), input_ (input)
-  {}
-
-  void knn (const Eigen::Vector3d& query, int k, std::vector<int>& indices,
-            std::vector<double>& sq_dist) const override
-  {
-    thread_local pcl::Indices idx;
-    thread_local std::vector<float> d2;
-    idx.clear ();
-    tree_.nearestKSearch (toPoint (query), k, idx, d2);
-    toCompact (query, idx, indices, sq_dist);
-  }
-
-  void radius (const Eigen::Vector3d& query, double radius, std::vector<int>& indices,
-               std::vector<double>& sq_dist) const override
-  {
-    thread_local pcl::Indices idx;
-    thread_local std::vector<float> d2;
-    idx.clear ();
-    tree_.radiusSearch (toPoint (query), radius * input_.frame.scale, idx, d2);
-    toCompact (query, idx, indices, sq_dist);
-  }
-
-private:
-  /// Tree indices -> indices of the finite points; squared distances recomputed in double in the
-  /// unit frame (the tree's float distances lose precision far from the origin). Order is kept.
-  void toCompact (const Eigen::Vector3d& query, const pcl::Indices& idx, std::vector<int>& indices,
-                  std::vector<double>& sq_dist) const
-  {
-    indices.clear ();
-    sq_dist.clear ();
-    for (const auto i : idx)
-    {
-      const int c = input_.compact[i];
-      if (c < 0)
-        continue;
-      indices.push_back (c);
-      sq_dist.push_back ((input_.points[c] - query).squaredNorm ());
-    }
-  }
-
-  PointT toPoint (const Eigen::Vector3d& query) const
-  {
-    PointT q;
-    const Eigen::Vector3d w = input_.frame.toWorld (query);
-    q.x = static_cast<float> (w.x ());
-    q.y = static_cast<float> (w.y ());
-    q.z = static_cast<float> (w.z ());
-    return q;
-  }
-
-  const pcl::search::Search<PointT>& tree_;
-  const PreparedInput& input_;
-};
-
-/** \brief A unit-frame mesh as PCL's (points, polygons) pair, in world coordinates (the second
-  * performReconstruction overload of pcl::SurfaceReconstruction). */
-template <typename PointT> void
-toPointsAndPolygons (const numerics::IndexedMesh& mesh, const numerics::Frame& frame,
-                     pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
-{
-  points.resize (mesh.vertices.size ());
-  for (std::size_t i = 0; i < mesh.vertices.size (); ++i)
-  {
-    const Eigen::Vector3d w = frame.toWorld (mesh.vertices[i]);
-    points[i].x = static_cast<float> (w.x ());
-    points[i].y = static_cast<float> (w.y ());
-    points[i].z = static_cast<float> (w.z ());
-  }
-  polygons.resize (mesh.triangles.size ());
-  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-    polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
-                            static_cast<pcl::index_t> (mesh.triangles[t][1]),
-                            static_cast<pcl::index_t> (mesh.triangles[t][2])};
-}
-
-/** \brief The search tree of a reconstruction class on the finite points of the input only (FLANN
-  * must not see NaN coordinates); a KdTree when the user gave none. */
-template <typename PointT> void
-buildFiniteTree (typename pcl::search::Search<PointT>::Ptr& tree,
-                 const typename pcl::PointCloud<PointT>::ConstPtr& input, const PreparedInput& in)
-{
-  if (!tree)
-    tree.reset (new pcl::search::KdTree<PointT> (false));
-  tree->setInputCloud (input, std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ()));
-}
-
-/** \brief Record \a message in \a last_error and report it once with PCL_ERROR. */
-inline void
-reportError (const std::string& class_name, const std::string& message, std::string& last_error)
-{
-  last_error = message;
-  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", class_name.c_str (), message.c_str ());
-}
-
-/** \brief A failed solve: "cancelled" (PCL_WARN) when the progress callback asked for it, else
-  * the solver's message (PCL_ERROR). */
-inline void
-reportSolveFailure (const std::string& class_name, bool cancelled, const std::string& message,
-                    std::string& last_error)
-{
-  if (!cancelled)
-    return reportError (class_name, message, last_error);
-  last_error = "cancelled by the progress callback";
-  PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", class_name.c_str ());
-}
-
-/** \brief reconstruct (PolygonMesh&) of both classes around PCL's own (\a base_reconstruct):
-  * no input or no result is an error, and a failed run leaves an empty mesh with the input's
-  * header. \a last_error must have been cleared. */
-template <typename CloudPtr, typename Base> void
-guardedReconstruct (const CloudPtr& input, const std::string& class_name, std::string& last_error,
-                    pcl::PolygonMesh& output, const Base& base_reconstruct)
-{
-  output = pcl::PolygonMesh ();
-  if (!input)
-    return reportError (class_name, "no input cloud was given", last_error);
-  base_reconstruct (output);
-  if (!last_error.empty () || output.polygons.empty ())
-  {
-    if (last_error.empty ())
-      reportError (class_name, "the input cloud is empty", last_error);
-    output = pcl::PolygonMesh ();
-    output.header = input->header;
-  }
-}
-
-/** \brief The two performReconstruction overloads of pcl::SurfaceReconstruction, shared by the
-  * classes: \a run (mesh, frame) reconstructs in the unit frame and returns false on failure (it
-  * has reported); the output is then empty (a PolygonMesh keeps its header). */
-template <typename Run> void
-emitPolygonMesh (const Run& run, pcl::PolygonMesh& output)
-{
-  numerics::IndexedMesh mesh;
-  numerics::Frame frame;
-  const auto header = output.header;
-  output = pcl::PolygonMesh ();
-  if (run (mesh, frame))
-    toPolygonMesh (mesh, frame, output);
-  output.header = header;
-}
-
-template <typename PointT, typename Run> void
-emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
-{
-  numerics::IndexedMesh mesh;
-  numerics::Frame frame;
-  points.clear ();
-  polygons.clear ();
-  if (run (mesh, frame))
-    toPointsAndPolygons (mesh, frame, points, polygons);
 }
 
 } // namespace detail

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/pcl_search_adapter.h>
+#include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file reconstruction_common.h
+  * \brief What both PCL classes do the same way around their solver: error reporting (PCL_ERROR
+  * and getLastError()), the reconstruct() guard and the two performReconstruction outputs
+  * (private to the library: namespace detail). */
+
+#include <pcl_ext/core/types.h>
+#include <pcl_ext/surface/pcl_mesh.h>
+
+#include <pcl/PolygonMesh.h>
+#include <pcl/Vertices.h>
+#include <pcl/console/print.h>
+#include <pcl/point_cloud.h>
+
+#include <string>
+#include <vector>
+
+namespace pcl_ext {
+namespace detail {
+
+/** \brief A unit-frame mesh as PCL's (points, polygons) pair, in world coordinates (the second
+  * performReconstruction overload of pcl::SurfaceReconstruction). */
+template <typename PointT> void
+toPointsAndPolygons (const numerics::IndexedMesh& mesh, const numerics::Frame& frame,
+                     pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
+{
+  points.resize (mesh.vertices.size ());
+  for (std::size_t i = 0; i < mesh.vertices.size (); ++i)
+  {
+    const Eigen::Vector3d w = frame.toWorld (mesh.vertices[i]);
+    points[i].x = static_cast<float> (w.x ());
+    points[i].y = static_cast<float> (w.y ());
+    points[i].z = static_cast<float> (w.z ());
+  }
+  polygons.resize (mesh.triangles.size ());
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    polygons[t].vertices = {static_cast<pcl::index_t> (mesh.triangles[t][0]),
+                            static_cast<pcl::index_t> (mesh.triangles[t][1]),
+                            static_cast<pcl::index_t> (mesh.triangles[t][2])};
+}
+
+/** \brief Record \a message in \a last_error and report it once with PCL_ERROR. */
+inline void
+reportError (const std::string& class_name, const std::string& message, std::string& last_error)
+{
+  last_error = message;
+  PCL_ERROR ("[pcl::%s::reconstruct] %s\n", class_name.c_str (), message.c_str ());
+}
+
+/** \brief A failed solve: "cancelled" (PCL_WARN) when the progress callback asked for it, else
+  * the solver's message (PCL_ERROR). */
+inline void
+reportSolveFailure (const std::string& class_name, bool cancelled, const std::string& message,
+                    std::string& last_error)
+{
+  if (!cancelled)
+    return reportError (class_name, message, last_error);
+  last_error = "cancelled by the progress callback";
+  PCL_WARN ("[pcl::%s::reconstruct] cancelled by the progress callback\n", class_name.c_str ());
+}
+
+/** \brief reconstruct (PolygonMesh&) of both classes around PCL's own (\a base_reconstruct):
+  * no input or no result is an error, and a failed run leaves an empty mesh with the input's
+  * header. \a last_error must have been cleared. */
+template <typename CloudPtr, typename Base> void
+guardedReconstruct (const CloudPtr& input, const std::string& class_name, std::string& last_error,
+                    pcl::PolygonMesh& output, const Base& base_reconstruct)
+{
+  output = pcl::PolygonMesh ();
+  if (!input)
+    return reportError (class_name, "no input cloud was given", last_error);
+  base_reconstruct (output);
+  if (!last_error.empty () || output.polygons.empty ())
+  {
+    if (last_error.empty ())
+      reportError (class_name, "the input cloud is empty", last_error);
+    output = pcl::PolygonMesh ();
+    output.header = input->header;
+  }
+}
+
+/** \brief The two performReconstruction overloads of pcl::SurfaceReconstruction, shared by the
+  * classes: \a run (mesh, frame) reconstructs in the unit frame and returns false on failure (it
+  * has reported); the output is then empty (a PolygonMesh keeps its header). */
+template <typename Run> void
+emitPolygonMesh (const Run& run, pcl::PolygonMesh& output)
+{
+  numerics::IndexedMesh mesh;
+  numerics::Frame frame;
+  const auto header = output.header;
+  output = pcl::PolygonMesh ();
+  if (run (mesh, frame))
+    toPolygonMesh (mesh, frame, output);
+  output.header = header;
+}
+
+template <typename PointT, typename Run> void
+emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vector<pcl::Vertices>& polygons)
+{
+  numerics::IndexedMesh mesh;
+  numerics::Frame frame;
+  points.clear ();
+  polygons.clear ();
+  if (run (mesh, frame))
+    toPointsAndPolygons (mesh, frame, points, polygons);
+}
+
+} // namespace detail
+} // namespace pcl_ext
