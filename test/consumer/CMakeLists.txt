@@ -13,4 +13,4 @@ endif()
 find_package(pcl_ext REQUIRED)
 
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE pcl_ext::surface)
+target_link_libraries(consumer PRIVATE pcl_ext::surface pcl_ext::io)

@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Reconstructs a small analytic sphere with an installed pcl_ext; exit 0 iff the mesh is not empty.
+// Reconstructs a small analytic sphere with an installed pcl_ext, writes it with pcl_ext::io and
+// reads it back; exit 0 iff the mesh is not empty and survives the round trip.
 
+#include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/io/mesh_io.h>
 #include <pcl_ext/surface/level_set_pde.h>
 
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 int main ()
@@ -34,5 +38,15 @@ int main ()
     std::cerr << "consumer: error: empty mesh: " << lsp.getLastError () << "\n";
     return 1;
   }
+  const std::string path = "consumer_sphere.ply";
+  const pcl_ext::numerics::Status saved = pcl_ext::io::saveMesh (path, mesh);
+  pcl_ext::numerics::IndexedMesh back;
+  const pcl_ext::numerics::Status read = saved.ok ? pcl_ext::io::loadMesh (path, back) : saved;
+  if (!read.ok || back.triangles.size () != mesh.polygons.size () || !pcl_ext::numerics::analyzeMesh (back).closed ())
+  {
+    std::cerr << "consumer: error: the PLY round trip failed: " << read.message << "\n";
+    return 1;
+  }
+  std::remove (path.c_str ());
   return 0;
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
 # Installs a built pcl_ext into a temporary prefix, then configures, builds and runs the consumer
-# project against that prefix (find_package(pcl_ext) + pcl_ext::surface).
+# project against that prefix (find_package(pcl_ext) + pcl_ext::surface, pcl_ext::io).
 # usage: test/consumer/run_consumer_test.sh BUILD_DIR
 set -euo pipefail
 
@@ -18,4 +18,4 @@ cmake --install "$build" --prefix "$work/prefix" >"$work/install.log" ||
   { cat "$work/install.log"; exit 1; }
 cmake -S "$here" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release
 cmake --build "$work/build" -j2
-"$work/build/consumer"
+(cd "$work" && "$work/build/consumer")
