@@ -102,6 +102,7 @@ target_include_directories(pcl_ext_io PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(pcl_ext_io SYSTEM PUBLIC
   $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
+target_include_directories(pcl_ext_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(pcl_ext_io PUBLIC pcl_ext_numerics pcl_common pcl_io)
 target_compile_options(pcl_ext_io PRIVATE ${PCL_EXT_WARNINGS})
 

@@ -34,7 +34,7 @@ printHelp (const char* argv0)
   std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D] [-winding_steps W]\n"
                "          [-winding_coarse 1]\n"
                "       %s -list\n\n"
-               "Runs one surface reconstruction and writes the mesh as binary PLY.\n"
+               "Runs one surface reconstruction and writes the mesh (binary .ply; .obj, .vtk, .stl by extension).\n"
                "  -resolution N  levelset: cells along the longest side (default 256);\n"
                "                 hoppe: grid cells per axis (default 128)\n"
                "  -depth D       poisson: octree depth (default 8)\n"

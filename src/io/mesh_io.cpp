@@ -2,6 +2,8 @@
 #include <pcl_ext/io/mesh_io.h>
 #include <pcl_ext/io/pcl_verbosity.h>
 
+#include "io/point_fields.h"
+
 #include <pcl/conversions.h>
 #include <pcl/io/obj_io.h>
 #include <pcl/io/ply_io.h>
@@ -131,14 +133,29 @@ bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const
   return !out.fail ();
 }
 
-/** Every polygon fan-triangulated into \a mesh, vertices as the cloud's float x y z. */
+/** Every polygon fan-triangulated into \a mesh; the vertices' x y z of whatever numeric type
+  * (the double PLY writeMesh writes far from the origin comes back in double). */
 Status toIndexedMesh (const pcl::PolygonMesh& pm, const std::string& path, numerics::IndexedMesh& mesh)
 {
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  pcl::fromPCLPointCloud2 (pm.cloud, cloud);
-  mesh.vertices.reserve (cloud.size ());
-  for (const auto& p : cloud)
-    mesh.vertices.emplace_back (p.x, p.y, p.z);
+  const std::size_t n = static_cast<std::size_t> (pm.cloud.width) * pm.cloud.height;
+  std::vector<double> xyz (3 * n, 0.0);
+  const char* const names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+  {
+    const pcl::PCLPointField* field = nullptr;
+    for (const auto& f : pm.cloud.fields)
+      if (f.name == names[k])
+        field = &f;
+    if (!field)
+      return Status::failure ("'" + path + "' has no vertex coordinate '" + names[k] + "'");
+    const std::string problem = detail::extractField (pm.cloud, *field, k, xyz);
+    if (!problem.empty ())
+      return Status::failure ("'" + path + "': " + problem);
+  }
+  mesh.vertices.reserve (n);
+  for (std::size_t i = 0; i < n; ++i)
+    mesh.vertices.emplace_back (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  const int count = static_cast<int> (n);
   for (const auto& poly : pm.polygons)
   {
     const auto& v = poly.vertices;
@@ -146,7 +163,7 @@ Status toIndexedMesh (const pcl::PolygonMesh& pm, const std::string& path, numer
     {
       const Eigen::Vector3i t (static_cast<int> (v[0]), static_cast<int> (v[k]),
                                static_cast<int> (v[k + 1]));
-      if ((t.array () < 0).any () || (t.array () >= static_cast<int> (cloud.size ())).any ())
+      if ((t.array () < 0).any () || (t.array () >= count).any ())
         return Status::failure ("'" + path + "' has a vertex index out of range");
       mesh.triangles.push_back (t);
     }
@@ -344,11 +361,14 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
 Status
 saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
 {
+  const std::string ext = lowerExtension (path);
+  if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
+    return Status::failure ("unknown output extension of '" + path + "' (use .ply, .obj, .vtk or .stl)");
   AtomicOutput tmp (path);
   Status s = tmp.open ();
   if (!s.ok)
     return s;
-  s = writeMesh (tmp.temporaryPath (), mesh, origin, lowerExtension (path));
+  s = writeMesh (tmp.temporaryPath (), mesh, origin, ext);
   if (!s.ok)
     return Status::failure ("writing '" + path + "' failed");
   return tmp.commit ();

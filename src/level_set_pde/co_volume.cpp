@@ -194,7 +194,7 @@ solvePCG (const BandSystem& A, std::vector<float>& x, double tolerance, int max_
     }
     return acc;
   });
-  const double b2 = BandOperator {A}.rhsSquaredNorm ();
+  const double b2 = cg.rhs_squared_norm;
   const double bnorm2 = b2 > 0.0 ? b2 : 1.0;
   report.relative_residual = std::sqrt (true2 / bnorm2);
   report.converged = true2 <= tolerance * tolerance * bnorm2;

@@ -138,8 +138,9 @@ TEST (SaveMesh, EveryFormatRoundTrips)
     const Status w = pcl_ext::io::saveMesh (path, pm);
     if (ext == ".off")
     {
-      // No OFF writer: refused, and nothing is left behind.
+      // No OFF writer: refused with the reason, and nothing is left behind.
       EXPECT_FALSE (w.ok);
+      EXPECT_NE (w.message.find ("unknown output extension"), std::string::npos) << w.message;
       EXPECT_EQ (siblingsOf (path), 0u);
       continue;
     }
@@ -174,6 +175,15 @@ TEST (SaveMesh, PlyKeepsDoubleCoordinatesFarFromTheOrigin)
   EXPECT_NEAR (apex.x (), origin.x () + 0.5, kMillimetre);
   EXPECT_NEAR (apex.y (), origin.y () + 0.5, kMillimetre);
   EXPECT_NEAR (apex.z (), origin.z () + 1.0, kMillimetre);
+  // The mesh reader too: double properties are read as double, not as zeros.
+  IndexedMesh mesh;
+  const Status m = pcl_ext::io::loadMesh (path, mesh);
+  ASSERT_TRUE (m.ok) << m.message;
+  ASSERT_EQ (mesh.vertices.size (), 5u);
+  EXPECT_EQ (mesh.triangles.size (), 6u);
+  EXPECT_NEAR (mesh.vertices[4].x (), origin.x () + 0.5, kMillimetre);
+  EXPECT_NEAR (mesh.vertices[4].y (), origin.y () + 0.5, kMillimetre);
+  EXPECT_NEAR (mesh.vertices[4].z (), origin.z () + 1.0, kMillimetre);
   fs::remove (path);
 }
 

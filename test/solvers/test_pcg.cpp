@@ -112,21 +112,29 @@ TEST (PCG, FloatStorageConvergesToFloatAccuracy)
   EXPECT_LE (report.relative_residual, kFloatTolerance);
 }
 
-TEST (PCG, WarmStartAtTheSolutionStopsAtOnceUnlessIterationsAreRequired)
+TEST (PCG, WarmStartWithinTheToleranceStopsAtOnceUnlessIterationsAreRequired)
 {
   const long n = 500;
   const std::vector<double> x_star = knownSolution (n);
   const Tridiagonal<double> A (n, x_star);
   pcl_ext::numerics::PCGOptions o;
   o.tolerance = 1e-6;
-  std::vector<double> x = x_star;
-  EXPECT_EQ (pcl_ext::numerics::conjugateGradient (A, x, o).iterations, 0);
+  // A warm start off by 1e-9 relative: its residual is not zero but within the tolerance.
+  std::vector<double> start = x_star;
+  for (long i = 0; i < n; ++i)
+    start[i] *= 1.0 + 1e-9 * ((i % 5) - 2);
+  std::vector<double> x = start;
+  const auto none = pcl_ext::numerics::conjugateGradient (A, x, o);
+  EXPECT_EQ (none.iterations, 0);
+  EXPECT_TRUE (none.converged);
+  EXPECT_GT (none.relative_residual, 0.0);
+  EXPECT_EQ (x, start); // untouched
   o.min_iterations = 1;
-  x = x_star;
-  const auto report = pcl_ext::numerics::conjugateGradient (A, x, o);
-  // The exact solution has a zero residual up to rounding: one iteration or none when it is 0.
-  EXPECT_LE (report.iterations, 1);
-  EXPECT_TRUE (report.converged);
+  x = start;
+  const auto one = pcl_ext::numerics::conjugateGradient (A, x, o);
+  EXPECT_EQ (one.iterations, 1);
+  EXPECT_TRUE (one.converged);
+  EXPECT_LT (one.relative_residual, none.relative_residual); // the iteration improved it
 }
 
 TEST (PCG, IterationLimitIsReportedAsNotConverged)

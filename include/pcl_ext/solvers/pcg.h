@@ -46,6 +46,7 @@ struct PCGReport
   int iterations = 0;
   double relative_residual = 0.0; ///< |r| / |b| of the recurrence (in float storage it drifts from b - A x)
   bool converged = false;
+  double rhs_squared_norm = 0.0;  ///< |b|^2 as the operator gave it (for a caller's own residual)
 };
 
 /** \brief Solve A x = b from the warm start \a x (resized to A.size (), new entries 0). */
@@ -109,6 +110,7 @@ conjugateGradient (const Operator& A, std::vector<T>& x, const PCGOptions& optio
   report.iterations = it;
   report.relative_residual = std::sqrt (rr / bnorm2);
   report.converged = rr <= target;
+  report.rhs_squared_norm = b2;
   return report;
 }
 
