@@ -38,8 +38,21 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common search kdtree features io surfa
 include(GNUInstallDirs)
 set(PCL_EXT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
+# One installed library of the project: pcl_ext_<name> (alias and export name pcl_ext::<name>) with
+# the public include/ tree, src/ for the private headers beside the sources, and the warnings.
+function(pcl_ext_add_library name)
+  add_library(pcl_ext_${name} ${ARGN})
+  add_library(pcl_ext::${name} ALIAS pcl_ext_${name})
+  set_target_properties(pcl_ext_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(pcl_ext_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_include_directories(pcl_ext_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(pcl_ext_${name} PRIVATE ${PCL_EXT_WARNINGS})
+endfunction()
+
 # ---- numerics: PCL-free building blocks (no PCL include path on purpose) ----
-add_library(pcl_ext_numerics
+pcl_ext_add_library(numerics
   src/core/types.cpp
   src/geometry/point_statistics.cpp
   src/geometry/mesh_topology.cpp
@@ -59,52 +72,27 @@ add_library(pcl_ext_numerics
   src/tv_spline/solver.cpp
   src/tv_spline/diagnostics.cpp
 )
-add_library(pcl_ext::numerics ALIAS pcl_ext_numerics)
-set_target_properties(pcl_ext_numerics PROPERTIES EXPORT_NAME numerics)
-target_include_directories(pcl_ext_numerics PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# The private headers of src/ are included by their directory ("core/parallel.h").
-target_include_directories(pcl_ext_numerics PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb
-                                       )
-target_compile_options(pcl_ext_numerics PRIVATE ${PCL_EXT_WARNINGS})
+target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb)
 
 # ---- surface: the PCL glue, templates instantiated once here ----
-add_library(pcl_ext_surface
+pcl_ext_add_library(surface
   src/surface/level_set_pde.cpp
   src/surface/tv_spline.cpp
   src/surface/pcl_mesh.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
 )
-add_library(pcl_ext::surface ALIAS pcl_ext_surface)
-set_target_properties(pcl_ext_surface PROPERTIES EXPORT_NAME surface)
-target_include_directories(pcl_ext_surface PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(pcl_ext_surface SYSTEM PUBLIC
-  $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
+target_include_directories(pcl_ext_surface SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 target_link_libraries(pcl_ext_surface PUBLIC pcl_ext_numerics pcl_common pcl_search pcl_kdtree
-                                      pcl_features pcl_surface
-                                      )
-target_compile_options(pcl_ext_surface PRIVATE ${PCL_EXT_WARNINGS})
+                                      pcl_features pcl_surface)
 
 # ---- io: clouds and meshes from and to files by extension, atomic writes (PCL io) ----
-add_library(pcl_ext_io
+pcl_ext_add_library(io
   src/io/cloud_io.cpp
   src/io/mesh_io.cpp
 )
-add_library(pcl_ext::io ALIAS pcl_ext_io)
-set_target_properties(pcl_ext_io PROPERTIES EXPORT_NAME io)
-target_include_directories(pcl_ext_io PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(pcl_ext_io SYSTEM PUBLIC
-  $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
-target_include_directories(pcl_ext_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(pcl_ext_io SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 target_link_libraries(pcl_ext_io PUBLIC pcl_ext_numerics pcl_common pcl_io)
-target_compile_options(pcl_ext_io PRIVATE ${PCL_EXT_WARNINGS})
 
 if(PCL_EXT_BUILD_TOOLS)
   add_subdirectory(apps)
