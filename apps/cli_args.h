@@ -91,6 +91,24 @@ public:
   {
     flags_[name] = {true, [&target] (const std::string& v) { target = v; return !v.empty (); }, "a non-empty string", group_};
   }
+  /** An integer in [lo, hi]; \a expected names the range in the error message. */
+  void addIntInRange (const std::string& name, int& target, long long lo, long long hi, const std::string& expected)
+  {
+    flags_[name] = {true, [&target, lo, hi] (const std::string& v) {
+                      long long value = 0;
+                      if (!parseInteger (v, lo, hi, value))
+                        return false;
+                      target = static_cast<int> (value);
+                      return true; }, expected, group_};
+  }
+  /** Two integers "C,F" (e.g. a limit of the coarsest level and one of the finer levels). */
+  void addIntPair (const std::string& name, int& first, int& second)
+  {
+    flags_[name] = {true, [&first, &second] (const std::string& v) {
+                      const std::size_t comma = v.find (',');
+                      return comma != std::string::npos && parseInt (v.substr (0, comma), first) &&
+                             parseInt (v.substr (comma + 1), second); }, "two integers C,F", group_};
+  }
   void addCustom (const std::string& name, Setter setter, const std::string& expected)
   {
     flags_[name] = {true, std::move (setter), expected, group_};

@@ -22,14 +22,10 @@
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
 #include <pcl/console/print.h>
-#include <pcl/io/obj_io.h>
 #include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
 #include <pcl/io/vtk_io.h>
-#include <pcl/io/vtk_lib_io.h>
 
 #include <signal.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -245,12 +241,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addDouble ("-level_ratio", p.level_ratio);
   parser.addDouble ("-epsilon", p.epsilon);
   parser.addDouble ("-time_step", p.time_step);
-  parser.addCustom ("-max_steps", [&p] (const std::string& v) {
-                      const std::size_t comma = v.find (',');
-                      return comma != std::string::npos &&
-                             pcl_ext::tools::parseInt (v.substr (0, comma), p.max_steps_coarse) &&
-                             pcl_ext::tools::parseInt (v.substr (comma + 1), p.max_steps_fine); },
-                    "two integers C,F");
+  parser.addIntPair ("-max_steps", p.max_steps_coarse, p.max_steps_fine);
   parser.addInt ("-winding_steps", p.max_steps_coarse_winding);
   parser.addDouble ("-tolerance", p.tolerance);
   parser.addDouble ("-band_width", p.band_width);
@@ -280,12 +271,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
                       return pcl_ext::tools::parseDouble (v, tv.lambda) && tv.lambda >= 0.0; },
                     "a number >= 0 or auto");
   parser.addDouble ("-mu", tv.mu_factor);
-  parser.addCustom ("-iterations", [&tv] (const std::string& v) {
-                      const std::size_t comma = v.find (',');
-                      return comma != std::string::npos &&
-                             pcl_ext::tools::parseInt (v.substr (0, comma), tv.iterations_coarse) &&
-                             pcl_ext::tools::parseInt (v.substr (comma + 1), tv.iterations_fine); },
-                    "two integers C,F");
+  parser.addIntPair ("-iterations", tv.iterations_coarse, tv.iterations_fine);
   parser.addSwitch ("-keep_sheets", keep_sheets);
   parser.addSwitch ("-orient_normals", opt.orient_normals);
   parser.addInt ("-normal_k", opt.normals.k_neighbors);

@@ -456,23 +456,12 @@ parseOptions (int argc, char** argv, Options& o)
     }
     return !items.empty ();
   }, "positive integers, comma-separated");
-  parser.addCustom ("-samples", [&o] (const std::string& v) {
-    long long n = 0;
-    if (!parseInteger (v, 1, 1 << 20, n))
-      return false;
-    o.samples = static_cast<std::size_t> (n);
-    return true;
-  }, "a positive integer");
+  int samples = 0;
+  parser.addIntInRange ("-samples", samples, 1, 1 << 20, "a positive integer");
   parser.addCustom ("-timeout", [&o] (const std::string& v) {
     return pcl_ext::tools::parseDouble (v, o.timeout) && o.timeout > 0.0;
   }, "a positive number of seconds");
-  parser.addCustom ("-winding_steps", [&o] (const std::string& v) {
-    long long w = 0;
-    if (!parseInteger (v, 1, 1000, w))
-      return false;
-    o.winding_steps = static_cast<int> (w);
-    return true;
-  }, "an integer in [1, 1000]");
+  parser.addIntInRange ("-winding_steps", o.winding_steps, 1, 1000, "an integer in [1, 1000]");
   parser.addString ("-data", o.data_dir);
   parser.addString ("-tmp", o.tmp_dir);
   parser.addString ("-o", o.output);
@@ -492,6 +481,8 @@ parseOptions (int argc, char** argv, Options& o)
     printHelp (argv[0]);
     std::exit (0);
   }
+  if (samples > 0)
+    o.samples = static_cast<std::size_t> (samples);
   if (!positionals.empty ())
   {
     std::fprintf (stderr, "bench_all: unexpected argument '%s' (see -h)\n", positionals[0].c_str ());

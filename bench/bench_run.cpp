@@ -64,20 +64,10 @@ run (int argc, char** argv)
   pcl_ext::tools::ArgParser parser;
   bool list = false;
   parser.addSwitch ("-list", list);
-  for (const auto& flag : std::vector<std::pair<const char*, int*>>{{"-resolution", &options.resolution},
-                                                                   {"-depth", &options.depth},
-                                                                   {"-winding_steps", &options.winding_steps},
-                                                                   {"-winding_coarse", &options.winding_coarse}})
-  {
-    int* target = flag.second;
-    parser.addCustom (flag.first, [target] (const std::string& v) {
-      long long value = 0;
-      if (!pcl_ext::tools::parseInteger (v, 1, 1 << 20, value))
-        return false;
-      *target = static_cast<int> (value);
-      return true;
-    }, "a positive integer");
-  }
+  parser.addIntInRange ("-resolution", options.resolution, 1, 1 << 20, "a positive integer");
+  parser.addIntInRange ("-depth", options.depth, 1, 1 << 20, "a positive integer");
+  parser.addIntInRange ("-winding_steps", options.winding_steps, 1, 1 << 20, "a positive integer");
+  parser.addIntInRange ("-winding_coarse", options.winding_coarse, 1, 1 << 20, "a positive integer");
   std::vector<std::string> positionals;
   std::string error;
   if (!parser.parse (argc, argv, positionals, error))
