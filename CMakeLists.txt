@@ -10,7 +10,7 @@ endif()
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(PCL_EXT_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(PCL_EXT_BUILD_TOOLS "Build pcd_to_mesh" ON)
+option(PCL_EXT_BUILD_APPS "Build the apps: pcd_to_mesh, sample_mesh (and mesh_viewer with PCL_EXT_WITH_VIEWER)" ON)
 option(PCL_EXT_BUILD_BENCH "Build the benchmark harness" ON)
 option(PCL_EXT_WITH_VIEWER "Build the viewer (pcd_to_mesh -view/-screenshot, mesh_viewer): needs PCL visualization, VTK rendering, X11" ON)
 
@@ -94,7 +94,7 @@ pcl_ext_add_library(io
 target_include_directories(pcl_ext_io SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 target_link_libraries(pcl_ext_io PUBLIC pcl_ext_numerics pcl_common pcl_io)
 
-if(PCL_EXT_BUILD_TOOLS)
+if(PCL_EXT_BUILD_APPS)
   add_subdirectory(apps)
 endif()
 if(PCL_EXT_BUILD_TESTS)

@@ -13,6 +13,8 @@
 #include <cerrno>
 #include <exception>
 #include <iostream>
+#include <ostream>
+#include <sstream>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -75,43 +77,112 @@ public:
     * givenIn(). A tool with several methods tags each method's flags with the method's name. */
   void setGroup (const std::string& group) { group_ = group; }
 
-  void addSwitch (const std::string& name, bool& target)
+  /** \brief How -h shows a flag: \a value names its value ("N", "FILE.png"; empty for a switch),
+    * \a text says what it does and its default. The help is printed from this table (printHelp),
+    * so a flag cannot be accepted without being listed. */
+  struct Help
   {
-    flags_[name] = {false, [&target] (const std::string&) { target = true; return true; }, "", group_};
+    std::string value;
+    std::string text;
+  };
+
+  /** \brief The flags and notes added from now on are listed under \a heading in printHelp(). */
+  void beginSection (const std::string& heading) { sections_.push_back ({heading, {}}); }
+  /** \brief A paragraph of the help, in the current section after the flags added so far. */
+  void addNote (const std::string& text) { section ().entries.push_back ({"", text, false}); }
+  /** \brief Lines printed as they are (already formatted elsewhere, e.g. the viewer's keys). */
+  void addVerbatim (const std::string& text) { section ().entries.push_back ({"", text, true}); }
+
+  void addSwitch (const std::string& name, bool& target, const std::string& text = "")
+  {
+    add (name, {false, [&target] (const std::string&) { target = true; return true; }, "", group_, {}}, {"", text});
   }
-  void addInt (const std::string& name, int& target)
+  void addInt (const std::string& name, int& target, const Help& help = {})
   {
-    flags_[name] = {true, [&target] (const std::string& v) { return parseInt (v, target); }, "an integer", group_};
+    add (name, {true, [&target] (const std::string& v) { return parseInt (v, target); }, "an integer", group_, {}}, help);
   }
-  void addDouble (const std::string& name, double& target)
+  void addDouble (const std::string& name, double& target, const Help& help = {})
   {
-    flags_[name] = {true, [&target] (const std::string& v) { return parseDouble (v, target); }, "a number", group_};
+    add (name, {true, [&target] (const std::string& v) { return parseDouble (v, target); }, "a number", group_, {}}, help);
   }
-  void addString (const std::string& name, std::string& target)
+  void addString (const std::string& name, std::string& target, const Help& help = {})
   {
-    flags_[name] = {true, [&target] (const std::string& v) { target = v; return !v.empty (); }, "a non-empty string", group_};
+    add (name, {true, [&target] (const std::string& v) { target = v; return !v.empty (); }, "a non-empty string", group_, {}},
+         help);
   }
   /** An integer in [lo, hi]; \a expected names the range in the error message. */
-  void addIntInRange (const std::string& name, int& target, long long lo, long long hi, const std::string& expected)
+  void addIntInRange (const std::string& name, int& target, long long lo, long long hi, const std::string& expected,
+                      const Help& help = {})
   {
-    flags_[name] = {true, [&target, lo, hi] (const std::string& v) {
-                      long long value = 0;
-                      if (!parseInteger (v, lo, hi, value))
-                        return false;
-                      target = static_cast<int> (value);
-                      return true; }, expected, group_};
+    add (name, {true, [&target, lo, hi] (const std::string& v) {
+                  long long value = 0;
+                  if (!parseInteger (v, lo, hi, value))
+                    return false;
+                  target = static_cast<int> (value);
+                  return true; }, expected, group_, {}}, help);
   }
   /** Two integers "C,F" (e.g. a limit of the coarsest level and one of the finer levels). */
-  void addIntPair (const std::string& name, int& first, int& second)
+  void addIntPair (const std::string& name, int& first, int& second, const Help& help = {})
   {
-    flags_[name] = {true, [&first, &second] (const std::string& v) {
-                      const std::size_t comma = v.find (',');
-                      return comma != std::string::npos && parseInt (v.substr (0, comma), first) &&
-                             parseInt (v.substr (comma + 1), second); }, "two integers C,F", group_};
+    add (name, {true, [&first, &second] (const std::string& v) {
+                  const std::size_t comma = v.find (',');
+                  return comma != std::string::npos && parseInt (v.substr (0, comma), first) &&
+                         parseInt (v.substr (comma + 1), second); }, "two integers C,F", group_, {}}, help);
   }
-  void addCustom (const std::string& name, Setter setter, const std::string& expected)
+  void addCustom (const std::string& name, Setter setter, const std::string& expected, const Help& help = {})
   {
-    flags_[name] = {true, std::move (setter), expected, group_};
+    add (name, {true, std::move (setter), expected, group_, {}}, help);
+  }
+
+  /** \brief The whole -h page on stdout: \a preamble (usage and what the tool does), the flag
+    * table, \a epilogue (exit codes and the like). */
+  void printHelpPage (const std::string& preamble, const std::string& epilogue) const
+  {
+    std::ostringstream o;
+    o << preamble;
+    printHelp (o);
+    o << epilogue;
+    std::cout << o.str () << std::flush;
+  }
+
+  /** \brief Every flag in the order added, by section: "  -name VALUE" and its text wrapped at
+    * 100 columns from column 24; the first section ends with -h. */
+  void printHelp (std::ostream& out) const
+  {
+    constexpr std::size_t kColumn = 24, kWidth = 100;
+    for (std::size_t s = 0; s < sections_.size (); ++s)
+    {
+      const Section& section = sections_[s];
+      if (s > 0)
+        out << "\n";
+      if (!section.heading.empty ())
+        out << section.heading << "\n";
+      std::vector<Entry> entries = section.entries;
+      if (s == 0)
+        entries.push_back ({"-h", "this help", false});
+      for (const Entry& e : entries)
+      {
+        if (e.verbatim)
+        {
+          out << e.text;
+          continue;
+        }
+        if (e.flag.empty ())
+        {
+          wrap (out, "", e.text, 2, kWidth);
+          continue;
+        }
+        const Flag& f = e.flag == "-h" ? Flag {} : flags_.at (e.flag);
+        std::string left = "  " + e.flag + (f.help.value.empty () ? "" : " " + f.help.value);
+        if (left.size () + 1 > kColumn)
+        {
+          out << left << "\n";
+          left.clear ();
+        }
+        left.resize (kColumn, ' ');
+        wrap (out, left, e.flag == "-h" ? e.text : f.help.text, kColumn, kWidth);
+      }
+    }
   }
 
   /** \brief Parse argv[1..argc). "-h" and "--help" set help(). \return false with \a error. */
@@ -182,8 +253,70 @@ private:
     Setter set;
     std::string expected;
     std::string group;
+    Help help;
   };
+  struct Entry
+  {
+    std::string flag; ///< empty: a note
+    std::string text;
+    bool verbatim = false;
+  };
+  struct Section
+  {
+    std::string heading;
+    std::vector<Entry> entries;
+  };
+
+  Section& section ()
+  {
+    if (sections_.empty ())
+      sections_.push_back ({"", {}});
+    return sections_.back ();
+  }
+  void add (const std::string& name, Flag flag, const Help& help)
+  {
+    flag.help = help;
+    flags_[name] = std::move (flag);
+    section ().entries.push_back ({name, "", false});
+  }
+  /** \a first_prefix (already \a indent wide) starts the first line; words wrap at \a width;
+    * a '\\n' in \a text starts a new line. */
+  static void wrap (std::ostream& out, const std::string& first_prefix, const std::string& text, std::size_t indent,
+                    std::size_t width)
+  {
+    std::string line = first_prefix.empty () ? std::string (indent, ' ') : first_prefix;
+    bool line_empty = true;
+    std::size_t i = 0;
+    while (i <= text.size ())
+    {
+      const std::size_t end = text.find_first_of (" \n", i);
+      const std::string word = text.substr (i, end == std::string::npos ? std::string::npos : end - i);
+      if (!word.empty ())
+      {
+        if (!line_empty && line.size () + 1 + word.size () > width)
+        {
+          out << line << "\n";
+          line = std::string (indent, ' ');
+          line_empty = true;
+        }
+        line += (line_empty ? "" : " ") + word;
+        line_empty = false;
+      }
+      if (end == std::string::npos)
+        break;
+      if (text[end] == '\n')
+      {
+        out << line << "\n";
+        line = std::string (indent, ' ');
+        line_empty = true;
+      }
+      i = end + 1;
+    }
+    out << (line_empty ? line.substr (0, line.find_last_not_of (' ') + 1) : line) << "\n";
+  }
+
   std::map<std::string, Flag> flags_;
+  std::vector<Section> sections_;
   std::string group_;
   std::set<std::string> given_;
   bool help_ = false;

@@ -29,20 +29,14 @@ struct Failure : std::runtime_error
   explicit Failure (const std::string& what) : std::runtime_error (what) {}
 };
 
-void printHelp (const char* name)
+void printHelp (const std::string& name, const pcl_ext::tools::ArgParser& parser)
 {
-  std::cout << "Usage: " << name << " FILE [FILE ...] [-screenshot FILE.png] [-screenshot_size WxH] [-distance_colors] [-wireframe]\n\n"
-            << "Shows meshes (.ply, .obj, .vtk, .stl, .off) in the right half of the window and point clouds\n"
-            << "(.pcd, point-only .ply, .xyz/.txt 'x y z [nx ny nz]' per line) in the left half, seen by one camera.\n"
-            << "  -screenshot FILE.png   render offscreen to FILE.png instead of opening a window\n"
-            << "  -screenshot_size WxH   image or window size in pixels (default 1200x600)\n"
-            << "  -distance_colors       colour the meshes by the distance of each vertex to the nearest\n"
-            << "                         point of the clouds, in % of the clouds' bounding-box diagonal\n"
-            << "  -wireframe             start with the meshes in wireframe\n"
-            << "  -h                     this help\n"
-            << "Rendering needs an X display; without one: xvfb-run -a -s \"-screen 0 1600x1200x24\" " << name << " ...\n"
-            << pcl_ext::view::keyHelp ()
-            << "Exit status: 0 success, 1 error.\n";
+  parser.printHelpPage (
+      "Usage: " + name + " FILE [FILE ...] [options]\n\n"
+      "Shows meshes (.ply, .obj, .vtk, .stl, .off) in the right half of the window and point clouds\n"
+      "(.pcd, point-only .ply, .xyz/.txt 'x y z [nx ny nz]' per line) in the left half, seen by one camera.\n",
+      "Rendering needs an X display; without one: xvfb-run -a -s \"-screen 0 1600x1200x24\" " + name + " ...\n"
+      "Exit status: 0 success, 1 error.\n");
 }
 
 /** A .ply is a mesh when it has faces, else a cloud. */
@@ -84,17 +78,20 @@ int run (int argc, char** argv)
   std::string screenshot, size = "1200x600";
   pcl_ext::view::ViewOptions options;
   pcl_ext::tools::ArgParser parser;
-  parser.addString ("-screenshot", screenshot);
-  parser.addString ("-screenshot_size", size);
-  parser.addSwitch ("-distance_colors", options.distance_colors);
-  parser.addSwitch ("-wireframe", options.wireframe);
+  parser.addString ("-screenshot", screenshot, {"FILE.png", "render offscreen to FILE.png instead of opening a window"});
+  parser.addString ("-screenshot_size", size, {"WxH", "image or window size in pixels (default " + size + ")"});
+  parser.addSwitch ("-distance_colors", options.distance_colors,
+                    "colour the meshes by the distance of each vertex to the nearest point of the clouds, in % "
+                    "of the clouds' bounding-box diagonal");
+  parser.addSwitch ("-wireframe", options.wireframe, "start with the meshes in wireframe");
+  parser.addVerbatim (pcl_ext::view::keyHelp ());
   std::vector<std::string> files;
   std::string error;
   if (!parser.parse (argc, argv, files, error))
     throw Failure (error);
   if (parser.help ())
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     return 0;
   }
   if (files.empty ())

@@ -102,84 +102,18 @@ std::string formatNumber (double v)
   return o.str ();
 }
 
-void printHelp (const char* name)
+/** -h: the usage, then the flag table of \a parser (every accepted flag, with its default). */
+void printHelp (const std::string& name, const pcl_ext::tools::ArgParser& parser)
 {
-  // Defaults come from the class (which takes them from LevelSetPDEParameters), never from here.
-  const pcl::LevelSetPDE<pcl::PointXYZ> defaults;
-  const Parameters& d = defaults.getParameters ();
-  const pcl::TVSpline<pcl::PointNormal> tv_defaults;
-  const TVParameters& tv = tv_defaults.getParameters ();
-  const pcl_ext::NormalOrientationOptions nd;
-  std::ostringstream o;
-  o << "Usage: " << name << " [INPUT OUTPUT] [options]\n\n"
-    << "Reconstructs a watertight triangle mesh from a point cloud.\n"
-    << "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
-    << "          used when present, finite and non-zero (else levelset uses PCA normals inside the\n"
-    << "          library, tvspline estimates and orients them, see below)\n"
-    << "  OUTPUT  .ply (binary), .obj, .vtk or .stl (binary), chosen by the extension\n"
-    << "Without INPUT and OUTPUT it runs the demo: data/" << kDemoInput << " -> ./" << kDemoOutput << "\n\n"
-    << "Options of both methods:\n"
-    << "  -method M             levelset (pcl::LevelSetPDE, default) or tvspline (pcl::TVSpline)\n"
-    << "  -resolution N         cells along the longest side of the bounding box\n"
-    << "                        (default levelset " << d.resolution << ", tvspline " << tv.resolution << ")\n"
-    << "  -levels N             coarse-to-fine levels (default levelset " << d.levels << ", tvspline " << tv.levels << ")\n"
-    << "  -no_normals           ignore the input's normals (tvspline: estimate and orient new ones)\n"
-    << "  -no_projection        no final projection of the vertices onto the surface (default "
-    << onOff (d.project_vertices) << ";\n"
-    << "                        tvspline: " << tv.projection_iterations << " Newton iterations -> 0)\n"
-    << "  -keep_outliers        keep every point (default: isolated points and clusters under "
-    << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the\n"
-    << "                        points, linked at " << pcl_ext::detail::kOutlierLinkFactor << " median "
-    << pcl_ext::detail::kOutlierK << "-NN distances, are dropped)\n"
-    << "  -quiet                print errors only\n"
-    << "  -h                    this help\n\n"
-    << "Viewer (after the mesh is written; needs an X display, else run under\n"
-    << "xvfb-run -a -s \"-screen 0 1600x1200x24\"):\n"
-    << "  -view                 open a window: input points left, mesh right, one camera\n"
-    << "  -screenshot FILE.png  render that view offscreen to FILE.png\n"
-    << "  -screenshot_size WxH  size of the image and the window (default 1200x600)\n"
-    << "  -distance_colors      colour the mesh by the distance of each vertex to the nearest input\n"
-    << "                        point, in % of the input's bounding-box diagonal (window: key d)\n"
-    << pcl_ext::view::keyHelp () << "\n"
-    << "Options of -method levelset (defaults from pcl::LevelSetPDE):\n"
-    << "  -level_ratio R        resolution ratio between successive levels (default " << d.level_ratio << ")\n"
-    << "  -epsilon E            epsilon of |grad u|_eps (default " << d.epsilon << ")\n"
-    << "  -time_step T          time step in voxels (default " << d.time_step << ")\n"
-    << "  -max_steps C,F        step limits, coarsest level and finer levels (default "
-    << d.max_steps_coarse << "," << d.max_steps_fine << ")\n"
-    << "  -winding_coarse       with oriented normals, decide inside/outside by the winding number on\n"
-    << "                        the coarsest level and run every level (default: on the finest level,\n"
-    << "                        which then runs alone)\n"
-    << "  -winding_steps W      step limit of the level the winding number of oriented normals\n"
-    << "                        initialised (default " << d.max_steps_coarse_winding << ")\n"
-    << "  -tolerance T          stop a level when the surface moves less than T voxels per step\n"
-    << "                        (RMS; default " << d.tolerance << ")\n"
-    << "  -band_width B         narrow-band half width in voxels, coarsest level (default " << d.band_width << ")\n"
-    << "  -fine_band_width B    narrow-band half width in voxels, finer levels (default " << d.fine_band_width << ")\n"
-    << "  -max_hole_fill D      cap of the edge weight in voxels (default " << d.max_hole_fill << ")\n"
-    << "  -max_hole_size R      closing radius in coarsest voxels, -1 = automatic (default " << d.max_hole_size << ")\n"
-    << "  -k K                  neighbours per local RBF patch (default " << d.rbf.k_neighbors << ")\n"
-    << "  -smoothing M          MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " << d.smoothing << ")\n"
-    << "  -no_curvature         no curvature compensation (default " << onOff (d.curvature_compensation)
-    << ", but off on input smoothed for noise)\n"
-    << "  -no_fairing           no bi-harmonic fairing of the surface far from the data (default "
-    << onOff (d.fair_unsupported) << ")\n\n"
-    << "Options of -method tvspline (defaults from pcl::TVSpline):\n"
-    << "  -alpha A              weight of the normal term, > 0, or auto (default auto: per level\n"
-    << "                        (" << tv.alpha_length << " x max(cell, point spacing))^2)\n"
-    << "  -lambda L             weight of the total variation, >= 0 (0: none), or auto (default auto: "
-    << tv.lambda_ratio << " x alpha)\n"
-    << "  -mu F                 split Bregman penalty in multiples of lambda (default " << tv.mu_factor << ")\n"
-    << "  -iterations C,F       split Bregman iterations, coarsest level and finer levels (default "
-    << tv.iterations_coarse << "," << tv.iterations_fine << ")\n"
-    << "  -keep_sheets          keep the mesh components no input point supports (default: removed)\n"
-    << "  -orient_normals       re-orient the input's normals (directions kept, invalid ones estimated)\n"
-    << "  -normal_k K           neighbours of the PCA normals (default " << nd.k_neighbors << ")\n"
-    << "  TVSpline needs oriented normals: when the input has none (or -no_normals) they are estimated\n"
-    << "  by PCA (pcl::NormalEstimationOMP) and oriented outward by a coarse pcl::LevelSetPDE field\n"
-    << "  (resolution " << nd.field_resolution << "); normals the input has are used as given unless -orient_normals.\n\n"
-    << "Exit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n";
-  std::cout << o.str ();
+  parser.printHelpPage (
+      "Usage: " + name + " [INPUT OUTPUT] [options]\n\n"
+      "Reconstructs a watertight triangle mesh from a point cloud.\n"
+      "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
+      "          used when present, finite and non-zero (else levelset uses PCA normals inside the\n"
+      "          library, tvspline estimates and orients them, see below)\n"
+      "  OUTPUT  .ply (binary), .obj, .vtk or .stl (binary), chosen by the extension\n"
+      "Without INPUT and OUTPUT it runs the demo: data/" + std::string (kDemoInput) + " -> ./" + kDemoOutput + "\n\n",
+      "\nExit status: 0 success, 1 error, 130 interrupted. No output file is left on error.\n");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -223,37 +157,77 @@ bool parseArguments (int argc, char** argv, Options& opt)
   int resolution = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
        keep_outliers = false, winding_coarse = false;
-  // One table: each flag is registered once, under the method it belongs to ("" = both).
+  // One table: each flag is registered once, under the method it belongs to ("" = both), with
+  // its help; the defaults shown are the classes' own (opt.params and opt.tv hold them here).
+  const pcl_ext::NormalOrientationOptions nd;
+  const auto n = formatNumber;
   pcl_ext::tools::ArgParser parser;
-  parser.addString ("-method", method);
-  parser.addInt ("-resolution", resolution);
-  parser.addInt ("-levels", levels);
-  parser.addSwitch ("-no_normals", no_normals);
-  parser.addSwitch ("-no_projection", no_projection);
-  parser.addSwitch ("-quiet", opt.quiet);
-  parser.addSwitch ("-keep_outliers", keep_outliers);
+  parser.beginSection ("Options of both methods:");
+  parser.addString ("-method", method, {"M", "levelset (pcl::LevelSetPDE, default) or tvspline (pcl::TVSpline)"});
+  parser.addInt ("-resolution", resolution,
+                 {"N", "cells along the longest side of the bounding box (default levelset " + n (p.resolution) +
+                           ", tvspline " + n (tv.resolution) + ")"});
+  parser.addInt ("-levels", levels,
+                 {"N", "coarse-to-fine levels (default levelset " + n (p.levels) + ", tvspline " + n (tv.levels) + ")"});
+  parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
+  parser.addSwitch ("-no_projection", no_projection,
+                    "no final projection of the vertices onto the surface (default " + onOff (p.project_vertices) +
+                        "; tvspline: " + n (tv.projection_iterations) + " Newton iterations -> 0)");
+  parser.addSwitch ("-keep_outliers", keep_outliers,
+                    "keep every point (default: isolated points and clusters under " +
+                        n (pcl_ext::detail::kOutlierMinClusterFraction * 100.0) + " % of the points, linked at " +
+                        n (pcl_ext::detail::kOutlierLinkFactor) + " median " + n (pcl_ext::detail::kOutlierK) +
+                        "-NN distances, are dropped)");
+  parser.addSwitch ("-quiet", opt.quiet, "print errors only");
   std::string screenshot_size;
-  parser.addSwitch ("-view", opt.view);
-  parser.addString ("-screenshot", opt.screenshot);
-  parser.addString ("-screenshot_size", screenshot_size);
-  parser.addSwitch ("-distance_colors", opt.view_options.distance_colors);
+  parser.beginSection ("Viewer (after the mesh is written; needs an X display, else run under\n"
+                       "xvfb-run -a -s \"-screen 0 1600x1200x24\"):");
+  parser.addSwitch ("-view", opt.view, "open a window: input points left, mesh right, one camera");
+  parser.addString ("-screenshot", opt.screenshot, {"FILE.png", "render that view offscreen to FILE.png"});
+  parser.addString ("-screenshot_size", screenshot_size,
+                    {"WxH", "size of the image and the window (default " + n (opt.view_options.width) + "x" +
+                                n (opt.view_options.height) + ")"});
+  parser.addSwitch ("-distance_colors", opt.view_options.distance_colors,
+                    "colour the mesh by the distance of each vertex to the nearest input point, in % of the "
+                    "input's bounding-box diagonal (window: key d)");
+  parser.addVerbatim (pcl_ext::view::keyHelp ());
   parser.setGroup ("levelset");
-  parser.addDouble ("-level_ratio", p.level_ratio);
-  parser.addDouble ("-epsilon", p.epsilon);
-  parser.addDouble ("-time_step", p.time_step);
-  parser.addIntPair ("-max_steps", p.max_steps_coarse, p.max_steps_fine);
-  parser.addInt ("-winding_steps", p.max_steps_coarse_winding);
-  parser.addDouble ("-tolerance", p.tolerance);
-  parser.addDouble ("-band_width", p.band_width);
-  parser.addDouble ("-fine_band_width", p.fine_band_width);
-  parser.addDouble ("-max_hole_fill", p.max_hole_fill);
-  parser.addInt ("-max_hole_size", p.max_hole_size);
-  parser.addInt ("-k", p.rbf.k_neighbors);
-  parser.addInt ("-smoothing", p.smoothing);
-  parser.addSwitch ("-no_curvature", no_curvature);
-  parser.addSwitch ("-no_fairing", no_fairing);
-  parser.addSwitch ("-winding_coarse", winding_coarse);
+  parser.beginSection ("Options of -method levelset (defaults from pcl::LevelSetPDE):");
+  parser.addDouble ("-level_ratio", p.level_ratio,
+                    {"R", "resolution ratio between successive levels (default " + n (p.level_ratio) + ")"});
+  parser.addDouble ("-epsilon", p.epsilon, {"E", "epsilon of |grad u|_eps (default " + n (p.epsilon) + ")"});
+  parser.addDouble ("-time_step", p.time_step, {"T", "time step in voxels (default " + n (p.time_step) + ")"});
+  parser.addIntPair ("-max_steps", p.max_steps_coarse, p.max_steps_fine,
+                     {"C,F", "step limits, coarsest level and finer levels (default " + n (p.max_steps_coarse) + "," +
+                                 n (p.max_steps_fine) + ")"});
+  parser.addSwitch ("-winding_coarse", winding_coarse,
+                    "with oriented normals, decide inside/outside by the winding number on the coarsest level "
+                    "and run every level (default: on the finest level, which then runs alone)");
+  parser.addInt ("-winding_steps", p.max_steps_coarse_winding,
+                 {"W", "step limit of the level the winding number of oriented normals initialised (default " +
+                           n (p.max_steps_coarse_winding) + ")"});
+  parser.addDouble ("-tolerance", p.tolerance,
+                    {"T", "stop a level when the surface moves less than T voxels per step (RMS; default " +
+                              n (p.tolerance) + ")"});
+  parser.addDouble ("-band_width", p.band_width,
+                    {"B", "narrow-band half width in voxels, coarsest level (default " + n (p.band_width) + ")"});
+  parser.addDouble ("-fine_band_width", p.fine_band_width,
+                    {"B", "narrow-band half width in voxels, finer levels (default " + n (p.fine_band_width) + ")"});
+  parser.addDouble ("-max_hole_fill", p.max_hole_fill,
+                    {"D", "cap of the edge weight in voxels (default " + n (p.max_hole_fill) + ")"});
+  parser.addInt ("-max_hole_size", p.max_hole_size,
+                 {"R", "closing radius in coarsest voxels, -1 = automatic (default " + n (p.max_hole_size) + ")"});
+  parser.addInt ("-k", p.rbf.k_neighbors, {"K", "neighbours per local RBF patch (default " + n (p.rbf.k_neighbors) + ")"});
+  parser.addInt ("-smoothing", p.smoothing,
+                 {"M", "MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " + n (p.smoothing) + ")"});
+  parser.addSwitch ("-no_curvature", no_curvature,
+                    "no curvature compensation (default " + onOff (p.curvature_compensation) +
+                        ", but off on input smoothed for noise)");
+  parser.addSwitch ("-no_fairing", no_fairing,
+                    "no bi-harmonic fairing of the surface far from the data (default " + onOff (p.fair_unsupported) +
+                        ")");
   parser.setGroup ("tvspline");
+  parser.beginSection ("Options of -method tvspline (defaults from pcl::TVSpline):");
   parser.addCustom ("-alpha", [&tv] (const std::string& v) {
                       if (v == "auto")
                       {
@@ -261,7 +235,9 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         return true;
                       }
                       return pcl_ext::tools::parseDouble (v, tv.alpha) && tv.alpha > 0.0; },
-                    "a number > 0 or auto");
+                    "a number > 0 or auto",
+                    {"A", "weight of the normal term, > 0, or auto (default auto: per level (" + n (tv.alpha_length) +
+                              " x max(cell, point spacing))^2)"});
   parser.addCustom ("-lambda", [&tv] (const std::string& v) {
                       if (v == "auto")
                       {
@@ -269,12 +245,22 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         return true;
                       }
                       return pcl_ext::tools::parseDouble (v, tv.lambda) && tv.lambda >= 0.0; },
-                    "a number >= 0 or auto");
-  parser.addDouble ("-mu", tv.mu_factor);
-  parser.addIntPair ("-iterations", tv.iterations_coarse, tv.iterations_fine);
-  parser.addSwitch ("-keep_sheets", keep_sheets);
-  parser.addSwitch ("-orient_normals", opt.orient_normals);
-  parser.addInt ("-normal_k", opt.normals.k_neighbors);
+                    "a number >= 0 or auto",
+                    {"L", "weight of the total variation, >= 0 (0: none), or auto (default auto: " +
+                              n (tv.lambda_ratio) + " x alpha)"});
+  parser.addDouble ("-mu", tv.mu_factor,
+                    {"F", "split Bregman penalty in multiples of lambda (default " + n (tv.mu_factor) + ")"});
+  parser.addIntPair ("-iterations", tv.iterations_coarse, tv.iterations_fine,
+                     {"C,F", "split Bregman iterations, coarsest level and finer levels (default " +
+                                 n (tv.iterations_coarse) + "," + n (tv.iterations_fine) + ")"});
+  parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
+  parser.addSwitch ("-orient_normals", opt.orient_normals,
+                    "re-orient the input's normals (directions kept, invalid ones estimated)");
+  parser.addInt ("-normal_k", opt.normals.k_neighbors,
+                 {"K", "neighbours of the PCA normals (default " + n (nd.k_neighbors) + ")"});
+  parser.addNote ("TVSpline needs oriented normals: when the input has none (or -no_normals) they are estimated by PCA "
+                  "(pcl::NormalEstimationOMP) and oriented outward by a coarse pcl::LevelSetPDE field (resolution " +
+                  n (nd.field_resolution) + "); normals the input has are used as given unless -orient_normals.");
 
   std::vector<std::string> files;
   std::string error;
@@ -282,7 +268,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
     throw Failure (error);
   if (parser.help ())
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     return false;
   }
   if (method == "levelset")

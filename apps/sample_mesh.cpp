@@ -11,29 +11,18 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 namespace {
 
-void printHelp (const char* name)
+void printHelp (const std::string& name, const pcl_ext::tools::ArgParser& parser)
 {
-  std::cout
-    << "Usage: " << name << " INPUT.off OUTPUT(.pcd|.ply|.xyz|.txt) -n N [options]\n\n"
-    << "Samples N points area-weighted (uniform barycentric) from a triangle mesh, with the\n"
-    << "outward face normals, then perturbs them. Same arguments -> same output bytes.\n\n"
-    << "  -n N               points drawn before holes are cut (required, > 0)\n"
-    << "  -seed S            seed of the std::mt19937 (default 1)\n"
-    << "  -noise SIGMA       Gaussian position noise, fraction of the bounding-box diagonal,\n"
-    << "                     along uniformly random directions (default 0)\n"
-    << "  -normal_noise DEG  tilt normals uniformly within a cap of DEG degrees (default 0)\n"
-    << "  -holes K           cut K holes around farthest-point-spread seed samples (default 0)\n"
-    << "  -hole_radius R     hole radius, fraction of the diagonal (default 0.06)\n"
-    << "  -outliers F        add F x (points kept) outliers uniform in the bounding box enlarged\n"
-    << "                     by 10 % per side, with random normals (default 0)\n"
-    << "  -no_normals        write x y z only (pcl::PointXYZ)\n"
-    << "  -h                 this help\n\n"
-    << "PCD and PLY are binary (pcl::PointNormal, or pcl::PointXYZ with -no_normals); .xyz/.txt is\n"
-    << "text, 'x y z [nx ny nz]' per line.\n";
+  parser.printHelpPage ("Usage: " + name + " INPUT.off OUTPUT(.pcd|.ply|.xyz|.txt) -n N [options]\n\n"
+                        "Samples N points area-weighted (uniform barycentric) from a triangle mesh, with the\n"
+                        "outward face normals, then perturbs them. Same arguments -> same output bytes.\n\n",
+                        "\nPCD and PLY are binary (pcl::PointNormal, or pcl::PointXYZ with -no_normals); .xyz/.txt is\n"
+                        "text, 'x y z [nx ny nz]' per line.\n");
 }
 
 int run (int argc, char** argv)
@@ -43,24 +32,38 @@ int run (int argc, char** argv)
   long long seed = options.seed;
   bool no_normals = false;
 
+  const auto fmt = [] (double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str ();
+  };
   pcl_ext::tools::ArgParser parser;
   parser.addCustom ("-n", [&n] (const std::string& v) { return pcl_ext::tools::parseInteger (v, 1, 1000000000LL, n); },
-                    "an integer in [1, 1e9]");
+                    "an integer in [1, 1e9]", {"N", "points drawn before holes are cut (required, > 0)"});
   parser.addCustom ("-seed", [&seed] (const std::string& v) { return pcl_ext::tools::parseInteger (v, 0, 4294967295LL, seed); },
-                    "an integer in [0, 2^32 - 1]");
+                    "an integer in [0, 2^32 - 1]",
+                    {"S", "seed of the std::mt19937 (default " + std::to_string (seed) + ")"});
   parser.addCustom ("-noise", [&options] (const std::string& v) { return pcl_ext::tools::parseDouble (v, options.noise) && options.noise >= 0.0; },
-                    "a number >= 0");
+                    "a number >= 0",
+                    {"SIGMA", "Gaussian position noise, fraction of the bounding-box diagonal, along uniformly random "
+                              "directions (default " + fmt (options.noise) + ")"});
   parser.addCustom ("-normal_noise", [&options] (const std::string& v) {
                       return pcl_ext::tools::parseDouble (v, options.normal_noise_degrees) &&
                              options.normal_noise_degrees >= 0.0 && options.normal_noise_degrees <= 180.0; },
-                    "degrees in [0, 180]");
+                    "degrees in [0, 180]",
+                    {"DEG", "tilt normals uniformly within a cap of DEG degrees (default " +
+                                fmt (options.normal_noise_degrees) + ")"});
   parser.addCustom ("-holes", [&options] (const std::string& v) { return pcl_ext::tools::parseInt (v, options.holes) && options.holes >= 0; },
-                    "an integer >= 0");
+                    "an integer >= 0",
+                    {"K", "cut K holes around farthest-point-spread seed samples (default " +
+                              std::to_string (options.holes) + ")"});
   parser.addCustom ("-hole_radius", [&options] (const std::string& v) { return pcl_ext::tools::parseDouble (v, options.hole_radius) && options.hole_radius >= 0.0; },
-                    "a number >= 0");
+                    "a number >= 0", {"R", "hole radius, fraction of the diagonal (default " + fmt (options.hole_radius) + ")"});
   parser.addCustom ("-outliers", [&options] (const std::string& v) { return pcl_ext::tools::parseDouble (v, options.outliers) && options.outliers >= 0.0 && options.outliers <= 10.0; },
-                    "a fraction in [0, 10]");
-  parser.addSwitch ("-no_normals", no_normals);
+                    "a fraction in [0, 10]",
+                    {"F", "add F x (points kept) outliers uniform in the bounding box enlarged by 10 % per side, "
+                          "with random normals (default " + fmt (options.outliers) + ")"});
+  parser.addSwitch ("-no_normals", no_normals, "write x y z only (pcl::PointXYZ)");
 
   std::vector<std::string> positionals;
   std::string error;
@@ -71,7 +74,7 @@ int run (int argc, char** argv)
   }
   if (parser.help ())
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     return 0;
   }
   if (positionals.size () != 2)

@@ -8,7 +8,7 @@ set(PCL_EXT_BENCH_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     shared/data beside the checkout; bench_all -data DIR overrides it at run time")
 
 if(NOT TARGET sample_mesh OR NOT TARGET pcl_ext_cli)
-  message(WARNING "bench/: needs sample_mesh and pcl_ext_cli (apps/, PCL_EXT_BUILD_TOOLS); not built")
+  message(WARNING "bench/: needs sample_mesh and pcl_ext_cli (apps/, PCL_EXT_BUILD_APPS); not built")
   return()
 endif()
 

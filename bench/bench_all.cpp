@@ -83,6 +83,15 @@ const char* const kCorpusShapes[] = {"bunny00", "elephant", "fandisk", "blobby",
                                      "bear", "homer", "triceratops", "retinal", "eight", "knot1",
                                      "rotor", "anchor_dense", "couplingdown", "turbine"};
 
+std::string
+corpusShapeList ()
+{
+  std::string out;
+  for (const char* shape : kCorpusShapes)
+    out += (out.empty () ? "" : ", ") + std::string (shape);
+  return out;
+}
+
 /** Variants of the corpus: sample_mesh settings per variant (50 000 points, 4 000 sparse). */
 std::vector<InputSpec>
 corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::string>& variants)
@@ -391,43 +400,12 @@ listMethods (const std::string& bench_run, std::vector<MethodInfo>& methods, std
 }
 
 void
-printHelp (const char* argv0)
+printHelp (const std::string& argv0, const pcl_ext::tools::ArgParser& parser)
 {
-  std::printf (
-    "Usage: %s [-inputs a,b,...] [-methods a,b,...] [-resolution N[,N...]] [-quick] [-samples N]\n"
-    "          [-timeout S] [-data DIR] [-tmp DIR] [-o FILE] [-readme FILE] [-bench_run PATH] [-sample_mesh PATH]\n"
-    "          [-corpus [-shapes a,b] [-variants a,b]] [-spr PATH] [-winding_steps W]\n"
-    "          [-winding_coarse]\n\n"
-    "Generates the inputs, runs every method on every input in its own process and prints a\n"
-    "markdown table of cost and quality (bench/README.md, doc/QUALITY.md).\n"
-    "  -inputs      subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with\n"
-    "               -corpus, names SHAPE-VARIANT\n"
-    "  -corpus      the validation corpus: every shape x every variant (clean, noise, holes,\n"
-    "               sparse, outliers, nonormals); default methods levelset,tvspline,poisson,spr;\n"
-    "               adds per-method topology/accuracy tables against Screened Poisson\n"
-    "  -shapes      subset of the corpus shapes (bunny00,elephant,fandisk,blobby,hand,dino,bear,\n"
-    "               homer,triceratops,retinal,eight,knot1,rotor,anchor_dense,couplingdown,turbine)\n"
-    "  -variants    subset of the corpus variants\n"
-    "  -spr         Screened Poisson binary (PoissonRecon 18.75; default $PCL_EXT_SPR or the\n"
-    "               path ../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2,\n"
-    "               'not available' in the table when missing\n"
-    "  -winding_steps  levelset: coarsest-level steps after the winding number (a sweep of the\n"
-    "               default max_steps_coarse_winding; rows keep the name levelset)\n"
-    "  -winding_coarse  levelset: the winding number on the coarsest level, then every level\n"
-    "               (winding_finest = false: the runner-up of that default)\n"
-    "  -methods     subset of the methods of 'bench_run -list' (default all); name@R runs that\n"
-    "               method at resolution R, labelled name@R (tvspline@48,tvspline@64: a sweep)\n"
-    "  -resolution  for the methods that follow it (levelset), default 256 (128 with -quick);\n"
-    "               a list (64,128,256,512) runs each such method at each, labelled name@N\n"
-    "  -quick       smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples\n"
-    "  -samples     metric samples per side (default 200 000; doc/QUALITY.md asks >= 1e5)\n"
-    "  -timeout     seconds per reconstruction before it is killed (default 3600)\n"
-    "  -data        ground-truth directory (default %s)\n"
-    "  -tmp         inputs, meshes and logs (default %s)\n"
-    "  -readme      FILE: also write the summary between FILE's markers (<!-- CORPUS:BEGIN -->\n"
-    "               ... <!-- CORPUS:END --> with -corpus, else <!-- BENCHMARK:BEGIN/END -->)\n"
-    "  -o           table file (default bench/results/latest.md; with -quick <tmp>/quick.md)\n",
-    argv0, PCL_EXT_BENCH_DATA_DIR, (std::string (PCL_EXT_BENCH_RESULTS_DIR) + "/tmp").c_str ());
+  parser.printHelpPage ("Usage: " + argv0 + " [options]\n\n"
+                        "Generates the inputs, runs every method on every input in its own process and prints a\n"
+                        "markdown table of cost and quality (bench/README.md, doc/QUALITY.md).\n",
+                        "");
 }
 
 bool
@@ -435,16 +413,32 @@ parseOptions (int argc, char** argv, Options& o)
 {
   using pcl_ext::tools::parseInteger;
   pcl_ext::tools::ArgParser parser;
-  parser.addSwitch ("-quick", o.quick);
-  parser.addSwitch ("-corpus", o.corpus);
-  parser.addSwitch ("-winding_coarse", o.winding_coarse);
   const auto list = [] (std::vector<std::string>& target) {
     return [&target] (const std::string& v) { target = splitList (v); return true; };
   };
-  parser.addCustom ("-inputs", list (o.inputs), "a comma-separated list");
-  parser.addCustom ("-methods", list (o.methods), "a comma-separated list");
-  parser.addCustom ("-shapes", list (o.shapes), "a comma-separated list");
-  parser.addCustom ("-variants", list (o.variants), "a comma-separated list");
+  parser.addCustom ("-inputs", list (o.inputs), "a comma-separated list",
+                    {"a,b", "subset of: clean,noisy,holes,sparse,nonormals,elephant (default all); with -corpus, "
+                            "names SHAPE-VARIANT"});
+  parser.addSwitch ("-corpus", o.corpus,
+                    "the validation corpus: every shape x every variant (clean, noise, holes, sparse, outliers, "
+                    "nonormals); default methods levelset,tvspline,poisson,spr; adds per-method topology/accuracy "
+                    "tables against Screened Poisson");
+  parser.addCustom ("-shapes", list (o.shapes), "a comma-separated list",
+                    {"a,b", "subset of the corpus shapes (" + corpusShapeList () + ")"});
+  parser.addCustom ("-variants", list (o.variants), "a comma-separated list", {"a,b", "subset of the corpus variants"});
+  parser.addString ("-spr", o.spr,
+                    {"PATH", "Screened Poisson binary (PoissonRecon 18.75; default $PCL_EXT_SPR or the path "
+                             "../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2, 'not available' "
+                             "in the table when missing"});
+  parser.addIntInRange ("-winding_steps", o.winding_steps, 1, 1000, "an integer in [1, 1000]",
+                        {"W", "levelset: coarsest-level steps after the winding number (a sweep of the default "
+                              "max_steps_coarse_winding; rows keep the name levelset)"});
+  parser.addSwitch ("-winding_coarse", o.winding_coarse,
+                    "levelset: the winding number on the coarsest level, then every level (winding_finest = "
+                    "false: the runner-up of that default)");
+  parser.addCustom ("-methods", list (o.methods), "a comma-separated list",
+                    {"a,b", "subset of the methods of 'bench_run -list' (default all); name@R runs that method at "
+                            "resolution R, labelled name@R (tvspline@48,tvspline@64: a sweep)"});
   parser.addCustom ("-resolution", [&o] (const std::string& v) {
     const std::vector<std::string> items = splitList (v);
     for (const std::string& item : items)
@@ -455,20 +449,26 @@ parseOptions (int argc, char** argv, Options& o)
       o.resolutions.push_back (static_cast<int> (r));
     }
     return !items.empty ();
-  }, "positive integers, comma-separated");
+  }, "positive integers, comma-separated",
+                    {"N[,N...]", "for the methods that follow it (levelset), default 256 (128 with -quick); a list "
+                                 "(64,128,256,512) runs each such method at each, labelled name@N"});
+  parser.addSwitch ("-quick", o.quick, "smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples");
   int samples = 0;
-  parser.addIntInRange ("-samples", samples, 1, 1 << 20, "a positive integer");
+  parser.addIntInRange ("-samples", samples, 1, 1 << 20, "a positive integer",
+                        {"N", "metric samples per side (default 200 000; doc/QUALITY.md asks >= 1e5)"});
   parser.addCustom ("-timeout", [&o] (const std::string& v) {
     return pcl_ext::tools::parseDouble (v, o.timeout) && o.timeout > 0.0;
-  }, "a positive number of seconds");
-  parser.addIntInRange ("-winding_steps", o.winding_steps, 1, 1000, "an integer in [1, 1000]");
-  parser.addString ("-data", o.data_dir);
-  parser.addString ("-tmp", o.tmp_dir);
-  parser.addString ("-o", o.output);
-  parser.addString ("-bench_run", o.bench_run);
-  parser.addString ("-sample_mesh", o.sample_mesh);
-  parser.addString ("-spr", o.spr);
-  parser.addString ("-readme", o.readme);
+  }, "a positive number of seconds",
+                    {"S", "seconds per reconstruction before it is killed (default 3600)"});
+  parser.addString ("-data", o.data_dir, {"DIR", "ground-truth directory (default " + o.data_dir + ")"});
+  parser.addString ("-tmp", o.tmp_dir, {"DIR", "inputs, meshes and logs (default " + o.tmp_dir + ")"});
+  parser.addString ("-readme", o.readme,
+                    {"FILE", "also write the summary between FILE's markers (<!-- CORPUS:BEGIN --> ... <!-- "
+                             "CORPUS:END --> with -corpus, else <!-- BENCHMARK:BEGIN/END -->)"});
+  parser.addString ("-o", o.output, {"FILE", "table file (default bench/results/latest.md; with -quick <tmp>/quick.md)"});
+  parser.addString ("-bench_run", o.bench_run, {"PATH", "the bench_run binary (default the one built beside this)"});
+  parser.addString ("-sample_mesh", o.sample_mesh,
+                    {"PATH", "the sample_mesh binary (default the one built beside this)"});
   std::vector<std::string> positionals;
   std::string error;
   if (!parser.parse (argc, argv, positionals, error))
@@ -478,7 +478,7 @@ parseOptions (int argc, char** argv, Options& o)
   }
   if (parser.help ())
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     std::exit (0);
   }
   if (samples > 0)

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,25 +30,19 @@ using pcl_ext::bench::MethodReport;
 enum ExitCode { kOk = 0, kUsage = 1, kFailed = 2, kNeedsNormals = 3 };
 
 void
-printHelp (const char* argv0)
+printHelp (const std::string& argv0, const pcl_ext::tools::ArgParser& parser)
 {
-  std::printf ("Usage: %s METHOD INPUT.pcd OUTPUT.ply [-resolution N] [-depth D] [-winding_steps W]\n"
-               "          [-winding_coarse 1]\n"
-               "       %s -list\n\n"
-               "Runs one surface reconstruction and writes the mesh (binary .ply; .obj, .vtk, .stl by extension).\n"
-               "  -resolution N  levelset: cells along the longest side (default 256);\n"
-               "                 hoppe: grid cells per axis (default 128)\n"
-               "  -depth D       poisson: octree depth (default 8)\n"
-               "  -winding_steps W  levelset: coarsest-level steps after the winding number (sweeps)\n"
-               "  -winding_coarse 1 levelset: winding number on the coarsest level, then every level\n"
-               "                 (winding_finest = false; sweeps)\n"
-               "  -list          print the methods: name, needs_normals (0/1),\n"
-               "                 follows_resolution (0/1), description\n"
-               "Exit codes: 0 ok, 1 usage, 2 failed, 3 method needs normals the input lacks.\n"
-               "Methods:\n",
-               argv0, argv0);
+  std::string methods;
   for (const auto& m : pcl_ext::bench::methods ())
-    std::printf ("  %-10s %s%s\n", m.name, m.description, m.needs_normals ? " (needs normals)" : "");
+  {
+    char line[512];
+    std::snprintf (line, sizeof (line), "  %-10s %s%s\n", m.name, m.description, m.needs_normals ? " (needs normals)" : "");
+    methods += line;
+  }
+  parser.printHelpPage ("Usage: " + argv0 + " METHOD INPUT.pcd OUTPUT.ply [options]\n"
+                        "       " + argv0 + " -list\n\n"
+                        "Runs one surface reconstruction and writes the mesh (binary .ply; .obj, .vtk, .stl by extension).\n",
+                        "Exit codes: 0 ok, 1 usage, 2 failed, 3 method needs normals the input lacks.\nMethods:\n" + methods);
 }
 
 bool
@@ -63,11 +58,18 @@ run (int argc, char** argv)
   MethodOptions options;
   pcl_ext::tools::ArgParser parser;
   bool list = false;
-  parser.addSwitch ("-list", list);
-  parser.addIntInRange ("-resolution", options.resolution, 1, 1 << 20, "a positive integer");
-  parser.addIntInRange ("-depth", options.depth, 1, 1 << 20, "a positive integer");
-  parser.addIntInRange ("-winding_steps", options.winding_steps, 1, 1 << 20, "a positive integer");
-  parser.addIntInRange ("-winding_coarse", options.winding_coarse, 1, 1 << 20, "a positive integer");
+  parser.addIntInRange ("-resolution", options.resolution, 1, 1 << 20, "a positive integer",
+                        {"N", "levelset: cells along the longest side (default 256); hoppe: grid cells per axis "
+                              "(default 128)"});
+  parser.addIntInRange ("-depth", options.depth, 1, 1 << 20, "a positive integer",
+                        {"D", "poisson: octree depth (default 8)"});
+  parser.addIntInRange ("-winding_steps", options.winding_steps, 1, 1 << 20, "a positive integer",
+                        {"W", "levelset: coarsest-level steps after the winding number (sweeps)"});
+  parser.addIntInRange ("-winding_coarse", options.winding_coarse, 1, 1 << 20, "a positive integer",
+                        {"1", "levelset: winding number on the coarsest level, then every level (winding_finest = "
+                              "false; sweeps)"});
+  parser.addSwitch ("-list", list,
+                    "print the methods: name, needs_normals (0/1), follows_resolution (0/1), description");
   std::vector<std::string> positionals;
   std::string error;
   if (!parser.parse (argc, argv, positionals, error))
@@ -77,7 +79,7 @@ run (int argc, char** argv)
   }
   if (parser.help ())
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     return kOk;
   }
   if (list)
@@ -89,7 +91,7 @@ run (int argc, char** argv)
   }
   if (positionals.size () != 3)
   {
-    printHelp (argv[0]);
+    printHelp (argv[0], parser);
     return kUsage;
   }
   const Method* method = pcl_ext::bench::findMethod (positionals[0]);

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/geometry/triangle_distance.h>
 
+#include "geometry/median_split_tree.h"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -102,50 +104,22 @@ TriangleDistance::TriangleDistance (const IndexedMesh& mesh) : mesh_ (mesh)
   }
   if (order_.empty ())
     return;
-  nodes_.reserve (2 * order_.size () / 4 + 2);
-  build (0, static_cast<int> (order_.size ()), centroids);
-}
-
-int
-TriangleDistance::build (int first, int count, const std::vector<Eigen::Vector3d>& centroids)
-{
   constexpr int kLeafSize = 4;
-  const int id = static_cast<int> (nodes_.size ());
-  nodes_.emplace_back ();
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant (std::numeric_limits<double>::infinity ());
-  Eigen::Vector3d hi = -lo;
-  Eigen::Vector3d clo = lo, chi = hi;
-  for (int i = first; i < first + count; ++i)
-  {
-    const Eigen::Vector3i& f = mesh_.triangles[order_[i]];
-    for (int k = 0; k < 3; ++k)
-    {
-      lo = lo.cwiseMin (mesh_.vertices[f[k]]);
-      hi = hi.cwiseMax (mesh_.vertices[f[k]]);
-    }
-    clo = clo.cwiseMin (centroids[order_[i]]);
-    chi = chi.cwiseMax (centroids[order_[i]]);
-  }
-  nodes_[id].lo = lo;
-  nodes_[id].hi = hi;
-  if (count <= kLeafSize)
-  {
-    nodes_[id].first = first;
-    nodes_[id].count = count;
-    return id;
-  }
-  int axis = 0;
-  (chi - clo).maxCoeff (&axis);
-  const int half = count / 2;
-  std::nth_element (order_.begin () + first, order_.begin () + first + half,
-                    order_.begin () + first + count, [&] (int x, int y) {
-                      return centroids[x][axis] < centroids[y][axis];
-                    });
-  const int left = build (first, half, centroids);
-  const int right = build (first + half, count - half, centroids);
-  nodes_[id].left = left;
-  nodes_[id].right = right;
-  return id;
+  nodes_.reserve (2 * order_.size () / kLeafSize + 2);
+  detail::buildMedianSplitTree (
+      nodes_, order_, 0, static_cast<int> (order_.size ()), kLeafSize,
+      [&] (int t) -> const Eigen::Vector3d& { return centroids[t]; },
+      [&] (Node& node, int first, int count) {
+        node.lo = Eigen::Vector3d::Constant (std::numeric_limits<double>::infinity ());
+        node.hi = -node.lo;
+        for (int i = first; i < first + count; ++i)
+          for (int k = 0; k < 3; ++k)
+          {
+            const Eigen::Vector3d& v = mesh_.vertices[mesh_.triangles[order_[i]][k]];
+            node.lo = node.lo.cwiseMin (v);
+            node.hi = node.hi.cwiseMax (v);
+          }
+      });
 }
 
 TriangleDistance::Hit

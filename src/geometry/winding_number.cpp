@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/geometry/winding_number.h>
 
+#include "geometry/median_split_tree.h"
+
 #include <pcl_ext/core/parallel.h>
 
 #include <algorithm>
@@ -52,7 +54,31 @@ WindingNumber::build (const std::vector<Eigen::Vector3d>& points, const std::vec
   order_.resize (n);
   std::iota (order_.begin (), order_.end (), 0);
   nodes_.reserve (2 * n / kLeafSize + 2);
-  buildNode (0, static_cast<int> (n));
+  detail::buildMedianSplitTree (
+      nodes_, order_, 0, static_cast<int> (n), kLeafSize,
+      [&] (int i) -> const Eigen::Vector3d& { return points_[i]; },
+      [&] (Node& node, int first, int count) {
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero (), dipole = Eigen::Vector3d::Zero ();
+        Eigen::Vector3d lo = points_[order_[first]], hi = lo;
+        double area = 0.0;
+        for (int i = first; i < first + count; ++i)
+        {
+          const Eigen::Vector3d& p = points_[order_[i]];
+          lo = lo.cwiseMin (p);
+          hi = hi.cwiseMax (p);
+          const double a = weighted_[order_[i]].norm ();
+          centre += a * p;
+          area += a;
+          dipole += weighted_[order_[i]];
+        }
+        centre = area > 0.0 ? Eigen::Vector3d (centre / area) : Eigen::Vector3d (0.5 * (lo + hi));
+        double radius = 0.0;
+        for (int i = first; i < first + count; ++i)
+          radius = std::max (radius, (points_[order_[i]] - centre).norm ());
+        node.centre = centre;
+        node.dipole = dipole;
+        node.radius = radius;
+      });
   // Tree order, so that a leaf's samples are contiguous.
   std::vector<Eigen::Vector3d> p (n), w (n);
   std::vector<double> s (n);
@@ -65,48 +91,6 @@ WindingNumber::build (const std::vector<Eigen::Vector3d>& points, const std::vec
   points_.swap (p);
   weighted_.swap (w);
   smoothing_.swap (s);
-}
-
-int
-WindingNumber::buildNode (int first, int count)
-{
-  const int id = static_cast<int> (nodes_.size ());
-  nodes_.emplace_back ();
-  Eigen::Vector3d lo = points_[order_[first]], hi = lo, centre = Eigen::Vector3d::Zero (), dipole = Eigen::Vector3d::Zero ();
-  double area = 0.0;
-  for (int i = first; i < first + count; ++i)
-  {
-    const Eigen::Vector3d& p = points_[order_[i]];
-    lo = lo.cwiseMin (p);
-    hi = hi.cwiseMax (p);
-    const double a = weighted_[order_[i]].norm ();
-    centre += a * p;
-    area += a;
-    dipole += weighted_[order_[i]];
-  }
-  centre = area > 0.0 ? Eigen::Vector3d (centre / area) : Eigen::Vector3d (0.5 * (lo + hi));
-  double radius = 0.0;
-  for (int i = first; i < first + count; ++i)
-    radius = std::max (radius, (points_[order_[i]] - centre).norm ());
-  nodes_[id].centre = centre;
-  nodes_[id].dipole = dipole;
-  nodes_[id].radius = radius;
-  if (count <= kLeafSize)
-  {
-    nodes_[id].first = first;
-    nodes_[id].count = count;
-    return id;
-  }
-  int axis = 0;
-  (hi - lo).maxCoeff (&axis);
-  const int half = count / 2;
-  std::nth_element (order_.begin () + first, order_.begin () + first + half, order_.begin () + first + count,
-                    [&] (int a, int b) { return points_[a][axis] < points_[b][axis]; });
-  const int left = buildNode (first, half);
-  const int right = buildNode (first + half, count - half);
-  nodes_[id].left = left;
-  nodes_[id].right = right;
-  return id;
 }
 
 double

@@ -116,6 +116,15 @@ case_help() {
   grep -q -- '-resolution' out.txt || fail "-h does not list -resolution"
   grep -q -- '-method M .*tvspline' out.txt || fail "-h does not offer -method tvspline"
   grep -q -- '-orient_normals' out.txt || fail "-h does not list -orient_normals"
+  # The help is printed from the parser's table: one section per group, each flag listed once,
+  # within 100 columns.
+  for heading in 'Options of both methods:' 'Options of -method levelset' 'Options of -method tvspline'; do
+    grep -q -- "^$heading" out.txt || fail "-h has no section '$heading'"
+  done
+  local repeated
+  repeated=$(grep -oE '^  -[a-z_]+' out.txt | sort | uniq -d)
+  [[ -z $repeated ]] || fail "-h lists flags twice: $repeated"
+  ! awk 'length($0) > 100 { found = 1 } END { exit !found }' out.txt || fail "-h has lines over 100 columns"
   [[ ! -e bunny_mesh.ply ]] || fail "-h ran the demo"
   echo "ok: -h"
 }

@@ -51,7 +51,6 @@ private:
     int left = -1, right = -1; ///< children (inner node)
     int first = 0, count = 0;  ///< range in order_ (leaf when count > 0)
   };
-  int build (int first, int count, const std::vector<Eigen::Vector3d>& centroids);
 
   IndexedMesh mesh_; // own copy: the hierarchy stays valid whatever happens to the caller's mesh
   std::vector<Eigen::Vector3d> normals_;

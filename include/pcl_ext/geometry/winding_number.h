@@ -49,7 +49,6 @@ private:
     int left = -1, right = -1;                         ///< children (inner node)
     int first = 0, count = 0;                          ///< range in order_ (leaf when count > 0)
   };
-  int buildNode (int first, int count);
 
   std::vector<Eigen::Vector3d> points_;  ///< in tree order
   std::vector<Eigen::Vector3d> weighted_; ///< a_i n_i in tree order
