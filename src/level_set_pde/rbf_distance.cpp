@@ -76,7 +76,10 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       // Drop exact duplicates of points already in the patch: they make the RBF system singular.
       kept.clear ();
       kept.push_back (static_cast<int> (i));
-      for (std::size_t a = 0; a < idx.size (); ++a)
+      // At most k entries (the row of nbr_idx): the search need not return the point itself
+      // (coincident points, or squared distances that underflow in the tree's float arithmetic),
+      // and then i and k others would be one too many.
+      for (std::size_t a = 0; a < idx.size () && static_cast<int> (kept.size ()) < k; ++a)
       {
         const int j = idx[a];
         if (j == i)

@@ -10,17 +10,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace pcl_ext {
 
 namespace detail {
 
 numerics::Status
-checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_points)
+checkGeometry (const PreparedInput& in, std::size_t min_points)
 {
+  const std::vector<Eigen::Vector3d>& points = in.points;
   if (points.size () < min_points)
     return numerics::Status::failure ("the input has " + std::to_string (points.size ()) +
                                       " finite points; at least " + std::to_string (min_points) + " are needed");
+  // Frame::fromBoundingBox sets scale 1 for a single position: that case is "coincide" below.
+  const double reach = in.frame.center.cwiseAbs ().maxCoeff () + in.frame.scale;
+  if (reach > kMaxWorldCoordinate)
+  {
+    std::ostringstream o;
+    o << "the input's coordinates reach " << reach << ", beyond what PCL's float search handles ("
+      << kMaxWorldCoordinate << "); scale the cloud down";
+    return numerics::Status::failure (o.str ());
+  }
   Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
   for (const auto& p : points)
     mean += p;
@@ -33,6 +44,13 @@ checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_point
   const Eigen::Vector3d ev = es.eigenvalues (); // ascending
   if (!(ev[2] > 1e-18))
     return numerics::Status::failure ("all input points coincide");
+  if (in.frame.scale < kMinWorldExtent)
+  {
+    std::ostringstream o;
+    o << "the input's extent " << in.frame.scale << " is below what PCL's float search resolves ("
+      << kMinWorldExtent << "); scale the cloud up";
+    return numerics::Status::failure (o.str ());
+  }
   if (ev[1] < 1e-12 * ev[2])
     return numerics::Status::failure ("the input points are collinear: they enclose no volume");
   if (ev[0] < 1e-12 * ev[2])

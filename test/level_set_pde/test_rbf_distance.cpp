@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -156,4 +157,61 @@ TEST (RbfDistance, BatchAgreesWithSingleEvaluation)
     ASSERT_EQ (batch[i].supported, one.supported) << i;
     EXPECT_NEAR (batch[i].distance, one.distance, 1e-12) << i;
   }
+}
+
+namespace {
+
+/** A search that never returns the query point itself but k others: what a float tree gives when
+  * squared distances underflow or points coincide (issue 11: the patch then held k + 1 entries
+  * and wrote past its row of the neighbour table; AddressSanitizer reports it). */
+class SearchWithoutSelf : public NeighborSearch
+{
+public:
+  explicit SearchWithoutSelf (const NeighborSearch& inner) : inner_ (inner) {}
+  void knn (const Eigen::Vector3d& query, int k, std::vector<int>& indices, std::vector<double>& sq_dist) const override
+  {
+    inner_.knn (query, k + 1, indices, sq_dist);
+    std::size_t out = 0;
+    for (std::size_t a = 0; a < indices.size (); ++a)
+      if (sq_dist[a] > 0.0)
+      {
+        indices[out] = indices[a];
+        sq_dist[out++] = sq_dist[a];
+      }
+    indices.resize (std::min<std::size_t> (out, static_cast<std::size_t> (k)));
+    sq_dist.resize (indices.size ());
+  }
+  void radius (const Eigen::Vector3d& query, double radius, std::vector<int>& indices,
+               std::vector<double>& sq_dist) const override
+  {
+    inner_.radius (query, radius, indices, sq_dist);
+  }
+
+private:
+  const NeighborSearch& inner_;
+};
+
+} // namespace
+
+TEST (RbfDistance, SearchThatOmitsTheQueryPointKeepsKNeighbours)
+{
+  Fixture f (true, 2000);
+  ASSERT_TRUE (f.status.ok) << f.status.message;
+  const SearchWithoutSelf search (*f.search);
+  RbfDistance rbf;
+  const Status status = rbf.build (f.input.points, f.input.normals, search, Fixture::params ());
+  ASSERT_TRUE (status.ok) << status.message;
+  // The same surface as with the ordinary search: distance ~0 on the sphere between the samples.
+  const double r = f.radius (), s = rbf.meanSpacing ();
+  std::mt19937 rng (5);
+  std::normal_distribution<double> g;
+  double on_err = 0.0;
+  for (int q = 0; q < 200; ++q)
+  {
+    const Eigen::Vector3d dir = Eigen::Vector3d (g (rng), g (rng), g (rng)).normalized ();
+    const RbfSample smp = rbf.evaluate (r * dir, dir, false);
+    ASSERT_TRUE (smp.supported);
+    on_err = std::max (on_err, smp.distance);
+  }
+  EXPECT_LT (on_err, kOnSurfaceTol * s);
 }

@@ -319,6 +319,20 @@ TEST (LevelSetPDE, FarFromTheOriginGivesTheSameMesh)
   EXPECT_NEAR (field.signedDistance (shift + Eigen::Vector3d (0, radius, 0)), 0.0, voxel (*near, res));
 }
 
+TEST (LevelSetPDE, SmallAndLargeScalesGiveTheShape)
+{
+  // Inside the range checkGeometry accepts, the result does not depend on the units.
+  for (const double radius : {1e-9, 1e9})
+  {
+    SCOPED_TRACE (testing::Message () << "radius " << radius);
+    const t::Shape shape = t::sphere (radius);
+    const IndexedMesh mesh = run<pcl::PointXYZ> (t::dropNormals (*shape.sample (kPoints, kSeed)), 32);
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+  }
+}
+
 // ---- the flow ---------------------------------------------------------------------------------
 
 TEST (LevelSetPDE, DiscreteEnergyDoesNotIncrease)
@@ -421,6 +435,21 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   for (int i = 0; i < 100; ++i)
     nan->emplace_back (std::numeric_limits<float>::quiet_NaN (), 0.f, std::numeric_limits<float>::infinity ());
   expectRejected (nan, "no finite point");
+
+  // Extents PCL's float search cannot resolve (issue 11: a sphere of radius 1e-25 gave neighbour
+  // lists without the point itself and a heap overflow): refused with the reason.
+  for (const double radius : {1e-25, 1e-14, 1e19})
+  {
+    auto cloud = t::dropNormals (*t::sphere (radius).sample (2000, kSeed));
+    pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+    lsp.setInputCloud (cloud);
+    lsp.setResolution (32);
+    pcl::PolygonMesh mesh;
+    lsp.reconstruct (mesh);
+    EXPECT_TRUE (mesh.polygons.empty ()) << radius;
+    const std::string reason = radius < 1.0 ? "extent" : "coordinates reach";
+    EXPECT_NE (lsp.getLastError ().find (reason), std::string::npos) << radius << ": " << lsp.getLastError ();
+  }
 
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
   pcl::PolygonMesh mesh;

@@ -34,8 +34,14 @@ struct PreparedInput
 };
 
 /** \brief Reject input that encloses no volume: fewer than \a min_points, all points coincident,
-  * collinear or coplanar (relative thickness below 1e-6). Points in the unit frame. */
-numerics::Status checkGeometry (const std::vector<Eigen::Vector3d>& points, std::size_t min_points);
+  * collinear or coplanar (relative thickness below 1e-6, in the unit frame); and input whose
+  * world extent PCL's float search cannot resolve: a longest side under kMinWorldExtent (squared
+  * neighbour distances underflow in float, so the tree returns arbitrary neighbours) or
+  * coordinates beyond kMaxWorldCoordinate (their squares overflow). */
+numerics::Status checkGeometry (const PreparedInput& in, std::size_t min_points);
+
+constexpr double kMinWorldExtent = 1e-12;    ///< world units; float squares stay normal down to ~1e-19
+constexpr double kMaxWorldCoordinate = 1e18; ///< world units; float squares overflow at ~1.8e19
 
 /** \brief Outliers of a point set: the points of the clusters with fewer than
   * max(kOutlierMinClusterPoints, kOutlierMinClusterFraction * n) points, the points being linked

@@ -52,7 +52,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   }
   pcl_ext::detail::PreparedInput in;
   pcl_ext::detail::prepareInput (*input_, *indices_, use_normals_, in, params_.remove_outliers);
-  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in.points, 10); !s.ok)
+  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in, 10); !s.ok)
   {
     fail (s.message);
     return false;
@@ -110,7 +110,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     }
     oriented_normals.swap (oriented);
   }
-  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin.points, 10); !s.ok)
+  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin, 10); !s.ok)
   {
     fail ("after smoothing: " + s.message);
     return false;

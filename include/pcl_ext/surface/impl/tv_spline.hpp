@@ -43,7 +43,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   }
   pcl_ext::detail::PreparedInput in;
   pcl_ext::detail::prepareInput (*input_, *indices_, true, in, params_.remove_outliers);
-  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in.points, 10); !s.ok)
+  if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in, 10); !s.ok)
   {
     fail (s.message);
     return false;
