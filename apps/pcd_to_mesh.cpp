@@ -707,7 +707,7 @@ void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Ei
   if (!origin.isZero () && ext != ".ply")
     std::cerr << "pcd_to_mesh: warning: " << ext.substr (1)
               << " holds float coordinates: far from the origin they are rounded (write .ply for double)\n";
-  if (!pcl_ext::io::writeMesh (tmp.temporaryPath (), mesh, origin, ext).ok)
+  if (!pcl_ext::io::writeMesh (tmp.writePath (), mesh, origin, ext).ok)
     throw Failure ("writing '" + output + "' failed");
   if (g_interrupted)
     throw Failure ("interrupted");

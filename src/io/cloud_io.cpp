@@ -321,36 +321,51 @@ void toPointCloud (const numerics::SampledCloud& samples, pcl::PointCloud<pcl::P
   cloud.is_dense = true;
 }
 
+namespace {
+
+/** The PCD/PLY/text writer for \a ext onto \a path; false on any failure (PCL's PCD writer
+  * throws pcl::IOException on some, returns -1 on others). */
+bool writeSamples (const std::string& path, const std::string& ext, const numerics::SampledCloud& samples,
+                   bool with_normals)
+{
+  try
+  {
+    const ScopedPclVerbosity quiet;
+    if (ext == ".xyz" || ext == ".txt")
+      return writeXYZ (path, samples, with_normals);
+    const auto write = [&] (const auto& cloud) {
+      return (ext == ".pcd" ? pcl::io::savePCDFileBinary (path, cloud) : pcl::io::savePLYFileBinary (path, cloud)) == 0;
+    };
+    if (with_normals)
+    {
+      pcl::PointCloud<pcl::PointNormal> cloud;
+      toPointCloud (samples, cloud);
+      return write (cloud);
+    }
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    toPointCloud (samples, cloud);
+    return write (cloud);
+  }
+  catch (const std::exception&)
+  {
+    return false;
+  }
+}
+
+} // namespace
+
 numerics::Status saveSamples (const std::string& path, const numerics::SampledCloud& samples,
                               bool with_normals)
 {
   const std::string ext = lowerExtension (path);
   if (ext != ".pcd" && ext != ".ply" && ext != ".xyz" && ext != ".txt")
     return numerics::Status::failure ("unknown output extension of '" + path + "' (use .pcd, .ply, .xyz or .txt)");
-  const numerics::Status failed = numerics::Status::failure ("cannot write '" + path + "'");
   AtomicOutput tmp (path);
-  if (!tmp.open ().ok)
-    return failed;
-  bool ok = false;
-  if (ext == ".xyz" || ext == ".txt")
-    ok = writeXYZ (tmp.temporaryPath (), samples, with_normals);
-  else if (with_normals)
-  {
-    pcl::PointCloud<pcl::PointNormal> cloud;
-    toPointCloud (samples, cloud);
-    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp.temporaryPath (), cloud)
-                        : pcl::io::savePLYFileBinary (tmp.temporaryPath (), cloud)) == 0;
-  }
-  else
-  {
-    pcl::PointCloud<pcl::PointXYZ> cloud;
-    toPointCloud (samples, cloud);
-    ok = (ext == ".pcd" ? pcl::io::savePCDFileBinary (tmp.temporaryPath (), cloud)
-                        : pcl::io::savePLYFileBinary (tmp.temporaryPath (), cloud)) == 0;
-  }
-  if (!ok || !tmp.commit ().ok)
-    return failed;
-  return numerics::Status::success ();
+  if (numerics::Status s = tmp.open (); !s.ok)
+    return s;
+  if (!writeSamples (tmp.writePath (), ext, samples, with_normals))
+    return numerics::Status::failure ("cannot write '" + path + "'");
+  return tmp.commit ();
 }
 
 } // namespace io

@@ -13,6 +13,10 @@
 
 #include <vtkObject.h>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -34,32 +38,112 @@ namespace io {
 using numerics::Status;
 
 // ---------------------------------------------------------------------------------------------
-AtomicOutput::AtomicOutput (const std::string& final_path)
-  : final_ (final_path), path_ (final_path + ".tmp-" + std::to_string (static_cast<long> (::getpid ())))
+namespace {
+
+/** OUTPUT.tmp-<pid>, or DIR/.pcl_ext-<pid>.tmp when the name would exceed the file system's limit. */
+std::string temporaryName (const std::string& final_path)
 {
+  const std::string pid = std::to_string (static_cast<long> (::getpid ()));
+  const fs::path final_fs (final_path);
+  const std::string suffix = ".tmp-" + pid;
+  if (final_fs.filename ().string ().size () + suffix.size () <= 255)
+    return final_path + suffix;
+  return (final_fs.parent_path () / (".pcl_ext-" + pid + ".tmp")).string ();
 }
+
+std::string errnoText () { return std::strerror (errno); }
+
+} // namespace
+
+AtomicOutput::AtomicOutput (const std::string& final_path) : final_ (final_path), path_ (temporaryName (final_path)) {}
 
 AtomicOutput::~AtomicOutput ()
 {
-  if (!committed_)
-    std::remove (path_.c_str ());
+  closeAll ();
+  if (created_ && !committed_)
+    ::unlink (path_.c_str ());
+}
+
+void
+AtomicOutput::closeAll ()
+{
+  if (fd_ >= 0)
+    ::close (fd_);
+  if (staging_fd_ >= 0)
+    ::close (staging_fd_);
+  fd_ = staging_fd_ = -1;
 }
 
 Status
 AtomicOutput::open ()
 {
-  std::FILE* f = std::fopen (path_.c_str (), "wb");
-  if (!f)
-    return Status::failure ("cannot write output '" + final_ + "': " + std::strerror (errno));
-  std::fclose (f);
+  const std::string failed = "cannot write output '" + final_ + "': ";
+  std::error_code ec;
+  if (fs::is_directory (final_, ec))
+    return Status::failure (failed + "it is a directory");
+  if (fd_ >= 0)
+    return Status::success ();
+  fd_ = ::open (path_.c_str (), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd_ < 0)
+    return Status::failure (failed + errnoText ());
+  created_ = true;
+  staging_fd_ = ::memfd_create ("pcl_ext-output", MFD_CLOEXEC);
+  if (staging_fd_ < 0)
+    return Status::failure (failed + "no in-memory staging file: " + errnoText ());
+  staging_ = "/proc/self/fd/" + std::to_string (staging_fd_);
   return Status::success ();
 }
 
 Status
 AtomicOutput::commit ()
 {
+  if (fd_ < 0 || staging_fd_ < 0)
+    return Status::failure ("cannot write output '" + final_ + "': not opened");
+  const auto fail = [this] (const std::string& why) {
+    closeAll ();
+    return Status::failure ("cannot write output '" + final_ + "': " + why);
+  };
+  // A file-size limit (ulimit -f) also cuts the in-memory file, and the writers do not notice:
+  // a complete file is smaller than the limit, one that reached it was cut.
+  struct stat st{};
+  rlimit limit{};
+  if (::fstat (staging_fd_, &st) != 0)
+    return fail (errnoText ());
+  if (::getrlimit (RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+      static_cast<rlim_t> (st.st_size) >= limit.rlim_cur)
+    return fail (std::string (std::strerror (EFBIG)) + " (the file-size limit, ulimit -f)");
+  if (::lseek (staging_fd_, 0, SEEK_SET) != 0)
+    return fail (errnoText ());
+  std::vector<char> buffer (1 << 20);
+  for (;;)
+  {
+    const ssize_t got = ::read (staging_fd_, buffer.data (), buffer.size ());
+    if (got < 0 && errno == EINTR)
+      continue;
+    if (got < 0)
+      return fail (errnoText ());
+    if (got == 0)
+      break;
+    for (ssize_t done = 0; done < got;)
+    {
+      const ssize_t put = ::write (fd_, buffer.data () + done, static_cast<std::size_t> (got - done));
+      if (put < 0 && errno == EINTR)
+        continue;
+      if (put <= 0)
+        return fail (put < 0 ? errnoText () : "write returned 0");
+      done += put;
+    }
+  }
+  if (::fsync (fd_) != 0)
+    return fail (errnoText ());
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close (fd) != 0)
+    return fail (errnoText ());
+  ::close (staging_fd_);
+  staging_fd_ = -1;
   if (std::rename (path_.c_str (), final_.c_str ()) != 0)
-    return Status::failure ("cannot rename '" + path_ + "' to '" + final_ + "': " + std::strerror (errno));
+    return Status::failure ("cannot rename '" + path_ + "' to '" + final_ + "': " + errnoText ());
   committed_ = true;
   return Status::success ();
 }
@@ -319,6 +403,8 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
            const std::string& extension)
 {
   const std::string ext = extension.empty () ? lowerExtension (path) : extension;
+  if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
+    return Status::failure ("unknown output extension of '" + path + "' (use .ply, .obj, .vtk or .stl)");
   pcl::PolygonMesh shifted;
   const pcl::PolygonMesh* to_write = &mesh;
   if (!origin.isZero () && ext != ".ply")
@@ -337,6 +423,9 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
   }
   bool ok = false;
   const pcl::PolygonMesh& mesh_out = *to_write;
+  const int vtk_warnings = vtkObject::GetGlobalWarningDisplay ();
+  vtkObject::GlobalWarningDisplayOff (); // VTK's STL writer reports a full disk itself
+  try
   {
     const ScopedPclVerbosity quiet;
     if (ext == ".ply" && !origin.isZero ())
@@ -347,11 +436,14 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
       ok = pcl::io::saveOBJFile (path, mesh_out) == 0;
     else if (ext == ".vtk")
       ok = pcl::io::saveVTKFile (path, mesh_out) == 0;
-    else if (ext == ".stl")
-      ok = pcl::io::savePolygonFileSTL (path, mesh_out, true);
     else
-      return Status::failure ("unknown output extension of '" + path + "' (use .ply, .obj, .vtk or .stl)");
+      ok = pcl::io::savePolygonFileSTL (path, mesh_out, true);
   }
+  catch (const std::exception&)
+  {
+    ok = false; // PCL's writers throw pcl::IOException on some failures, return -1 on others
+  }
+  vtkObject::SetGlobalWarningDisplay (vtk_warnings);
   std::error_code ec;
   if (!ok || !fs::is_regular_file (path, ec) || fs::file_size (path, ec) == 0)
     return Status::failure ("writing '" + path + "' failed");
@@ -368,7 +460,7 @@ saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Ve
   Status s = tmp.open ();
   if (!s.ok)
     return s;
-  s = writeMesh (tmp.temporaryPath (), mesh, origin, ext);
+  s = writeMesh (tmp.writePath (), mesh, origin, ext);
   if (!s.ok)
     return Status::failure ("writing '" + path + "' failed");
   return tmp.commit ();

@@ -166,6 +166,34 @@ case_unknown_extension() {
   expect_error out.ply cloud.las out.ply
 }
 
+case_output_faults() {
+  write_sphere_xyz sphere.xyz 3000
+  # A file system that refuses the write part-way (a file-size limit here; a full disk fails the
+  # same writes with ENOSPC): issue 11 saw .ply/.obj/.vtk cut at the limit and exit 0.
+  local ext
+  for ext in ply obj vtk stl; do
+    ( ulimit -f 16; trap '' XFSZ; exec "$pcd_to_mesh" sphere.xyz "limited.$ext" -resolution 64 -quiet ) >out.txt 2>err.txt &&
+      rc=0 || rc=$?
+    [[ $rc -eq 1 ]] || { cat err.txt >&2; fail ".$ext over the file-size limit: exit code $rc"; }
+    [[ $(wc -l <err.txt) -eq 1 ]] || { cat err.txt >&2; fail ".$ext over the file-size limit: not one stderr line"; }
+    [[ ! -e limited.$ext ]] || fail "partial limited.$ext left"
+    ! compgen -G "limited.$ext.tmp-*" >/dev/null || fail "temporary file left for .$ext"
+    echo "ok: .$ext over the file-size limit -> rc $rc: $(cat err.txt)"
+  done
+  # An output that is a directory is refused before the reconstruction, with the reason.
+  mkdir out_dir.ply
+  expect_error out_dir.ply/none sphere.xyz out_dir.ply -resolution 32
+  grep -q 'is a directory' err.txt || fail "no reason for a directory as output: $(cat err.txt)"
+  ! grep -q '^levels:' out.txt || fail "the reconstruction ran before the directory was refused"
+  # A 250-character output name: OUTPUT.tmp-<pid> would pass the 255 limit of the file system.
+  local long
+  long=$(printf 'n%.0s' {1..246}).ply
+  expect_success "$long" sphere.xyz "$long" -resolution 32 -quiet
+  expect_nonempty_ply "$long"
+  ! compgen -G ".pcl_ext-*" >/dev/null || fail "temporary file left for a long name"
+  echo "ok: 250-character output name"
+}
+
 case_valid_sphere() {
   write_sphere_xyz sphere.xyz 3000
   expect_success sphere.ply sphere.xyz sphere.ply -resolution 32

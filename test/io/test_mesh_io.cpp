@@ -10,7 +10,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -200,11 +203,18 @@ TEST (AtomicOutput, NothingAppearsUnlessCommitted)
   {
     pcl_ext::io::AtomicOutput out (path);
     ASSERT_TRUE (out.open ().ok);
-    write (out.temporaryPath (), "x");
+    write (out.writePath (), "written");
+    EXPECT_EQ (fs::file_size (out.temporaryPath ()), 0u) << "the temporary file is filled by commit()";
     ASSERT_TRUE (out.commit ().ok);
   }
   EXPECT_TRUE (fs::exists (path));
   EXPECT_EQ (siblingsOf (path), 1u);
+  {
+    std::ifstream in (path);
+    std::string text;
+    std::getline (in, text);
+    EXPECT_EQ (text, "written");
+  }
   fs::remove (path);
 
   // An output directory that does not exist fails at open(), with the path in the message.
@@ -212,4 +222,115 @@ TEST (AtomicOutput, NothingAppearsUnlessCommitted)
   const Status s = bad.open ();
   EXPECT_FALSE (s.ok);
   EXPECT_NE (s.message.find ("cannot write output"), std::string::npos) << s.message;
+}
+
+TEST (AtomicOutput, DirectoryAndLongNames)
+{
+  // A final path that is a directory fails at open(), before any work.
+  const std::string dir = tempPath ("a_directory.ply");
+  fs::create_directory (dir);
+  pcl_ext::io::AtomicOutput out (dir);
+  const Status s = out.open ();
+  EXPECT_FALSE (s.ok);
+  EXPECT_NE (s.message.find ("is a directory"), std::string::npos) << s.message;
+  fs::remove (dir);
+
+  // A name of 250 characters: OUTPUT.tmp-<pid> would exceed the 255 of the file system.
+  const std::string prefix = tempPath ("");
+  const std::string name = std::string (250 - 4, 'n') + ".ply";
+  const std::string path = (fs::path (prefix).parent_path () / name).string ();
+  Eigen::Vector3d origin;
+  const Status w = pcl_ext::io::saveMesh (path, pyramidAt (Eigen::Vector3d::Zero (), origin));
+  ASSERT_TRUE (w.ok) << w.message;
+  EXPECT_TRUE (fs::exists (path));
+  std::size_t left = 0;
+  for (const auto& e : fs::directory_iterator (fs::path (path).parent_path ()))
+    left += e.path ().filename ().string ().rfind (".pcl_ext-", 0) == 0;
+  EXPECT_EQ (left, 0u) << "temporary file left";
+  fs::remove (path);
+}
+
+namespace {
+
+/// A mesh whose every file is larger than kFileLimit: a strip of 40 000 triangles.
+pcl::PolygonMesh
+largeMesh ()
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::PolygonMesh pm;
+  for (int i = 0; i < 20002; ++i)
+    cloud.push_back (pcl::PointXYZ (0.001f * static_cast<float> (i / 2), static_cast<float> (i % 2), 0.25f));
+  for (int i = 0; i + 2 < 20002; ++i)
+  {
+    pcl::Vertices f;
+    f.vertices = {i, i + 1, i + 2};
+    pm.polygons.push_back (f);
+  }
+  pcl::toPCLPointCloud2 (cloud, pm.cloud);
+  return pm;
+}
+
+constexpr rlim_t kFileLimit = 64 * 1024; ///< bytes: RLIMIT_FSIZE in the test, a stand-in for a full disk
+
+/// RLIMIT_FSIZE lowered for the scope (writes past it fail with EFBIG, SIGXFSZ ignored), as a full
+/// disk fails them with ENOSPC: the writers do not see either (issue 11: a truncated mesh, exit 0).
+struct FileSizeLimit
+{
+  rlimit old{};
+  void (*old_handler) (int) = nullptr;
+  FileSizeLimit ()
+  {
+    getrlimit (RLIMIT_FSIZE, &old);
+    old_handler = std::signal (SIGXFSZ, SIG_IGN);
+    rlimit lim = old;
+    lim.rlim_cur = kFileLimit;
+    setrlimit (RLIMIT_FSIZE, &lim);
+  }
+  ~FileSizeLimit ()
+  {
+    setrlimit (RLIMIT_FSIZE, &old);
+    std::signal (SIGXFSZ, old_handler);
+  }
+};
+
+} // namespace
+
+TEST (AtomicOutput, AFileSystemThatRefusesTheWriteLeavesNoFile)
+{
+  const pcl::PolygonMesh pm = largeMesh ();
+  for (const std::string ext : {".ply", ".obj", ".vtk", ".stl"})
+  {
+    const std::string path = tempPath ("limited" + ext);
+    Status w;
+    {
+      const FileSizeLimit limit;
+      w = pcl_ext::io::saveMesh (path, pm);
+    }
+    EXPECT_FALSE (w.ok) << ext << ": a file larger than the limit was reported written";
+    // The reason when the AtomicOutput catches it; VTK's STL writer notices by itself.
+    EXPECT_TRUE (w.message.find ("File too large") != std::string::npos || (ext == ".stl" && !w.message.empty ()))
+        << ext << ": " << w.message;
+    EXPECT_EQ (siblingsOf (path), 0u) << ext << ": a partial file or a temporary is left";
+    // Without the limit the same mesh is written whole.
+    ASSERT_TRUE (pcl_ext::io::saveMesh (path, pm).ok) << ext;
+    EXPECT_GT (fs::file_size (path), kFileLimit) << ext;
+    fs::remove (path);
+  }
+  pcl_ext::numerics::SampledCloud samples;
+  for (int i = 0; i < 20000; ++i)
+  {
+    samples.points.emplace_back (0.001f * static_cast<float> (i), 1.f, 2.f);
+    samples.normals.emplace_back (0.f, 0.f, 1.f);
+  }
+  for (const std::string ext : {".pcd", ".ply", ".xyz"})
+  {
+    const std::string path = tempPath ("samples" + ext);
+    Status w;
+    {
+      const FileSizeLimit limit;
+      w = pcl_ext::io::saveSamples (path, samples, true);
+    }
+    EXPECT_FALSE (w.ok) << ext;
+    EXPECT_EQ (siblingsOf (path), 0u) << ext;
+  }
 }

@@ -23,9 +23,14 @@ namespace io {
 /** \brief The extension of \a path, lower case, with the dot (".pcd"). */
 std::string lowerExtension (const std::string& path);
 
-/** \brief A file written under a temporary name beside \a final_path (OUTPUT.tmp-<pid>, same
-  * file system, so the rename is atomic) and renamed onto it by commit(); removed on destruction
-  * otherwise. Readers of \a final_path never see a partial file. */
+/** \brief A file that appears complete or not at all.
+  *
+  * The writers (PCL's, VTK's, ours; none of PCL's checks its writes) write to writePath(), an
+  * in-memory file. commit() copies it into a temporary file beside \a final_path (OUTPUT.tmp-<pid>,
+  * or DIR/.pcl_ext-<pid>.tmp when that name would be too long; same file system, so the rename is
+  * atomic) with every write checked, then fsync and close checked, and only then renames it onto
+  * \a final_path. A full disk, a file-size limit or an I/O error therefore fails commit() with the
+  * reason, and the temporary file is removed (also on destruction without commit). */
 class AtomicOutput
 {
 public:
@@ -34,18 +39,24 @@ public:
   AtomicOutput (const AtomicOutput&) = delete;
   AtomicOutput& operator= (const AtomicOutput&) = delete;
 
-  /** \brief Create the (empty) temporary file now, so that an unwritable directory fails before
-    * a long computation. Failure message: "cannot write output 'FINAL': <strerror>". */
+  /** \brief Create the temporary file and the in-memory file now, so that an unwritable
+    * directory, or a final path that is a directory, fails before a long computation. Failure
+    * message: "cannot write output 'FINAL': <reason>". */
   numerics::Status open ();
-  /** \brief Rename the temporary file onto the final path. Failure message: "cannot rename
-    * 'TMP' to 'FINAL': <strerror>" (the temporary file is then removed). */
+  /** \brief Where the writers write (a path to the in-memory file; valid after open()). */
+  const std::string& writePath () const { return staging_; }
+  /** \brief Copy what was written into the temporary file, sync, close, rename onto the final
+    * path. Failure message: "cannot write output 'FINAL': <strerror>" or "cannot rename ...". */
   numerics::Status commit ();
   const std::string& temporaryPath () const { return path_; }
   const std::string& finalPath () const { return final_; }
 
 private:
-  std::string final_, path_;
-  bool committed_ = false;
+  void closeAll ();
+
+  std::string final_, path_, staging_;
+  int fd_ = -1, staging_fd_ = -1;
+  bool created_ = false, committed_ = false;
 };
 
 /** \brief Read an ASCII OFF file ("OFF" or "COFF" header, optional '#' comments, polygons of any
@@ -72,7 +83,8 @@ numerics::Status writeMesh (const std::string& path, const pcl::PolygonMesh& mes
                             const std::string& extension = "");
 
 /** \brief writeMesh through an AtomicOutput: \a path appears complete or not at all. Failure
-  * message "writing 'PATH' failed" when the writer fails or leaves an empty file. */
+  * message "writing 'PATH' failed" when the writer fails or leaves an empty file, the
+  * AtomicOutput's message when the file system refuses it (full, size limit, I/O error). */
 numerics::Status saveMesh (const std::string& path, const pcl::PolygonMesh& mesh,
                            const Eigen::Vector3d& origin = Eigen::Vector3d::Zero ());
 
