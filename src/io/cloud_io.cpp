@@ -5,6 +5,7 @@
 #include <pcl_ext/io/mesh_io.h>
 #include <pcl_ext/io/pcl_verbosity.h>
 
+#include "io/pcd_header.h"
 #include "io/point_fields.h"
 
 #include <pcl/PCLPointCloud2.h>
@@ -127,6 +128,11 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
       const ScopedPclVerbosity quiet;
       if (ext == ".pcd")
       {
+        // PCL trusts the header (allocation of POINTS x size, null body): check it first.
+        detail::PcdLayout layout;
+        const std::string problem = detail::checkPcdFile (path, layout);
+        if (!problem.empty ())
+          throw InputError ("input '" + path + "' is not a valid PCD file: " + problem);
         // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
         // file that is not a PCD): its readHeader accepts such a file, so check the header first.
         pcl::PCDReader reader;

@@ -297,3 +297,81 @@ TEST (CloudIO, NearTheOriginNoShift)
   expectPoints (c, ref, true, Eigen::Vector3d::Zero (), 0.0);
   std::remove (path.c_str ());
 }
+
+namespace {
+
+/// loadCloud must fail on \a bytes (written as NAME.pcd) with a reason containing \a reason.
+void
+expectRefusedPcd (const std::string& name, const std::string& bytes, const std::string& reason)
+{
+  const std::string path = tempPath (name + ".pcd");
+  write (path, bytes);
+  LoadedCloud c;
+  const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, true, c);
+  EXPECT_FALSE (s.ok) << name;
+  EXPECT_NE (s.message.find (reason), std::string::npos) << name << ": " << s.message;
+  EXPECT_EQ (s.message.find ('\n'), std::string::npos) << name << ": not one line";
+  std::remove (path.c_str ());
+}
+
+std::string
+pcdHeader (const std::string& width, const std::string& points, const std::string& data,
+           const std::string& fields = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
+{
+  return "VERSION 0.7\n" + fields + "WIDTH " + width + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + points +
+         "\nDATA " + data + "\n";
+}
+
+std::string
+floats (int n)
+{
+  std::string out;
+  for (int i = 0; i < 3 * n; ++i)
+    put<float> (out, static_cast<float> (i % 7), false);
+  return out;
+}
+
+} // namespace
+
+TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
+{
+  // Issue 11: binary_compressed with both size words 0 crashed PCL (SIGSEGV in readBodyBinary).
+  expectRefusedPcd ("zero_compressed", pcdHeader ("8", "8", "binary_compressed") + std::string (8, '\0'),
+                    "compressed body has size 0");
+  // An uncompressed size of 0xFFFFFFF0 in a 120-byte file: PCL allocated 8.5 GB for 60 s.
+  {
+    std::string body;
+    put<std::uint32_t> (body, 4, false);
+    put<std::uint32_t> (body, 0xFFFFFFF0u, false);
+    body += "abcd";
+    expectRefusedPcd ("huge_uncompressed", pcdHeader ("8", "8", "binary_compressed") + body, "expands to");
+  }
+  // Declared counts far beyond the data, in every body kind.
+  expectRefusedPcd ("huge_binary", pcdHeader ("4000000000", "4000000000", "binary") + floats (8), "declares");
+  expectRefusedPcd ("huge_ascii", pcdHeader ("300000000", "300000000", "ascii") + "1 2 3\n", "declares");
+  // WIDTH smaller than the data (issue 11: the extra points were dropped without a word).
+  expectRefusedPcd ("width_small_binary", pcdHeader ("4", "4", "binary") + floats (8), "smaller than the data");
+  expectRefusedPcd ("width_small_ascii", pcdHeader ("2", "2", "ascii") + "1 2 3\n4 5 6\n7 8 9\n", "smaller than the data");
+  // And larger: truncated bodies.
+  expectRefusedPcd ("truncated_binary", pcdHeader ("8", "8", "binary") + floats (5), "holds 60 bytes");
+  expectRefusedPcd ("truncated_ascii", pcdHeader ("3", "3", "ascii") + "1 2 3\n", "holds 1 point lines");
+  // Inconsistent or malformed header lines.
+  expectRefusedPcd ("points_mismatch", pcdHeader ("8", "9", "binary") + floats (8), "POINTS 9");
+  expectRefusedPcd ("negative_width", pcdHeader ("-8", "8", "binary") + floats (8), "WIDTH '-8'");
+  expectRefusedPcd ("type_q", pcdHeader ("8", "8", "binary", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\nCOUNT 1 1 1\n") + floats (8),
+                    "TYPE 'Q'");
+  expectRefusedPcd ("size_3", pcdHeader ("8", "8", "binary", "FIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nCOUNT 1 1 1\n") + floats (8),
+                    "SIZE '3'");
+  expectRefusedPcd ("count_zero", pcdHeader ("8", "8", "binary", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 0 1\n") + floats (8),
+                    "COUNT '0'");
+  expectRefusedPcd ("fields_size_mismatch", pcdHeader ("8", "8", "binary", "FIELDS x y z\nSIZE 4 4\nTYPE F F F\n") + floats (8),
+                    "FIELDS, SIZE and TYPE");
+  expectRefusedPcd ("no_data", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 8\n", "no DATA line");
+  expectRefusedPcd ("data_kind", pcdHeader ("8", "8", "binary_lzma") + floats (8), "DATA 'binary_lzma'");
+  // The same header with the right body is read (the checks do not refuse valid files).
+  const std::string path = tempPath ("valid.pcd");
+  write (path, pcdHeader ("8", "8", "binary") + floats (8));
+  const LoadedCloud c = loadCloud (path, true);
+  EXPECT_EQ (c.points, 8u);
+  std::remove (path.c_str ());
+}

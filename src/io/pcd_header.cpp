@@ -1,0 +1,226 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// PCD header check before PCL reads the file (see pcd_header.h). The format: PCL's "The PCD
+// (Point Cloud Data) file format" documentation (header lines VERSION, FIELDS, SIZE, TYPE, COUNT,
+// WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA; binary_compressed bodies start with the compressed and
+// the uncompressed size as 32-bit little-endian integers).
+#include "io/pcd_header.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+namespace pcl_ext {
+namespace io {
+namespace detail {
+
+namespace {
+
+constexpr std::size_t kMaxHeaderBytes = 1 << 20;   ///< a header is a few hundred bytes
+constexpr std::uint64_t kMaxFields = 100000;        ///< FIELDS entries
+constexpr std::uint64_t kMaxCount = 1 << 20;        ///< COUNT of one field
+constexpr std::uint64_t kMaxPoints = std::numeric_limits<std::int32_t>::max (); ///< PCL multiplies WIDTH x HEIGHT in 32 bits
+/// LZF encodes at most 264 bytes in a 3-byte back-reference: no body expands more than ~88 times.
+constexpr std::uint64_t kMaxLzfExpansion = 100;
+
+bool parseCount (const std::string& token, std::uint64_t max, std::uint64_t& value)
+{
+  if (token.empty () || token[0] == '-' || token[0] == '+')
+    return false;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull (token.c_str (), &end, 10);
+  if (errno != 0 || end != token.c_str () + token.size () || v > max)
+    return false;
+  value = v;
+  return true;
+}
+
+std::vector<std::string> tokens (std::istringstream& line)
+{
+  std::vector<std::string> out;
+  std::string t;
+  while (line >> t)
+    out.push_back (t);
+  return out;
+}
+
+std::string str (std::uint64_t v) { return std::to_string (v); }
+
+} // namespace
+
+std::string
+checkPcdFile (const std::string& path, PcdLayout& layout)
+{
+  layout = PcdLayout ();
+  std::ifstream in (path, std::ios::binary);
+  if (!in)
+    return "cannot open";
+  in.seekg (0, std::ios::end);
+  const std::uint64_t file_size = static_cast<std::uint64_t> (in.tellg ());
+  in.seekg (0, std::ios::beg);
+
+  std::vector<std::string> fields;
+  std::vector<std::uint64_t> sizes, counts;
+  std::vector<char> types;
+  bool have_width = false, have_height = false, have_points = false;
+  std::uint64_t width = 0, height = 1, points = 0;
+  std::string line;
+  std::uint64_t consumed = 0;
+  while (layout.data.empty ())
+  {
+    if (!std::getline (in, line))
+      return "no DATA line";
+    consumed += line.size () + 1;
+    if (consumed > kMaxHeaderBytes)
+      return "no DATA line in the first " + str (kMaxHeaderBytes) + " bytes";
+    if (!line.empty () && line.back () == '\r')
+      line.pop_back ();
+    std::istringstream ls (line);
+    std::string key;
+    if (!(ls >> key) || key[0] == '#')
+      continue;
+    const std::vector<std::string> values = tokens (ls);
+    if (key == "FIELDS" || key == "COLUMNS")
+    {
+      if (values.empty () || values.size () > kMaxFields)
+        return "FIELDS lists " + str (values.size ()) + " names";
+      fields = values;
+    }
+    else if (key == "SIZE")
+    {
+      sizes.clear ();
+      for (const auto& v : values)
+      {
+        std::uint64_t s = 0;
+        if (!parseCount (v, 8, s) || (s != 1 && s != 2 && s != 4 && s != 8))
+          return "SIZE '" + v + "' is not 1, 2, 4 or 8";
+        sizes.push_back (s);
+      }
+    }
+    else if (key == "TYPE")
+    {
+      types.clear ();
+      for (const auto& v : values)
+      {
+        if (v.size () != 1 || (v[0] != 'I' && v[0] != 'U' && v[0] != 'F'))
+          return "TYPE '" + v + "' is not I, U or F";
+        types.push_back (v[0]);
+      }
+    }
+    else if (key == "COUNT")
+    {
+      counts.clear ();
+      for (const auto& v : values)
+      {
+        std::uint64_t c = 0;
+        if (!parseCount (v, kMaxCount, c) || c == 0)
+          return "COUNT '" + v + "' is not an integer in [1, " + str (kMaxCount) + "]";
+        counts.push_back (c);
+      }
+    }
+    else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS")
+    {
+      std::uint64_t v = 0;
+      if (values.size () != 1 || !parseCount (values[0], std::numeric_limits<std::uint32_t>::max (), v))
+        return key + " '" + (values.empty () ? std::string () : values[0]) + "' is not an integer in [0, 2^32 - 1]";
+      if (key == "WIDTH")
+        width = v, have_width = true;
+      else if (key == "HEIGHT")
+        height = v, have_height = true;
+      else
+        points = v, have_points = true;
+    }
+    else if (key == "DATA")
+    {
+      if (values.size () != 1 || (values[0] != "ascii" && values[0] != "binary" && values[0] != "binary_compressed"))
+        return "DATA '" + (values.empty () ? std::string () : values[0]) + "' is not ascii, binary or binary_compressed";
+      layout.data = values[0];
+    }
+  }
+  layout.data_offset = consumed;
+  if (fields.empty ())
+    return "no FIELDS line";
+  if (sizes.size () != fields.size () || types.size () != fields.size ())
+    return "FIELDS, SIZE and TYPE list " + str (fields.size ()) + ", " + str (sizes.size ()) + " and " +
+           str (types.size ()) + " entries";
+  if (counts.empty ())
+    counts.assign (fields.size (), 1);
+  if (counts.size () != fields.size ())
+    return "COUNT lists " + str (counts.size ()) + " entries for " + str (fields.size ()) + " fields";
+  for (std::size_t i = 0; i < fields.size (); ++i)
+  {
+    if (types[i] == 'F' && sizes[i] != 4 && sizes[i] != 8)
+      return "field '" + fields[i] + "' is a float of " + str (sizes[i]) + " bytes";
+    layout.point_size += sizes[i] * counts[i];
+  }
+  if (!have_width && !have_points)
+    return "neither WIDTH nor POINTS";
+  if (!have_width)
+    width = points, height = have_height ? height : 1;
+  const std::uint64_t declared = width * height; // both < 2^32: no overflow in 64 bits
+  if (have_points && declared != points)
+    return "WIDTH x HEIGHT = " + str (width) + " x " + str (height) + " but POINTS " + str (points);
+  if (declared > kMaxPoints)
+    return "declares " + str (declared) + " points, more than PCL can index";
+  layout.points = declared;
+  if (layout.data_offset > file_size)
+    return "ends inside its header";
+  const std::uint64_t body = file_size - layout.data_offset;
+  const std::uint64_t bytes = layout.points * layout.point_size; // < 2^31 x 2^37: fits
+  const std::string declares =
+      "declares " + str (layout.points) + " points of " + str (layout.point_size) + " bytes";
+
+  if (layout.data == "binary")
+  {
+    if (body < bytes)
+      return declares + " (" + str (bytes) + ") but holds " + str (body) + " bytes of data";
+    if (body - bytes >= layout.point_size && layout.point_size > 0)
+      return declares + " (" + str (bytes) + ") but holds " + str (body) + " bytes of data: WIDTH x HEIGHT is "
+             "smaller than the data";
+    return "";
+  }
+  if (layout.data == "binary_compressed")
+  {
+    if (layout.points == 0)
+      return "";
+    if (body < 8)
+      return "binary_compressed body shorter than its 8-byte size words";
+    unsigned char words[8];
+    in.clear ();
+    in.seekg (static_cast<std::streamoff> (layout.data_offset));
+    if (!in.read (reinterpret_cast<char*> (words), 8))
+      return "cannot read the binary_compressed size words";
+    const std::uint64_t compressed = words[0] | (words[1] << 8) | (words[2] << 16) | (std::uint64_t (words[3]) << 24);
+    const std::uint64_t uncompressed = words[4] | (words[5] << 8) | (words[6] << 16) | (std::uint64_t (words[7]) << 24);
+    if (compressed == 0)
+      return declares + " but its compressed body has size 0";
+    if (compressed > body - 8)
+      return "compressed body of " + str (compressed) + " bytes in " + str (body - 8) + " bytes of data";
+    if (uncompressed != bytes)
+      return declares + " (" + str (bytes) + ") but its compressed body expands to " + str (uncompressed);
+    if (uncompressed > kMaxLzfExpansion * compressed + 16)
+      return "a compressed body of " + str (compressed) + " bytes cannot expand to " + str (uncompressed);
+    return "";
+  }
+  // ascii: one non-blank line per point.
+  in.clear ();
+  in.seekg (static_cast<std::streamoff> (layout.data_offset));
+  std::uint64_t lines = 0;
+  while (std::getline (in, line))
+  {
+    if (line.find_first_not_of (" \t\r") == std::string::npos)
+      continue;
+    if (++lines > layout.points)
+      return declares + " but holds more point lines: WIDTH x HEIGHT is smaller than the data";
+  }
+  if (lines < layout.points)
+    return declares + " but holds " + str (lines) + " point lines";
+  return "";
+}
+
+} // namespace detail
+} // namespace io
+} // namespace pcl_ext

@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/** \file pcd_header.h
+  * \brief A PCD header checked against the file before PCL sees it (private to pcl_ext_io).
+  *
+  * PCL 1.13's PCDReader trusts the header: readHeader allocates POINTS x point size at once
+  * (0xFFFFFFF0 points in a 120-byte file: 8.5 GB), and readBodyBinary decompresses a
+  * binary_compressed body of size 0 into a null buffer (SIGSEGV). Everything the body's size
+  * follows from is checked here first, from the file's bytes alone.
+  */
+
+#include <cstdint>
+#include <string>
+
+namespace pcl_ext {
+namespace io {
+namespace detail {
+
+struct PcdLayout
+{
+  std::uint64_t points = 0;      ///< WIDTH x HEIGHT (= POINTS)
+  std::uint64_t point_size = 0;  ///< bytes per point: sum of SIZE x COUNT
+  std::uint64_t data_offset = 0; ///< first byte after the DATA line
+  std::string data;              ///< ascii, binary or binary_compressed
+};
+
+/** \brief Parse and check the header of the PCD file \a path against its size and body.
+  * \return "" when PCL may read it, else the reason in a few words ("declares 4294967280 points
+  * of 16 bytes but holds 48 bytes of data"). */
+std::string checkPcdFile (const std::string& path, PcdLayout& layout);
+
+} // namespace detail
+} // namespace io
+} // namespace pcl_ext
