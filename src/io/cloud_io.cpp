@@ -5,7 +5,7 @@
 #include <pcl_ext/io/mesh_io.h>
 #include <pcl_ext/io/pcl_verbosity.h>
 
-#include "io/pcd_header.h"
+#include "io/format_checks.h"
 #include "io/point_fields.h"
 
 #include <pcl/PCLPointCloud2.h>
@@ -147,7 +147,12 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
           rc = reader.read (path, blob);
       }
       else
+      {
+        const std::string problem = detail::checkPlyFile (path);
+        if (!problem.empty ())
+          throw InputError ("input '" + path + "' is not a valid PLY file: " + problem);
         rc = pcl::PLYReader ().read (path, blob);
+      }
     }
     if (rc < 0)
       throw InputError ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");

@@ -2,6 +2,7 @@
 #include <pcl_ext/io/mesh_io.h>
 #include <pcl_ext/io/pcl_verbosity.h>
 
+#include "io/format_checks.h"
 #include "io/point_fields.h"
 
 #include <pcl/conversions.h>
@@ -364,6 +365,12 @@ loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mesh)
   }
   if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
     return Status::failure ("unsupported mesh format '" + path + "' (.ply, .obj, .vtk, .stl or .off)");
+  if (ext == ".ply")
+  {
+    const std::string problem = detail::checkPlyFile (path);
+    if (!problem.empty ())
+      return Status::failure ("cannot read '" + path + "': not a valid PLY file: " + problem);
+  }
   int rc = -1;
   {
     const ScopedPclVerbosity quiet;

@@ -375,3 +375,34 @@ TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
   EXPECT_EQ (c.points, 8u);
   std::remove (path.c_str ());
 }
+
+TEST (CloudIO, CraftedPlyHeadersAreRefusedBeforePclReadsThem)
+{
+  const auto refused = [] (const std::string& name, const std::string& bytes, const std::string& reason) {
+    const std::string path = tempPath (name + ".ply");
+    write (path, bytes);
+    LoadedCloud c;
+    const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, true, c);
+    EXPECT_FALSE (s.ok) << name;
+    EXPECT_NE (s.message.find (reason), std::string::npos) << name << ": " << s.message;
+    std::remove (path.c_str ());
+  };
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  // 400 million vertices in 100 bytes: PCL allocated 4.7 GB for 8 s before failing.
+  refused ("huge_binary", "ply\nformat binary_little_endian 1.0\nelement vertex 400000000\n" + xyz + "end_header\n" +
+           floats (1), "declares 400000000 vertex");
+  refused ("huge_ascii", "ply\nformat ascii 1.0\nelement vertex 400000000\n" + xyz + "end_header\n1 2 3\n",
+           "declares 400000000 vertex");
+  refused ("over_int", "ply\nformat ascii 1.0\nelement vertex 4000000000\n" + xyz + "end_header\n1 2 3\n",
+           "no count");
+  refused ("faces_beyond", "ply\nformat binary_little_endian 1.0\nelement vertex 2\n" + xyz +
+           "element face 100000\nproperty list uchar int vertex_indices\nend_header\n" + floats (2), "face");
+  refused ("unknown_type", "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty quad x\nend_header\n",
+           "property type 'quad'");
+  refused ("float_list_count", "ply\nformat ascii 1.0\nelement face 1\nproperty list float int v\nend_header\n1 0\n",
+           "count type");
+  refused ("no_format", "ply\nelement vertex 1\n" + xyz + "end_header\n1 2 3\n", "no format line");
+  refused ("bad_format", "ply\nformat binary_middle_endian 1.0\nelement vertex 1\n" + xyz + "end_header\n", "format");
+  refused ("no_end", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz, "no end_header");
+  refused ("not_ply", "plx\nformat ascii 1.0\n", "'ply'");
+}

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// PCD header check before PCL reads the file (see pcd_header.h). The format: PCL's "The PCD
-// (Point Cloud Data) file format" documentation (header lines VERSION, FIELDS, SIZE, TYPE, COUNT,
-// WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA; binary_compressed bodies start with the compressed and
-// the uncompressed size as 32-bit little-endian integers).
-#include "io/pcd_header.h"
+// PCD and PLY header checks before PCL reads the file (see format_checks.h). The formats: PCL's
+// "The PCD (Point Cloud Data) file format" documentation (header lines VERSION, FIELDS, SIZE,
+// TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA; binary_compressed bodies start with the
+// compressed and the uncompressed size as 32-bit little-endian integers) and Greg Turk's PLY
+// description (format, element, property [list], comment, obj_info, end_header).
+#include "io/format_checks.h"
 
 #include <cerrno>
 #include <cstdlib>
@@ -218,6 +219,125 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
   }
   if (lines < layout.points)
     return declares + " but holds " + str (lines) + " point lines";
+  return "";
+}
+
+namespace {
+
+/** Bytes of a PLY scalar type, 0 if unknown. */
+std::uint64_t plyTypeSize (const std::string& t)
+{
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8")
+    return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16")
+    return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32")
+    return 4;
+  if (t == "double" || t == "float64")
+    return 8;
+  return 0;
+}
+
+} // namespace
+
+std::string
+checkPlyFile (const std::string& path)
+{
+  std::ifstream in (path, std::ios::binary);
+  if (!in)
+    return "cannot open";
+  in.seekg (0, std::ios::end);
+  const std::uint64_t file_size = static_cast<std::uint64_t> (in.tellg ());
+  in.seekg (0, std::ios::beg);
+  struct Element
+  {
+    std::string name;
+    std::uint64_t count = 0;
+    std::uint64_t min_bytes = 0; ///< binary: fixed properties + list counts
+    std::uint64_t values = 0;    ///< ascii: values per element at least (a list: its count)
+  };
+  std::vector<Element> elements;
+  std::string format, line;
+  std::uint64_t consumed = 0;
+  bool first = true, ended = false;
+  while (!ended)
+  {
+    if (!std::getline (in, line))
+      return "no end_header line";
+    consumed += line.size () + 1;
+    if (consumed > kMaxHeaderBytes)
+      return "no end_header in the first " + str (kMaxHeaderBytes) + " bytes";
+    if (!line.empty () && line.back () == '\r')
+      line.pop_back ();
+    if (first)
+    {
+      if (line != "ply")
+        return "the first line is not 'ply'";
+      first = false;
+      continue;
+    }
+    std::istringstream ls (line);
+    std::string key;
+    if (!(ls >> key) || key == "comment" || key == "obj_info")
+      continue;
+    const std::vector<std::string> values = tokens (ls);
+    if (key == "format")
+    {
+      if (values.empty () ||
+          (values[0] != "ascii" && values[0] != "binary_little_endian" && values[0] != "binary_big_endian"))
+        return "format '" + (values.empty () ? std::string () : values[0]) + "' is not ascii or binary";
+      format = values[0];
+    }
+    else if (key == "element")
+    {
+      Element e;
+      if (values.size () != 2 || !parseCount (values[1], kMaxPoints, e.count))
+        return "element '" + line.substr (std::min<std::size_t> (line.size (), 8)) + "' has no count in [0, 2^31 - 1]";
+      e.name = values[0];
+      elements.push_back (e);
+    }
+    else if (key == "property")
+    {
+      if (elements.empty ())
+        return "a property before any element";
+      Element& e = elements.back ();
+      if (values.size () == 4 && values[0] == "list")
+      {
+        const std::uint64_t count_size = plyTypeSize (values[1]);
+        if (count_size == 0 || values[1] == "float" || values[1] == "double" || values[1] == "float32" ||
+            values[1] == "float64" || plyTypeSize (values[2]) == 0)
+          return "property list '" + values[1] + " " + values[2] + "' has an unknown or float count type";
+        e.min_bytes += count_size;
+        e.values += 1;
+      }
+      else if (values.size () == 2)
+      {
+        const std::uint64_t size = plyTypeSize (values[0]);
+        if (size == 0)
+          return "property type '" + values[0] + "' is unknown";
+        e.min_bytes += size;
+        e.values += 1;
+      }
+      else
+        return "malformed property line '" + line + "'";
+    }
+    else if (key == "end_header")
+      ended = true;
+    else
+      return "unknown header line '" + line.substr (0, 40) + "'";
+  }
+  if (format.empty ())
+    return "no format line";
+  const std::uint64_t body = file_size >= consumed ? file_size - consumed : 0;
+  std::uint64_t need = 0;
+  for (const Element& e : elements)
+  {
+    const std::uint64_t per = format == "ascii" ? 2 * e.values : e.min_bytes;
+    need += e.count * per; // < 2^31 x (2^20 properties x 8): fits
+    if (need > body)
+      return "declares " + str (e.count) + " " + e.name + " elements (with those before, at least " + str (need) +
+             " bytes) but holds " + str (body) + " bytes of data";
+  }
   return "";
 }
 
