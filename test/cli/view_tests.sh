@@ -131,11 +131,12 @@ case_view_errors() {
   [[ ! -e out.ply ]] || fail "mesh written although the screenshot directory does not exist"
   mkdir -p dir.png/inside
   xvfb "$pcd_to_mesh" sphere.xyz out.ply -resolution 32 -screenshot dir.png -quiet
+  # A screenshot path that is a directory is refused before the reconstruction (issue 11: an
+  # output that is a directory failed only after it), like an unwritable directory.
   expect_one_line_error pcd_to_mesh "pcd_to_mesh -screenshot onto a non-empty directory"
-  grep -q "the mesh 'out.ply' was written" err.txt || fail "the error does not say the mesh was kept"
-  [[ -s out.ply ]] || fail "the mesh was not kept after the screenshot failed"
+  grep -q "is a directory" err.txt || fail "the error does not say the screenshot path is a directory"
+  [[ ! -e out.ply ]] || fail "mesh written although the screenshot path is a directory"
   ! compgen -G "dir.png.tmp-*" >/dev/null || fail "temporary screenshot left"
-  rm -f out.ply
   # mesh_viewer: bad files and arguments
   : >empty.ply
   printf 'not a mesh\n' >garbage.ply
