@@ -502,16 +502,18 @@ void printOutliers (std::size_t removed, bool enabled)
               << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the points)\n" << std::flush;
 }
 
-/** The part both methods share: progress bar, PCL's messages (silenced when \a silence_pcl),
-  * the timed reconstruct(), the interrupt check and the one-line error of an empty result. */
+/** The part both methods share: progress bar, the timed reconstruct() with PCL's console
+  * silenced (the class's warnings are printed from getLastWarnings(), one "pcd_to_mesh: warning:"
+  * line each unless -quiet, its error from getLastError() as the one error line), the interrupt
+  * check. */
 template <typename Reconstructor>
-pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, bool silence_pcl, Timings& t)
+pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, Timings& t)
 {
   ProgressBar bar (!opt.quiet);
   method.setProgressCallback (reportTo (bar));
   pcl::PolygonMesh mesh;
   {
-    const pcl_ext::io::ScopedPclVerbosity quiet (silence_pcl);
+    const pcl_ext::io::ScopedPclVerbosity quiet;
     const auto start = std::chrono::steady_clock::now ();
     method.reconstruct (mesh);
     t.reconstruct = secondsSince (start);
@@ -519,6 +521,9 @@ pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, boo
   bar.finish ();
   if (g_interrupted)
     throw Failure ("interrupted");
+  if (!opt.quiet)
+    for (const std::string& w : method.getLastWarnings ())
+      std::cerr << "pcd_to_mesh: warning: " << w << "\n";
   if (mesh.polygons.empty () || mesh.cloud.width * mesh.cloud.height == 0)
   {
     const std::string why = method.getLastError ();
@@ -534,8 +539,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   lsp.setParameters (opt.params);
   lsp.setUseNormals (opt.use_normals);
   lsp.setInputCloud (cloud);
-  // -quiet silences PCL's messages too; otherwise its warnings about the input reach the user.
-  const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, opt.quiet, t);
+  const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, t);
   const auto& r = lsp.getLastResult ();
   t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
@@ -663,8 +667,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setParameters (opt.tv);
   tvs.setInputCloud (cloud);
-  // Its only messages are the error reported from getLastError() and the cancel warning.
-  const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, true, t);
+  const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, t);
   const auto& r = tvs.getLastResult ();
   t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}};

@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace pcl_ext {
@@ -71,6 +72,41 @@ estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch&
   est.spacing = spacing[m / 2];
   est.sigma = sigma[m / 2];
   return est;
+}
+
+double
+orientationDisagreement (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                         const NeighborSearch& search)
+{
+  const long stride = std::max<long> (1, static_cast<long> (points.size ()) / 4096);
+  const long samples = static_cast<long> (points.size ()) / stride;
+  std::vector<std::array<long, 2>> counts (samples);
+  detail::parallelFor (samples, [&] (long s) {
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    const std::size_t i = static_cast<std::size_t> (s * stride);
+    search.knn (points[i], 9, idx, sqd);
+    long parallel = 0, opposite = 0;
+    for (int j : idx)
+    {
+      if (static_cast<std::size_t> (j) == i)
+        continue;
+      const double c = normals[i].dot (normals[j]);
+      if (std::abs (c) > 0.7)
+      {
+        ++parallel;
+        opposite += c < 0.0;
+      }
+    }
+    counts[s] = {parallel, opposite};
+  }, 64);
+  long parallel = 0, opposite = 0;
+  for (const auto& c : counts)
+  {
+    parallel += c[0];
+    opposite += c[1];
+  }
+  return parallel > 0 ? static_cast<double> (opposite) / static_cast<double> (parallel) : 0.0;
 }
 
 } // namespace numerics

@@ -55,6 +55,11 @@ toPolygonMesh (const numerics::IndexedMesh& mesh, const numerics::Frame& frame,
 void
 fromPolygonMesh (const pcl::PolygonMesh& input, numerics::IndexedMesh& mesh)
 {
+  mesh = numerics::IndexedMesh ();
+  // pcl::fromPCLPointCloud2 binds a reference to data[0] even when there is no data (UBSan: null
+  // reference, issue 11): an empty mesh is converted here.
+  if (input.cloud.data.empty () || input.cloud.width * input.cloud.height == 0)
+    return;
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::fromPCLPointCloud2 (input.cloud, cloud);
   mesh.vertices.resize (cloud.size ());

@@ -21,10 +21,6 @@ std::size_t countUnsupported (const IndexedMesh& mesh, const std::vector<Eigen::
                               std::size_t min_points, double min_fraction, std::vector<int>& label,
                               std::vector<char>& unsupported);
 
-/** Of the pairs (sample, one of its 8 nearest neighbours) whose normals are nearly parallel as
-  * lines (|cos| > 0.7), the fraction pointing opposite ways; over at most 4096 samples. */
-double orientationDisagreement (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                                const NeighborSearch& search);
 
 } // namespace detail
 } // namespace numerics

@@ -18,6 +18,7 @@
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <algorithm>
+#include <sstream>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -121,6 +122,25 @@ sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
   return grid;
 }
 
+
+/** f at the corners of the coarsest box (in the padding, at least two cells from the data) is
+  * clearly positive for outward normals (the whole box is solved there; measured 0.02 to 0.08 on
+  * a sphere and a torus, and exactly the negative for the reversed normals). The finer levels'
+  * far field is flattened towards 0 by the total variation and may change sign: not used. */
+bool
+coarsestIsNegativeOutside (const BSplineVolume& spline)
+{
+  int negative = 0;
+  for (int c = 0; c < 8; ++c)
+  {
+    Eigen::Vector3d x = spline.origin;
+    for (int a = 0; a < 3; ++a)
+      if ((c >> a) & 1)
+        x[a] += spline.cells[a] * spline.h;
+    negative += spline.evaluate (x) < 0.0;
+  }
+  return negative > 4;
+}
 
 } // namespace
 
@@ -265,6 +285,14 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   const int coarse = p.resolution >> (p.levels - 1);
   const double spacing = nearestSpacing (points, search);
   result.orientation_disagreement = orientationDisagreement (points, normals, search);
+  if (result.orientation_disagreement > kOrientationDisagreementUnoriented)
+  {
+    std::ostringstream o;
+    o << "the normals are not oriented: " << static_cast<int> (std::lround (100.0 * result.orientation_disagreement))
+      << " % of the nearly parallel neighbour pairs point opposite ways (random signs give about 50 %); orient "
+         "them first (pcl_ext::orientNormals, pcd_to_mesh -orient_normals)";
+    return Status::failure (o.str ());
+  }
   BSplineVolume spline;
   spline.h = 1.0 / coarse;
   const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));
@@ -275,6 +303,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   }
   spline.coef.assign (spline.numCoefficients (), 0.0);
 
+  const std::vector<Eigen::Vector3d>* fit_normals = &normals;
+  std::vector<Eigen::Vector3d> reversed;
   double done = 0.0, total = 0.0;
   for (int l = 0; l < p.levels; ++l)
     total += std::pow (8.0, l);
@@ -289,7 +319,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     const double weight = std::pow (8.0, l) / total;
     stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
     stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
-    Level level (spline, points, normals, p, stats.alpha, stats.lambda, l == 0 ? -1 : p.active_margin);
+    Level level (spline, points, *fit_normals, p, stats.alpha, stats.lambda, l == 0 ? -1 : p.active_margin);
     stats.active_fraction = level.activeFraction ();
     const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
     if (iterations > 0)
@@ -301,6 +331,18 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
         return s;
     }
     done += weight;
+    if (l == 0 && coarsestIsNegativeOutside (spline))
+    {
+      // The normals point inward as a whole: -f is the fit to the reversed normals exactly (the
+      // data terms are odd in f and n, |grad f| even), and the finer levels fit those.
+      for (double& c : spline.coef)
+        c = -c;
+      reversed.resize (normals.size ());
+      for (std::size_t i = 0; i < normals.size (); ++i)
+        reversed[i] = -normals[i];
+      fit_normals = &reversed;
+      result.normals_inward = true;
+    }
     stats.seconds = secondsSince (t_level);
     // Sheets at the coarser levels: the level's zero set sampled once per cell (cheap next to the
     // solve), components counted, nothing removed. The finest level gets the final mesh's counts.

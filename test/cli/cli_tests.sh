@@ -276,6 +276,33 @@ case_sample_mesh() {
   echo "ok: sample_mesh deterministic, on the surface, strict"
 }
 
+case_normals_faults() {
+  # Normals that lie (issue 11): all reversed, and of random signs. Written from the exact sphere.
+  write_sphere_normals_xyz sphere.xyz 3000
+  awk '{ printf "%s %s %s %.7f %.7f %.7f\n", $1, $2, $3, -$4, -$5, -$6 }' sphere.xyz >inward.xyz
+  awk '{ s = (NR * 7919 % 13 < 6) ? -1 : 1; printf "%s %s %s %.7f %.7f %.7f\n", $1, $2, $3, s * $4, s * $5, s * $6 }' \
+    sphere.xyz >random.xyz
+  # TVSpline, reversed: the outward surface, and a warning line.
+  expect_success inward.obj inward.xyz inward.obj -method tvspline -resolution 32
+  grep -q '^pcd_to_mesh: warning: the normals point inward' err.txt || { cat err.txt; fail "no warning for inward normals"; }
+  expect_closed_obj inward.obj 0.02
+  # TVSpline, random signs: refused in one line that says why and what to do.
+  expect_error random.obj random.xyz random.obj -method tvspline -resolution 32
+  grep -q 'not oriented.*-orient_normals' err.txt || fail "the refusal does not say why: $(cat err.txt)"
+  # ... and with -orient_normals it works.
+  expect_success random.obj random.xyz random.obj -method tvspline -resolution 32 -orient_normals -quiet
+  expect_closed_obj random.obj 0.02
+  # LevelSetPDE, random signs: ignored with a warning, the sphere all the same.
+  expect_success random_ls.obj random.xyz random_ls.obj -resolution 32
+  grep -q '^pcd_to_mesh: warning: the input normals look unoriented.*ignored' err.txt || { cat err.txt; fail "no warning for random normals"; }
+  expect_closed_obj random_ls.obj 0.02
+  # A failure prints one line: the library's own PCL_ERROR is not printed beside it.
+  write_sphere_xyz tiny.xyz 2000
+  awk '{ printf "%.9e %.9e %.9e\n", 1e-25 * $1, 1e-25 * $2, 1e-25 * $3 }' tiny.xyz >tiny2.xyz
+  expect_error tiny.ply tiny2.xyz tiny.ply -resolution 32
+  grep -q "extent" err.txt || fail "no reason for the tiny extent: $(cat err.txt)"
+}
+
 case_tvspline_sphere() {
   # Oriented normals in the input: used as given, no estimation.
   write_sphere_normals_xyz sphere.xyz 3000

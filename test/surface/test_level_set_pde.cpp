@@ -30,6 +30,7 @@ constexpr double kCreaseMaxVoxels = 6.0;   ///< max |sdf| where two analytic sur
 constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kSameSurfaceVoxels = 0.25; ///< max |phi_other| at the vertices of a reconstruction
 constexpr double kFarFloatRounding = 0.5;  ///< two float ulps at |x| = 2e6, world units
+constexpr double kSameVolumeRel = 1e-6;    ///< the same computation (normals ignored = none given)
 constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
 constexpr double kNoiseSigma = 0.03;        ///< noise of the noisy sphere (radius 1, spacing ~0.056)
 constexpr double kNoisyMeanErrorSigma = 0.5; ///< mean |sdf| after smoothing, in units of the noise
@@ -319,6 +320,26 @@ TEST (LevelSetPDE, FarFromTheOriginGivesTheSameMesh)
   EXPECT_NEAR (field.signedDistance (shift + Eigen::Vector3d (0, radius, 0)), 0.0, voxel (*near, res));
 }
 
+TEST (LevelSetPDE, RandomNormalsAreIgnoredWithAWarning)
+{
+  // Issue 11: normals of random signs inflated the bounding box by 24 % without a word. They are
+  // detected and ignored: the surface is the one of the same points without normals.
+  const t::Shape shape = t::torus ();
+  const auto cloud = shape.sample (kPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh random = run<pcl::PointNormal> (t::scrambleOrientation (*cloud), 64, lsp);
+  const IndexedMesh none = run<pcl::PointXYZ> (t::dropNormals (*cloud), 64);
+  const MeshTopology topo = analyzeMesh (random);
+  expectClosedManifold (topo, 1);
+  EXPECT_NEAR (topo.signed_volume, analyzeMesh (none).signed_volume, kSameVolumeRel * shape.volume);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+  ASSERT_FALSE (lsp.getLastWarnings ().empty ());
+  EXPECT_NE (lsp.getLastWarnings ()[0].find ("ignored"), std::string::npos) << lsp.getLastWarnings ()[0];
+  // Oriented normals: no warning.
+  run<pcl::PointNormal> (cloud, 64, lsp);
+  EXPECT_TRUE (lsp.getLastWarnings ().empty ());
+}
+
 TEST (LevelSetPDE, SmallAndLargeScalesGiveTheShape)
 {
   // Inside the range checkGeometry accepts, the result does not depend on the units.
@@ -480,7 +501,12 @@ TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
   for (int i = 0; i < 50; ++i)
     cloud->emplace_back (std::numeric_limits<float>::quiet_NaN (), 1.f, -std::numeric_limits<float>::infinity ());
   const int res = 32;
-  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res);
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res, lsp);
   expectClosedManifold (analyzeMesh (mesh), 0);
   EXPECT_LT (t::surfaceError (mesh, shape).mean, kMeanErrorVoxels * voxel (*shape.sample (kPoints, kSeed), res));
+  // Said, not silent: one warning with the count.
+  ASSERT_EQ (lsp.getLastWarnings ().size (), 1u);
+  EXPECT_EQ (lsp.getLastWarnings ()[0].rfind ("50 of ", 0), 0u) << lsp.getLastWarnings ()[0];
+  EXPECT_NE (lsp.getLastWarnings ()[0].find ("non-finite"), std::string::npos) << lsp.getLastWarnings ()[0];
 }

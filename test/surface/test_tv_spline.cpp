@@ -36,6 +36,7 @@ constexpr double kActiveFraction = 0.6;    ///< cells solved on at the finest le
 constexpr double kSparseVsDenseCells = 0.02; ///< |mean error near-data solve - whole-box solve|
 constexpr double kConsistentDisagreement = 0.02; ///< opposite neighbour pairs, oriented normals
 constexpr double kScrambledDisagreement = 0.3;   ///< at least, randomly flipped normals (~0.5)
+constexpr double kExactVolumeRel = 1e-6;   ///< the same surface from -f: round-off only, of the volume
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -354,10 +355,38 @@ TEST (TVSpline, InconsistentOrientationIsDetected)
   tvs.setLevels (2);
   run (cloud, tvs);
   EXPECT_LT (tvs.getLastResult ().orientation_disagreement, kConsistentDisagreement);
-  run (t::scrambleOrientation (*cloud), tvs);
+  EXPECT_TRUE (tvs.getLastWarnings ().empty ());
+  // Random signs: refused with the reason (issue 11: a mesh of chi -1796 and exit 0), no mesh.
+  const IndexedMesh scrambled = run (t::scrambleOrientation (*cloud), tvs);
   EXPECT_GT (tvs.getLastResult ().orientation_disagreement, kScrambledDisagreement);
-  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, pcl_ext::numerics::kOrientationDisagreementWarning)
-    << "the class warns above this";
+  EXPECT_GT (tvs.getLastResult ().orientation_disagreement, pcl_ext::numerics::kOrientationDisagreementUnoriented);
+  EXPECT_TRUE (scrambled.triangles.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("not oriented"), std::string::npos) << tvs.getLastError ();
+}
+
+TEST (TVSpline, InwardNormalsGiveTheOutwardSurface)
+{
+  // Every normal reversed (consistent, but inward): issue 11 saw an inside-out mesh of volume
+  // -4.18 and exit 0. The fit to -n is -f, so the surface is the same, faced outward, and said.
+  const t::Shape shape = t::torus ();
+  auto cloud = shape.sample (kPoints, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (32);
+  const IndexedMesh outward = run (cloud, tvs);
+  EXPECT_FALSE (tvs.getLastResult ().normals_inward);
+  for (auto& p : *cloud)
+    p.getNormalVector3fMap () = -p.getNormalVector3fMap ();
+  const IndexedMesh inward = run (cloud, tvs);
+  EXPECT_TRUE (tvs.getLastResult ().normals_inward);
+  const MeshTopology topo = analyzeMesh (inward);
+  expectClosedManifold (topo, 1);
+  EXPECT_NEAR (topo.signed_volume, analyzeMesh (outward).signed_volume, kExactVolumeRel * shape.volume);
+  ASSERT_EQ (tvs.getLastWarnings ().size (), 1u);
+  EXPECT_NE (tvs.getLastWarnings ()[0].find ("point inward"), std::string::npos) << tvs.getLastWarnings ()[0];
+  // The field is the outward one too: negative inside the tube, positive in the hole.
+  const auto& field = tvs.getImplicitField ();
+  EXPECT_LT (field.signedDistance (Eigen::Vector3d (1.0, 0.0, 0.0)), 0.0);
+  EXPECT_GT (field.signedDistance (Eigen::Vector3d (0.0, 0.0, 0.0)), 0.0);
 }
 
 TEST (TVSpline, ProgressIsMonotoneAndCancelReturnsEmpty)

@@ -33,5 +33,21 @@ NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const N
 double nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
                        int stride = 7);
 
+/** \brief How consistently \a normals are oriented: among the nearly parallel (|cos| > 0.7) pairs
+  * of a point and its 8 nearest neighbours (up to 4096 evenly spread points), the fraction that
+  * point opposite ways. About 0 for oriented normals of a smooth surface, about 0.5 for random
+  * signs; thin parts sampled sparsely give some (neighbours across the part). */
+double orientationDisagreement (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                                const NeighborSearch& search);
+
+/// orientationDisagreement above which the methods warn that the normals look unoriented. The
+/// validation corpus (bench/results/corpus_unified_pcg.md inputs, normals oriented) stays under it
+/// on 95 of 96 inputs; rotor-sparse (thin blades, 4 000 points) gives 0.22.
+constexpr double kOrientationDisagreementWarning = 0.1;
+/// orientationDisagreement above which the normals are treated as unoriented: pcl::TVSpline refuses
+/// them and pcl::LevelSetPDE ignores them (PCA normals instead). Random signs give about 0.5; the
+/// corpus' highest, rotor-sparse, 0.22.
+constexpr double kOrientationDisagreementUnoriented = 0.35;
+
 } // namespace numerics
 } // namespace pcl_ext

@@ -154,6 +154,9 @@ public:
   const pcl_ext::numerics::LevelSetPDEResult& getLastResult () const { return result_; }
   /** \brief Why the last run produced no mesh ("" if it did). */
   const std::string& getLastError () const { return last_error_; }
+  /** \brief What the last run warned about (each also reported with PCL_WARN): points skipped or
+    * dropped as outliers, normals that look unoriented or were ignored, and the like. */
+  const std::vector<std::string>& getLastWarnings () const { return last_warnings_; }
 
 protected:
   std::string getClassName () const override { return "LevelSetPDE"; }
@@ -167,12 +170,14 @@ private:
               std::chrono::steady_clock::time_point t0, pcl_ext::numerics::IndexedMesh& mesh,
               pcl_ext::numerics::Frame& frame, const std::vector<Eigen::Vector3d>& oriented_normals);
   void fail (const std::string& message);
+  void warn (const std::string& message);
 
   Parameters params_;
   bool use_normals_ = true;
   ProgressCallback progress_;
   pcl_ext::numerics::LevelSetPDEResult result_;
   std::string last_error_;
+  std::vector<std::string> last_warnings_;
   bool smoothed_ = false;
   pcl_ext::numerics::NoiseEstimate noise_;
 };

@@ -7,6 +7,7 @@
   * (private to the library: namespace detail). */
 
 #include <pcl_ext/core/types.h>
+#include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/PolygonMesh.h>
@@ -14,6 +15,7 @@
 #include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -47,6 +49,34 @@ reportError (const std::string& class_name, const std::string& message, std::str
 {
   last_error = message;
   PCL_ERROR ("[pcl::%s::reconstruct] %s\n", class_name.c_str (), message.c_str ());
+}
+
+/** \brief Record \a message in \a warnings and report it with PCL_WARN: something about the
+  * input or the result the caller should know although a mesh was made. */
+inline void
+reportWarning (const std::string& class_name, const std::string& message, std::vector<std::string>& warnings)
+{
+  warnings.push_back (message);
+  PCL_WARN ("[pcl::%s::reconstruct] %s\n", class_name.c_str (), message.c_str ());
+}
+
+/** \brief The warnings about the prepared input both classes give: points of \a given skipped as
+  * non-finite, points dropped as outliers. */
+inline void
+reportInputWarnings (const std::string& class_name, const PreparedInput& in, std::size_t given,
+                     std::vector<std::string>& warnings)
+{
+  const std::size_t used = in.points.size () + in.outliers;
+  if (given > used)
+    reportWarning (class_name, std::to_string (given - used) + " of " + std::to_string (given) +
+                                   " points have non-finite coordinates: skipped", warnings);
+  if (in.outliers > 0)
+  {
+    std::ostringstream o;
+    o << in.outliers << " of " << given << " points dropped as outliers (isolated, or in clusters under "
+      << kOutlierMinClusterFraction * 100.0 << " % of the points; setRemoveOutliers (false) keeps them)";
+    reportWarning (class_name, o.str (), warnings);
+  }
 }
 
 /** \brief A failed solve: "cancelled" (PCL_WARN) when the progress callback asked for it, else

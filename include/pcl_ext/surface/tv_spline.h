@@ -97,6 +97,9 @@ public:
   const pcl_ext::numerics::TVSplineResult& getLastResult () const { return result_; }
   /** \brief Why the last run produced no mesh ("" if it did). */
   const std::string& getLastError () const { return last_error_; }
+  /** \brief What the last run warned about (each also reported with PCL_WARN): points skipped or
+    * dropped as outliers, normals that look unoriented or were ignored, and the like. */
+  const std::vector<std::string>& getLastWarnings () const { return last_warnings_; }
 
 protected:
   std::string getClassName () const override { return "TVSpline"; }
@@ -107,11 +110,13 @@ protected:
 private:
   bool run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame);
   void fail (const std::string& message);
+  void warn (const std::string& message);
 
   Parameters params_;
   ProgressCallback progress_;
   pcl_ext::numerics::TVSplineResult result_;
   std::string last_error_;
+  std::vector<std::string> last_warnings_;
 };
 
 } // namespace pcl

@@ -137,8 +137,6 @@ struct TVSplineLevelStatistics
 };
 
 /** \brief Output of solveTVSpline. */
-/// orientation_disagreement above which pcl::TVSpline warns that the normals are not oriented.
-constexpr double kOrientationDisagreementWarning = 0.1;
 
 struct TVSplineResult
 {
@@ -151,9 +149,14 @@ struct TVSplineResult
   std::size_t small_components = 0;       ///< bubbles under two finest cells across, removed
   /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
     * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
-    * normals (thin parts aside), ~0.5 for randomly flipped ones. Above
-    * kOrientationDisagreementWarning the fit is garbage and the class warns. */
+    * normals (thin parts aside), ~0.5 for randomly flipped ones (orientationDisagreement).
+    * Above kOrientationDisagreementWarning the class warns; above
+    * kOrientationDisagreementUnoriented the solve refuses the normals (the fit would be garbage). */
   double orientation_disagreement = 0.0;
+  /** The normals pointed inward as a whole (consistent, but f came out negative at the corners
+    * of the box, outside). f was negated, which is the fit to the reversed normals exactly (the
+    * problem is odd in the normals), so mesh and field are the outward ones. */
+  bool normals_inward = false;
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
   bool cancelled = false;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_search_adapter.h>
 #include <pcl_ext/surface/reconstruction_common.h>
@@ -12,6 +13,9 @@
 #include <pcl/conversions.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/mls.h>
+
+#include <cmath>
+#include <sstream>
 
 #include <algorithm>
 #include <chrono>
@@ -30,10 +34,17 @@ pcl::LevelSetPDE<PointT>::fail (const std::string& message)
 }
 
 template <typename PointT> void
+pcl::LevelSetPDE<PointT>::warn (const std::string& message)
+{
+  pcl_ext::detail::reportWarning (getClassName (), message, last_warnings_);
+}
+
+template <typename PointT> void
 pcl::LevelSetPDE<PointT>::reconstruct (pcl::PolygonMesh& output)
 {
   result_ = pcl_ext::numerics::LevelSetPDEResult ();
   last_error_.clear ();
+  last_warnings_.clear ();
   smoothed_ = false;
   noise_ = pcl_ext::numerics::NoiseEstimate ();
   pcl_ext::detail::guardedReconstruct (input_, getClassName (), last_error_, output, [this] (pcl::PolygonMesh& out) {
@@ -57,8 +68,25 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     fail (s.message);
     return false;
   }
+  pcl_ext::detail::reportInputWarnings (getClassName (), in, indices_->size (), last_warnings_);
   pcl_ext::detail::buildFiniteTree<PointT> (tree_, input_, in);
   pcl_ext::detail::PclNeighborSearch<PointT> search (*tree_, in);
+  if (!in.normals.empty ())
+  {
+    // Normals of random signs would make the winding number decide inside and outside at random
+    // (issue 11: the box inflated by 24 % without a word): the flow without them is right.
+    const double disagreement = pcl_ext::numerics::orientationDisagreement (in.points, in.normals, search);
+    std::ostringstream o;
+    o << "the input normals look " << (disagreement > pcl_ext::numerics::kOrientationDisagreementUnoriented ? "un" : "inconsistently ")
+      << "oriented: " << std::lround (100.0 * disagreement) << " % of the nearly parallel neighbour pairs point opposite ways";
+    if (disagreement > pcl_ext::numerics::kOrientationDisagreementUnoriented)
+    {
+      warn (o.str () + "; they are ignored (PCA normals, and the flow decides inside and outside)");
+      in.normals.clear ();
+    }
+    else if (disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
+      warn (o.str ());
+  }
   const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
   noise_ = noise;
   smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
@@ -151,10 +179,9 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   }
   result_.rbf_seconds = rbf_seconds;
   if (result_.components > result_.initial_components && result_.initial_components > 0)
-    PCL_WARN ("[pcl::%s::reconstruct] the flow split the surface into %zu components (the initial "
-              "surface had %zu): parts thinner than about two voxels pinched off; raise the resolution "
-              "(now %d)\n",
-              getClassName ().c_str (), result_.components, result_.initial_components, params_.resolution);
+    warn ("the flow split the surface into " + std::to_string (result_.components) + " components (the initial "
+          "surface had " + std::to_string (result_.initial_components) + "): parts thinner than about two voxels "
+          "pinched off; raise the resolution (now " + std::to_string (params_.resolution) + ")");
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;

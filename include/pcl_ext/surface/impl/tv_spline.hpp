@@ -10,6 +10,9 @@
 #include <pcl/console/print.h>
 #include <pcl/search/kdtree.h>
 
+#include <cmath>
+#include <sstream>
+
 template <typename PointNT>
 pcl::TVSpline<PointNT>::TVSpline ()
 {
@@ -24,10 +27,17 @@ pcl::TVSpline<PointNT>::fail (const std::string& message)
 }
 
 template <typename PointNT> void
+pcl::TVSpline<PointNT>::warn (const std::string& message)
+{
+  pcl_ext::detail::reportWarning (getClassName (), message, last_warnings_);
+}
+
+template <typename PointNT> void
 pcl::TVSpline<PointNT>::reconstruct (pcl::PolygonMesh& output)
 {
   result_ = pcl_ext::numerics::TVSplineResult ();
   last_error_.clear ();
+  last_warnings_.clear ();
   pcl_ext::detail::guardedReconstruct (input_, getClassName (), last_error_, output, [this] (pcl::PolygonMesh& out) {
     SurfaceReconstruction<PointNT>::reconstruct (out);
   });
@@ -48,6 +58,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     fail (s.message);
     return false;
   }
+  pcl_ext::detail::reportInputWarnings (getClassName (), in, indices_->size (), last_warnings_);
   std::size_t bad = 0;
   for (Eigen::Vector3d& n : in.normals)
   {
@@ -74,10 +85,11 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     return false;
   }
   if (result_.orientation_disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
-    PCL_WARN ("[pcl::%s::reconstruct] the normals look inconsistently oriented: %.0f %% of the nearly "
-              "parallel neighbour pairs point opposite ways; orient them (pcl_ext::orientNormals, "
-              "pcd_to_mesh -orient_normals) or expect spurious sheets\n",
-              getClassName ().c_str (), 100.0 * result_.orientation_disagreement);
+    warn ("the normals look inconsistently oriented: " + std::to_string (std::lround (100.0 * result_.orientation_disagreement)) +
+          " % of the nearly parallel neighbour pairs point opposite ways; orient them (pcl_ext::orientNormals, "
+          "pcd_to_mesh -orient_normals) or expect spurious sheets");
+  if (result_.normals_inward)
+    warn ("the normals point inward: the surface was fitted to the reversed normals (the mesh faces outward)");
   result_.field.setFrame (in.frame);
   result_.outliers_removed = in.outliers;
   mesh = result_.mesh;
