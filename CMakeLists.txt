@@ -13,6 +13,23 @@ option(PCL_EXT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_EXT_BUILD_APPS "Build the apps: pcd_to_mesh, sample_mesh (and mesh_viewer with PCL_EXT_WITH_VIEWER)" ON)
 option(PCL_EXT_BUILD_BENCH "Build the benchmark harness" ON)
 option(PCL_EXT_WITH_VIEWER "Build the viewer (pcd_to_mesh -view/-screenshot, mesh_viewer): needs PCL visualization, VTK rendering, X11" ON)
+option(PCL_EXT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test.sh's second stage)" OFF)
+option(PCL_EXT_FUZZ "Build the libFuzzer targets of the readers (clang; scripts/fuzz.sh)" OFF)
+if(PCL_EXT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PCL_EXT_FUZZ needs clang (libFuzzer): CXX=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
+if(PCL_EXT_SANITIZE)
+  # EIGEN_MALLOC_ALREADY_ALIGNED=1: under ASan Eigen stops assuming malloc is 16-byte aligned and
+  # wraps its allocations; libpcl (not instrumented, built without that) then frees memory it did
+  # not allocate, a false report in MovingLeastSquares. Every translation unit must agree.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Order matters: TBB before OpenVDB, and both before PCL/VTK (see doc/ARCHITECTURE.md).
 find_package(TBB CONFIG REQUIRED)
@@ -101,6 +118,9 @@ endif()
 if(PCL_EXT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)
+endif()
+if(PCL_EXT_FUZZ)
+  add_subdirectory(test/fuzz)
 endif()
 if(PCL_EXT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

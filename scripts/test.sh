@@ -1,13 +1,38 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# Configure, build (2 jobs) and run the whole test suite.
-# usage: scripts/test.sh [BUILD_DIR]     (default: build, next to this script's parent)
+# The whole test suite, in three stages (2 build jobs):
+#   1. Release build in BUILD_DIR (default build/) and every ctest test (unit, CLI, fault sweep,
+#      viewer, consumer, headless);
+#   2. AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/ (no viewer, no bench) and
+#      the same tests but the viewer, consumer and headless ones: any report fails the test;
+#   3. libFuzzer on every reader (scripts/fuzz.sh, FUZZ_SECONDS per reader, default 30).
+# usage: scripts/test.sh [BUILD_DIR]
+# Environment: PCL_EXT_TEST_STAGES (default "1 2 3"), FUZZ_SECONDS.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-build}
+stages=${PCL_EXT_TEST_STAGES:-1 2 3}
 cd "$root"
 
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" -j2
-ctest --test-dir "$build" --output-on-failure
+if [[ " $stages " == *" 1 "* ]]; then
+  echo "== stage 1: Release build and tests ($build)"
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release
+  cmake --build "$build" -j2
+  ctest --test-dir "$build" --output-on-failure
+fi
+
+if [[ " $stages " == *" 2 "* ]]; then
+  echo "== stage 2: ASan + UBSan build and tests (build-asan)"
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPCL_EXT_SANITIZE=ON -DPCL_EXT_WITH_VIEWER=OFF \
+    -DPCL_EXT_BUILD_BENCH=OFF
+  cmake --build build-asan -j2
+  # Leaks are not checked: PCL, VTK and OpenVDB keep process-lifetime singletons.
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -E '^(consumer|headless|view\.)'
+fi
+
+if [[ " $stages " == *" 3 "* ]]; then
+  echo "== stage 3: fuzzing the readers"
+  scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
+fi

@@ -41,6 +41,10 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)
     set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
   endforeach()
+  # Hostile files, lying headers, bad arguments, signals, full disk, concurrent writers: one row each.
+  add_test(NAME faults.sweep
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/fault_sweep.sh $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh>)
+  set_tests_properties(faults.sweep PROPERTIES TIMEOUT 1800)
 endif()
 # Viewer tests: pcd_to_mesh -screenshot / -view and mesh_viewer, rendered under xvfb-run.
 if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)

@@ -308,8 +308,10 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("min weight must be in (0, max hole fill)");
   if (!(p.tag_threshold > 0.0))
     return Status::failure ("tag threshold must be > 0");
-  if (p.max_hole_size > 64 || p.max_closing_radius < 0 || p.max_closing_radius > 64)
-    return Status::failure ("closing radius must be <= 64 voxels");
+  if (p.max_hole_size < -1 || p.max_hole_size > 64)
+    return Status::failure ("max hole size must be -1 (automatic) or a closing radius in [0, 64] coarsest voxels");
+  if (p.max_closing_radius < 0 || p.max_closing_radius > 64)
+    return Status::failure ("max closing radius must be in [0, 64] voxels");
   if (p.smoothing < -1 || p.smoothing > 1 || !(p.noise_ratio > 0.0) || !(p.smoothing_radius > 0.0))
     return Status::failure ("smoothing must be -1, 0 or 1 with positive noise ratio and radius");
   if (!(p.closing_band_factor >= 0.0))

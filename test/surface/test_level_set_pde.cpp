@@ -489,6 +489,15 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   lsp.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_NE (lsp.getLastError ().find ("level ratio"), std::string::npos) << lsp.getLastError ();
+
+  // A hole size below -1 (issue 11: -max_hole_size -1000 was accepted).
+  lsp.setLevelRatio (0.625);
+  auto params = lsp.getParameters ();
+  params.max_hole_size = -1000;
+  lsp.setParameters (params);
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (lsp.getLastError ().find ("max hole size"), std::string::npos) << lsp.getLastError ();
 }
 
 TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)

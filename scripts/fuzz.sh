@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# Fuzz every reader of pcl_ext_io with libFuzzer (clang-14, ASan + UBSan), seeded with the valid
+# files of test/fuzz/seeds/ (every property type and body kind; test/fuzz/make_seeds.py wrote them).
+#   scripts/fuzz.sh [SECONDS_PER_READER]   (default 60; the README's test command uses 60)
+# Every file in test/fuzz/regressions/<format>/ (inputs that crashed once) is run first and must
+# pass. Prints one row per reader and exits 1 on any finding (crash, sanitizer report, timeout of
+# 10 s per input, more than 2 GB); the input is kept in <build>/fuzz/findings/ to add to regressions/.
+# Environment: BUILD_DIR (default <repo>/build-fuzz), JOBS (default 2).
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+seconds=${1:-60}
+build=${BUILD_DIR:-$root/build-fuzz}
+jobs=${JOBS:-2}
+cd "$root"
+
+CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPCL_EXT_SANITIZE=ON \
+  -DPCL_EXT_FUZZ=ON -DPCL_EXT_BUILD_TESTS=OFF -DPCL_EXT_BUILD_APPS=OFF -DPCL_EXT_BUILD_BENCH=OFF \
+  -DPCL_EXT_WITH_VIEWER=OFF >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+cmake --build "$build" -j "$jobs" --target fuzz_pcd fuzz_ply fuzz_xyz fuzz_off
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+status=0
+printf '%-6s %-12s %-10s %s\n' reader regressions executions result
+for format in pcd ply xyz off; do
+  fuzzer="$build/test/fuzz/fuzz_$format"
+  work="$build/fuzz/$format"
+  findings="$build/fuzz/findings"
+  rm -rf "$work"
+  mkdir -p "$work" "$findings"
+  cp "test/fuzz/seeds/$format"/* "$work/"
+  regressions=0
+  if compgen -G "test/fuzz/regressions/$format/*" >/dev/null; then
+    regressions=$(ls "test/fuzz/regressions/$format" | wc -l)
+    if ! "$fuzzer" "test/fuzz/regressions/$format"/* >"$build/fuzz/$format.regressions.log" 2>&1; then
+      printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" - "FAILED (see $build/fuzz/$format.regressions.log)"
+      status=1
+      continue
+    fi
+  fi
+  log="$build/fuzz/$format.log"
+  if "$fuzzer" "$work" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+       -malloc_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/$format-" >"$log" 2>&1; then
+    result=ok
+  else
+    result="FINDING (see $log, input in $findings/)"
+    status=1
+  fi
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
+  printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" "$runs" "$result"
+done
+exit $status
