@@ -50,18 +50,44 @@ std::vector<std::string> tokens (std::istringstream& line)
 
 std::string str (std::uint64_t v) { return std::to_string (v); }
 
+/** The header lines of a file, up to kMaxHeaderBytes, with the size of the whole file. */
+struct HeaderLines
+{
+  std::ifstream in;
+  std::uint64_t file_size = 0;
+  std::uint64_t consumed = 0; ///< bytes of the lines read so far: the body's offset after the last
+  explicit HeaderLines (const std::string& path) : in (path, std::ios::binary)
+  {
+    in.seekg (0, std::ios::end);
+    file_size = in ? static_cast<std::uint64_t> (in.tellg ()) : 0;
+    in.seekg (0, std::ios::beg);
+  }
+  /** Next line without its '\r'; "" when there is one, else why not (\a until names the line
+    * that should have ended the header). */
+  std::string next (std::string& line, const std::string& until)
+  {
+    if (!std::getline (in, line))
+      return "no " + until + " line";
+    consumed += line.size () + 1;
+    if (consumed > kMaxHeaderBytes)
+      return "no " + until + " line in the first " + str (kMaxHeaderBytes) + " bytes";
+    if (!line.empty () && line.back () == '\r')
+      line.pop_back ();
+    return "";
+  }
+};
+
 } // namespace
 
 std::string
 checkPcdFile (const std::string& path, PcdLayout& layout)
 {
   layout = PcdLayout ();
-  std::ifstream in (path, std::ios::binary);
-  if (!in)
+  HeaderLines header (path);
+  if (!header.in)
     return "cannot open";
-  in.seekg (0, std::ios::end);
-  const std::uint64_t file_size = static_cast<std::uint64_t> (in.tellg ());
-  in.seekg (0, std::ios::beg);
+  std::ifstream& in = header.in;
+  const std::uint64_t file_size = header.file_size;
 
   std::vector<std::string> fields;
   std::vector<std::uint64_t> sizes, counts;
@@ -69,16 +95,10 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
   bool have_width = false, have_height = false, have_points = false;
   std::uint64_t width = 0, height = 1, points = 0;
   std::string line;
-  std::uint64_t consumed = 0;
   while (layout.data.empty ())
   {
-    if (!std::getline (in, line))
-      return "no DATA line";
-    consumed += line.size () + 1;
-    if (consumed > kMaxHeaderBytes)
-      return "no DATA line in the first " + str (kMaxHeaderBytes) + " bytes";
-    if (!line.empty () && line.back () == '\r')
-      line.pop_back ();
+    if (const std::string problem = header.next (line, "DATA"); !problem.empty ())
+      return problem;
     std::istringstream ls (line);
     std::string key;
     if (!(ls >> key) || key[0] == '#')
@@ -141,7 +161,7 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
       layout.data = values[0];
     }
   }
-  layout.data_offset = consumed;
+  layout.data_offset = header.consumed;
   if (fields.empty ())
     return "no FIELDS line";
   if (sizes.size () != fields.size () || types.size () != fields.size ())
@@ -243,12 +263,9 @@ std::uint64_t plyTypeSize (const std::string& t)
 std::string
 checkPlyFile (const std::string& path)
 {
-  std::ifstream in (path, std::ios::binary);
-  if (!in)
+  HeaderLines header (path);
+  if (!header.in)
     return "cannot open";
-  in.seekg (0, std::ios::end);
-  const std::uint64_t file_size = static_cast<std::uint64_t> (in.tellg ());
-  in.seekg (0, std::ios::beg);
   struct Element
   {
     std::string name;
@@ -258,17 +275,11 @@ checkPlyFile (const std::string& path)
   };
   std::vector<Element> elements;
   std::string format, line;
-  std::uint64_t consumed = 0;
   bool first = true, ended = false;
   while (!ended)
   {
-    if (!std::getline (in, line))
-      return "no end_header line";
-    consumed += line.size () + 1;
-    if (consumed > kMaxHeaderBytes)
-      return "no end_header in the first " + str (kMaxHeaderBytes) + " bytes";
-    if (!line.empty () && line.back () == '\r')
-      line.pop_back ();
+    if (const std::string problem = header.next (line, "end_header"); !problem.empty ())
+      return problem;
     if (first)
     {
       if (line != "ply")
@@ -328,7 +339,7 @@ checkPlyFile (const std::string& path)
   }
   if (format.empty ())
     return "no format line";
-  const std::uint64_t body = file_size >= consumed ? file_size - consumed : 0;
+  const std::uint64_t body = header.file_size >= header.consumed ? header.file_size - header.consumed : 0;
   std::uint64_t need = 0;
   for (const Element& e : elements)
   {
