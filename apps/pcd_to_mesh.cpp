@@ -217,7 +217,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     {"D", "cap of the edge weight in voxels (default " + n (p.max_hole_fill) + ")"});
   parser.addInt ("-max_hole_size", p.max_hole_size,
                  {"R", "closing radius in coarsest voxels, -1 = automatic (default " + n (p.max_hole_size) + ")"});
-  parser.addInt ("-k", p.rbf.k_neighbors, {"K", "neighbours per local RBF patch (default " + n (p.rbf.k_neighbors) + ")"});
+  parser.addInt ("-k", p.rbf.k_neighbors, {"K", "neighbours per local RBF patch, 4 to 64 (default " + n (p.rbf.k_neighbors) + ")"});
   parser.addInt ("-smoothing", p.smoothing,
                  {"M", "MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " + n (p.smoothing) + ")"});
   parser.addSwitch ("-no_curvature", no_curvature,

@@ -146,6 +146,7 @@ expect_refused args.unknown_flag o.ply sphere.xyz o.ply -bogus
 expect_refused args.bad_number o.ply sphere.xyz o.ply -resolution 64x
 expect_refused args.resolution_range o.ply sphere.xyz o.ply -resolution 5
 expect_refused args.negative_hole_size o.ply sphere.xyz o.ply -max_hole_size -1000
+expect_refused args.k_100000 o.ply sphere.xyz o.ply -k 100000
 expect_refused args.flag_of_other_method o.ply sphere.xyz o.ply -alpha 1
 expect_refused args.unknown_method o.ply sphere.xyz o.ply -method poisson
 expect_refused args.one_positional o.ply sphere.xyz

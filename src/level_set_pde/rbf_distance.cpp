@@ -51,9 +51,9 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
 {
   if (points.size () < 4)
     return Status::failure ("the RBF distance needs at least 4 points");
-  if (params.k_neighbors < 4 || params.blend_patches < 1 || params.support_factor <= params.blend_factor ||
+  if (params.k_neighbors < 4 || params.k_neighbors > 64 || params.blend_patches < 1 || params.support_factor <= params.blend_factor ||
       params.blend_factor <= 0.0 || params.offset_factor <= 0.0)
-    return Status::failure ("invalid RBF parameters (k >= 4, blend_patches >= 1, 0 < blend_factor < support_factor)");
+    return Status::failure ("invalid RBF parameters (4 <= k <= 64, blend_patches >= 1, 0 < blend_factor < support_factor)");
   points_ = &points;
   search_ = &search;
   params_ = params;

@@ -288,6 +288,9 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("minimum coarse resolution must be in [8, 256]");
   if (!(p.epsilon > 0.0 && p.epsilon <= 1.0))
     return Status::failure ("epsilon must be in (0, 1]");
+  if (p.rbf.k_neighbors < 4 || p.rbf.k_neighbors > 64)
+    return Status::failure ("k (neighbours per RBF patch) must be in [4, 64]: each patch solves a dense system of "
+                            "3 k unknowns");
   if (!(p.time_step > 0.0 && p.time_step <= 10.0))
     return Status::failure ("time step must be in (0, 10]");
   if (p.max_steps_coarse < 0 || p.max_steps_fine < 0 || p.max_steps_coarse_winding < 0)

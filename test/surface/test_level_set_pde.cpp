@@ -498,6 +498,14 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   lsp.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_NE (lsp.getLastError ().find ("max hole size"), std::string::npos) << lsp.getLastError ();
+
+  // k beyond the documented [4, 64] (issue 11: -k 100000 ran for 10 minutes at 1.3 GB, deaf to SIGINT).
+  params.max_hole_size = -1;
+  params.rbf.k_neighbors = 100000;
+  lsp.setParameters (params);
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (lsp.getLastError ().find ("[4, 64]"), std::string::npos) << lsp.getLastError ();
 }
 
 TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
