@@ -28,8 +28,12 @@ if [[ " $stages " == *" 2 "* ]]; then
     -DPCL_EXT_BUILD_BENCH=OFF
   cmake --build build-asan -j2
   # Leaks are not checked: PCL, VTK and OpenVDB keep process-lifetime singletons.
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -E '^(consumer|headless|view\.)'
+  # alloc_dealloc_mismatch=0: libpcl_io's own vtk2mesh (pcl::io::loadPolygonFile, both frames in
+  # the uninstrumented library) allocates with malloc and frees with operator delete.
+  # (test/CMakeLists.txt gives each test 1500 s here: the heaviest take minutes under ASan.)
+  ASAN_OPTIONS=detect_leaks=0:alloc_dealloc_mismatch=0:abort_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j2 -E '^(consumer|headless|view\.)'
 fi
 
 if [[ " $stages " == *" 3 "* ]]; then

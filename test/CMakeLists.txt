@@ -7,13 +7,20 @@ target_include_directories(pcl_ext_test_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(pcl_ext_test_common PUBLIC pcl_ext_surface GTest::gtest GTest::gtest_main)
 target_compile_options(pcl_ext_test_common PRIVATE ${PCL_EXT_WARNINGS})
 
+# Per-test time limit: the sanitizer build runs the heaviest tests 3-5 times slower.
+if(PCL_EXT_SANITIZE)
+  set(PCL_EXT_TEST_TIMEOUT 1500)
+else()
+  set(PCL_EXT_TEST_TIMEOUT 300)
+endif()
+
 # One executable per source file under test. Numerics tests must not need PCL.
 # Sources mirror include/pcl_ext/: test/<room>/test_<piece>.cpp.
 function(pcl_ext_add_test room name)
   add_executable(${name} ${room}/${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN})
   target_compile_options(${name} PRIVATE ${PCL_EXT_WARNINGS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PCL_EXT_TEST_TIMEOUT})
 endfunction()
 
 pcl_ext_add_test(level_set_pde test_co_volume pcl_ext_numerics GTest::gtest_main)
@@ -39,7 +46,7 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
     add_test(NAME cli.${case}
              COMMAND ${PROJECT_SOURCE_DIR}/test/cli/cli_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)
-    set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
+    set_tests_properties(cli.${case} PROPERTIES TIMEOUT ${PCL_EXT_TEST_TIMEOUT})
   endforeach()
   # Hostile files, lying headers, bad arguments, signals, full disk, concurrent writers: one row each.
   add_test(NAME faults.sweep
