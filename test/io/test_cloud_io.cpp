@@ -300,11 +300,11 @@ TEST (CloudIO, NearTheOriginNoShift)
 
 namespace {
 
-/// loadCloud must fail on \a bytes (written as NAME.pcd) with a reason containing \a reason.
+/// loadCloud must fail on \a bytes (written as NAME.EXT) with a reason containing \a reason.
 void
-expectRefusedPcd (const std::string& name, const std::string& bytes, const std::string& reason)
+expectRefused (const std::string& name, const std::string& ext, const std::string& bytes, const std::string& reason)
 {
-  const std::string path = tempPath (name + ".pcd");
+  const std::string path = tempPath (name + ext);
   write (path, bytes);
   LoadedCloud c;
   const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, true, c);
@@ -312,6 +312,12 @@ expectRefusedPcd (const std::string& name, const std::string& bytes, const std::
   EXPECT_NE (s.message.find (reason), std::string::npos) << name << ": " << s.message;
   EXPECT_EQ (s.message.find ('\n'), std::string::npos) << name << ": not one line";
   std::remove (path.c_str ());
+}
+
+void
+expectRefusedPcd (const std::string& name, const std::string& bytes, const std::string& reason)
+{
+  expectRefused (name, ".pcd", bytes, reason);
 }
 
 std::string
@@ -379,13 +385,7 @@ TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
 TEST (CloudIO, CraftedPlyHeadersAreRefusedBeforePclReadsThem)
 {
   const auto refused = [] (const std::string& name, const std::string& bytes, const std::string& reason) {
-    const std::string path = tempPath (name + ".ply");
-    write (path, bytes);
-    LoadedCloud c;
-    const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, true, c);
-    EXPECT_FALSE (s.ok) << name;
-    EXPECT_NE (s.message.find (reason), std::string::npos) << name << ": " << s.message;
-    std::remove (path.c_str ());
+    expectRefused (name, ".ply", bytes, reason);
   };
   const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
   // 400 million vertices in 100 bytes: PCL allocated 4.7 GB for 8 s before failing.
