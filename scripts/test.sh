@@ -8,9 +8,9 @@
 #   3. libFuzzer on every reader (scripts/fuzz.sh, FUZZ_SECONDS per reader, default 30).
 # usage: scripts/test.sh [BUILD_DIR]
 # Environment: PCL_EXT_TEST_STAGES (default "1 2"), FUZZ_SECONDS.
-# Stage 3 is not in the default: 120 s per reader found two inputs that still crash PCL's readers
-# (test/fuzz/findings_open/: an exception escaping PCDReader::readHeader, an assert in
-# PLYReader::vertexColorCallback); once they are refused before PCL, add stage 3 back.
+# Stage 3 is not in the default yet: 120 s per reader found two crashes (an exception escaping
+# PCDReader::readHeader, an assert in PLYReader::vertexColorCallback), both fixed and kept in
+# test/fuzz/regressions/, but the readers were not fuzzed again after the fix; then add it back.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

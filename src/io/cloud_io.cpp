@@ -301,6 +301,13 @@ numerics::Status loadCloud (const std::string& path, bool use_normals, LoadedClo
   {
     return numerics::Status::failure (e.what ());
   }
+  catch (const std::exception& e)
+  {
+    // PCL's readers throw what they do not catch themselves (fuzzing: std::out_of_range from
+    // PCDReader::readHeader on a header this file's checks accept).
+    out = LoadedCloud ();
+    return numerics::Status::failure ("cannot read input '" + path + "' (PCL's reader failed: " + e.what () + ")");
+  }
   return numerics::Status::success ();
 }
 

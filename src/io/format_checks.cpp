@@ -6,6 +6,7 @@
 // description (format, element, property [list], comment, obj_info, end_header).
 #include "io/format_checks.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
@@ -272,6 +273,7 @@ checkPlyFile (const std::string& path)
     std::uint64_t count = 0;
     std::uint64_t min_bytes = 0; ///< binary: fixed properties + list counts
     std::uint64_t values = 0;    ///< ascii: values per element at least (a list: its count)
+    std::vector<std::string> scalars; ///< names of the scalar properties
   };
   std::vector<Element> elements;
   std::string format, line;
@@ -328,6 +330,7 @@ checkPlyFile (const std::string& path)
           return "property type '" + values[0] + "' is unknown";
         e.min_bytes += size;
         e.values += 1;
+        e.scalars.push_back (values[1]);
       }
       else
         return "malformed property line '" + line + "'";
@@ -339,6 +342,15 @@ checkPlyFile (const std::string& path)
   }
   if (format.empty ())
     return "no format line";
+  // PCL's PLYReader asserts (aborts) on a colour channel without its siblings (fuzzing: green and
+  // blue without red).
+  for (const Element& e : elements)
+  {
+    const auto has = [&e] (const char* name) { return std::find (e.scalars.begin (), e.scalars.end (), name) != e.scalars.end (); };
+    if (e.name == "vertex" && (has ("red") || has ("green") || has ("blue") || has ("alpha")) &&
+        !(has ("red") && has ("green") && has ("blue")))
+      return "vertex colour without all of red, green and blue";
+  }
   const std::uint64_t body = header.file_size >= header.consumed ? header.file_size - header.consumed : 0;
   std::uint64_t need = 0;
   for (const Element& e : elements)

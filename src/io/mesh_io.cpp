@@ -376,12 +376,19 @@ loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mesh)
     const ScopedPclVerbosity quiet;
     const int warnings = vtkObject::GetGlobalWarningDisplay ();
     vtkObject::GlobalWarningDisplayOff ();
-    if (ext == ".ply")
-      rc = pcl::io::loadPLYFile (path, mesh);
-    else if (ext == ".obj")
-      rc = pcl::io::loadOBJFile (path, mesh);
-    else
-      rc = pcl::io::loadPolygonFile (path, mesh) > 0 ? 0 : -1;
+    try
+    {
+      if (ext == ".ply")
+        rc = pcl::io::loadPLYFile (path, mesh);
+      else if (ext == ".obj")
+        rc = pcl::io::loadOBJFile (path, mesh);
+      else
+        rc = pcl::io::loadPolygonFile (path, mesh) > 0 ? 0 : -1;
+    }
+    catch (const std::exception&)
+    {
+      rc = -1; // PCL's readers throw what they do not catch themselves
+    }
     vtkObject::SetGlobalWarningDisplay (warnings);
   }
   if (rc < 0)

@@ -374,6 +374,11 @@ TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
                     "FIELDS, SIZE and TYPE");
   expectRefusedPcd ("no_data", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 8\n", "no DATA line");
   expectRefusedPcd ("data_kind", pcdHeader ("8", "8", "binary_lzma") + floats (8), "DATA 'binary_lzma'");
+  // Found by fuzzing: PCL's readHeader threw std::out_of_range out of loadCloud (a library
+  // function that returns a Status) on this header; now a Status with the reason.
+  expectRefusedPcd ("range_check", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 2 1 1\nTYPE I I I\nCOUNT 1 1 1\n"
+                    "WIDTH 8\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 8\nDATA ascii\nDATA1\xea-4\n3 -1 -4\n-2 5 -4\n"
+                    "3 5 -4\n-2 -1 7\n3 -1 7\n-2 5 7\n3 5 7\n", "PCL's reader failed");
   // The same header with the right body is read (the checks do not refuse valid files).
   const std::string path = tempPath ("valid.pcd");
   write (path, pcdHeader ("8", "8", "binary") + floats (8));
@@ -405,4 +410,7 @@ TEST (CloudIO, CraftedPlyHeadersAreRefusedBeforePclReadsThem)
   refused ("bad_format", "ply\nformat binary_middle_endian 1.0\nelement vertex 1\n" + xyz + "end_header\n", "format");
   refused ("no_end", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz, "no end_header");
   refused ("not_ply", "plx\nformat ascii 1.0\n", "'ply'");
+  // Found by fuzzing: a colour channel without its siblings made PCL's reader assert (abort).
+  refused ("green_blue", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz +
+           "property uchar green\nproperty uchar blue\nend_header\n1 2 3 4 5\n", "red, green and blue");
 }
