@@ -316,6 +316,14 @@ numerics::Status readOFF (const std::string& path, numerics::IndexedMesh& mesh)
   if (!header || nv <= 0 || nf <= 0)
     return numerics::Status::failure ("'" + path + "': bad vertex/face counts at line " + std::to_string (line_number));
 
+  // A vertex line holds at least 6 characters ("0 0 0\n"), a face line 8: counts the file cannot
+  // hold are refused before anything is allocated for them (fuzzing: 2^48 declared vertices).
+  std::error_code size_error;
+  const auto file_size = static_cast<long long> (fs::file_size (path, size_error));
+  if (size_error || nv > file_size / 6 || nf > file_size / 8)
+    return numerics::Status::failure ("'" + path + "': declares " + std::to_string (nv) + " vertices and " +
+                                      std::to_string (nf) + " faces, more than its " + std::to_string (file_size) +
+                                      " bytes can hold");
   mesh.vertices.reserve (static_cast<std::size_t> (nv));
   for (long long i = 0; i < nv; ++i)
   {

@@ -129,6 +129,16 @@ TEST (ReadOFF, MalformedFilesFailWithTheReason)
   }
   fs::remove (path);
   EXPECT_FALSE (pcl_ext::io::readOFF (path, m).ok); // missing
+  // Found by fuzzing: counts the file cannot hold were allocated first (out of memory).
+  {
+    const std::string path = tempPath ("huge.off");
+    write (path, "OFF\n100000000000000 1 0\n0 0 0\n");
+    IndexedMesh m;
+    const Status st = pcl_ext::io::readOFF (path, m);
+    EXPECT_FALSE (st.ok);
+    EXPECT_NE (st.message.find ("can hold"), std::string::npos) << st.message;
+    fs::remove (path);
+  }
 }
 
 TEST (SaveMesh, EveryFormatRoundTrips)
