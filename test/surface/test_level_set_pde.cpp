@@ -411,8 +411,8 @@ TEST (LevelSetPDE, ProgressIsMonotoneAndCancelReturnsEmpty)
 
 namespace {
 
-/// Reconstruct and expect an empty mesh plus a reason.
-void
+/// Reconstruct and expect an empty mesh plus a reason; returns the reason.
+std::string
 expectRejected (const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const std::string& why)
 {
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
@@ -423,6 +423,7 @@ expectRejected (const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const std::str
   EXPECT_TRUE (mesh.polygons.empty ()) << why;
   EXPECT_EQ (mesh.cloud.width * mesh.cloud.height, 0u) << why;
   EXPECT_FALSE (lsp.getLastError ().empty ()) << why;
+  return lsp.getLastError ();
 }
 
 } // namespace
@@ -461,15 +462,10 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   // lists without the point itself and a heap overflow): refused with the reason.
   for (const double radius : {1e-25, 1e-14, 1e19})
   {
-    auto cloud = t::dropNormals (*t::sphere (radius).sample (2000, kSeed));
-    pcl::LevelSetPDE<pcl::PointXYZ> lsp;
-    lsp.setInputCloud (cloud);
-    lsp.setResolution (32);
-    pcl::PolygonMesh mesh;
-    lsp.reconstruct (mesh);
-    EXPECT_TRUE (mesh.polygons.empty ()) << radius;
+    const std::string error =
+        expectRejected (t::dropNormals (*t::sphere (radius).sample (2000, kSeed)), std::to_string (radius));
     const std::string reason = radius < 1.0 ? "extent" : "coordinates reach";
-    EXPECT_NE (lsp.getLastError ().find (reason), std::string::npos) << radius << ": " << lsp.getLastError ();
+    EXPECT_NE (error.find (reason), std::string::npos) << radius << ": " << error;
   }
 
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
