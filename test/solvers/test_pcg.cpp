@@ -72,6 +72,18 @@ knownSolution (long n)
   return x;
 }
 
+/// Cold-start PCG on the n x n system of knownSolution (n), storage type T.
+template <typename T> pcl_ext::numerics::PCGReport
+coldSolve (long n, double tolerance, int max_iterations)
+{
+  const Tridiagonal<T> A (n, knownSolution (n));
+  std::vector<T> x;
+  pcl_ext::numerics::PCGOptions o;
+  o.tolerance = tolerance;
+  o.max_iterations = max_iterations;
+  return pcl_ext::numerics::conjugateGradient (A, x, o);
+}
+
 } // namespace
 
 TEST (PCG, DoubleStorageReachesTheSolution)
@@ -101,13 +113,7 @@ TEST (PCG, DoubleStorageReachesTheSolution)
 
 TEST (PCG, FloatStorageConvergesToFloatAccuracy)
 {
-  const long n = 2000;
-  const Tridiagonal<float> A (n, knownSolution (n));
-  std::vector<float> x;
-  pcl_ext::numerics::PCGOptions o;
-  o.tolerance = kFloatTolerance;
-  o.max_iterations = 5000;
-  const auto report = pcl_ext::numerics::conjugateGradient (A, x, o);
+  const auto report = coldSolve<float> (2000, kFloatTolerance, 5000);
   EXPECT_TRUE (report.converged);
   EXPECT_LE (report.relative_residual, kFloatTolerance);
 }
@@ -139,13 +145,7 @@ TEST (PCG, WarmStartWithinTheToleranceStopsAtOnceUnlessIterationsAreRequired)
 
 TEST (PCG, IterationLimitIsReportedAsNotConverged)
 {
-  const long n = 2000;
-  const Tridiagonal<double> A (n, knownSolution (n));
-  std::vector<double> x;
-  pcl_ext::numerics::PCGOptions o;
-  o.tolerance = kTolerance;
-  o.max_iterations = 3;
-  const auto report = pcl_ext::numerics::conjugateGradient (A, x, o);
+  const auto report = coldSolve<double> (2000, kTolerance, 3);
   EXPECT_EQ (report.iterations, 3);
   EXPECT_FALSE (report.converged);
   EXPECT_GT (report.relative_residual, kTolerance);
