@@ -702,19 +702,13 @@ void probeWritable (const std::string& path)
   * \a origin (in double for .ply). Not renamed when interrupted meanwhile. */
 void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Eigen::Vector3d& origin)
 {
-  pcl_ext::io::AtomicOutput tmp (output);
-  pcl_ext::numerics::Status s = tmp.open ();
-  if (!s.ok)
-    throw Failure (s.message);
   const std::string ext = lowerExtension (output);
   if (!origin.isZero () && ext != ".ply")
     std::cerr << "pcd_to_mesh: warning: " << ext.substr (1)
               << " holds float coordinates: far from the origin they are rounded (write .ply for double)\n";
-  if (!pcl_ext::io::writeMesh (tmp.writePath (), mesh, origin, ext).ok)
-    throw Failure ("writing '" + output + "' failed");
+  const pcl_ext::numerics::Status s = pcl_ext::io::saveMesh (output, mesh, origin, [] { return !g_interrupted; });
   if (g_interrupted)
     throw Failure ("interrupted");
-  s = tmp.commit ();
   if (!s.ok)
     throw Failure (s.message);
 }

@@ -473,7 +473,8 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
 }
 
 Status
-saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin,
+          const std::function<bool ()>& proceed)
 {
   const std::string ext = lowerExtension (path);
   if (ext != ".ply" && ext != ".obj" && ext != ".vtk" && ext != ".stl")
@@ -485,6 +486,8 @@ saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Ve
   s = writeMesh (tmp.writePath (), mesh, origin, ext);
   if (!s.ok)
     return Status::failure ("writing '" + path + "' failed");
+  if (proceed && !proceed ())
+    return Status::failure ("writing '" + path + "' cancelled before the rename");
   return tmp.commit ();
 }
 

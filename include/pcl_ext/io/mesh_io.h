@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <string>
 
 namespace pcl_ext {
@@ -84,9 +85,12 @@ numerics::Status writeMesh (const std::string& path, const pcl::PolygonMesh& mes
 
 /** \brief writeMesh through an AtomicOutput: \a path appears complete or not at all. Failure
   * message "writing 'PATH' failed" when the writer fails or leaves an empty file, the
-  * AtomicOutput's message when the file system refuses it (full, size limit, I/O error). */
+  * AtomicOutput's message when the file system refuses it (full, size limit, I/O error).
+  * \param[in] proceed when given, asked after the write and before the rename: false leaves
+  *            nothing (message "cancelled before the rename"; e.g. a tool interrupted meanwhile). */
 numerics::Status saveMesh (const std::string& path, const pcl::PolygonMesh& mesh,
-                           const Eigen::Vector3d& origin = Eigen::Vector3d::Zero ());
+                           const Eigen::Vector3d& origin = Eigen::Vector3d::Zero (),
+                           const std::function<bool ()>& proceed = {});
 
 } // namespace io
 } // namespace pcl_ext
