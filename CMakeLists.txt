@@ -108,6 +108,7 @@ pcl_ext_add_library(io
   src/io/cloud_io.cpp
   src/io/mesh_io.cpp
   src/io/format_checks.cpp
+  src/io/point_readers.cpp
 )
 target_include_directories(pcl_ext_io SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 target_link_libraries(pcl_ext_io PUBLIC pcl_ext_numerics pcl_common pcl_io)

@@ -6,13 +6,16 @@
 # Every file in test/fuzz/regressions/<format>/ (inputs that crashed once) is run first and must
 # pass. Prints one row per reader and exits 1 on any finding (crash, sanitizer report, timeout of
 # 10 s per input, more than 2 GB); the input is kept in <build>/fuzz/findings/ to add to regressions/.
-# Environment: BUILD_DIR (default <repo>/build-fuzz), JOBS (default 2).
+# Environment: BUILD_DIR (default <repo>/build-fuzz), JOBS (build jobs, default 2), FUZZ_READERS
+# (default "pcd ply xyz off"), FUZZ_PARALLEL (readers fuzzed at the same time, default 2).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 seconds=${1:-60}
 build=${BUILD_DIR:-$root/build-fuzz}
 jobs=${JOBS:-2}
+readers=${FUZZ_READERS:-pcd ply xyz off}
+parallel=${FUZZ_PARALLEL:-2}
 cd "$root"
 
 CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPCL_EXT_SANITIZE=ON \
@@ -22,33 +25,53 @@ cmake --build "$build" -j "$jobs" --target fuzz_pcd fuzz_ply fuzz_xyz fuzz_off
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:alloc_dealloc_mismatch=0:allocator_may_return_null=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-status=0
 printf '%-6s %-12s %-10s %s\n' reader regressions executions result
-for format in pcd ply xyz off; do
-  fuzzer="$build/test/fuzz/fuzz_$format"
-  work="$build/fuzz/$format"
-  findings="$build/fuzz/findings"
+# One reader: its regressions, then SECONDS of fuzzing; its row in $build/fuzz/FORMAT.row.
+fuzz_reader() {
+  local format=$1
+  local fuzzer="$build/test/fuzz/fuzz_$format"
+  local work="$build/fuzz/$format"
+  local findings="$build/fuzz/findings"
+  local row="$build/fuzz/$format.row"
   rm -rf "$work"
   mkdir -p "$work" "$findings"
   cp "test/fuzz/seeds/$format"/* "$work/"
-  regressions=0
+  local regressions=0
   if compgen -G "test/fuzz/regressions/$format/*" >/dev/null; then
-    regressions=$(ls "test/fuzz/regressions/$format" | wc -l)
+    regressions=$(ls "test/fuzz/regressions/$format" | grep -vc README || true)
     if ! "$fuzzer" "test/fuzz/regressions/$format"/* >"$build/fuzz/$format.regressions.log" 2>&1; then
-      printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" - "FAILED (see $build/fuzz/$format.regressions.log)"
-      status=1
-      continue
+      printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" - "FAILED (see $build/fuzz/$format.regressions.log)" >"$row"
+      return 1
     fi
   fi
-  log="$build/fuzz/$format.log"
+  local log="$build/fuzz/$format.log" result rc=0
   if "$fuzzer" "$work" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
        -malloc_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/$format-" >"$log" 2>&1; then
     result=ok
   else
     result="FINDING (see $log, input in $findings/)"
-    status=1
+    rc=1
   fi
+  local runs
   runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
-  printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" "$runs" "$result"
+  printf '%-6s %-12s %-10s %s\n' "$format" "$regressions" "$runs" "$result" >"$row"
+  return $rc
+}
+
+status=0
+pids=()
+for format in $readers; do
+  fuzz_reader "$format" &
+  pids+=($!)
+  if (( ${#pids[@]} >= parallel )); then
+    wait "${pids[0]}" || status=1
+    pids=("${pids[@]:1}")
+  fi
+done
+for pid in "${pids[@]}"; do
+  wait "$pid" || status=1
+done
+for format in $readers; do
+  cat "$build/fuzz/$format.row"
 done
 exit $status

@@ -7,6 +7,7 @@
 
 #include "io/format_checks.h"
 #include "io/point_fields.h"
+#include "io/point_readers.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
@@ -121,41 +122,26 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
   LoadedCloud out;
   if (ext == ".pcd" || ext == ".ply")
   {
+    // The headers are parsed and checked against the file, then the bodies read here: PCL's
+    // readers trust the header and crash on crafted files (see io/point_readers.h).
     pcl::PCLPointCloud2 blob;
-    int rc = -1;
+    std::string problem;
+    if (ext == ".pcd")
     {
-      // The readers print their own errors; we report one line instead.
-      const ScopedPclVerbosity quiet;
-      if (ext == ".pcd")
-      {
-        // PCL trusts the header (allocation of POINTS x size, null body): check it first.
-        detail::PcdLayout layout;
-        const std::string problem = detail::checkPcdFile (path, layout);
-        if (!problem.empty ())
-          throw InputError ("input '" + path + "' is not a valid PCD file: " + problem);
-        // PCL 1.13's PCDReader::read dereferences a missing FIELDS/DATA line (segfault on a text
-        // file that is not a PCD): its readHeader accepts such a file, so check the header first.
-        pcl::PCDReader reader;
-        Eigen::Vector4f origin;
-        Eigen::Quaternionf orientation;
-        int version = 0, data_type = 0;
-        unsigned int data_index = 0;
-        rc = reader.readHeader (path, blob, origin, orientation, version, data_type, data_index);
-        if (rc >= 0 && (blob.fields.empty () || data_index == 0))
-          rc = -1;
-        if (rc >= 0)
-          rc = reader.read (path, blob);
-      }
-      else
-      {
-        const std::string problem = detail::checkPlyFile (path);
-        if (!problem.empty ())
-          throw InputError ("input '" + path + "' is not a valid PLY file: " + problem);
-        rc = pcl::PLYReader ().read (path, blob);
-      }
+      detail::PcdLayout layout;
+      problem = detail::checkPcdFile (path, layout);
+      if (problem.empty ())
+        problem = detail::readPcdBody (path, layout, blob);
     }
-    if (rc < 0)
-      throw InputError ("cannot read input '" + path + "' (not a valid " + ext.substr (1) + " file?)");
+    else
+    {
+      detail::PlyLayout layout;
+      problem = detail::checkPlyFile (path, layout);
+      if (problem.empty ())
+        problem = detail::readPlyBody (path, layout, blob, nullptr);
+    }
+    if (!problem.empty ())
+      throw InputError ("input '" + path + "' is not a valid " + ext.substr (1) + " file: " + problem);
     // Fields by name, whatever their type (PCL's own conversion only copies a field whose type
     // matches the point type's, so double or integer coordinates would all read as zero).
     const char* const coordinate_names[3] = {"x", "y", "z"};
@@ -172,7 +158,7 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
         if (f.name == normal_names[k] && !normal[k])
           normal[k] = &f, used = true;
       }
-      if (!used)
+      if (!used && f.name != "_") // "_": PCL's padding
         out.ignored_fields += (out.ignored_fields.empty () ? "" : " ") + f.name;
     }
     if (!coordinate[0] || !coordinate[1] || !coordinate[2])
@@ -301,12 +287,15 @@ numerics::Status loadCloud (const std::string& path, bool use_normals, LoadedClo
   {
     return numerics::Status::failure (e.what ());
   }
+  catch (const std::bad_alloc&)
+  {
+    out = LoadedCloud ();
+    return numerics::Status::failure ("input '" + path + "' is too large for the memory available");
+  }
   catch (const std::exception& e)
   {
-    // PCL's readers throw what they do not catch themselves (fuzzing: std::out_of_range from
-    // PCDReader::readHeader on a header this file's checks accept).
     out = LoadedCloud ();
-    return numerics::Status::failure ("cannot read input '" + path + "' (PCL's reader failed: " + e.what () + ")");
+    return numerics::Status::failure ("cannot read input '" + path + "': " + e.what ());
   }
   return numerics::Status::success ();
 }

@@ -177,6 +177,7 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
     if (types[i] == 'F' && sizes[i] != 4 && sizes[i] != 8)
       return "field '" + fields[i] + "' is a float of " + str (sizes[i]) + " bytes";
     layout.point_size += sizes[i] * counts[i];
+    layout.fields.push_back (PcdField{fields[i], sizes[i], types[i], counts[i]});
   }
   if (!have_width && !have_points)
     return "neither WIDTH nor POINTS";
@@ -188,6 +189,8 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
   if (declared > kMaxPoints)
     return "declares " + str (declared) + " points, more than PCL can index";
   layout.points = declared;
+  layout.width = width;
+  layout.height = height;
   if (layout.data_offset > file_size)
     return "ends inside its header";
   const std::uint64_t body = file_size - layout.data_offset;
@@ -243,8 +246,6 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
   return "";
 }
 
-namespace {
-
 /** Bytes of a PLY scalar type, 0 if unknown. */
 std::uint64_t plyTypeSize (const std::string& t)
 {
@@ -259,11 +260,10 @@ std::uint64_t plyTypeSize (const std::string& t)
   return 0;
 }
 
-} // namespace
-
 std::string
-checkPlyFile (const std::string& path)
+checkPlyFile (const std::string& path, PlyLayout& layout)
 {
+  layout = PlyLayout ();
   HeaderLines header (path);
   if (!header.in)
     return "cannot open";
@@ -273,7 +273,6 @@ checkPlyFile (const std::string& path)
     std::uint64_t count = 0;
     std::uint64_t min_bytes = 0; ///< binary: fixed properties + list counts
     std::uint64_t values = 0;    ///< ascii: values per element at least (a list: its count)
-    std::vector<std::string> scalars; ///< names of the scalar properties
   };
   std::vector<Element> elements;
   std::string format, line;
@@ -308,6 +307,7 @@ checkPlyFile (const std::string& path)
         return "element '" + line.substr (std::min<std::size_t> (line.size (), 8)) + "' has no count in [0, 2^31 - 1]";
       e.name = values[0];
       elements.push_back (e);
+      layout.elements.push_back (PlyElement{e.name, e.count, {}});
     }
     else if (key == "property")
     {
@@ -322,6 +322,7 @@ checkPlyFile (const std::string& path)
           return "property list '" + values[1] + " " + values[2] + "' has an unknown or float count type";
         e.min_bytes += count_size;
         e.values += 1;
+        layout.elements.back ().properties.push_back (PlyProperty{values[3], values[2], values[1]});
       }
       else if (values.size () == 2)
       {
@@ -330,7 +331,7 @@ checkPlyFile (const std::string& path)
           return "property type '" + values[0] + "' is unknown";
         e.min_bytes += size;
         e.values += 1;
-        e.scalars.push_back (values[1]);
+        layout.elements.back ().properties.push_back (PlyProperty{values[1], values[0], ""});
       }
       else
         return "malformed property line '" + line + "'";
@@ -342,15 +343,8 @@ checkPlyFile (const std::string& path)
   }
   if (format.empty ())
     return "no format line";
-  // PCL's PLYReader asserts (aborts) on a colour channel without its siblings (fuzzing: green and
-  // blue without red).
-  for (const Element& e : elements)
-  {
-    const auto has = [&e] (const char* name) { return std::find (e.scalars.begin (), e.scalars.end (), name) != e.scalars.end (); };
-    if (e.name == "vertex" && (has ("red") || has ("green") || has ("blue") || has ("alpha")) &&
-        !(has ("red") && has ("green") && has ("blue")))
-      return "vertex colour without all of red, green and blue";
-  }
+  layout.format = format;
+  layout.data_offset = header.consumed;
   const std::uint64_t body = header.file_size >= header.consumed ? header.file_size - header.consumed : 0;
   std::uint64_t need = 0;
   for (const Element& e : elements)

@@ -3,6 +3,7 @@
 #include <pcl_ext/io/pcl_verbosity.h>
 
 #include "io/format_checks.h"
+#include "io/point_readers.h"
 #include "io/point_fields.h"
 
 #include <pcl/conversions.h>
@@ -344,7 +345,9 @@ numerics::Status readOFF (const std::string& path, numerics::IndexedMesh& mesh)
       return numerics::Status::failure ("'" + path + "': file ends after " + std::to_string (f) + " of " + std::to_string (nf) + " faces");
     std::istringstream ls (line);
     long long n = 0;
-    if (!(ls >> n) || n < 3)
+    // A face lists each index after a space: more than half the line's length is a lie (fuzzing:
+    // a face of 10^30 vertices was allocated first).
+    if (!(ls >> n) || n < 3 || n > static_cast<long long> (line.size () / 2))
       return numerics::Status::failure ("'" + path + "': bad face at line " + std::to_string (line_number));
     ids.assign (static_cast<std::size_t> (n), 0);
     for (auto& id : ids)
@@ -375,9 +378,24 @@ loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mesh)
     return Status::failure ("unsupported mesh format '" + path + "' (.ply, .obj, .vtk, .stl or .off)");
   if (ext == ".ply")
   {
-    const std::string problem = detail::checkPlyFile (path);
+    // Our own reader (PCL's crashes on crafted files: io/point_readers.h).
+    detail::PlyLayout layout;
+    std::string problem = detail::checkPlyFile (path, layout);
+    try
+    {
+      if (problem.empty ())
+        problem = detail::readPlyBody (path, layout, mesh.cloud, &mesh.polygons);
+    }
+    catch (const std::bad_alloc&)
+    {
+      problem = "too large for the memory available";
+    }
     if (!problem.empty ())
+    {
+      mesh = pcl::PolygonMesh ();
       return Status::failure ("cannot read '" + path + "': not a valid PLY file: " + problem);
+    }
+    return Status::success ();
   }
   int rc = -1;
   {
@@ -386,9 +404,7 @@ loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mesh)
     vtkObject::GlobalWarningDisplayOff ();
     try
     {
-      if (ext == ".ply")
-        rc = pcl::io::loadPLYFile (path, mesh);
-      else if (ext == ".obj")
+      if (ext == ".obj")
         rc = pcl::io::loadOBJFile (path, mesh);
       else
         rc = pcl::io::loadPolygonFile (path, mesh) > 0 ? 0 : -1;

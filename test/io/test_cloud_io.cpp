@@ -3,6 +3,7 @@
 // and binary of both byte orders, extra properties, and coordinates far from the origin. The files
 // are written byte by byte here (not by PCL's writers, whose choices would hide the reader's).
 #include <pcl_ext/io/cloud_io.h>
+#include <pcl_ext/io/mesh_io.h>
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/io/pcd_io.h>
@@ -339,7 +340,7 @@ floats (int n)
 
 } // namespace
 
-TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
+TEST (CloudIO, CraftedPcdFilesAreRefusedWithTheReason)
 {
   // Issue 11: binary_compressed with both size words 0 crashed PCL (SIGSEGV in readBodyBinary).
   expectRefusedPcd ("zero_compressed", pcdHeader ("8", "8", "binary_compressed") + std::string (8, '\0'),
@@ -374,11 +375,23 @@ TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
                     "FIELDS, SIZE and TYPE");
   expectRefusedPcd ("no_data", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 8\n", "no DATA line");
   expectRefusedPcd ("data_kind", pcdHeader ("8", "8", "binary_lzma") + floats (8), "DATA 'binary_lzma'");
-  // Found by fuzzing: PCL's readHeader threw std::out_of_range out of loadCloud (a library
-  // function that returns a Status) on this header; now a Status with the reason.
+  // Found by fuzzing: PCL's readHeader threw std::out_of_range out of loadCloud on this header;
+  // our reader reports the line that is not a point.
   expectRefusedPcd ("range_check", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 2 1 1\nTYPE I I I\nCOUNT 1 1 1\n"
                     "WIDTH 8\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 8\nDATA ascii\nDATA1\xea-4\n3 -1 -4\n-2 5 -4\n"
-                    "3 5 -4\n-2 -1 7\n3 -1 7\n-2 5 7\n3 5 7\n", "PCL's reader failed");
+                    "3 5 -4\n-2 -1 7\n3 -1 7\n-2 5 7\n3 5 7\n", "body line 1: 'DATA1");
+  // Bodies that lie in ways the header check cannot see.
+  expectRefusedPcd ("ascii_short_line", pcdHeader ("2", "2", "ascii") + "1 2 3\n4 5\n", "body line 2 has 2 values");
+  expectRefusedPcd ("ascii_long_line", pcdHeader ("2", "2", "ascii") + "1 2 3\n4 5 6 7\n", "more values");
+  expectRefusedPcd ("ascii_int_range", pcdHeader ("1", "1", "ascii", "FIELDS x y z\nSIZE 1 4 4\nTYPE U F F\nCOUNT 1 1 1\n") +
+                    "300 2 3\n", "does not fit field 'x'");
+  {
+    std::string body;
+    put<std::uint32_t> (body, 8, false);
+    put<std::uint32_t> (body, 96, false);
+    body += std::string (8, '\xff'); // LZF back references before the start of the output
+    expectRefusedPcd ("lzf_garbage", pcdHeader ("8", "8", "binary_compressed") + body, "does not expand");
+  }
   // The same header with the right body is read (the checks do not refuse valid files).
   const std::string path = tempPath ("valid.pcd");
   write (path, pcdHeader ("8", "8", "binary") + floats (8));
@@ -387,7 +400,7 @@ TEST (CloudIO, CraftedPcdHeadersAreRefusedBeforePclReadsThem)
   std::remove (path.c_str ());
 }
 
-TEST (CloudIO, CraftedPlyHeadersAreRefusedBeforePclReadsThem)
+TEST (CloudIO, CraftedPlyFilesAreRefusedWithTheReason)
 {
   const auto refused = [] (const std::string& name, const std::string& bytes, const std::string& reason) {
     expectRefused (name, ".ply", bytes, reason);
@@ -410,7 +423,51 @@ TEST (CloudIO, CraftedPlyHeadersAreRefusedBeforePclReadsThem)
   refused ("bad_format", "ply\nformat binary_middle_endian 1.0\nelement vertex 1\n" + xyz + "end_header\n", "format");
   refused ("no_end", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz, "no end_header");
   refused ("not_ply", "plx\nformat ascii 1.0\n", "'ply'");
-  // Found by fuzzing: a colour channel without its siblings made PCL's reader assert (abort).
-  refused ("green_blue", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz +
-           "property uchar green\nproperty uchar blue\nend_header\n1 2 3 4 5\n", "red, green and blue");
+  // Found by fuzzing: a colour channel without its siblings made PCL's reader assert (abort), a
+  // list property in the vertex element made it crash. Ours keeps the points and skips the rest.
+  const std::pair<std::string, std::string> cases[] = {
+      {"property uchar green\nproperty uchar blue\n", "1 2 3 4 5\n6 7 8 9 10\n"},
+      {"property list uchar int vertex_indices\n", "1 2 3 2 4 5\n6 7 8 0\n"}};
+  for (const auto& [extra, body] : cases)
+  {
+    const std::string path = tempPath ("partial.ply");
+    write (path, "ply\nformat ascii 1.0\nelement vertex 2\n" + xyz + extra + "end_header\n" + body);
+    LoadedCloud c;
+    const pcl_ext::numerics::Status s = pcl_ext::io::loadCloud (path, true, c);
+    ASSERT_TRUE (s.ok) << s.message;
+    EXPECT_EQ (c.points, 2u);
+    std::remove (path.c_str ());
+  }
+  // A list whose count runs past the file, a value that is not a number, a body that ends early.
+  refused ("list_beyond", "ply\nformat binary_little_endian 1.0\nelement vertex 1\n" + xyz +
+           "property list uint int l\nend_header\n" + floats (1) + std::string ("\xff\xff\xff\x7f", 4), "list 'l'");
+  refused ("ascii_word", "ply\nformat ascii 1.0\nelement vertex 2\n" + xyz + "end_header\n1 2 3\n4 five 6\n",
+           "'five' is not a number");
+  refused ("uchar_range", "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar x\nproperty float y\n"
+           "property float z\nend_header\n256 2 3\n", "does not fit property 'x'");
+}
+
+TEST (CloudIO, PlyColoursArePackedAsPclRgb)
+{
+  // uchar red green blue become PCL's "rgb" field (blue in the lowest byte), with alpha "rgba".
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  for (const bool alpha : {false, true})
+  {
+    const std::string path = tempPath ("colour.ply");
+    write (path, "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz + "property uchar red\nproperty uchar green\n"
+                 "property uchar blue\n" + (alpha ? "property uchar alpha\n" : "") + "end_header\n1 2 3 10 20 30" +
+                 (alpha ? " 40" : "") + "\n");
+    pcl::PolygonMesh mesh;
+    const pcl_ext::numerics::Status s = pcl_ext::io::loadPolygonMesh (path, mesh);
+    ASSERT_TRUE (s.ok) << s.message;
+    const pcl::PCLPointField* rgb = nullptr;
+    for (const auto& f : mesh.cloud.fields)
+      if (f.name == (alpha ? "rgba" : "rgb"))
+        rgb = &f;
+    ASSERT_NE (rgb, nullptr);
+    std::uint32_t packed = 0;
+    std::memcpy (&packed, mesh.cloud.data.data () + rgb->offset, 4);
+    EXPECT_EQ (packed, (alpha ? 40u : 255u) << 24 | 10u << 16 | 20u << 8 | 30u);
+    std::remove (path.c_str ());
+  }
 }

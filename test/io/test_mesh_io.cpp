@@ -139,6 +139,16 @@ TEST (ReadOFF, MalformedFilesFailWithTheReason)
     EXPECT_NE (st.message.find ("can hold"), std::string::npos) << st.message;
     fs::remove (path);
   }
+  {
+    // Fuzzing: a face that declares 4.6e15 vertices on a short line was allocated first.
+    const std::string path = tempPath ("hugeface.off");
+    write (path, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4666666666666666 0 1 2\n");
+    IndexedMesh m;
+    const Status st = pcl_ext::io::readOFF (path, m);
+    EXPECT_FALSE (st.ok);
+    EXPECT_NE (st.message.find ("bad face at line 6"), std::string::npos) << st.message;
+    fs::remove (path);
+  }
 }
 
 TEST (SaveMesh, EveryFormatRoundTrips)
