@@ -792,6 +792,8 @@ int run (int argc, char** argv)
   auto start = std::chrono::steady_clock::now ();
   const LoadedCloud in = loadCloud (opt.input, opt.use_normals);
   t.load = secondsSince (start);
+  for (const std::string& w : in.warnings)
+    std::cerr << "pcd_to_mesh: warning: " << w << "\n";
   if (g_interrupted)
     throw Failure ("interrupted");
   pcl::PolygonMesh mesh;

@@ -119,6 +119,7 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
   std::vector<double> xyz;    // 3 per point, file coordinates
   std::vector<float> normals; // 3 per point (0 when the file has none)
   bool has_normals = false;
+  bool float32_coordinates = false;
   LoadedCloud out;
   if (ext == ".pcd" || ext == ".ply")
   {
@@ -163,6 +164,9 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
     }
     if (!coordinate[0] || !coordinate[1] || !coordinate[2])
       throw InputError ("input '" + path + "' has no x, y, z fields");
+    float32_coordinates = coordinate[0]->datatype == pcl::PCLPointField::FLOAT32 ||
+                          coordinate[1]->datatype == pcl::PCLPointField::FLOAT32 ||
+                          coordinate[2]->datatype == pcl::PCLPointField::FLOAT32;
     has_normals = normal[0] && normal[1] && normal[2];
     const std::size_t n = static_cast<std::size_t> (blob.width) * blob.height;
     xyz.assign (3 * n, 0.0);
@@ -205,6 +209,24 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
     throw InputError ("input '" + path + "' contains no points");
   if (out.finite_points == 0)
     throw InputError ("input '" + path + "' contains no finite points");
+
+  // Float32 coordinates far from the origin: the file itself has lost the detail (a LiDAR tile at
+  // 6e5 m stored as float32 is quantised to 1/16 m); nothing can restore it, but the user is told.
+  if (float32_coordinates)
+  {
+    const double extent = (hi - lo).maxCoeff ();
+    const float far = static_cast<float> (largest);
+    const double step = static_cast<double> (std::nextafter (far, std::numeric_limits<float>::infinity ())) - far;
+    if (extent > 0.0 && step > numerics::kPrecisionWarningFraction * extent)
+    {
+      std::ostringstream o;
+      o.precision (3);
+      o << "the file's float32 coordinates reach " << largest << " while the cloud spans " << extent
+        << ": they are only " << step << " apart there (" << step / extent
+        << " of the extent), so detail finer than that was lost when the file was written";
+      out.warnings.push_back (o.str ());
+    }
+  }
 
   // Shift (in double) when float coordinates would be too coarse for the object: a float has 24
   // bits, so at |x| > 8 diagonals its step exceeds 1e-6 of the diagonal. The median, not the box

@@ -47,7 +47,8 @@ Status
 RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
                     const std::vector<Eigen::Vector3d>& normals,
                     const NeighborSearch& search,
-                    const RbfDistanceParameters& params)
+                    const RbfDistanceParameters& params,
+                    const ProgressCallback& progress)
 {
   if (points.size () < 4)
     return Status::failure ("the RBF distance needs at least 4 points");
@@ -65,7 +66,11 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   std::vector<int> nbr_count (n, 0);
   normals_.assign (n, Eigen::Vector3d::UnitZ ());
   const bool have_normals = normals.size () == points.size ();
-  const double spacing_sum = detail::parallelSum<double> (n, 256, [&] (long begin, long end) {
+  // Both passes run over blocks of points so that \a progress can stop a long build (10^7 points
+  // with k = 64: minutes) between them; the first pass is 30 % of the work.
+  constexpr long kBlock = 1 << 16;
+  const auto report = [&] (double fraction) { return !progress || progress (fraction, "rbf patches"); };
+  const auto pass1 = [&] (long begin, long end) {
     double spacing_sum = 0.0;
     std::vector<int> idx;
     std::vector<double> sqd;
@@ -107,7 +112,15 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
         normals_[i] = pcaNormal (points, kept);
     }
     return spacing_sum;
-  });
+  };
+  double spacing_sum = 0.0;
+  for (long b0 = 0; b0 < n; b0 += kBlock)
+  {
+    const long b1 = std::min (n, b0 + kBlock);
+    spacing_sum += detail::parallelSum<double> (b1 - b0, 256, [&] (long b, long e) { return pass1 (b0 + b, b0 + e); });
+    if (!report (0.3 * static_cast<double> (b1) / static_cast<double> (n)))
+      return Status::failure ("cancelled");
+  }
   mean_spacing_ = spacing_sum / static_cast<double> (n);
 
   // Pass 2: one local interpolant per point.
@@ -116,7 +129,7 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   members_.assign (static_cast<std::size_t> (n) * k, 0);
   weights_.assign (static_cast<std::size_t> (n) * max_nodes, 0.f);
   std::atomic<long> failed{0};
-  detail::parallelChunks (n, 256, [&] (long begin, long end) {
+  const auto pass2 = [&] (long begin, long end) {
     Eigen::MatrixXd A;
     Eigen::VectorXd rhs;
     for (long i = begin; i < end; ++i)
@@ -190,7 +203,14 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
       if (g.dot (nc) < 0.0)
         patch.curvature = -patch.curvature;
     }
-  });
+  };
+  for (long b0 = 0; b0 < n; b0 += kBlock)
+  {
+    const long b1 = std::min (n, b0 + kBlock);
+    detail::parallelChunks (b1 - b0, 256, [&] (long b, long e) { pass2 (b0 + b, b0 + e); });
+    if (!report (0.3 + 0.7 * static_cast<double> (b1) / static_cast<double> (n)))
+      return Status::failure ("cancelled");
+  }
   std::vector<double> radii;
   radii.reserve (patches_.size ());
   for (const Patch& patch : patches_)

@@ -328,11 +328,16 @@ validate (const LevelSetPDEParameters& p)
   return Status::success ();
 }
 
+namespace {
+
+/** One run of the level schedule of \a p (solveLevelSetPDE adds the fall-back of a finer level). */
 Status
-solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
-                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
+             const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
 {
   openvdb::initialize ();
+  result.vanished_resolution = 0;
+  result.clamped_resolution = 0;
   result.levels.clear ();
   result.mesh.clear ();
   result.cancelled = false;
@@ -444,7 +449,10 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
     else
       u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, xform.get ());
     if (!u || u->activeVoxelCount () == 0)
+    {
+      result.vanished_resolution = res[l];
       return Status::failure (vanished (res[l], l == 0));
+    }
 
     DistanceCache cache (rbf, xform);
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
@@ -492,7 +500,10 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
           tracker.track ();
         }
         if (!u || u->activeVoxelCount () == 0)
+        {
+          result.vanished_resolution = res[l];
           return Status::failure (vanished (res[l], l == 0));
+        }
         band.reset ();
       }
       if (!report ((done + weight[l] * (step + 1) / std::max (1, max_steps)) / wsum * 0.9, phase))
@@ -613,6 +624,55 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   result.field = ImplicitField::fromMesh (result.mesh, u->transform ().copy (), final_bw, Frame{});
   report (1.0, "done");
   return Status::success ();
+}
+
+} // namespace
+
+Status
+solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
+                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+{
+  const Status s = solveLevels (rbf, p, result, progress, oriented_normals);
+  if (s.ok || result.cancelled || result.vanished_resolution == 0)
+    return s;
+  // The surface vanished on a finer level after a coarser one held it (issue 11: 200 samples of
+  // a sphere at resolution 256; 128 works): cells far smaller than the spacing let the flow pull
+  // the surface through the gaps between the samples. Run again with the last level that held
+  // it as the finest (again with coarser levels below), and say so, instead of returning nothing.
+  const std::vector<int> res = levelResolutions (p);
+  const auto at = std::find (res.begin (), res.end (), result.vanished_resolution);
+  if (at == res.end () || at == res.begin ())
+    return s;
+  const int vanished_at = result.vanished_resolution;
+  ProgressCallback tail;
+  double shown = 0.9; // monotone over the attempts
+  if (progress)
+    tail = [&progress, &shown] (double f, const std::string& phase) {
+      shown = std::max (shown, 0.9 + 0.09 * f);
+      return progress (shown, "clamped: " + phase);
+    };
+  // Finest resolutions from the last level that held the surface down by the level ratio, each
+  // with the same levels below it (one level alone at that resolution does not hold it either);
+  // the first that gives a surface is kept.
+  LevelSetPDEParameters clamped = p;
+  for (int r = *(at - 1); r >= 16; r = static_cast<int> (std::lround (r * p.level_ratio)))
+  {
+    clamped.resolution = r;
+    if (!validate (clamped).ok)
+      break;
+    const Status t = solveLevels (rbf, clamped, result, tail, oriented_normals);
+    if (t.ok)
+    {
+      result.vanished_resolution = vanished_at;
+      result.clamped_resolution = r;
+      return t;
+    }
+    if (result.cancelled)
+      return t;
+  }
+  result = LevelSetPDEResult ();
+  result.vanished_resolution = vanished_at;
+  return s;
 }
 
 } // namespace numerics

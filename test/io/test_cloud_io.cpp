@@ -286,6 +286,27 @@ TEST (CloudIO, FarFromTheOriginKeepsMillimetres)
   write (xyz, text.str ());
   expectPoints (loadCloud (xyz, true), ref, false, shift, kMillimetre);
   std::remove (xyz.c_str ());
+  // Double coordinates keep the detail: nothing to say.
+  EXPECT_TRUE (c.warnings.empty ());
+}
+
+TEST (CloudIO, Float32CoordinatesFarFromTheOriginAreReportedAsLostPrecision)
+{
+  // The same tile stored as float32: the file itself holds 0.5 m steps at 5e6 m. The points are
+  // read as they are, and the user is told (issue 11: "precision lost").
+  const Reference ref;
+  const Eigen::Vector3d shift (kTileOffset, 5.0e6, 300.0);
+  const std::string ply = tempPath ("tile32.ply");
+  write (ply, binaryPly<float, float> (ref, "float", "float", false, true, shift));
+  const LoadedCloud c = loadCloud (ply, true);
+  ASSERT_EQ (c.warnings.size (), 1u);
+  EXPECT_NE (c.warnings[0].find ("float32 coordinates reach"), std::string::npos) << c.warnings[0];
+  EXPECT_NE (c.warnings[0].find ("0.5 apart"), std::string::npos) << c.warnings[0];
+  std::remove (ply.c_str ());
+  // Float32 near the origin: no warning.
+  write (ply, binaryPly<float, float> (ref, "float", "float", false, true));
+  EXPECT_TRUE (loadCloud (ply, true).warnings.empty ());
+  std::remove (ply.c_str ());
 }
 
 TEST (CloudIO, NearTheOriginNoShift)

@@ -215,3 +215,29 @@ TEST (RbfDistance, SearchThatOmitsTheQueryPointKeepsKNeighbours)
   }
   EXPECT_LT (on_err, kOnSurfaceTol * s);
 }
+
+TEST (RbfDistance, ProgressReportsAndCancelsTheBuild)
+{
+  // Issue 11: a long build (10^7 points, large k) could not be interrupted. The callback sees
+  // increasing fractions ending at 1; returning false stops the build with "cancelled".
+  Fixture f (true, 2000);
+  ASSERT_TRUE (f.status.ok) << f.status.message;
+  std::vector<double> seen;
+  RbfDistance rbf;
+  Status status = rbf.build (f.input.points, f.input.normals, *f.search, Fixture::params (),
+                             [&seen] (double fraction, const std::string& phase) {
+                               EXPECT_EQ (phase, "rbf patches");
+                               seen.push_back (fraction);
+                               return true;
+                             });
+  ASSERT_TRUE (status.ok) << status.message;
+  ASSERT_GE (seen.size (), 2u);
+  EXPECT_TRUE (std::is_sorted (seen.begin (), seen.end ()));
+  EXPECT_DOUBLE_EQ (seen.back (), 1.0);
+  int calls = 0;
+  status = rbf.build (f.input.points, f.input.normals, *f.search, Fixture::params (),
+                      [&calls] (double, const std::string&) { return ++calls < 1; });
+  EXPECT_FALSE (status.ok);
+  EXPECT_EQ (status.message, "cancelled");
+  EXPECT_EQ (calls, 1);
+}

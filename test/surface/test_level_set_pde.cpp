@@ -34,6 +34,8 @@ constexpr double kSameVolumeRel = 1e-6;    ///< the same computation (normals ig
 constexpr double kEnergyRelTol = 1e-9;     ///< allowed energy increase per step (round-off)
 constexpr double kNoiseSigma = 0.03;        ///< noise of the noisy sphere (radius 1, spacing ~0.056)
 constexpr double kNoisyMeanErrorSigma = 0.5; ///< mean |sdf| after smoothing, in units of the noise
+constexpr double kSparseVolumeRelTol = 0.1; ///< 150 samples of a sphere: a coarse polyhedron-like shape
+constexpr int kSparsePoints = 150;          ///< sparse enough that the surface falls through at 128
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -352,6 +354,43 @@ TEST (LevelSetPDE, SmallAndLargeScalesGiveTheShape)
     expectClosedManifold (topo, 0);
     EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
   }
+}
+
+TEST (LevelSetPDE, FarFromTheOriginSaysPrecisionIsLost)
+{
+  // A sphere of radius 1 at x = 2e4 in float: its coordinates are 2^-9 apart (1e-3 of its extent,
+  // above kPrecisionWarningFraction): the shape comes back, and the user is told why it is coarse.
+  const t::Shape shape = t::sphere ();
+  auto cloud = t::dropNormals (*shape.sample (kPoints, kSeed));
+  for (auto& q : *cloud)
+    q.x += 2e4f;
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, 32, lsp);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  ASSERT_EQ (lsp.getLastWarnings ().size (), 1u);
+  EXPECT_NE (lsp.getLastWarnings ()[0].find ("translate the cloud near the origin"), std::string::npos)
+    << lsp.getLastWarnings ()[0];
+}
+
+TEST (LevelSetPDE, SparseSamplesClampTheResolutionAndSaySo)
+{
+  // Issue 11: 200 points of a sphere vanished at resolution 256 (128 worked). When a finer level
+  // loses the surface a coarser one held, the run falls back to a coarser finest level and warns.
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::dropNormals (*shape.sample (kSparsePoints, kSeed));
+  const int res = 128;
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res, lsp);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 0);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kSparseVolumeRelTol * shape.volume);
+  const auto& r = lsp.getLastResult ();
+  EXPECT_EQ (r.vanished_resolution, res);
+  EXPECT_GT (r.clamped_resolution, 0);
+  EXPECT_LT (r.clamped_resolution, res);
+  ASSERT_EQ (lsp.getLastWarnings ().size (), 1u);
+  EXPECT_EQ (lsp.getLastWarnings ()[0].rfind ("resolution clamped to " + std::to_string (r.clamped_resolution), 0), 0u)
+    << lsp.getLastWarnings ()[0];
 }
 
 // ---- the flow ---------------------------------------------------------------------------------

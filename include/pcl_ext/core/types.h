@@ -41,6 +41,12 @@ struct Frame
   static Frame fromBoundingBox (const std::vector<Eigen::Vector3d>& points);
 };
 
+/** \brief The float32 step at the largest |coordinate| above this fraction of the cloud's extent is
+  * reported as lost precision (input and mesh are quantised that coarsely): 1e-4 is a 40th of a
+  * cell at resolution 256, where the quantisation starts to show in the mesh's shading; it is
+  * reached 840 extents from the origin (a 100 m tile at 84 km, a 1 m object at 840 m). */
+constexpr double kPrecisionWarningFraction = 1e-4;
+
 /** \brief Progress report: fraction in [0, 1] and phase name; return false to cancel. */
 using ProgressCallback = std::function<bool (double fraction, const std::string& phase)>;
 

@@ -17,6 +17,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace pcl_ext {
 namespace io {
@@ -35,6 +36,9 @@ struct LoadedCloud
   Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
   /** Fields of the file other than x y z and the normals, ignored (e.g. "rgb intensity label"). */
   std::string ignored_fields;
+  /** What the caller should tell the user about the file (one line each), e.g. float32
+    * coordinates so far from the origin that the file itself has lost the detail. */
+  std::vector<std::string> warnings;
 };
 
 /** \brief Read a cloud: .pcd or .ply (PCL readers; their messages silenced), or .xyz/.txt text

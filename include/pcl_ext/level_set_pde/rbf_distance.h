@@ -70,11 +70,14 @@ public:
     * \param[in] normals #P normals (need not be oriented, may be empty: PCA normals are used;
     *                    zero or non-finite entries are replaced by PCA normals)
     * \param[in] search  neighbour queries on \a points (kept by reference for evaluate())
-    * \param[in] params  see RbfDistanceParameters */
+    * \param[in] params  see RbfDistanceParameters
+    * \param[in] progress called between blocks of points with (fraction, "rbf patches") on the
+    *                     calling thread; returning false stops the build (Status "cancelled") */
   Status build (const std::vector<Eigen::Vector3d>& points,
                 const std::vector<Eigen::Vector3d>& normals,
                 const NeighborSearch& search,
-                const RbfDistanceParameters& params);
+                const RbfDistanceParameters& params,
+                const ProgressCallback& progress = {});
 
   /** \brief Evaluate at \a x (unit frame). \a reference orients the curvature (e.g. grad u);
     * with \a want_curvature false the Hessians are skipped. Thread safe. */

@@ -169,6 +169,11 @@ struct LevelSetPDEResult
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  /** The resolution at which the surface vanished during the flow (0: it did not). When that
+    * was a finer level, the run was repeated with the finest level that had held it as the
+    * finest (\a clamped_resolution; the PCL class warns "resolution clamped"): cells much
+    * smaller than the spacing of sparse samples let the surface fall through between them. */
+  int vanished_resolution = 0, clamped_resolution = 0;
   bool cancelled = false;
 };
 

@@ -15,6 +15,8 @@
 #include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 
+#include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -70,6 +72,20 @@ reportInputWarnings (const std::string& class_name, const PreparedInput& in, std
   if (given > used)
     reportWarning (class_name, std::to_string (given - used) + " of " + std::to_string (given) +
                                    " points have non-finite coordinates: skipped", warnings);
+  // Float coordinates far from the origin for the cloud's size (issue 11: a LiDAR tile at 6e5 m):
+  // the points arrived quantised, and the mesh's float vertices are as coarse.
+  const double largest = in.frame.center.cwiseAbs ().maxCoeff () + 0.5 * in.frame.scale;
+  const float far = static_cast<float> (largest);
+  const double step = static_cast<double> (std::nextafter (far, std::numeric_limits<float>::infinity ())) - far;
+  if (in.frame.scale > 0.0 && step > numerics::kPrecisionWarningFraction * in.frame.scale)
+  {
+    std::ostringstream o;
+    o.precision (3);
+    o << "the coordinates reach about " << largest << " while the cloud spans " << in.frame.scale
+      << ": float32 values are " << step << " apart there (" << step / in.frame.scale
+      << " of the extent), so are the input and the mesh; translate the cloud near the origin first";
+    reportWarning (class_name, o.str (), warnings);
+  }
   if (in.outliers > 0)
   {
     std::ostringstream o;

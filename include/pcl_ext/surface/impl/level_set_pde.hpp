@@ -15,6 +15,7 @@
 #include <pcl/surface/mls.h>
 
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include <algorithm>
@@ -162,22 +163,42 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   pcl_ext::numerics::RbfDistanceParameters rbf_params = params_.rbf;
   if (smoothed_)
     rbf_params.regularization = std::max (rbf_params.regularization, params_.smoothed_regularization);
-  if (pcl_ext::numerics::Status s = rbf.build (in.points, in.normals, search, rbf_params); !s.ok)
+  // Overall progress: the patches 0 - 5 %, the flow the rest.
+  constexpr double kRbfShare = 0.05;
+  pcl_ext::numerics::ProgressCallback rbf_progress, flow_progress;
+  if (progress_)
   {
-    fail (s.message);
+    rbf_progress = [this] (double f, const std::string& phase) { return progress_ (kRbfShare * f, phase); };
+    flow_progress = [this] (double f, const std::string& phase) { return progress_ (kRbfShare + (1.0 - kRbfShare) * f, phase); };
+  }
+  if (pcl_ext::numerics::Status s = rbf.build (in.points, in.normals, search, rbf_params, rbf_progress); !s.ok)
+  {
+    result_.cancelled = s.message == "cancelled";
+    if (result_.cancelled)
+      pcl_ext::detail::reportSolveFailure (getClassName (), true, s.message, last_error_);
+    else
+      fail (s.message);
     return false;
   }
   const double rbf_seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
-  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, progress_, oriented_normals);
+  if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, flow_progress, oriented_normals);
       !s.ok)
   {
     pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
     return false;
   }
   result_.rbf_seconds = rbf_seconds;
+  if (result_.clamped_resolution > 0)
+  {
+    std::ostringstream o;
+    o << "resolution clamped to " << result_.clamped_resolution << ": the surface vanished at resolution "
+      << result_.vanished_resolution << " (the samples lie about " << std::setprecision (2)
+      << rbf.meanSpacing () * result_.vanished_resolution << " cells apart there, too sparse for cells that small)";
+    warn (o.str ());
+  }
   if (result_.components > result_.initial_components && result_.initial_components > 0)
     warn ("the flow split the surface into " + std::to_string (result_.components) + " components (the initial "
           "surface had " + std::to_string (result_.initial_components) + "): parts thinner than about two voxels "
