@@ -15,6 +15,8 @@ if [[ $# -lt 2 ]]; then
   echo "usage: $0 PCD_TO_MESH SAMPLE_MESH [WORK_DIR]" >&2
   exit 2
 fi
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+files_py="$root/scripts/sweep_files.py"
 tool=$(realpath "$1")
 sampler=$(realpath "$2")
 work=${3:-$(mktemp -d "${TMPDIR:-/tmp}/fault_sweep.XXXXXX")}
@@ -80,6 +82,51 @@ expect_mesh() {
   rm -f "$output"
 }
 
+# expect_handled CASE OUTPUT ARGS...: either a complete mesh (exit 0) or refused as above; never a
+# crash, a hang or a partial file (inputs of unknown validity: the fuzzers' corpus).
+expect_handled() {
+  local name=$1 output=$2
+  shift 2
+  run "$@"
+  local faces lines
+  faces=$(grep -a -m1 '^element face' "$output" 2>/dev/null | awk '{print $3}')
+  lines=$(grep -vc warning err.txt)
+  if [[ $rc -eq 137 ]]; then
+    row FAIL "$name" "hung (killed after 60 s)"
+  elif [[ $rc -ge 128 && $rc -ne 130 ]]; then
+    row FAIL "$name" "crashed (exit $rc): $(head -c 200 err.txt)"
+  elif [[ $rc -eq 0 && -n $faces && $faces -gt 0 ]]; then
+    row PASS "$name" "$faces faces"
+  elif [[ $rc -eq 0 ]]; then
+    row FAIL "$name" "exit 0 without a complete mesh"
+  elif [[ $lines -ne 1 ]] || ! grep -q '^pcd_to_mesh: error: ' err.txt; then
+    row FAIL "$name" "$lines stderr lines: $(head -c 200 err.txt | tr '\n' '|')"
+  elif leftovers "$output"; then
+    row FAIL "$name" "output or temporary file left"
+  else
+    row PASS "$name" "rc $rc: $(grep -v warning err.txt | cut -c1-90)"
+  fi
+  rm -f "$output"
+}
+
+# expect_sphere CASE FILE BODY TYPE OFFSET ARGS...: the sphere of sweep_files.py written as FILE
+# comes back as a mesh where the sphere is (no silent misread of any type or byte order).
+expect_sphere() {
+  local name=$1 file=$2 body=$3 type=$4 offset=$5
+  shift 5
+  local ref check
+  ref=$(python3 "$files_py" sphere "$file" "$body" "$type" "$offset")
+  run "$file" o.ply -resolution 16 -quiet "$@"
+  if [[ $rc -ne 0 ]]; then
+    row FAIL "$name" "exit $rc: $(head -c 200 err.txt)"
+  elif ! check=$(python3 "$files_py" check o.ply $ref); then
+    row FAIL "$name" "misread: $check"
+  else
+    row PASS "$name" "$check$(grep -q warning err.txt && echo "; warning: $(grep warning err.txt | cut -c1-60)")"
+  fi
+  rm -f o.ply "$file"
+}
+
 # ---- inputs --------------------------------------------------------------------------------------
 awk 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5)); n = 3000;
   for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z); x = r * cos(g * i); y = r * sin(g * i);
@@ -106,6 +153,49 @@ expect_mesh normals.random_levelset o.ply random.xyz o.ply -resolution 32
 expect_refused normals.random_tvspline o.ply random.xyz o.ply -method tvspline -resolution 32
 { cat sphere3.xyz; head -n 20 sphere3.xyz | sed 's/.*/nan 1 inf/'; } >nonfinite.xyz
 expect_mesh input.some_nonfinite o.ply nonfinite.xyz o.ply -resolution 32
+
+# 200 points each repeated 5 times (issue 11: the surface vanished; at 128 it vanishes on the
+# finest level, and the resolution is clamped, with a warning). At the default 256 this input
+# holds, but the fairing of the unsupported surface takes ~100 s: not run here.
+awk 'NR % 15 == 1 { for (k = 0; k < 5; ++k) print }' sphere3.xyz >repeated.xyz
+run repeated.xyz o.ply -resolution 128
+if [[ $rc -eq 0 ]] && grep -q 'warning: resolution clamped' err.txt; then
+  row PASS input.200_points_repeated "$(grep -c . repeated.xyz) lines; $(grep -o 'warning: resolution clamped to [0-9]*' err.txt)"
+else
+  row FAIL input.200_points_repeated "exit $rc: $(grep -v progress err.txt | head -c 200)"
+fi
+rm -f o.ply
+
+# ---- every body kind and coordinate type is read right ------------------------------------------
+for body in ascii binary binary_compressed; do
+  for type in F4 F8 I1 U1 I2 U2 I4 U4 I8 U8; do
+    expect_sphere "read.pcd_${body}_$type" s.pcd "$body" "$type" 0
+  done
+done
+for body in ascii binary_little_endian binary_big_endian; do
+  for type in char uchar short ushort int uint float double; do
+    expect_sphere "read.ply_${body}_$type" s.ply "$body" "$type" 0
+  done
+done
+expect_sphere read.pcd_F8_at_6e5 s.pcd binary F8 600000
+expect_sphere read.ply_double_at_6e5 s.ply binary_big_endian double 600000
+expect_sphere read.pcd_F4_tvspline s.pcd binary_compressed F4 0 -method tvspline
+expect_sphere read.ply_I2_tvspline s.ply binary_little_endian short 0 -method tvspline
+python3 "$files_py" sphere s32.pcd binary F4 600000 >/dev/null
+run s32.pcd o.ply -resolution 16 -quiet
+if [[ $rc -eq 0 ]] && grep -q "warning: the file's float32 coordinates reach" err.txt; then
+  row PASS read.float32_at_6e5_warns "$(grep -o 'they are only [^(]*' err.txt)"
+else
+  row FAIL read.float32_at_6e5_warns "exit $rc: $(head -c 200 err.txt)"
+fi
+rm -f o.ply s32.pcd
+
+# ---- the fuzzers' corpus: valid files of every type, and inputs that once crashed a reader --------
+for f in "$root"/test/fuzz/seeds/{pcd,ply,xyz}/* "$root"/test/fuzz/regressions/{pcd,ply}/*; do
+  [[ $f == *README* ]] && continue
+  kind=$(basename "$(dirname "$(dirname "$f")")")
+  expect_handled "corpus.${kind}.$(basename "$f")" o.ply "$f" o.ply -resolution 16 -quiet
+done
 
 # ---- hostile and lying files ---------------------------------------------------------------------
 : >empty.pcd; expect_refused file.empty_pcd o.ply empty.pcd o.ply
@@ -150,6 +240,15 @@ expect_refused args.k_100000 o.ply sphere.xyz o.ply -k 100000
 expect_refused args.flag_of_other_method o.ply sphere.xyz o.ply -alpha 1
 expect_refused args.unknown_method o.ply sphere.xyz o.ply -method poisson
 expect_refused args.one_positional o.ply sphere.xyz
+for bad in "-resolution nan" "-resolution inf" "-resolution 1e9" "-resolution 2000" "-resolution" "-levels 0" \
+           "-levels 7" "-level_ratio 2" "-epsilon 0" "-epsilon nan" "-time_step -1" "-max_steps 8" "-max_steps a,b" \
+           "-band_width 100" "-k 3" "-k 65" "-smoothing 2" "-tolerance -1" "-max_hole_size 1000" \
+           "-screenshot_size 0x0" "-screenshot_size abc" "-method tvspline -resolution 512" \
+           "-method tvspline -alpha -1" "-method tvspline -lambda nan" "-method tvspline -iterations 0" \
+           "-method tvspline -normal_k 0" "-method tvspline -mu 0"; do
+  # shellcheck disable=SC2086
+  expect_refused "args.${bad// /_}" o.ply sphere.xyz o.ply $bad
+done
 expect_refused path.missing_input o.ply missing.xyz o.ply
 mkdir -p adir.xyz; expect_refused path.input_is_directory o.ply adir.xyz o.ply
 mkfifo fifo.xyz; expect_refused path.input_is_fifo o.ply fifo.xyz o.ply
@@ -192,6 +291,26 @@ for sig in INT TERM; do
     row FAIL "signal.$sig" "rc $rc, $(grep -vc progress err.txt) lines, leftovers: $(ls sig.ply* 2>/dev/null)"
   fi
 done
+# SIGINT while the RBF patches are built (issue 11: no cancel point there; 200 000 points with
+# k = 64 take about a minute): rc 130 within a second.
+awk 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5)); n = 200000;
+  for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z);
+    printf "%.7f %.7f %.7f\n", r * cos(g * i), r * sin(g * i), z } }' >big.xyz
+"$tool" big.xyz big.ply -k 64 -resolution 32 >out.txt 2>err.txt &
+pid=$!
+for _ in $(seq 1 100); do grep -q 'rbf patches' err.txt && break; sleep 0.1; done
+sleep 1
+kill -s INT $pid
+start=$(date +%s%N)
+wait $pid
+rc=$?
+ms=$((($(date +%s%N) - start) / 1000000))
+if [[ $rc -eq 130 && $ms -lt 3000 ]] && ! leftovers big.ply; then
+  row PASS signal.INT_during_rbf "rc 130 after $ms ms, nothing written"
+else
+  row FAIL signal.INT_during_rbf "rc $rc after $ms ms, leftovers: $(ls big.ply* 2>/dev/null)"
+fi
+rm -f big.xyz
 "$tool" sphere.xyz same.ply -resolution 48 -quiet 2>err1.txt &
 p1=$!
 "$tool" sphere.xyz same.ply -resolution 48 -quiet 2>err2.txt &

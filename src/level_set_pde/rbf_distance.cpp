@@ -66,9 +66,11 @@ RbfDistance::build (const std::vector<Eigen::Vector3d>& points,
   std::vector<int> nbr_count (n, 0);
   normals_.assign (n, Eigen::Vector3d::UnitZ ());
   const bool have_normals = normals.size () == points.size ();
-  // Both passes run over blocks of points so that \a progress can stop a long build (10^7 points
-  // with k = 64: minutes) between them; the first pass is 30 % of the work.
-  constexpr long kBlock = 1 << 16;
+  // Both passes run over blocks of points so that \a progress can stop a long build between them
+  // (200 000 points with k = 64: 62 s here); a patch costs ~k^3 (its dense 3k x 3k system), so a
+  // block holds 2^16 points at k = 12 (~0.1 s) and fewer for larger k (432 at k = 64). The first
+  // pass is 30 % of the work.
+  const long kBlock = std::clamp (static_cast<long> ((1 << 16) * std::pow (12.0 / k, 3)), 256L, 1L << 16);
   const auto report = [&] (double fraction) { return !progress || progress (fraction, "rbf patches"); };
   const auto pass1 = [&] (long begin, long end) {
     double spacing_sum = 0.0;
