@@ -154,15 +154,16 @@ expect_refused normals.random_tvspline o.ply random.xyz o.ply -method tvspline -
 { cat sphere3.xyz; head -n 20 sphere3.xyz | sed 's/.*/nan 1 inf/'; } >nonfinite.xyz
 expect_mesh input.some_nonfinite o.ply nonfinite.xyz o.ply -resolution 32
 
-# 200 points each repeated 5 times (issue 11: the surface vanished; at 128 it vanishes on the
-# finest level, and the resolution is clamped, with a warning). At the default 256 this input
-# holds, but the fairing of the unsupported surface takes ~100 s: not run here.
+# 200 points each repeated 5 times (issue 11: the surface vanished): the repeats are dropped with a
+# warning, and a mesh comes back (at the default 256 in 35 s here, too long under the sanitizers:
+# 128).
 awk 'NR % 15 == 1 { for (k = 0; k < 5; ++k) print }' sphere3.xyz >repeated.xyz
 run repeated.xyz o.ply -resolution 128
-if [[ $rc -eq 0 ]] && grep -q 'warning: resolution clamped' err.txt; then
-  row PASS input.200_points_repeated "$(grep -c . repeated.xyz) lines; $(grep -o 'warning: resolution clamped to [0-9]*' err.txt)"
+faces=$(grep -a -m1 '^element face' o.ply 2>/dev/null | awk '{print $3}')
+if [[ $rc -eq 0 && -n $faces && $faces -gt 0 ]] && grep -q 'warning: 800 of 1000 points repeat' err.txt; then
+  row PASS input.200_points_repeated "$faces faces; $(grep -a -c 'warning' err.txt) warning line(s)"
 else
-  row FAIL input.200_points_repeated "exit $rc: $(grep -v progress err.txt | head -c 200)"
+  row FAIL input.200_points_repeated "exit $rc, faces '$faces': $(grep -av progress err.txt | head -c 200)"
 fi
 rm -f o.ply
 

@@ -5,17 +5,15 @@
 #      viewer, consumer, headless);
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/ (no viewer, no bench) and
 #      the same tests but the viewer, consumer and headless ones: any report fails the test;
-#   3. libFuzzer on every reader (scripts/fuzz.sh, FUZZ_SECONDS per reader, default 30).
+#   3. libFuzzer on every reader (scripts/fuzz.sh, FUZZ_SECONDS per reader, default 30, two readers
+#      at a time): its regressions first, then fuzzing from the seeds; any finding fails.
 # usage: scripts/test.sh [BUILD_DIR]
-# Environment: PCL_EXT_TEST_STAGES (default "1 2"), FUZZ_SECONDS.
-# Stage 3 is not in the default yet: 120 s per reader found two crashes (an exception escaping
-# PCDReader::readHeader, an assert in PLYReader::vertexColorCallback), both fixed and kept in
-# test/fuzz/regressions/, but the readers were not fuzzed again after the fix; then add it back.
+# Environment: PCL_EXT_TEST_STAGES (default "1 2 3"), FUZZ_SECONDS.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-build}
-stages=${PCL_EXT_TEST_STAGES:-1 2}
+stages=${PCL_EXT_TEST_STAGES:-1 2 3}
 cd "$root"
 
 if [[ " $stages " == *" 1 "* ]]; then

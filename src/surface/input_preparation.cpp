@@ -16,13 +16,57 @@ namespace pcl_ext {
 
 namespace detail {
 
+std::size_t
+dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact)
+{
+  const std::size_t n = world.size ();
+  std::vector<std::size_t> order (n);
+  for (std::size_t i = 0; i < n; ++i)
+    order[i] = i;
+  const auto less = [&world] (std::size_t a, std::size_t b) {
+    const Eigen::Vector3d &p = world[a], &q = world[b];
+    if (p.x () != q.x ()) return p.x () < q.x ();
+    if (p.y () != q.y ()) return p.y () < q.y ();
+    if (p.z () != q.z ()) return p.z () < q.z ();
+    return a < b; // the first in input order leads its run of equals
+  };
+  std::sort (order.begin (), order.end (), less);
+  std::vector<char> repeated (n, 0);
+  std::size_t count = 0;
+  for (std::size_t k = 1; k < n; ++k)
+    if (world[order[k]] == world[order[k - 1]])
+      repeated[order[k]] = 1, ++count;
+  if (count == 0)
+    return 0;
+  std::size_t kept = 0;
+  for (std::size_t j = 0; j < n; ++j)
+  {
+    const int i = original[j];
+    if (repeated[j])
+    {
+      compact[i] = -1;
+      continue;
+    }
+    compact[i] = static_cast<int> (kept);
+    original[kept] = i;
+    world[kept++] = world[j];
+  }
+  world.resize (kept);
+  original.resize (kept);
+  return count;
+}
+
 numerics::Status
 checkGeometry (const PreparedInput& in, std::size_t min_points)
 {
   const std::vector<Eigen::Vector3d>& points = in.points;
+  if (points.size () == 1 && in.duplicates > 0)
+    return numerics::Status::failure ("all points coincide (" + std::to_string (in.duplicates + 1) +
+                                      " copies of one position)");
   if (points.size () < min_points)
-    return numerics::Status::failure ("the input has " + std::to_string (points.size ()) +
-                                      " finite points; at least " + std::to_string (min_points) + " are needed");
+    return numerics::Status::failure ("the input has " + std::to_string (points.size ()) + " distinct finite points" +
+                                      (in.duplicates > 0 ? " (and " + std::to_string (in.duplicates) + " repeats)" : "") +
+                                      "; at least " + std::to_string (min_points) + " are needed");
   // Frame::fromBoundingBox sets scale 1 for a single position: that case is "coincide" below.
   const double reach = in.frame.center.cwiseAbs ().maxCoeff () + in.frame.scale;
   if (reach > kMaxWorldCoordinate)

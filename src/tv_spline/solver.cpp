@@ -284,15 +284,6 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   }
   const int coarse = p.resolution >> (p.levels - 1);
   const double spacing = nearestSpacing (points, search);
-  result.orientation_disagreement = orientationDisagreement (points, normals, search);
-  if (result.orientation_disagreement > kOrientationDisagreementUnoriented)
-  {
-    std::ostringstream o;
-    o << "the normals are not oriented: " << static_cast<int> (std::lround (100.0 * result.orientation_disagreement))
-      << " % of the nearly parallel neighbour pairs point opposite ways (random signs give about 50 %); orient "
-         "them first (pcl_ext::orientNormals, pcd_to_mesh -orient_normals)";
-    return Status::failure (o.str ());
-  }
   BSplineVolume spline;
   spline.h = 1.0 / coarse;
   const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));

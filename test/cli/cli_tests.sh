@@ -288,7 +288,7 @@ case_normals_faults() {
   expect_closed_obj inward.obj 0.02
   # TVSpline, random signs: refused in one line that says why and what to do.
   expect_error random.obj random.xyz random.obj -method tvspline -resolution 32
-  grep -q 'not oriented.*-orient_normals' err.txt || fail "the refusal does not say why: $(cat err.txt)"
+  grep -q 'look unoriented.*-orient_normals' err.txt || fail "the refusal does not say why: $(cat err.txt)"
   # ... and with -orient_normals it works.
   expect_success random.obj random.xyz random.obj -method tvspline -resolution 32 -orient_normals -quiet
   expect_closed_obj random.obj 0.02

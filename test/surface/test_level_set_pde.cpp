@@ -557,8 +557,12 @@ TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
   const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res, lsp);
   expectClosedManifold (analyzeMesh (mesh), 0);
   EXPECT_LT (t::surfaceError (mesh, shape).mean, kMeanErrorVoxels * voxel (*shape.sample (kPoints, kSeed), res));
-  // Said, not silent: one warning with the count.
-  ASSERT_EQ (lsp.getLastWarnings ().size (), 1u);
-  EXPECT_EQ (lsp.getLastWarnings ()[0].rfind ("50 of ", 0), 0u) << lsp.getLastWarnings ()[0];
+  // Said, not silent: one warning each, with the count.
+  const std::size_t given = cloud->size (), repeats = (n + 2) / 3;
+  ASSERT_EQ (lsp.getLastWarnings ().size (), 2u);
+  EXPECT_EQ (lsp.getLastWarnings ()[0].rfind ("50 of " + std::to_string (given), 0), 0u) << lsp.getLastWarnings ()[0];
   EXPECT_NE (lsp.getLastWarnings ()[0].find ("non-finite"), std::string::npos) << lsp.getLastWarnings ()[0];
+  EXPECT_EQ (lsp.getLastWarnings ()[1].rfind (std::to_string (repeats) + " of " + std::to_string (given), 0), 0u)
+    << lsp.getLastWarnings ()[1];
+  EXPECT_NE (lsp.getLastWarnings ()[1].find ("repeat"), std::string::npos) << lsp.getLastWarnings ()[1];
 }

@@ -361,7 +361,7 @@ TEST (TVSpline, InconsistentOrientationIsDetected)
   EXPECT_GT (tvs.getLastResult ().orientation_disagreement, kScrambledDisagreement);
   EXPECT_GT (tvs.getLastResult ().orientation_disagreement, pcl_ext::numerics::kOrientationDisagreementUnoriented);
   EXPECT_TRUE (scrambled.triangles.empty ());
-  EXPECT_NE (tvs.getLastError ().find ("not oriented"), std::string::npos) << tvs.getLastError ();
+  EXPECT_NE (tvs.getLastError ().find ("look unoriented"), std::string::npos) << tvs.getLastError ();
 }
 
 TEST (TVSpline, InwardNormalsGiveTheOutwardSurface)

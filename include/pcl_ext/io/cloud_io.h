@@ -41,7 +41,8 @@ struct LoadedCloud
   std::vector<std::string> warnings;
 };
 
-/** \brief Read a cloud: .pcd or .ply (PCL readers; their messages silenced), or .xyz/.txt text
+/** \brief Read a cloud: .pcd or .ply (our readers: the header checked against the file, every count
+  * against the bytes left; PLY's uchar red green blue become PCL's rgb field), or .xyz/.txt text
   * ("x y z" or "x y z nx ny nz" per line, '#' comments, ',' allowed as a separator). With
   * \a use_normals and at least one valid normal the result is with_normals, else xyz.
   * Every numeric field type is read (float32/64, signed and unsigned 8/16/32/64-bit integers;

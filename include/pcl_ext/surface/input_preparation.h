@@ -30,7 +30,8 @@ struct PreparedInput
   std::vector<int> original;
   std::vector<int> compact;
   numerics::Frame frame;
-  std::size_t outliers = 0; ///< finite points dropped as outliers
+  std::size_t outliers = 0;   ///< finite points dropped as outliers
+  std::size_t duplicates = 0; ///< finite points dropped for repeating an earlier point's coordinates
 };
 
 /** \brief Reject input that encloses no volume: fewer than \a min_points, all points coincident,
@@ -60,6 +61,12 @@ std::size_t findOutliers (const std::vector<Eigen::Vector3d>& points, std::vecto
   * normals are copied when \a use_normals and the type has them (non-finite ones become zero,
   * which the numerics replace by PCA normals). With \a remove_outliers the points findOutliers
   * flags are dropped like non-finite ones (counted in out.outliers), before the frame is set. */
+/** \brief Drop the points of \a world whose coordinates equal an earlier point's (the first in
+  * input order is kept; \a original and \a compact are updated). Repeated points add nothing to a
+  * surface but weight: they would count twice in the spline fit, the point areas of the winding
+  * number and the outlier clusters (and make an RBF patch singular). \return how many. */
+std::size_t dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact);
+
 template <typename PointT> void
 prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, bool use_normals,
               PreparedInput& out, bool remove_outliers = false)
@@ -78,6 +85,7 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
     out.original.push_back (static_cast<int> (i));
     world.emplace_back (p.x, p.y, p.z);
   }
+  out.duplicates = dropDuplicates (world, out.original, out.compact);
   if (remove_outliers)
   {
     std::vector<char> flags;

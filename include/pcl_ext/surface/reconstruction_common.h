@@ -7,6 +7,7 @@
   * (private to the library: namespace detail). */
 
 #include <pcl_ext/core/types.h>
+#include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
@@ -63,12 +64,13 @@ reportWarning (const std::string& class_name, const std::string& message, std::v
 }
 
 /** \brief The warnings about the prepared input both classes give: points of \a given skipped as
-  * non-finite, points dropped as outliers. */
+  * non-finite, repeated coordinates dropped, float coordinates too coarse for the cloud's size,
+  * points dropped as outliers. */
 inline void
 reportInputWarnings (const std::string& class_name, const PreparedInput& in, std::size_t given,
                      std::vector<std::string>& warnings)
 {
-  const std::size_t used = in.points.size () + in.outliers;
+  const std::size_t used = in.points.size () + in.outliers + in.duplicates;
   if (given > used)
     reportWarning (class_name, std::to_string (given - used) + " of " + std::to_string (given) +
                                    " points have non-finite coordinates: skipped", warnings);
@@ -86,6 +88,10 @@ reportInputWarnings (const std::string& class_name, const PreparedInput& in, std
       << " of the extent), so are the input and the mesh; translate the cloud near the origin first";
     reportWarning (class_name, o.str (), warnings);
   }
+  if (in.duplicates > 0)
+    reportWarning (class_name, std::to_string (in.duplicates) + " of " + std::to_string (given) +
+                                   " points repeat an earlier point's coordinates: dropped (each position counts once)",
+                   warnings);
   if (in.outliers > 0)
   {
     std::ostringstream o;
@@ -93,6 +99,27 @@ reportInputWarnings (const std::string& class_name, const PreparedInput& in, std
       << kOutlierMinClusterFraction * 100.0 << " % of the points; setRemoveOutliers (false) keeps them)";
     reportWarning (class_name, o.str (), warnings);
   }
+}
+
+/** \brief The input normals' orientation, checked the same way by both classes before they build
+  * anything: orientationDisagreement over the prepared points; above
+  * kOrientationDisagreementWarning a warning, above kOrientationDisagreementUnoriented the normals
+  * are unoriented and the caller decides (TVSpline refuses them, LevelSetPDE ignores them) with
+  * \a describe as the reason. \return the disagreement. */
+inline double
+checkInputOrientation (const std::string& class_name, const PreparedInput& in, const numerics::NeighborSearch& search,
+                       std::vector<std::string>& warnings, std::string& describe)
+{
+  const double d = numerics::orientationDisagreement (in.points, in.normals, search);
+  std::ostringstream o;
+  o << "the input normals look " << (d > numerics::kOrientationDisagreementUnoriented ? "un" : "inconsistently ")
+    << "oriented: " << std::lround (100.0 * d) << " % of the nearly parallel neighbour pairs point opposite ways"
+    << " (random signs give about 50 %)";
+  describe = o.str ();
+  if (d > numerics::kOrientationDisagreementWarning && d <= numerics::kOrientationDisagreementUnoriented)
+    reportWarning (class_name, describe + "; orient them (pcl_ext::orientNormals, pcd_to_mesh -orient_normals) or "
+                                          "expect spurious sheets", warnings);
+  return d;
 }
 
 /** \brief A failed solve: "cancelled" (PCL_WARN) when the progress callback asked for it, else

@@ -150,8 +150,9 @@ struct TVSplineResult
   /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
     * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
     * normals (thin parts aside), ~0.5 for randomly flipped ones (orientationDisagreement).
-    * Above kOrientationDisagreementWarning the class warns; above
-    * kOrientationDisagreementUnoriented the solve refuses the normals (the fit would be garbage). */
+    * Set by pcl::TVSpline, which checks the normals before the solve (solveTVSpline trusts their
+    * orientation up to a global flip): above kOrientationDisagreementWarning it warns, above
+    * kOrientationDisagreementUnoriented it refuses them (the fit would be garbage). */
   double orientation_disagreement = 0.0;
   /** The normals pointed inward as a whole (consistent, but f came out negative at the corners
     * of the box, outside). f was negated, which is the fit to the reversed normals exactly (the

@@ -76,17 +76,13 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   {
     // Normals of random signs would make the winding number decide inside and outside at random
     // (issue 11: the box inflated by 24 % without a word): the flow without them is right.
-    const double disagreement = pcl_ext::numerics::orientationDisagreement (in.points, in.normals, search);
-    std::ostringstream o;
-    o << "the input normals look " << (disagreement > pcl_ext::numerics::kOrientationDisagreementUnoriented ? "un" : "inconsistently ")
-      << "oriented: " << std::lround (100.0 * disagreement) << " % of the nearly parallel neighbour pairs point opposite ways";
-    if (disagreement > pcl_ext::numerics::kOrientationDisagreementUnoriented)
+    std::string orientation;
+    if (pcl_ext::detail::checkInputOrientation (getClassName (), in, search, last_warnings_, orientation) >
+        pcl_ext::numerics::kOrientationDisagreementUnoriented)
     {
-      warn (o.str () + "; they are ignored (PCA normals, and the flow decides inside and outside)");
+      warn (orientation + "; they are ignored (PCA normals, and the flow decides inside and outside)");
       in.normals.clear ();
     }
-    else if (disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
-      warn (o.str ());
   }
   const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
   noise_ = noise;

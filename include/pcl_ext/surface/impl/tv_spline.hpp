@@ -77,6 +77,15 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   }
   pcl_ext::detail::buildFiniteTree<PointNT> (tree_, input_, in);
   pcl_ext::detail::PclNeighborSearch<PointNT> search (*tree_, in);
+  // Random signs would fit a field of random sign (issue 11: chi -1796): refused, with the way out.
+  std::string orientation;
+  const double disagreement = pcl_ext::detail::checkInputOrientation (getClassName (), in, search, last_warnings_, orientation);
+  if (disagreement > pcl_ext::numerics::kOrientationDisagreementUnoriented)
+  {
+    fail (orientation + "; orient them first (pcl_ext::orientNormals, pcd_to_mesh -orient_normals)");
+    result_.orientation_disagreement = disagreement;
+    return false;
+  }
   if (pcl_ext::numerics::Status s =
         pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params_, result_, progress_);
       !s.ok)
@@ -84,10 +93,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     pcl_ext::detail::reportSolveFailure (getClassName (), result_.cancelled, s.message, last_error_);
     return false;
   }
-  if (result_.orientation_disagreement > pcl_ext::numerics::kOrientationDisagreementWarning)
-    warn ("the normals look inconsistently oriented: " + std::to_string (std::lround (100.0 * result_.orientation_disagreement)) +
-          " % of the nearly parallel neighbour pairs point opposite ways; orient them (pcl_ext::orientNormals, "
-          "pcd_to_mesh -orient_normals) or expect spurious sheets");
+  result_.orientation_disagreement = disagreement;
   if (result_.normals_inward)
     warn ("the normals point inward: the surface was fitted to the reversed normals (the mesh faces outward)");
   result_.field.setFrame (in.frame);
