@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# Fault sweep of pcd_to_mesh: hostile files, lying headers, bad arguments, signals, a full disk,
+# Fault sweep of pcd_to_mesh: hostile files, lying headers, every body kind and coordinate type,
+# damaged copies of valid files, the fuzzers' corpus, bad arguments, signals, a full disk,
 # a file-size limit, concurrent writers, unusable paths. One row per case and a total; exit 1 if
 # any case fails. A case passes when the tool
 #   - on bad input or a fault: exits non-zero (130 after a signal), prints exactly one stderr line
@@ -55,7 +56,7 @@ expect_refused() {
     row FAIL "$name" "exit 0"
   elif [[ $rc -ge 128 && $rc -ne 130 ]]; then
     row FAIL "$name" "crashed (exit $rc): $(head -c 200 err.txt)"
-  elif [[ $lines -ne 1 ]] || ! grep -q '^pcd_to_mesh: error: ' err.txt; then
+  elif [[ $lines -ne 1 ]] || ! grep -a -q '^pcd_to_mesh: error: ' err.txt; then
     row FAIL "$name" "$lines stderr lines: $(head -c 200 err.txt | tr '\n' '|')"
   elif leftovers "$output"; then
     row FAIL "$name" "output or temporary file left"
@@ -77,7 +78,7 @@ expect_mesh() {
   elif [[ -z $faces || $faces -eq 0 ]]; then
     row FAIL "$name" "no complete mesh"
   else
-    row PASS "$name" "$faces faces$(grep -q warning err.txt && echo "; $(grep -c warning err.txt) warning line(s)")"
+    row PASS "$name" "$faces faces$(grep -a -q warning err.txt && echo "; $(grep -ac warning err.txt) warning line(s)")"
   fi
   rm -f "$output"
 }
@@ -90,7 +91,7 @@ expect_handled() {
   run "$@"
   local faces lines
   faces=$(grep -a -m1 '^element face' "$output" 2>/dev/null | awk '{print $3}')
-  lines=$(grep -vc warning err.txt)
+  lines=$(grep -a -vc warning err.txt)
   if [[ $rc -eq 137 ]]; then
     row FAIL "$name" "hung (killed after 60 s)"
   elif [[ $rc -ge 128 && $rc -ne 130 ]]; then
@@ -99,12 +100,12 @@ expect_handled() {
     row PASS "$name" "$faces faces"
   elif [[ $rc -eq 0 ]]; then
     row FAIL "$name" "exit 0 without a complete mesh"
-  elif [[ $lines -ne 1 ]] || ! grep -q '^pcd_to_mesh: error: ' err.txt; then
+  elif [[ $lines -ne 1 ]] || ! grep -a -q '^pcd_to_mesh: error: ' err.txt; then
     row FAIL "$name" "$lines stderr lines: $(head -c 200 err.txt | tr '\n' '|')"
   elif leftovers "$output"; then
     row FAIL "$name" "output or temporary file left"
   else
-    row PASS "$name" "rc $rc: $(grep -v warning err.txt | cut -c1-90)"
+    row PASS "$name" "rc $rc: $(grep -a -v warning err.txt | cut -c1-90)"
   fi
   rm -f "$output"
 }
@@ -122,7 +123,7 @@ expect_sphere() {
   elif ! check=$(python3 "$files_py" check o.ply $ref); then
     row FAIL "$name" "misread: $check"
   else
-    row PASS "$name" "$check$(grep -q warning err.txt && echo "; warning: $(grep warning err.txt | cut -c1-60)")"
+    row PASS "$name" "$check$(grep -a -q warning err.txt && echo "; warning: $(grep -a warning err.txt | cut -c1-60)")"
   fi
   rm -f o.ply "$file"
 }
@@ -160,7 +161,7 @@ expect_mesh input.some_nonfinite o.ply nonfinite.xyz o.ply -resolution 32
 awk 'NR % 15 == 1 { for (k = 0; k < 5; ++k) print }' sphere3.xyz >repeated.xyz
 run repeated.xyz o.ply -resolution 128
 faces=$(grep -a -m1 '^element face' o.ply 2>/dev/null | awk '{print $3}')
-if [[ $rc -eq 0 && -n $faces && $faces -gt 0 ]] && grep -q 'warning: 800 of 1000 points repeat' err.txt; then
+if [[ $rc -eq 0 && -n $faces && $faces -gt 0 ]] && grep -a -q 'warning: 800 of 1000 points repeat' err.txt; then
   row PASS input.200_points_repeated "$faces faces; $(grep -a -c 'warning' err.txt) warning line(s)"
 else
   row FAIL input.200_points_repeated "exit $rc, faces '$faces': $(grep -av progress err.txt | head -c 200)"
@@ -184,12 +185,58 @@ expect_sphere read.pcd_F4_tvspline s.pcd binary_compressed F4 0 -method tvspline
 expect_sphere read.ply_I2_tvspline s.ply binary_little_endian short 0 -method tvspline
 python3 "$files_py" sphere s32.pcd binary F4 600000 >/dev/null
 run s32.pcd o.ply -resolution 16 -quiet
-if [[ $rc -eq 0 ]] && grep -q "warning: the file's float32 coordinates reach" err.txt; then
-  row PASS read.float32_at_6e5_warns "$(grep -o 'they are only [^(]*' err.txt)"
+if [[ $rc -eq 0 ]] && grep -a -q "warning: the file's float32 coordinates reach" err.txt; then
+  row PASS read.float32_at_6e5_warns "$(grep -a -o 'they are only [^(]*' err.txt)"
 else
   row FAIL read.float32_at_6e5_warns "exit $rc: $(head -c 200 err.txt)"
 fi
 rm -f o.ply s32.pcd
+
+# ---- damaged copies of valid files ---------------------------------------------------------------
+# Cut at 1 % ... 99 % of their size: always refused (a mesh from part of a file is a silent misread).
+python3 "$files_py" sphere v.pcd binary F4 0 >/dev/null
+python3 "$files_py" sphere vc.pcd binary_compressed F8 0 >/dev/null
+python3 "$files_py" sphere v.ply binary_little_endian float 0 >/dev/null
+python3 "$files_py" sphere va.ply ascii double 0 >/dev/null
+for f in v.pcd vc.pcd v.ply; do
+  size=$(stat -c %s "$f")
+  for pct in 1 5 10 25 50 75 90 99; do
+    head -c $((size * pct / 100)) "$f" >"cut_$f"
+    expect_refused "cut.${f}_at_${pct}pct" o.ply "cut_$f" o.ply -resolution 16
+  done
+done
+# Each header line removed in turn: read or refused, never a crash or a partial file.
+for f in v.pcd v.ply; do
+  header_lines=$(grep -a -n -m1 -E '^(DATA|end_header)' "$f" | cut -d: -f1)
+  for ((i = 1; i <= header_lines; ++i)); do
+    sed "${i}d" "$f" >"noline_$f"
+    expect_handled "header.${f}_without_line_$i" o.ply "noline_$f" o.ply -resolution 16 -quiet
+  done
+done
+# Windows line ends, tabs, exponents, signs, commas: valid text read as such.
+sed 's/$/\r/' va.ply >crlf.ply; expect_mesh text.ply_crlf o.ply crlf.ply o.ply -resolution 16 -quiet
+python3 "$files_py" sphere a.pcd ascii F4 0 >/dev/null
+sed 's/$/\r/' a.pcd >crlf.pcd; expect_mesh text.pcd_crlf o.ply crlf.pcd o.ply -resolution 16 -quiet
+sed 's/$/\r/' sphere3.xyz >crlf.xyz; expect_mesh text.xyz_crlf o.ply crlf.xyz o.ply -resolution 16 -quiet
+tr ' ' '\t' <sphere3.xyz >tabs.xyz; expect_mesh text.xyz_tabs o.ply tabs.xyz o.ply -resolution 16 -quiet
+awk '{ printf "%e, %e, %e\n", $1, $2, $3 }' sphere3.xyz >exp.xyz; expect_mesh text.xyz_exponents_commas o.ply exp.xyz o.ply -resolution 16 -quiet
+awk '{ printf "+%s +%s +%s\n", $1, $2, $3 }' sphere3.xyz | sed 's/+-/-/g' >plus.xyz; expect_mesh text.xyz_plus_signs o.ply plus.xyz o.ply -resolution 16 -quiet
+{ printf '# comment\n\n'; cat sphere3.xyz; printf '\n# end\n'; } >comments.xyz; expect_mesh text.xyz_comments_blank_lines o.ply comments.xyz o.ply -resolution 16 -quiet
+{ cat sphere3.xyz; head -c 1000000 /dev/zero | tr '\0' '1'; printf '\n'; } >longline.xyz
+expect_refused text.xyz_line_of_1MB o.ply longline.xyz o.ply -resolution 16
+{ cat sphere3.xyz; printf '1 2 3 4\n'; } >fourcols.xyz; expect_refused text.xyz_four_columns o.ply fourcols.xyz o.ply
+{ cat sphere3.xyz; printf '1 2 0x10\n'; } >hex.xyz; expect_handled text.xyz_hex_number o.ply hex.xyz o.ply -resolution 16 -quiet
+# Every output format, written whole.
+for ext in obj vtk stl; do
+  run sphere.xyz "o.$ext" -resolution 16 -quiet
+  if [[ $rc -eq 0 && -s o.$ext ]] && ! compgen -G "o.$ext.tmp-*" >/dev/null; then
+    row PASS "output.$ext" "$(stat -c %s "o.$ext") bytes"
+  else
+    row FAIL "output.$ext" "exit $rc: $(head -c 200 err.txt)"
+  fi
+  rm -f "o.$ext"
+done
+rm -f v.pcd vc.pcd v.ply va.ply a.pcd cut_* noline_*
 
 # ---- the fuzzers' corpus: valid files of every type, and inputs that once crashed a reader --------
 for f in "$root"/test/fuzz/seeds/{pcd,ply,xyz}/* "$root"/test/fuzz/regressions/{pcd,ply}/*; do
@@ -286,10 +333,10 @@ for sig in INT TERM; do
   kill -s $sig $pid
   wait $pid
   rc=$?
-  if [[ $rc -eq 130 ]] && ! leftovers sig.ply && [[ $(wc -l < <(grep -v progress err.txt)) -eq 1 ]]; then
+  if [[ $rc -eq 130 ]] && ! leftovers sig.ply && [[ $(wc -l < <(grep -a -v progress err.txt)) -eq 1 ]]; then
     row PASS "signal.$sig" "rc 130, nothing written"
   else
-    row FAIL "signal.$sig" "rc $rc, $(grep -vc progress err.txt) lines, leftovers: $(ls sig.ply* 2>/dev/null)"
+    row FAIL "signal.$sig" "rc $rc, $(grep -a -vc progress err.txt) lines, leftovers: $(ls sig.ply* 2>/dev/null)"
   fi
 done
 # SIGINT while the RBF patches are built (issue 11: no cancel point there; 200 000 points with
@@ -299,7 +346,7 @@ awk 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5)); n = 200000;
     printf "%.7f %.7f %.7f\n", r * cos(g * i), r * sin(g * i), z } }' >big.xyz
 "$tool" big.xyz big.ply -k 64 -resolution 32 >out.txt 2>err.txt &
 pid=$!
-for _ in $(seq 1 100); do grep -q 'rbf patches' err.txt && break; sleep 0.1; done
+for _ in $(seq 1 100); do grep -a -q 'rbf patches' err.txt && break; sleep 0.1; done
 sleep 1
 kill -s INT $pid
 start=$(date +%s%N)

@@ -515,6 +515,17 @@ readPlyBody (const std::string& path, const PlyLayout& layout, pcl::PCLPointClou
       }
     }
   }
+  // Data after the last element: the header does not describe the body (a property line missing,
+  // a wrong type), and what was read is not what was written. A line end is tolerated.
+  if (values.ascii ())
+  {
+    double v = 0.0;
+    std::string token;
+    if (nextNumber (in, v, token) || !token.empty ())
+      return "more values after the last element than the header declares ('" + token.substr (0, 40) + "')";
+  }
+  else if (in.left () > 2)
+    return str (in.left ()) + " bytes after the last element: the header does not describe the body";
   return "";
 }
 

@@ -464,6 +464,12 @@ TEST (CloudIO, CraftedPlyFilesAreRefusedWithTheReason)
            "property list uint int l\nend_header\n" + floats (1) + std::string ("\xff\xff\xff\x7f", 4), "list 'l'");
   refused ("ascii_word", "ply\nformat ascii 1.0\nelement vertex 2\n" + xyz + "end_header\n1 2 3\n4 five 6\n",
            "'five' is not a number");
+  // More data than the header declares (a property line missing, a count too small): the records
+  // would be misread unless the leftover is noticed.
+  refused ("property_missing_binary", "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\n"
+           "property float y\nproperty float z\nend_header\n" + floats (2) + floats (1), "12 bytes after the last element");
+  refused ("property_missing_ascii", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+           "property float z\nend_header\n1 2 3 4\n5 6 7 8\n", "more values after the last element");
   refused ("uchar_range", "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar x\nproperty float y\n"
            "property float z\nend_header\n256 2 3\n", "does not fit property 'x'");
 }
