@@ -20,16 +20,23 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 files_py="$root/scripts/sweep_files.py"
 tool=$(realpath "$1")
 sampler=$(realpath "$2")
-work=${3:-$(mktemp -d "${TMPDIR:-/tmp}/fault_sweep.XXXXXX")}
-mkdir -p "$work"
+if [[ $# -ge 3 ]]; then
+  work=$3 # the caller's directory: kept
+  mkdir -p "$work"
+  trap 'cd /; umount -l "$work/small" 2>/dev/null' EXIT
+else
+  work=$(mktemp -d "${TMPDIR:-/tmp}/fault_sweep.XXXXXX")
+  trap 'cd /; umount -l "$work/small" 2>/dev/null; rm -rf "$work"' EXIT
+fi
 cd "$work" || exit 2
-trap 'cd /; umount -l "$work/small" 2>/dev/null; rm -rf "$work"' EXIT
 
 total=0
 failed=0
-row() { # row RESULT CASE DETAIL
+skipped=0
+row() { # row PASS|FAIL|SKIP CASE DETAIL
   total=$((total + 1))
-  [[ $1 == PASS ]] || failed=$((failed + 1))
+  [[ $1 == FAIL ]] && failed=$((failed + 1))
+  [[ $1 == SKIP ]] && skipped=$((skipped + 1))
   printf '%-4s %-28s %s\n' "$1" "$2" "$3"
 }
 
@@ -239,10 +246,15 @@ done
 rm -f v.pcd vc.pcd v.ply va.ply a.pcd cut_* noline_*
 
 # ---- the fuzzers' corpus: valid files of every type, and inputs that once crashed a reader --------
-for f in "$root"/test/fuzz/seeds/{pcd,ply,xyz}/* "$root"/test/fuzz/regressions/{pcd,ply}/*; do
-  [[ $f == *README* ]] && continue
-  kind=$(basename "$(dirname "$(dirname "$f")")")
-  expect_handled "corpus.${kind}.$(basename "$f")" o.ply "$f" o.ply -resolution 16 -quiet
+shopt -s nullglob
+corpus=("$root"/test/fuzz/seeds/{pcd,ply,xyz}/* "$root"/test/fuzz/regressions/{pcd,ply}/*)
+shopt -u nullglob
+if [[ ${#corpus[@]} -lt 100 ]]; then
+  row FAIL corpus "only ${#corpus[@]} files in test/fuzz/seeds and regressions"
+fi
+for f in "${corpus[@]}"; do
+  set_name=$(basename "$(dirname "$(dirname "$f")")") # seeds or regressions
+  expect_handled "corpus.${set_name}.$(basename "$f")" o.ply "$f" o.ply -resolution 16 -quiet
 done
 
 # ---- hostile and lying files ---------------------------------------------------------------------
@@ -322,7 +334,7 @@ if mount -t tmpfs -o size=1m tmpfs small 2>/dev/null; then
   done
   umount small
 else
-  row PASS fault.disk_full "not run: cannot mount a 1 MiB tmpfs here (needs root); the file-size case covers the same writes"
+  row SKIP fault.disk_full "not run: cannot mount a 1 MiB tmpfs here (needs root); the file-size case covers the same writes"
 fi
 
 # ---- signals and concurrency ---------------------------------------------------------------------
@@ -372,5 +384,5 @@ else
   row FAIL concurrency.same_output "rc $r1 and $r2, faces '$faces'"
 fi
 
-echo "total: $total cases, $((total - failed)) passed, $failed failed"
+echo "total: $total cases, $((total - failed - skipped)) passed, $failed failed, $skipped skipped"
 [[ $failed -eq 0 ]]

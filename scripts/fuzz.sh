@@ -33,6 +33,7 @@ fuzz_reader() {
   local work="$build/fuzz/$format"
   local findings="$build/fuzz/findings"
   local row="$build/fuzz/$format.row"
+  rm -f "$row"
   rm -rf "$work"
   mkdir -p "$work" "$findings"
   cp "test/fuzz/seeds/$format"/* "$work/"
@@ -72,6 +73,11 @@ for pid in "${pids[@]}"; do
   wait "$pid" || status=1
 done
 for format in $readers; do
-  cat "$build/fuzz/$format.row"
+  if [[ -f $build/fuzz/$format.row ]]; then
+    cat "$build/fuzz/$format.row"
+  else
+    printf '%-6s %-12s %-10s %s\n' "$format" - - "FAILED (no result: unknown reader or a setup error)"
+    status=1
+  fi
 done
 exit $status

@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: BSD-3-Clause
 """Files for scripts/fault_sweep.sh: a sphere in every PCD/PLY body kind and coordinate type, and
-the check that a mesh came back where the sphere is (a misread file - zeros, swapped bytes, a
-wrong type - gives a mesh elsewhere or none).
+the check that a mesh came back where the shape is (a misread file - zeros, swapped bytes or
+axes, a wrong type - gives a mesh elsewhere or none). The shape is an ellipsoid with a different
+semi-axis and centre on each axis, so that swapped or negated axes are seen too.
 
   sweep_files.py sphere FILE.{pcd,ply} BODY TYPE [OFFSET]
       BODY: pcd ascii|binary|binary_compressed, ply ascii|binary_little_endian|binary_big_endian;
       TYPE: pcd F4 F8 I1 U1 I2 U2 I4 U4 I8 U8, ply char uchar short ushort int uint float double.
-      A Fibonacci sphere of 600 points with normals, radius 100 (integers round it), centre 0
-      (unsigned types: 127) plus OFFSET on x (default 0). Prints "CX CY CZ R".
-  sweep_files.py check MESH.ply CX CY CZ R
-      Exit 0 when the mesh's bounding box is the sphere's within 5 % of R (centre and size).
+      A Fibonacci ellipsoid of 600 points with normals, semi-axes 100 80 60 (integers round
+      them), centre (0 10 20) (unsigned types: 127 plus that) plus OFFSET on x (default 0).
+      Prints "CX CY CZ".
+  sweep_files.py check MESH.ply CX CY CZ
+      Exit 0 when the mesh's bounding box is the ellipsoid's within 5 % of 100 (centre and size).
 """
 import math
 import struct
@@ -26,14 +28,22 @@ PLY = {"float": "f", "double": "d", "char": "b", "uchar": "B", "short": "h", "us
        "int": "i", "uint": "I"}
 
 
+AXES = (100.0, 80.0, 60.0)
+CENTRE = (0.0, 10.0, 20.0)
+
+
 def sphere(centre, integral):
+    """The ellipsoid's points and outward normals."""
     g = math.pi * (3 - math.sqrt(5))
     out = []
     for i in range(N):
         z = 1 - 2 * (i + 0.5) / N
         r = math.sqrt(1 - z * z)
-        n = (r * math.cos(g * i), r * math.sin(g * i), z)
-        p = [centre[k] + R * n[k] for k in range(3)]
+        u = (r * math.cos(g * i), r * math.sin(g * i), z)
+        p = [centre[k] + AXES[k] * u[k] for k in range(3)]
+        n = [u[k] / AXES[k] for k in range(3)]
+        length = math.sqrt(sum(c * c for c in n))
+        n = [c / length for c in n]
         if integral:
             p = [round(v) for v in p]
         out.append((p, n))
@@ -122,13 +132,15 @@ def main():
         path, body, ctype = sys.argv[2:5]
         offset = float(sys.argv[5]) if len(sys.argv) > 5 else 0.0
         unsigned = ctype.startswith("U") or ctype.startswith("u")
-        centre = [(127.0 if unsigned else 0.0) + offset, 127.0 if unsigned else 0.0, 127.0 if unsigned else 0.0]
+        centre = [(127.0 if unsigned else 0.0) + CENTRE[k] for k in range(3)]
+        centre[0] += offset
         (write_pcd if path.endswith(".pcd") else write_ply)(path, body, ctype, centre)
-        print("%r %r %r %r" % (centre[0], centre[1], centre[2], R))
+        print("%r %r %r" % tuple(centre))
         return 0
     if sys.argv[1] == "check":
         path = sys.argv[2]
-        cx, cy, cz, r = map(float, sys.argv[3:7])
+        cx, cy, cz = map(float, sys.argv[3:6])
+        r = R
         v = read_ply_vertices(path)
         if not v:
             print("no vertices")
@@ -137,8 +149,9 @@ def main():
         hi = [max(p[k] for p in v) for k in range(3)]
         centre = [(lo[k] + hi[k]) / 2 for k in range(3)]
         size = [(hi[k] - lo[k]) / 2 for k in range(3)]
-        err = max(max(abs(centre[k] - c) for k, c in enumerate((cx, cy, cz))), max(abs(s - r) for s in size))
-        print("bounding box within %.2g of the sphere's (%.2g %% of R)" % (err, 100 * err / r))
+        err = max(max(abs(centre[k] - c) for k, c in enumerate((cx, cy, cz))),
+                  max(abs(size[k] - AXES[k]) for k in range(3)))
+        print("bounding box within %.2g of the ellipsoid's (%.2g %% of 100)" % (err, 100 * err / r))
         return 0 if err <= 0.05 * r else 1
     return 2
 

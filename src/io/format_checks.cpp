@@ -179,6 +179,9 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
     layout.point_size += sizes[i] * counts[i];
     layout.fields.push_back (PcdField{fields[i], sizes[i], types[i], counts[i]});
   }
+  // PCL's point_step, offsets and row_step are 32-bit (FIELDS x COUNT x SIZE reaches 2^39 here).
+  if (layout.point_size > std::numeric_limits<std::uint32_t>::max ())
+    return "a point of " + str (layout.point_size) + " bytes (more than 2^32 - 1)";
   if (!have_width && !have_points)
     return "neither WIDTH nor POINTS";
   if (!have_width)
@@ -188,13 +191,15 @@ checkPcdFile (const std::string& path, PcdLayout& layout)
     return "WIDTH x HEIGHT = " + str (width) + " x " + str (height) + " but POINTS " + str (points);
   if (declared > kMaxPoints)
     return "declares " + str (declared) + " points, more than PCL can index";
+  if (width * layout.point_size > std::numeric_limits<std::uint32_t>::max ())
+    return "a row of " + str (width) + " points of " + str (layout.point_size) + " bytes (more than 2^32 - 1)";
   layout.points = declared;
   layout.width = width;
   layout.height = height;
   if (layout.data_offset > file_size)
     return "ends inside its header";
   const std::uint64_t body = file_size - layout.data_offset;
-  const std::uint64_t bytes = layout.points * layout.point_size; // < 2^31 x 2^37: fits
+  const std::uint64_t bytes = layout.points * layout.point_size; // < 2^31 x 2^32: fits
   const std::string declares =
       "declares " + str (layout.points) + " points of " + str (layout.point_size) + " bytes";
 
@@ -345,6 +350,11 @@ checkPlyFile (const std::string& path, PlyLayout& layout)
     return "no format line";
   layout.format = format;
   layout.data_offset = header.consumed;
+  // An element without properties takes no bytes, so nothing bounds its count by the file
+  // (2^31 - 1 instances of nothing: a loop of that length in the reader).
+  for (const PlyElement& e : layout.elements)
+    if (e.count > 0 && e.properties.empty ())
+      return "element '" + e.name.substr (0, 40) + "' declares " + str (e.count) + " instances without properties";
   const std::uint64_t body = header.file_size >= header.consumed ? header.file_size - header.consumed : 0;
   std::uint64_t need = 0;
   for (const Element& e : elements)

@@ -224,17 +224,22 @@ bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const
 Status toIndexedMesh (const pcl::PolygonMesh& pm, const std::string& path, numerics::IndexedMesh& mesh)
 {
   const std::size_t n = static_cast<std::size_t> (pm.cloud.width) * pm.cloud.height;
-  std::vector<double> xyz (3 * n, 0.0);
   const char* const names[3] = {"x", "y", "z"};
+  const pcl::PCLPointField* field[3] = {nullptr, nullptr, nullptr};
   for (int k = 0; k < 3; ++k)
   {
-    const pcl::PCLPointField* field = nullptr;
     for (const auto& f : pm.cloud.fields)
       if (f.name == names[k])
-        field = &f;
-    if (!field)
+        field[k] = &f;
+    if (!field[k])
       return Status::failure ("'" + path + "' has no vertex coordinate '" + names[k] + "'");
-    const std::string problem = detail::extractField (pm.cloud, *field, k, xyz);
+  }
+  if (pm.cloud.data.size () < n * pm.cloud.point_step)
+    return Status::failure ("'" + path + "': the vertex data is shorter than its header declares");
+  std::vector<double> xyz (3 * n, 0.0);
+  for (int k = 0; k < 3; ++k)
+  {
+    const std::string problem = detail::extractField (pm.cloud, *field[k], k, xyz);
     if (!problem.empty ())
       return Status::failure ("'" + path + "': " + problem);
   }

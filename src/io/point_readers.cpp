@@ -88,6 +88,18 @@ private:
   std::uint64_t left_ = 0;
 };
 
+/** \a token as a whole as double: from_chars, with one leading '+' allowed ("+-5" is not a number). */
+bool parseNumber (const std::string& token, double& value)
+{
+  const bool plus = !token.empty () && token[0] == '+';
+  if (plus && (token.size () == 1 || token[1] == '+' || token[1] == '-'))
+    return false;
+  const char* first = token.data () + (plus ? 1 : 0);
+  const char* last = token.data () + token.size ();
+  const auto r = std::from_chars (first, last, value);
+  return r.ec == std::errc () && r.ptr == last;
+}
+
 bool isSpace (int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 
 /** The next whitespace-separated token of an ascii body as double; false at the end or on a token
@@ -107,10 +119,7 @@ bool nextNumber (ByteReader& in, double& value, std::string& token)
   }
   if (token.empty ())
     return false;
-  const char* first = token.data () + (token[0] == '+' ? 1 : 0);
-  const char* last = token.data () + token.size ();
-  const auto r = std::from_chars (first, last, value);
-  return r.ec == std::errc () && r.ptr == last;
+  return parseNumber (token, value);
 }
 
 /** PCL's datatype of a PCD field (TYPE, SIZE). */
@@ -188,6 +197,8 @@ bool storeValue (double v, std::uint8_t datatype, std::uint8_t* p)
 void reverseBytes (std::uint8_t* p, std::size_t n) { std::reverse (p, p + n); }
 
 constexpr bool kHostIsLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+// PCD bodies are little-endian and copied as they are; the PLY swap assumes the same host.
+static_assert (kHostIsLittleEndian, "the PCD and PLY readers assume a little-endian host");
 
 void initBlob (pcl::PCLPointCloud2& blob, std::uint64_t width, std::uint64_t height, std::uint64_t point_step)
 {
@@ -284,9 +295,7 @@ readPcdBody (const std::string& path, const PcdLayout& layout, pcl::PCLPointClou
         if (!(ls >> token))
           return "body line " + str (line_number) + " has " + str (values) + " values, the fields need " + str (per_point);
         double v = 0.0;
-        const char* first = token.data () + (token[0] == '+' ? 1 : 0);
-        const auto r = std::from_chars (first, token.data () + token.size (), v);
-        if (r.ec != std::errc () || r.ptr != token.data () + token.size ())
+        if (!parseNumber (token, v))
           return "body line " + str (line_number) + ": '" + token.substr (0, 40) + "' is not a number";
         if (!storeValue (v, blob.fields[k].datatype, record + blob.fields[k].offset + c * size))
           return "body line " + str (line_number) + ": " + token.substr (0, 40) + " does not fit field '" +
@@ -524,8 +533,19 @@ readPlyBody (const std::string& path, const PlyLayout& layout, pcl::PCLPointClou
     if (nextNumber (in, v, token) || !token.empty ())
       return "more values after the last element than the header declares ('" + token.substr (0, 40) + "')";
   }
-  else if (in.left () > 2)
-    return str (in.left ()) + " bytes after the last element: the header does not describe the body";
+  else
+  {
+    const std::uint64_t left = in.left ();
+    bool line_end = left <= 2;
+    for (std::uint64_t k = 0; k < left && line_end; ++k)
+    {
+      const int c = in.peek ();
+      in.skip ();
+      line_end = c == '\n' || c == '\r';
+    }
+    if (!line_end)
+      return str (left) + " bytes after the last element: the header does not describe the body";
+  }
   return "";
 }
 

@@ -654,8 +654,11 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   // Finest resolutions from the last level that held the surface down by the level ratio, each
   // with the same levels below it (one level alone at that resolution does not hold it either);
   // the first that gives a surface is kept.
+  // At most kClampAttempts (a level ratio of 0.9 from 1024 would give 40; each attempt is a run).
+  constexpr int kClampAttempts = 4;
   LevelSetPDEParameters clamped = p;
-  for (int r = *(at - 1); r >= 16; r = static_cast<int> (std::lround (r * p.level_ratio)))
+  int attempts = 0;
+  for (int r = *(at - 1); r >= 16 && attempts < kClampAttempts; r = static_cast<int> (std::lround (r * p.level_ratio)), ++attempts)
   {
     clamped.resolution = r;
     if (!validate (clamped).ok)

@@ -38,15 +38,16 @@ dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original,
       repeated[order[k]] = 1, ++count;
   if (count == 0)
     return 0;
+  // Cleared first, then set for the kept points: an index listed twice (indices {0, ..., 9, 0})
+  // is a repeat of itself, and its second entry must not clear the first's slot.
+  for (std::size_t j = 0; j < n; ++j)
+    compact[original[j]] = -1;
   std::size_t kept = 0;
   for (std::size_t j = 0; j < n; ++j)
   {
-    const int i = original[j];
     if (repeated[j])
-    {
-      compact[i] = -1;
       continue;
-    }
+    const int i = original[j];
     compact[i] = static_cast<int> (kept);
     original[kept] = i;
     world[kept++] = world[j];

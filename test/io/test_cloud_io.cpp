@@ -406,6 +406,17 @@ TEST (CloudIO, CraftedPcdFilesAreRefusedWithTheReason)
   expectRefusedPcd ("ascii_long_line", pcdHeader ("2", "2", "ascii") + "1 2 3\n4 5 6 7\n", "more values");
   expectRefusedPcd ("ascii_int_range", pcdHeader ("1", "1", "ascii", "FIELDS x y z\nSIZE 1 4 4\nTYPE U F F\nCOUNT 1 1 1\n") +
                     "300 2 3\n", "does not fit field 'x'");
+  // A point record beyond PCL's 32-bit point_step (600 fields x COUNT 2^20 x 8 bytes): the
+  // product of points and size wrapped before (review: a null copy in binary_compressed).
+  {
+    std::string names, sizes, types, counts;
+    for (int i = 0; i < 600; ++i)
+      names += " f" + std::to_string (i), sizes += " 8", types += " F", counts += " 1048576";
+    expectRefusedPcd ("point_over_32bit", pcdHeader ("1073741824", "1073741824", "binary_compressed",
+                      "FIELDS x y z" + names + "\nSIZE 4 4 4" + sizes + "\nTYPE F F F" + types + "\nCOUNT 1 1 1" +
+                      counts + "\n") + std::string ("\x01\0\0\0\0\0\0\0\0", 9), "more than 2^32 - 1");
+  }
+  expectRefusedPcd ("plus_minus", pcdHeader ("1", "1", "ascii") + "1 +-5 3\n", "'+-5' is not a number");
   {
     std::string body;
     put<std::uint32_t> (body, 8, false);
@@ -470,6 +481,10 @@ TEST (CloudIO, CraftedPlyFilesAreRefusedWithTheReason)
            "property float y\nproperty float z\nend_header\n" + floats (2) + floats (1), "12 bytes after the last element");
   refused ("property_missing_ascii", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
            "property float z\nend_header\n1 2 3 4\n5 6 7 8\n", "more values after the last element");
+  refused ("empty_element", "ply\nformat ascii 1.0\nelement nothing 2147483647\nelement vertex 1\n" + xyz +
+           "end_header\n1 2 3\n", "instances without properties");
+  refused ("trailing_bytes", "ply\nformat binary_little_endian 1.0\nelement vertex 1\n" + xyz + "end_header\n" +
+           floats (1) + "ab", "2 bytes after the last element");
   refused ("uchar_range", "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar x\nproperty float y\n"
            "property float z\nend_header\n256 2 3\n", "does not fit property 'x'");
 }

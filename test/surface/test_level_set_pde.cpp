@@ -3,6 +3,7 @@
 
 #include <pcl_ext/geometry/mesh_topology.h>
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/io.h>
@@ -541,6 +542,34 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   lsp.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_NE (lsp.getLastError ().find ("[4, 64]"), std::string::npos) << lsp.getLastError ();
+}
+
+TEST (LevelSetPDE, IndicesListedTwiceCountOnce)
+{
+  // Review finding: an index listed twice cleared the slot of its first entry (the point then
+  // vanished from every neighbour query). Each listed position counts once, the rest is said.
+  const t::Shape shape = t::sphere ();
+  const auto cloud = t::dropNormals (*shape.sample (kPoints, kSeed));
+  auto indices = std::make_shared<pcl::Indices> ();
+  for (std::size_t i = 0; i < cloud->size (); ++i)
+    indices->push_back (static_cast<pcl::index_t> (i));
+  for (int i = 0; i < 100; ++i)
+    indices->push_back (i);
+  // The maps between input and prepared points agree both ways for every kept point.
+  pcl_ext::detail::PreparedInput in;
+  pcl_ext::detail::prepareInput (*cloud, *indices, false, in);
+  ASSERT_EQ (in.points.size (), cloud->size ());
+  EXPECT_EQ (in.duplicates, 100u);
+  for (std::size_t j = 0; j < in.original.size (); ++j)
+    ASSERT_EQ (in.compact[in.original[j]], static_cast<int> (j)) << "prepared point " << j;
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setIndices (indices);
+  const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, 32, lsp);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  EXPECT_LT (t::surfaceError (mesh, shape).mean, kMeanErrorVoxels * voxel (*cloud, 32));
+  ASSERT_EQ (lsp.getLastWarnings ().size (), 1u);
+  EXPECT_EQ (lsp.getLastWarnings ()[0].rfind ("100 of " + std::to_string (cloud->size () + 100), 0), 0u)
+    << lsp.getLastWarnings ()[0];
 }
 
 TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)

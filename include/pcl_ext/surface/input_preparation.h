@@ -57,16 +57,17 @@ constexpr double kOutlierMinClusterFraction = 0.002;
 constexpr std::size_t kOutlierMinClusterPoints = 10;
 std::size_t findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& flags);
 
-/** \brief Copy the finite points of \a cloud (restricted to \a indices) into the unit frame;
-  * normals are copied when \a use_normals and the type has them (non-finite ones become zero,
-  * which the numerics replace by PCA normals). With \a remove_outliers the points findOutliers
-  * flags are dropped like non-finite ones (counted in out.outliers), before the frame is set. */
 /** \brief Drop the points of \a world whose coordinates equal an earlier point's (the first in
   * input order is kept; \a original and \a compact are updated). Repeated points add nothing to a
   * surface but weight: they would count twice in the spline fit, the point areas of the winding
   * number and the outlier clusters (and make an RBF patch singular). \return how many. */
 std::size_t dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact);
 
+/** \brief Copy the finite points of \a cloud (restricted to \a indices) into the unit frame;
+  * normals are copied when \a use_normals and the type has them (non-finite ones become zero,
+  * which the numerics replace by PCA normals). Repeated coordinates are dropped (dropDuplicates,
+  * counted in out.duplicates). With \a remove_outliers the points findOutliers
+  * flags are dropped like non-finite ones (counted in out.outliers), before the frame is set. */
 template <typename PointT> void
 prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, bool use_normals,
               PreparedInput& out, bool remove_outliers = false)
