@@ -50,27 +50,38 @@ leftovers() { # leftovers OUTPUT: the output or a temporary file of it exists
   [[ -e $1 ]] || compgen -G "$1.tmp-*" >/dev/null || compgen -G "$(dirname "$1")/.pcl_ext-*" >/dev/null
 }
 
-# expect_refused CASE OUTPUT ARGS...: non-zero, one error line, nothing written.
-expect_refused() {
-  local name=$1 output=$2
-  shift 2
-  run "$@"
-  local lines
-  lines=$(wc -l <err.txt)
+# judge CASE OUTPUT MESH_OK: the verdict on the last run. A refusal passes when it exits non-zero
+# (not a crash; 130 after a signal), prints exactly one stderr line "pcd_to_mesh: error: ..." and
+# leaves nothing; with MESH_OK=yes a complete mesh (exit 0) passes too, and warning lines are not
+# counted (inputs of unknown validity: the fuzzers' corpus, damaged headers).
+judge() {
+  local name=$1 output=$2 mesh_ok=$3 faces lines
+  faces=$(grep -a -m1 '^element face' "$output" 2>/dev/null | awk '{print $3}')
+  if [[ $mesh_ok == yes ]]; then lines=$(grep -a -vc warning err.txt); else lines=$(wc -l <err.txt); fi
   if [[ $rc -eq 137 ]]; then
     row FAIL "$name" "hung (killed after 60 s)"
-  elif [[ $rc -eq 0 ]]; then
-    row FAIL "$name" "exit 0"
   elif [[ $rc -ge 128 && $rc -ne 130 ]]; then
     row FAIL "$name" "crashed (exit $rc): $(head -c 200 err.txt)"
+  elif [[ $rc -eq 0 && $mesh_ok == yes && -n $faces && $faces -gt 0 ]]; then
+    row PASS "$name" "$faces faces"
+  elif [[ $rc -eq 0 ]]; then
+    row FAIL "$name" "exit 0$([[ $mesh_ok == yes ]] && echo ' without a complete mesh')"
   elif [[ $lines -ne 1 ]] || ! grep -a -q '^pcd_to_mesh: error: ' err.txt; then
     row FAIL "$name" "$lines stderr lines: $(head -c 200 err.txt | tr '\n' '|')"
   elif leftovers "$output"; then
     row FAIL "$name" "output or temporary file left"
   else
-    row PASS "$name" "rc $rc: $(cut -c1-100 err.txt)"
+    row PASS "$name" "rc $rc: $(grep -a -v warning err.txt | cut -c1-100)"
   fi
   rm -f "$output"
+}
+
+# expect_refused CASE OUTPUT ARGS...: refused (see judge).
+expect_refused() {
+  local name=$1 output=$2
+  shift 2
+  run "$@"
+  judge "$name" "$output" no
 }
 
 # expect_mesh CASE OUTPUT ARGS...: exit 0 and a complete PLY.
@@ -90,31 +101,13 @@ expect_mesh() {
   rm -f "$output"
 }
 
-# expect_handled CASE OUTPUT ARGS...: either a complete mesh (exit 0) or refused as above; never a
-# crash, a hang or a partial file (inputs of unknown validity: the fuzzers' corpus).
+# expect_handled CASE OUTPUT ARGS...: a complete mesh or refused (see judge); never a crash, a
+# hang or a partial file.
 expect_handled() {
   local name=$1 output=$2
   shift 2
   run "$@"
-  local faces lines
-  faces=$(grep -a -m1 '^element face' "$output" 2>/dev/null | awk '{print $3}')
-  lines=$(grep -a -vc warning err.txt)
-  if [[ $rc -eq 137 ]]; then
-    row FAIL "$name" "hung (killed after 60 s)"
-  elif [[ $rc -ge 128 && $rc -ne 130 ]]; then
-    row FAIL "$name" "crashed (exit $rc): $(head -c 200 err.txt)"
-  elif [[ $rc -eq 0 && -n $faces && $faces -gt 0 ]]; then
-    row PASS "$name" "$faces faces"
-  elif [[ $rc -eq 0 ]]; then
-    row FAIL "$name" "exit 0 without a complete mesh"
-  elif [[ $lines -ne 1 ]] || ! grep -a -q '^pcd_to_mesh: error: ' err.txt; then
-    row FAIL "$name" "$lines stderr lines: $(head -c 200 err.txt | tr '\n' '|')"
-  elif leftovers "$output"; then
-    row FAIL "$name" "output or temporary file left"
-  else
-    row PASS "$name" "rc $rc: $(grep -a -v warning err.txt | cut -c1-90)"
-  fi
-  rm -f "$output"
+  judge "$name" "$output" yes
 }
 
 # expect_sphere CASE FILE BODY TYPE OFFSET ARGS...: the sphere of sweep_files.py written as FILE

@@ -15,8 +15,12 @@ semi-axis and centre on each axis, so that swapped or negated axes are seen too.
       Exit 0 when the mesh's bounding box is the ellipsoid's within 5 % of 100 (centre and size).
 """
 import math
+import os
 import struct
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "test", "fuzz"))
+from make_seeds import lzf_literals  # noqa: E402  (the LZF stream of the seeds' compressed PCDs)
 
 N = 600
 R = 100.0
@@ -48,16 +52,6 @@ def sphere(centre, integral):
             p = [round(v) for v in p]
         out.append((p, n))
     return out
-
-
-def lzf_literals(b):
-    """An LZF stream of literal runs only (control byte = run length - 1, at most 32 bytes)."""
-    o = bytearray()
-    for i in range(0, len(b), 32):
-        chunk = b[i:i + 32]
-        o.append(len(chunk) - 1)
-        o += chunk
-    return bytes(o)
 
 
 def write_pcd(path, body, ctype, centre):

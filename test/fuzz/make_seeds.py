@@ -82,18 +82,23 @@ def ply(fmt, ctype, normals, faces):
     return head.encode() + body
 
 
-for kind in ("ascii", "binary", "binary_compressed"):
-    for ctype in PCD_TYPES:
-        for normals in (False, True):
-            out("pcd", "%s_%s%s.pcd" % (kind, ctype, "_n" if normals else ""), pcd(kind, ctype, normals))
-for fmt in ("ascii", "binary_little_endian", "binary_big_endian"):
-    for ctype in PLY_TYPES:
-        for normals in (False, True):
-            out("ply", "%s_%s%s.ply" % (fmt, ctype, "_n" if normals else ""), ply(fmt, ctype, normals, False))
-    out("ply", "%s_mesh.ply" % fmt, ply(fmt, "float", True, True))
-out("xyz", "xyz.xyz", "".join("%r %r %r\n" % p for p in P))
-out("xyz", "xyzn.xyz", "".join("%r %r %r %r %r %r\n" % (p + n) for p, n in zip(P, N)))
-out("xyz", "comments.xyz", "# a comment\n" + "".join("%r, %r, %r\n\n" % p for p in P))
-out("off", "box.off", "OFF\n# box\n8 6 0\n" + "".join("%d %d %d\n" % p for p in P) +
-    "".join("4 %d %d %d %d\n" % q for q in [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]))
-out("off", "coff.off", "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n3 0 1 2\n")
+def main():
+    for kind in ("ascii", "binary", "binary_compressed"):
+        for ctype in PCD_TYPES:
+            for normals in (False, True):
+                out("pcd", "%s_%s%s.pcd" % (kind, ctype, "_n" if normals else ""), pcd(kind, ctype, normals))
+    for fmt in ("ascii", "binary_little_endian", "binary_big_endian"):
+        for ctype in PLY_TYPES:
+            for normals in (False, True):
+                out("ply", "%s_%s%s.ply" % (fmt, ctype, "_n" if normals else ""), ply(fmt, ctype, normals, False))
+        out("ply", "%s_mesh.ply" % fmt, ply(fmt, "float", True, True))
+    out("xyz", "xyz.xyz", "".join("%r %r %r\n" % p for p in P))
+    out("xyz", "xyzn.xyz", "".join("%r %r %r %r %r %r\n" % (p + n) for p, n in zip(P, N)))
+    out("xyz", "comments.xyz", "# a comment\n" + "".join("%r, %r, %r\n\n" % p for p in P))
+    out("off", "box.off", "OFF\n# box\n8 6 0\n" + "".join("%d %d %d\n" % p for p in P) +
+        "".join("4 %d %d %d %d\n" % q for q in [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]))
+    out("off", "coff.off", "COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n3 0 1 2\n")
+
+
+if __name__ == "__main__":
+    main()

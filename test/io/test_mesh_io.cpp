@@ -129,25 +129,20 @@ TEST (ReadOFF, MalformedFilesFailWithTheReason)
   }
   fs::remove (path);
   EXPECT_FALSE (pcl_ext::io::readOFF (path, m).ok); // missing
-  // Found by fuzzing: counts the file cannot hold were allocated first (out of memory).
+  // Found by fuzzing: counts the file cannot hold were allocated first (out of memory): 10^14
+  // declared vertices, a face of 4.6e15 vertices on a short line.
+  const std::pair<std::string, std::string> huge[] = {
+      {"OFF\n100000000000000 1 0\n0 0 0\n", "can hold"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4666666666666666 0 1 2\n", "bad face at line 6"}};
+  for (const auto& [content, reason] : huge)
   {
-    const std::string path = tempPath ("huge.off");
-    write (path, "OFF\n100000000000000 1 0\n0 0 0\n");
-    IndexedMesh m;
-    const Status st = pcl_ext::io::readOFF (path, m);
+    const std::string file = tempPath ("huge.off");
+    write (file, content);
+    IndexedMesh mesh;
+    const Status st = pcl_ext::io::readOFF (file, mesh);
     EXPECT_FALSE (st.ok);
-    EXPECT_NE (st.message.find ("can hold"), std::string::npos) << st.message;
-    fs::remove (path);
-  }
-  {
-    // Fuzzing: a face that declares 4.6e15 vertices on a short line was allocated first.
-    const std::string path = tempPath ("hugeface.off");
-    write (path, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4666666666666666 0 1 2\n");
-    IndexedMesh m;
-    const Status st = pcl_ext::io::readOFF (path, m);
-    EXPECT_FALSE (st.ok);
-    EXPECT_NE (st.message.find ("bad face at line 6"), std::string::npos) << st.message;
-    fs::remove (path);
+    EXPECT_NE (st.message.find (reason), std::string::npos) << st.message;
+    fs::remove (file);
   }
 }
 
