@@ -215,8 +215,7 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
   if (float32_coordinates)
   {
     const double extent = (hi - lo).maxCoeff ();
-    const float far = static_cast<float> (largest);
-    const double step = static_cast<double> (std::nextafter (far, std::numeric_limits<float>::infinity ())) - far;
+    const double step = numerics::floatStepAt (largest);
     if (extent > 0.0 && step > numerics::kPrecisionWarningFraction * extent)
     {
       std::ostringstream o;

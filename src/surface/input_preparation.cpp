@@ -16,6 +16,28 @@ namespace pcl_ext {
 
 namespace detail {
 
+void
+dropFlagged (const std::vector<char>& flags, std::vector<Eigen::Vector3d>& world, std::vector<int>& original,
+             std::vector<int>& compact)
+{
+  // Cleared first, then set for the kept points: an index listed twice (indices {0, ..., 9, 0})
+  // must not have its kept entry's slot cleared by the dropped one.
+  for (const int i : original)
+    compact[i] = -1;
+  std::size_t kept = 0;
+  for (std::size_t j = 0; j < world.size (); ++j)
+  {
+    if (flags[j])
+      continue;
+    const int i = original[j];
+    compact[i] = static_cast<int> (kept);
+    original[kept] = i;
+    world[kept++] = world[j];
+  }
+  world.resize (kept);
+  original.resize (kept);
+}
+
 std::size_t
 dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact)
 {
@@ -36,24 +58,8 @@ dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original,
   for (std::size_t k = 1; k < n; ++k)
     if (world[order[k]] == world[order[k - 1]])
       repeated[order[k]] = 1, ++count;
-  if (count == 0)
-    return 0;
-  // Cleared first, then set for the kept points: an index listed twice (indices {0, ..., 9, 0})
-  // is a repeat of itself, and its second entry must not clear the first's slot.
-  for (std::size_t j = 0; j < n; ++j)
-    compact[original[j]] = -1;
-  std::size_t kept = 0;
-  for (std::size_t j = 0; j < n; ++j)
-  {
-    if (repeated[j])
-      continue;
-    const int i = original[j];
-    compact[i] = static_cast<int> (kept);
-    original[kept] = i;
-    world[kept++] = world[j];
-  }
-  world.resize (kept);
-  original.resize (kept);
+  if (count > 0)
+    dropFlagged (repeated, world, original, compact);
   return count;
 }
 

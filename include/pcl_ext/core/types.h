@@ -3,6 +3,8 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
+#include <limits>
 #include <functional>
 #include <string>
 #include <vector>
@@ -46,6 +48,13 @@ struct Frame
   * cell at resolution 256, where the quantisation starts to show in the mesh's shading; it is
   * reached 840 extents from the origin (a 100 m tile at 84 km, a 1 m object at 840 m). */
 constexpr double kPrecisionWarningFraction = 1e-4;
+
+/** \brief The distance between a float32 value of magnitude \a magnitude and the next one up. */
+inline double floatStepAt (double magnitude)
+{
+  const float f = static_cast<float> (magnitude);
+  return static_cast<double> (std::nextafter (f, std::numeric_limits<float>::infinity ())) - f;
+}
 
 /** \brief Progress report: fraction in [0, 1] and phase name; return false to cancel. */
 using ProgressCallback = std::function<bool (double fraction, const std::string& phase)>;

@@ -61,6 +61,11 @@ std::size_t findOutliers (const std::vector<Eigen::Vector3d>& points, std::vecto
   * input order is kept; \a original and \a compact are updated). Repeated points add nothing to a
   * surface but weight: they would count twice in the spline fit, the point areas of the winding
   * number and the outlier clusters (and make an RBF patch singular). \return how many. */
+/** \brief Remove the points j with \a flags[j] from \a world and \a original, and renumber
+  * \a compact (-1 for every removed input index, the new position for the kept ones). */
+void dropFlagged (const std::vector<char>& flags, std::vector<Eigen::Vector3d>& world, std::vector<int>& original,
+                  std::vector<int>& compact);
+
 std::size_t dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact);
 
 /** \brief Copy the finite points of \a cloud (restricted to \a indices) into the unit frame;
@@ -92,23 +97,7 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
     std::vector<char> flags;
     out.outliers = findOutliers (world, flags);
     if (out.outliers > 0)
-    {
-      std::size_t kept = 0;
-      for (std::size_t j = 0; j < world.size (); ++j)
-      {
-        const int i = out.original[j];
-        if (flags[j])
-        {
-          out.compact[i] = -1;
-          continue;
-        }
-        out.compact[i] = static_cast<int> (kept);
-        out.original[kept] = i;
-        world[kept++] = world[j];
-      }
-      world.resize (kept);
-      out.original.resize (kept);
-    }
+      dropFlagged (flags, world, out.original, out.compact);
   }
   out.frame = numerics::Frame::fromBoundingBox (world);
   out.points.resize (world.size ());

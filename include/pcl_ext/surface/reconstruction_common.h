@@ -17,7 +17,6 @@
 #include <pcl/point_cloud.h>
 
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -77,8 +76,7 @@ reportInputWarnings (const std::string& class_name, const PreparedInput& in, std
   // Float coordinates far from the origin for the cloud's size (issue 11: a LiDAR tile at 6e5 m):
   // the points arrived quantised, and the mesh's float vertices are as coarse.
   const double largest = in.frame.center.cwiseAbs ().maxCoeff () + 0.5 * in.frame.scale;
-  const float far = static_cast<float> (largest);
-  const double step = static_cast<double> (std::nextafter (far, std::numeric_limits<float>::infinity ())) - far;
+  const double step = numerics::floatStepAt (largest);
   if (in.frame.scale > 0.0 && step > numerics::kPrecisionWarningFraction * in.frame.scale)
   {
     std::ostringstream o;
