@@ -80,6 +80,7 @@ pcl_ext_add_library(numerics
   src/geometry/vertex_welding.cpp
   src/geometry/mesh_metrics.cpp
   src/grid/implicit_field.cpp
+  src/grid/field_boolean.cpp
   src/grid/vertex_projection.cpp
   src/level_set_pde/rbf_distance.cpp
   src/level_set_pde/co_volume.cpp
@@ -96,6 +97,7 @@ pcl_ext_add_library(surface
   src/surface/level_set_pde.cpp
   src/surface/tv_spline.cpp
   src/surface/pcl_mesh.cpp
+  src/surface/boolean.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
 )

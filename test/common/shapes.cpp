@@ -100,6 +100,22 @@ sphere (double radius)
   return s;
 }
 
+pcl::PointCloud<pcl::PointNormal>::Ptr
+translated (const pcl::PointCloud<pcl::PointNormal>& cloud, const Eigen::Vector3d& offset)
+{
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (cloud);
+  for (auto& p : *out)
+    p.getVector3fMap () = (p.getVector3fMap ().cast<double> () + offset).cast<float> ();
+  return out;
+}
+
+double
+lensVolume (double r, double d)
+{
+  // Two spherical caps of height r - d/2: pi (4r + d) (2r - d)^2 / 12.
+  return kPi * (4.0 * r + d) * (2.0 * r - d) * (2.0 * r - d) / 12.0;
+}
+
 Shape
 torus (double R, double r)
 {

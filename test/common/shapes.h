@@ -38,6 +38,12 @@ Shape dumbbell (double rod);
 /** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
 Shape sphereWithoutCaps (double cut = 0.92);
 
+/** The cloud moved by \a offset (normals kept). */
+pcl::PointCloud<pcl::PointNormal>::Ptr translated (const pcl::PointCloud<pcl::PointNormal>& cloud,
+                                                   const Eigen::Vector3d& offset);
+/** Volume of the lens where two balls of radius \a r with centres \a d apart overlap (0 <= d <= 2r). */
+double lensVolume (double r, double d);
+
 /** Copy xyz only. */
 pcl::PointCloud<pcl::PointXYZ>::Ptr dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud);
 /** Flip the normal of every other point (unoriented input). */
