@@ -10,6 +10,7 @@
 #include "cli_args.h"
 #include "mesh_view.h"
 
+#include <pcl_ext/surface/boolean.h>
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/core/timing.h>
 #include <pcl_ext/io/cloud_io.h>
@@ -70,6 +71,9 @@ extern "C" void onInterrupt (int) { g_interrupted = 1; }
 struct Options
 {
   std::string input, output;
+  std::string second_input;        ///< B of "A B OUTPUT -union|-intersection|-difference" (empty: none)
+  bool boolean = false;
+  pcl_ext::BooleanOperation operation = pcl_ext::BooleanOperation::Union;
   Method method = Method::levelset;
   Parameters params;              ///< -method levelset
   TVParameters tv;                ///< -method tvspline
@@ -106,8 +110,10 @@ std::string formatNumber (double v)
 void printHelp (const std::string& name, const pcl_ext::tools::ArgParser& parser)
 {
   parser.printHelpPage (
-      "Usage: " + name + " [INPUT OUTPUT] [options]\n\n"
-      "Reconstructs a watertight triangle mesh from a point cloud.\n"
+      "Usage: " + name + " [INPUT OUTPUT] [options]\n"
+      "       " + name + " A B OUTPUT -union|-intersection|-difference [options]\n\n"
+      "Reconstructs a watertight triangle mesh from a point cloud; with two clouds and an operation,\n"
+      "the union, intersection or difference (A minus B) of their reconstructions as one surface.\n"
       "  INPUT   .pcd, .ply, or .xyz/.txt text ('x y z' or 'x y z nx ny nz' per line); normals are\n"
       "          used when present, finite and non-zero (else levelset uses PCA normals inside the\n"
       "          library, tvspline estimates and orients them, see below)\n"
@@ -179,6 +185,12 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         n (pcl_ext::detail::kOutlierLinkFactor) + " median " + n (pcl_ext::detail::kOutlierK) +
                         "-NN distances, are dropped)");
   parser.addSwitch ("-quiet", opt.quiet, "print errors only");
+  bool op_union = false, op_intersection = false, op_difference = false;
+  parser.beginSection ("Boolean operations (A B OUTPUT; each input reconstructed with the options above, the fields\n"
+                       "combined on the finer of the two grids):");
+  parser.addSwitch ("-union", op_union, "inside A or inside B");
+  parser.addSwitch ("-intersection", op_intersection, "inside A and inside B (an empty result is an error)");
+  parser.addSwitch ("-difference", op_difference, "inside A and outside B (an empty result is an error)");
   std::string screenshot_size;
   parser.beginSection ("Viewer (after the mesh is written; needs an X display, else run under\n"
                        "xvfb-run -a -s \"-screen 0 1600x1200x24\"):");
@@ -332,7 +344,25 @@ bool parseArguments (int argc, char** argv, Options& opt)
       throw Failure ("invalid parameters: " + status.message);
   }
 
-  if (files.empty ())
+  const int operations = int (op_union) + int (op_intersection) + int (op_difference);
+  if (operations > 1)
+    throw Failure ("-union, -intersection and -difference exclude each other");
+  opt.boolean = operations == 1;
+  opt.operation = op_intersection ? pcl_ext::BooleanOperation::Intersection
+                : op_difference   ? pcl_ext::BooleanOperation::Difference
+                                  : pcl_ext::BooleanOperation::Union;
+  if (opt.boolean)
+  {
+    if (files.size () != 3)
+      throw Failure (std::string ("-") + pcl_ext::numerics::toString (opt.operation) + " expects A B OUTPUT, got " +
+                     std::to_string (files.size ()) + " file argument(s) (see -h)");
+    opt.input = files[0];
+    opt.second_input = files[1];
+    opt.output = files[2];
+  }
+  else if (files.size () == 3)
+    throw Failure ("three file arguments need -union, -intersection or -difference (A B OUTPUT; see -h)");
+  else if (files.empty ())
   {
     opt.demo = true;
     opt.input = findDemoInput ();
@@ -353,6 +383,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   std::error_code ec;
   if (fs::exists (opt.output, ec) && fs::equivalent (opt.input, opt.output, ec))
     throw Failure ("output '" + opt.output + "' is the input file");
+  if (opt.boolean && fs::exists (opt.output, ec) && fs::equivalent (opt.second_input, opt.output, ec))
+    throw Failure ("output '" + opt.output + "' is the input file '" + opt.second_input + "'");
   return true;
 }
 
@@ -533,13 +565,15 @@ pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, Tim
 }
 
 template <typename PointT>
-pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, const Options& opt, Timings& t)
+pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, const Options& opt, Timings& t,
+                          pcl_ext::numerics::ImplicitField& field)
 {
   pcl::LevelSetPDE<PointT> lsp;
   lsp.setParameters (opt.params);
   lsp.setUseNormals (opt.use_normals);
   lsp.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, t);
+  field = lsp.getImplicitField ();
   const auto& r = lsp.getLastResult ();
   t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
@@ -662,12 +696,14 @@ void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStat
   std::cout << o.str () << std::flush;
 }
 
-pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, const Options& opt, Timings& t)
+pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, const Options& opt, Timings& t,
+                                  pcl_ext::numerics::ImplicitField& field)
 {
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setParameters (opt.tv);
   tvs.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, t);
+  field = tvs.getImplicitField ();
   const auto& r = tvs.getLastResult ();
   t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}};
@@ -714,23 +750,36 @@ void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Ei
 }
 
 /** -screenshot and -view: the mesh is already written, a failure here keeps it. */
-void showResult (const Options& opt, const LoadedCloud& in, const pcl::PolygonMesh& mesh, const Timings& t)
+void showResult (const Options& opt, const std::vector<const LoadedCloud*>& inputs, const pcl::PolygonMesh& mesh,
+                 const Timings& t, const Eigen::Vector3d& origin)
 {
   pcl_ext::view::Scene scene;
-  auto points = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  if (in.with_normals)
-    pcl::copyPointCloud (*in.with_normals, *points);
-  else
-    *points = *in.xyz;
-  scene.clouds.push_back (points);
+  std::size_t finite_points = 0;
+  for (const LoadedCloud* in : inputs)
+  {
+    auto points = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+    if (in->with_normals)
+      pcl::copyPointCloud (*in->with_normals, *points);
+    else
+      *points = *in->xyz;
+    // The clouds hold (file - their origin); shown relative to the mesh's \a origin.
+    const Eigen::Vector3f shift = (in->origin - origin).cast<float> ();
+    if (!shift.isZero ())
+      for (auto& p : *points)
+        p.getVector3fMap () += shift;
+    scene.clouds.push_back (points);
+    finite_points += in->finite_points;
+  }
   scene.meshes.push_back (std::make_shared<pcl::PolygonMesh> (mesh));
   const int resolution = opt.method == Method::tvspline ? opt.tv.resolution : opt.params.resolution;
   std::ostringstream title;
   title << "pcd_to_mesh: " << (opt.method == Method::tvspline ? "tvspline" : "levelset") << ", resolution "
         << resolution << ", " << std::fixed << std::setprecision (2) << t.normals + t.reconstruct << " s - "
         << fs::path (opt.input).filename ().string ();
+  if (opt.boolean)
+    title << " " << pcl_ext::numerics::toString (opt.operation) << " " << fs::path (opt.second_input).filename ().string ();
   scene.title = title.str ();
-  scene.cloud_label = "input: " + std::to_string (in.finite_points) + " points";
+  scene.cloud_label = (inputs.size () > 1 ? "inputs: " : "input: ") + std::to_string (finite_points) + " points";
   scene.mesh_label = "mesh: " + std::to_string (mesh.cloud.width * mesh.cloud.height) + " vertices, " +
                      std::to_string (mesh.polygons.size ()) + " triangles";
   const char* phase = "-screenshot";
@@ -767,6 +816,41 @@ void showResult (const Options& opt, const LoadedCloud& in, const pcl::PolygonMe
   }
 }
 
+/** One input: loaded, described, reconstructed with the chosen method. */
+struct Reconstructed
+{
+  LoadedCloud in;
+  pcl::PolygonMesh mesh;
+  pcl_ext::numerics::ImplicitField field;
+};
+
+Reconstructed reconstructInput (const Options& opt, Timings& t)
+{
+  Reconstructed r;
+  const auto start = std::chrono::steady_clock::now ();
+  r.in = loadCloud (opt.input, opt.use_normals);
+  t.load = secondsSince (start);
+  for (const std::string& w : r.in.warnings)
+    std::cerr << "pcd_to_mesh: warning: " << w << "\n";
+  if (g_interrupted)
+    throw Failure ("interrupted");
+  if (opt.method == Method::tvspline)
+  {
+    if (!opt.quiet)
+      printTVSplineParameters (opt, r.in);
+    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, r.in, t);
+    r.mesh = computeTVSpline (cloud, opt, t, r.field);
+  }
+  else
+  {
+    if (!opt.quiet)
+      printParameters (opt, r.in);
+    r.mesh = r.in.with_normals ? compute<pcl::PointNormal> (r.in.with_normals, opt, t, r.field)
+                               : compute<pcl::PointXYZ> (r.in.xyz, opt, t, r.field);
+  }
+  return r;
+}
+
 int run (int argc, char** argv)
 {
   Options opt;
@@ -789,30 +873,69 @@ int run (int argc, char** argv)
   sigaction (SIGTERM, &action, nullptr);
 
   Timings t;
-  auto start = std::chrono::steady_clock::now ();
-  const LoadedCloud in = loadCloud (opt.input, opt.use_normals);
-  t.load = secondsSince (start);
-  for (const std::string& w : in.warnings)
-    std::cerr << "pcd_to_mesh: warning: " << w << "\n";
-  if (g_interrupted)
-    throw Failure ("interrupted");
-  pcl::PolygonMesh mesh;
-  if (opt.method == Method::tvspline)
+  Reconstructed a;
+  try
   {
+    a = reconstructInput (opt, t);
+  }
+  catch (const Failure& e)
+  {
+    if (g_interrupted || !opt.boolean)
+      throw;
+    throw Failure ("A '" + opt.input + "': " + e.what ());
+  }
+  pcl::PolygonMesh mesh;
+  Eigen::Vector3d origin = a.in.origin;
+  Reconstructed b;
+  if (opt.boolean)
+  {
+    Options second = opt;
+    second.input = opt.second_input;
+    Timings tb;
+    try
+    {
+      b = reconstructInput (second, tb);
+    }
+    catch (const Failure& e)
+    {
+      if (g_interrupted)
+        throw;
+      throw Failure ("B '" + opt.second_input + "': " + e.what ());
+    }
+    // Both fields in the frame of one origin (each file was shifted by its own, in double).
+    if (origin.isZero ())
+      origin = b.in.origin;
+    for (Reconstructed* r : {&a, &b})
+    {
+      pcl_ext::numerics::Frame frame = r->field.frame ();
+      frame.center += r->in.origin - origin;
+      r->field.setFrame (frame);
+    }
+    const auto start = std::chrono::steady_clock::now ();
+    pcl_ext::numerics::BooleanResult result;
+    std::string error;
+    {
+      const pcl_ext::io::ScopedPclVerbosity quiet;
+      pcl_ext::booleanMesh (a.field, b.field, opt.operation, mesh, 0.0, &result, &error);
+    }
+    const double seconds = secondsSince (start);
+    if (g_interrupted)
+      throw Failure ("interrupted");
+    if (!error.empty ())
+      throw Failure (error);
     if (!opt.quiet)
-      printTVSplineParameters (opt, in);
-    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, in, t);
-    mesh = computeTVSpline (cloud, opt, t);
+      std::cout << "boolean:    " << pcl_ext::numerics::toString (opt.operation) << " of " << opt.input << " and "
+                << opt.second_input << " on a grid of voxel " << result.voxel << ": " << result.components
+                << " component(s)\n" << std::flush;
+    t.phases = {{"A", t.normals + t.reconstruct}, {"B", tb.normals + tb.reconstruct}, {"boolean", seconds}};
+    t.load += tb.load;
+    t.normals += tb.normals;
+    t.reconstruct += tb.reconstruct + seconds;
   }
   else
-  {
-    if (!opt.quiet)
-      printParameters (opt, in);
-    mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t)
-                           : compute<pcl::PointXYZ> (in.xyz, opt, t);
-  }
-  start = std::chrono::steady_clock::now ();
-  saveMesh (mesh, opt.output, in.origin);
+    mesh = std::move (a.mesh);
+  const auto start = std::chrono::steady_clock::now ();
+  saveMesh (mesh, opt.output, origin);
   t.save = secondsSince (start);
 
   if (!opt.quiet)
@@ -829,7 +952,12 @@ int run (int argc, char** argv)
     std::cout << o.str () << std::flush;
   }
   if (opt.view || !opt.screenshot.empty ())
-    showResult (opt, in, mesh, t);
+  {
+    std::vector<const LoadedCloud*> inputs = {&a.in};
+    if (opt.boolean)
+      inputs.push_back (&b.in);
+    showResult (opt, inputs, mesh, t, origin);
+  }
   return 0;
 }
 

@@ -251,6 +251,47 @@ case_far_from_origin() {
     fail "vertices not on the sphere in world coordinates"
 }
 
+case_boolean() {
+  # Two unit spheres with centres 1 apart (union 7.0686, lens 1.3090, difference 2.8798), then
+  # disjoint and nested inputs, and the argument errors.
+  write_sphere_xyz unit.xyz 3000
+  awk '{ printf "%.7f %.7f %.7f\n", $1 - 0.5, $2, $3 }' unit.xyz >a.xyz
+  awk '{ printf "%.7f %.7f %.7f\n", $1 + 0.5, $2, $3 }' unit.xyz >b.xyz
+  awk '{ printf "%.7f %.7f %.7f\n", $1 + 3, $2, $3 }' unit.xyz >far.xyz
+  awk '{ printf "%.7f %.7f %.7f\n", 0.5 * $1 - 0.5, 0.5 * $2, 0.5 * $3 }' unit.xyz >small.xyz
+  local op volume
+  for op in union:7.0686 intersection:1.3090 difference:2.8798; do
+    expect_success "${op%%:*}.obj" a.xyz b.xyz "${op%%:*}.obj" "-${op%%:*}" -resolution 48
+    grep -q "^boolean:    ${op%%:*} of a.xyz and b.xyz" out.txt || fail "no boolean line for ${op%%:*}"
+    expect_closed_obj "${op%%:*}.obj"
+    volume=$(grep -o 'volume [0-9.]*' <<<"$(expect_closed_obj "${op%%:*}.obj")" | awk '{ print $2 }')
+    awk -v v="$volume" -v e="${op##*:}" 'BEGIN { exit !(v > 0.97 * e && v < 1.03 * e) }' ||
+      fail "${op%%:*}: volume $volume, expected ${op##*:} within 3 % at resolution 48"
+  done
+  # Disjoint: the union has two components, the intersection is empty (an error, no file).
+  expect_success two.ply a.xyz far.xyz two.ply -union -resolution 48
+  grep -q "2 component(s)" out.txt || fail "the disjoint union is not two components"
+  expect_nonempty_ply two.ply
+  expect_error none.ply a.xyz far.xyz none.ply -intersection -resolution 48 -quiet
+  grep -q "intersection of the two surfaces is empty" err.txt || fail "empty intersection not named"
+  expect_error none.ply small.xyz a.xyz none.ply -difference -resolution 48 -quiet
+  grep -q "first surface lies inside the second" err.txt || fail "empty difference not named"
+  # Which input failed is named.
+  : >empty.xyz
+  expect_error none.ply a.xyz empty.xyz none.ply -union -resolution 48 -quiet
+  grep -q "B 'empty.xyz'" err.txt || fail "the failing input is not named"
+  # Arguments.
+  expect_error none.ply a.xyz b.xyz none.ply -resolution 48
+  expect_error none.ply a.xyz none.ply -union
+  expect_error none.ply a.xyz b.xyz none.ply -union -difference
+  cp b.xyz b.copy
+  run_tool "$pcd_to_mesh" a.xyz b.xyz b.xyz -union
+  [[ $rc -ne 0 ]] && cmp -s b.xyz b.copy || fail "B given as the output: rc $rc, or B changed"
+  # With tvspline (normals estimated for each input).
+  expect_success tv.obj a.xyz b.xyz tv.obj -intersection -method tvspline -resolution 32
+  expect_closed_obj tv.obj
+}
+
 case_sample_mesh() {
   write_octahedron_off octa.off
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
