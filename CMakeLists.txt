@@ -98,6 +98,7 @@ pcl_ext_add_library(surface
   src/surface/tv_spline.cpp
   src/surface/pcl_mesh.cpp
   src/surface/boolean.cpp
+  src/surface/vertex_attributes.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
 )

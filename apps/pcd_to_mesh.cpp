@@ -18,6 +18,7 @@
 #include <pcl_ext/io/pcl_verbosity.h>
 #include <pcl_ext/surface/normal_orientation.h>
 #include <pcl_ext/surface/tv_spline.h>
+#include <pcl_ext/surface/vertex_attributes.h>
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
@@ -739,9 +740,9 @@ void probeWritable (const std::string& path)
 void saveMesh (const pcl::PolygonMesh& mesh, const std::string& output, const Eigen::Vector3d& origin)
 {
   const std::string ext = lowerExtension (output);
-  if (!origin.isZero () && ext != ".ply")
+  if (!origin.isZero () && ext != ".ply" && ext != ".vtk")
     std::cerr << "pcd_to_mesh: warning: " << ext.substr (1)
-              << " holds float coordinates: far from the origin they are rounded (write .ply for double)\n";
+              << " holds float coordinates: far from the origin they are rounded (write .ply or .vtk for double)\n";
   const pcl_ext::numerics::Status s = pcl_ext::io::saveMesh (output, mesh, origin, [] { return !g_interrupted; });
   if (g_interrupted)
     throw Failure ("interrupted");
@@ -816,6 +817,57 @@ void showResult (const Options& opt, const std::vector<const LoadedCloud*>& inpu
   }
 }
 
+/** The finite points of \a in moved by \a shift, with the file's colours and intensity when
+  * \a attributes (the samples of pcl_ext::addVertexAttributes). */
+pcl_ext::AttributeSamples samplesOf (const LoadedCloud& in, const Eigen::Vector3d& shift, bool attributes)
+{
+  pcl_ext::AttributeSamples s;
+  const std::size_t n = in.with_normals ? in.with_normals->size () : in.xyz->size ();
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3f p = in.with_normals ? (*in.with_normals)[i].getVector3fMap () : (*in.xyz)[i].getVector3fMap ();
+    if (!p.allFinite ())
+      continue;
+    s.points.push_back (p.cast<double> () + shift);
+    if (attributes && in.rgb.size () == n)
+      s.rgb.push_back (in.rgb[i]);
+    if (attributes && in.intensity.size () == n)
+      s.intensity.push_back (in.intensity[i]);
+  }
+  return s;
+}
+
+/** The files' colours and intensity onto \a mesh's vertices, from the points of the \a inputs
+  * (each moved by its shift) that have them; the library's classes got the points only, the
+  * confidence they added stays. */
+void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::Vector3d>>& inputs, pcl::PolygonMesh& mesh)
+{
+  for (const bool colours : {true, false})
+  {
+    pcl_ext::AttributeSamples samples;
+    for (const auto& [in, shift] : inputs)
+    {
+      if ((colours ? in->rgb.empty () : in->intensity.empty ()))
+        continue;
+      const pcl_ext::AttributeSamples s = samplesOf (*in, shift, true);
+      samples.points.insert (samples.points.end (), s.points.begin (), s.points.end ());
+      if (colours)
+        samples.rgb.insert (samples.rgb.end (), s.rgb.begin (), s.rgb.end ());
+      else
+        samples.intensity.insert (samples.intensity.end (), s.intensity.begin (), s.intensity.end ());
+    }
+    if (samples.points.empty ())
+      continue;
+    pcl_ext::VertexAttributeOptions o;
+    o.confidence = false;
+    o.colours = colours;
+    o.intensity = !colours;
+    const pcl_ext::numerics::Status st = pcl_ext::addVertexAttributes (samples, o, mesh);
+    if (!st.ok)
+      throw Failure ("vertex " + std::string (colours ? "colours" : "intensity") + ": " + st.message);
+  }
+}
+
 /** One input: loaded, described, reconstructed with the chosen method. */
 struct Reconstructed
 {
@@ -848,6 +900,8 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
     r.mesh = r.in.with_normals ? compute<pcl::PointNormal> (r.in.with_normals, opt, t, r.field)
                                : compute<pcl::PointXYZ> (r.in.xyz, opt, t, r.field);
   }
+  if (!opt.boolean)
+    addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
   return r;
 }
 
@@ -918,11 +972,24 @@ int run (int argc, char** argv)
       const pcl_ext::io::ScopedPclVerbosity quiet;
       pcl_ext::booleanMesh (a.field, b.field, opt.operation, mesh, 0.0, &result, &error);
     }
-    const double seconds = secondsSince (start);
     if (g_interrupted)
       throw Failure ("interrupted");
     if (!error.empty ())
       throw Failure (error);
+    // Confidence from the samples of both (in voxels of the combined grid), colours from each
+    // input that has them.
+    {
+      pcl_ext::AttributeSamples both = samplesOf (a.in, a.in.origin - origin, false);
+      const pcl_ext::AttributeSamples sb = samplesOf (b.in, b.in.origin - origin, false);
+      both.points.insert (both.points.end (), sb.points.begin (), sb.points.end ());
+      pcl_ext::VertexAttributeOptions o;
+      o.cell = result.voxel;
+      const pcl_ext::numerics::Status s = pcl_ext::addVertexAttributes (both, o, mesh);
+      if (!s.ok)
+        throw Failure ("vertex attributes: " + s.message);
+      addFileAttributes ({{&a.in, a.in.origin - origin}, {&b.in, b.in.origin - origin}}, mesh);
+    }
+    const double seconds = secondsSince (start);
     if (!opt.quiet)
       std::cout << "boolean:    " << pcl_ext::numerics::toString (opt.operation) << " of " << opt.input << " and "
                 << opt.second_input << " on a grid of voxel " << result.voxel << ": " << result.components

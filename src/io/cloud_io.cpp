@@ -149,9 +149,15 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
     const char* const normal_names[3] = {"normal_x", "normal_y", "normal_z"};
     const pcl::PCLPointField* coordinate[3] = {nullptr, nullptr, nullptr};
     const pcl::PCLPointField* normal[3] = {nullptr, nullptr, nullptr};
+    const pcl::PCLPointField* colour = nullptr;
+    const pcl::PCLPointField* intensity = nullptr;
     for (const auto& f : blob.fields)
     {
       bool used = false;
+      if ((f.name == "rgb" || f.name == "rgba") && f.count == 1 && detail::typeSize (f.datatype) == 4 && !colour)
+        colour = &f, used = true;
+      if (f.name == "intensity" && f.count == 1 && !intensity)
+        intensity = &f, used = true;
       for (int k = 0; k < 3; ++k)
       {
         if (f.name == coordinate_names[k] && !coordinate[k])
@@ -172,6 +178,29 @@ LoadedCloud loadCloudOrThrow (const std::string& path, bool use_normals)
     xyz.assign (3 * n, 0.0);
     for (int k = 0; k < 3; ++k)
       extractField (blob, *coordinate[k], path, k, xyz);
+    if (colour)
+    {
+      // The bits of PCL's packed rgb (FLOAT32 or UINT32 alike: blue in the lowest byte).
+      if (static_cast<std::size_t> (colour->offset) + 4 > blob.point_step ||
+          blob.data.size () < static_cast<std::size_t> (blob.row_step) * blob.height)
+        throw InputError ("input '" + path + "': field 'rgb' lies outside the point record");
+      out.rgb.resize (n);
+      for (std::size_t r = 0, i = 0; r < blob.height; ++r)
+        for (std::size_t c = 0; c < blob.width; ++c, ++i)
+        {
+          std::uint32_t packed;
+          std::memcpy (&packed, blob.data.data () + r * blob.row_step + c * blob.point_step + colour->offset, 4);
+          out.rgb[i] = packed & 0x00ffffffu;
+        }
+    }
+    if (intensity)
+    {
+      std::vector<double> v (3 * n, 0.0);
+      extractField (blob, *intensity, path, 0, v);
+      out.intensity.resize (n);
+      for (std::size_t i = 0; i < n; ++i)
+        out.intensity[i] = static_cast<float> (v[3 * i]);
+    }
     normals.assign (3 * n, 0.0f);
     if (has_normals)
     {

@@ -177,16 +177,83 @@ bool nextDataLine (std::istream& in, std::string& line, std::size_t& line_number
   return false;
 }
 
-bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+/** The fields of a mesh cloud a writer writes, in order: every single-valued field but PCL's
+  * padding ("_"); x y z first. */
+struct VertexLayout
 {
-  pcl::PointCloud<pcl::PointXYZ> vertices;
-  pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
+  const pcl::PCLPointField* xyz[3] = {nullptr, nullptr, nullptr};
+  std::vector<const pcl::PCLPointField*> others; ///< in the cloud's order
+  bool ok = false;
+};
+
+VertexLayout vertexLayout (const pcl::PCLPointCloud2& cloud)
+{
+  VertexLayout l;
+  const char* names[3] = {"x", "y", "z"};
+  for (const auto& f : cloud.fields)
+  {
+    if (f.name == "_" || f.count != 1 || detail::typeSize (f.datatype) == 0 ||
+        static_cast<std::size_t> (f.offset) + detail::typeSize (f.datatype) > cloud.point_step)
+      continue;
+    bool coordinate = false;
+    for (int k = 0; k < 3; ++k)
+      if (f.name == names[k] && !l.xyz[k])
+        l.xyz[k] = &f, coordinate = true;
+    if (!coordinate)
+      l.others.push_back (&f);
+  }
+  const std::size_t n = static_cast<std::size_t> (cloud.width) * cloud.height;
+  l.ok = l.xyz[0] && l.xyz[1] && l.xyz[2] && cloud.data.size () >= n * cloud.point_step;
+  return l;
+}
+
+const char* plyTypeName (std::uint8_t datatype)
+{
+  switch (datatype)
+  {
+  case pcl::PCLPointField::INT8: return "char";
+  case pcl::PCLPointField::UINT8: return "uchar";
+  case pcl::PCLPointField::INT16: return "short";
+  case pcl::PCLPointField::UINT16: return "ushort";
+  case pcl::PCLPointField::INT32: return "int";
+  case pcl::PCLPointField::UINT32: return "uint";
+  case pcl::PCLPointField::FLOAT64: return "double";
+  default: return "float";
+  }
+}
+
+bool isColourField (const pcl::PCLPointField& f) { return (f.name == "rgb" || f.name == "rgba") && detail::typeSize (f.datatype) == 4; }
+
+/** Binary little-endian PLY of every vertex field of \a mesh (vertex_attributes.h's colours,
+  * intensity and confidence included): x y z as float, or as double shifted by a non-zero
+  * \a origin (PCL's writer has float only); normal_x.. as nx ny nz; PCL's packed rgb / rgba as
+  * uchar red green blue [alpha]; the other fields with their own type and name. */
+bool savePLYMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+{
+  const VertexLayout l = vertexLayout (mesh.cloud);
+  if (!l.ok)
+    return false;
+  const std::size_t n = static_cast<std::size_t> (mesh.cloud.width) * mesh.cloud.height;
+  const bool shifted = !origin.isZero ();
   std::ofstream out (path, std::ios::binary | std::ios::trunc);
   if (!out)
     return false;
-  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext pcd_to_mesh: double coordinates\n"
-      << "element vertex " << vertices.size () << "\nproperty double x\nproperty double y\nproperty double z\n"
-      << "element face " << mesh.polygons.size () << "\nproperty list uchar int vertex_indices\nend_header\n";
+  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext" << (shifted ? ": double coordinates" : "") << "\n"
+      << "element vertex " << n << "\n";
+  for (const char* c : {"x", "y", "z"})
+    out << "property " << (shifted ? "double " : "float ") << c << "\n";
+  for (const pcl::PCLPointField* f : l.others)
+  {
+    if (isColourField (*f))
+      out << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+          << (f->name == "rgba" ? "property uchar alpha\n" : "");
+    else
+    {
+      const std::string name = f->name == "normal_x" ? "nx" : f->name == "normal_y" ? "ny" : f->name == "normal_z" ? "nz" : f->name;
+      out << "property " << plyTypeName (f->datatype) << " " << name << "\n";
+    }
+  }
+  out << "element face " << mesh.polygons.size () << "\nproperty list uchar int vertex_indices\nend_header\n";
   static_assert (sizeof (double) == 8 && sizeof (std::int32_t) == 4, "PLY types");
   const std::uint16_t probe = 1;
   const bool little = *reinterpret_cast<const std::uint8_t*> (&probe) == 1;
@@ -197,11 +264,37 @@ bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const
       std::reverse (buf, buf + size);
     out.write (buf, static_cast<std::streamsize> (size));
   };
-  for (const auto& v : vertices)
+  std::vector<char> record;
+  for (std::size_t i = 0; i < n; ++i)
   {
-    const double xyz[3] = {origin.x () + v.x, origin.y () + v.y, origin.z () + v.z};
-    for (double c : xyz)
-      put (&c, 8);
+    const std::uint8_t* rec = mesh.cloud.data.data () + i * mesh.cloud.point_step;
+    for (int k = 0; k < 3; ++k)
+    {
+      const double c = detail::readValue (rec + l.xyz[k]->offset, l.xyz[k]->datatype);
+      if (shifted)
+      {
+        const double w = origin[k] + c;
+        put (&w, 8);
+      }
+      else
+      {
+        const float w = static_cast<float> (c);
+        put (&w, 4);
+      }
+    }
+    for (const pcl::PCLPointField* f : l.others)
+    {
+      if (isColourField (*f))
+      {
+        std::uint32_t packed;
+        std::memcpy (&packed, rec + f->offset, 4);
+        const std::uint8_t rgba[4] = {static_cast<std::uint8_t> (packed >> 16), static_cast<std::uint8_t> (packed >> 8),
+                                      static_cast<std::uint8_t> (packed), static_cast<std::uint8_t> (packed >> 24)};
+        out.write (reinterpret_cast<const char*> (rgba), f->name == "rgba" ? 4 : 3);
+      }
+      else
+        put (rec + f->offset, detail::typeSize (f->datatype));
+    }
   }
   for (const auto& poly : mesh.polygons)
   {
@@ -211,9 +304,100 @@ bool savePLYDouble (const std::string& path, const pcl::PolygonMesh& mesh, const
     out.write (reinterpret_cast<const char*> (&count), 1);
     for (const auto idx : poly.vertices)
     {
-      const std::int32_t i = static_cast<std::int32_t> (idx);
-      put (&i, 4);
+      if (static_cast<std::size_t> (idx) >= n)
+        return false;
+      const std::int32_t v = static_cast<std::int32_t> (idx);
+      put (&v, 4);
     }
+  }
+  out.close ();
+  return !out.fail ();
+}
+
+/** Legacy VTK polydata (ASCII) of every vertex field of \a mesh: POINTS in double (shifted by
+  * \a origin), POLYGONS, then POINT_DATA: NORMALS from normal_x.., COLOR_SCALARS from PCL's
+  * packed rgb / rgba, and one SCALARS array per other field (intensity, sample_distance, ...).
+  * PCL's saveVTKFile writes the colours only, and float coordinates. */
+bool saveVTKMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
+{
+  const VertexLayout l = vertexLayout (mesh.cloud);
+  if (!l.ok)
+    return false;
+  const std::size_t n = static_cast<std::size_t> (mesh.cloud.width) * mesh.cloud.height;
+  std::ofstream out (path, std::ios::trunc);
+  if (!out)
+    return false;
+  out.precision (17);
+  out << "# vtk DataFile Version 3.0\npcl_ext mesh\nASCII\nDATASET POLYDATA\nPOINTS " << n << " double\n";
+  const auto value = [&mesh] (std::size_t i, const pcl::PCLPointField& f) {
+    return detail::readValue (mesh.cloud.data.data () + i * mesh.cloud.point_step + f.offset, f.datatype);
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    out << origin.x () + value (i, *l.xyz[0]) << ' ' << origin.y () + value (i, *l.xyz[1]) << ' '
+        << origin.z () + value (i, *l.xyz[2]) << '\n';
+  std::size_t entries = 0;
+  for (const auto& poly : mesh.polygons)
+    entries += 1 + poly.vertices.size ();
+  out << "POLYGONS " << mesh.polygons.size () << ' ' << entries << '\n';
+  for (const auto& poly : mesh.polygons)
+  {
+    out << poly.vertices.size ();
+    for (const auto idx : poly.vertices)
+    {
+      if (static_cast<std::size_t> (idx) >= n)
+        return false;
+      out << ' ' << idx;
+    }
+    out << '\n';
+  }
+  const pcl::PCLPointField* normal[3] = {nullptr, nullptr, nullptr};
+  const pcl::PCLPointField* colour = nullptr;
+  std::vector<const pcl::PCLPointField*> scalars;
+  for (const pcl::PCLPointField* f : l.others)
+  {
+    if (f->name == "normal_x")
+      normal[0] = f;
+    else if (f->name == "normal_y")
+      normal[1] = f;
+    else if (f->name == "normal_z")
+      normal[2] = f;
+    else if (isColourField (*f))
+      colour = f;
+    else if (f->name != "curvature")
+      scalars.push_back (f);
+  }
+  const bool normals = normal[0] && normal[1] && normal[2];
+  if (normals || colour || !scalars.empty ())
+    out << "POINT_DATA " << n << '\n';
+  out.precision (9);
+  if (normals)
+  {
+    out << "NORMALS Normals float\n";
+    for (std::size_t i = 0; i < n; ++i)
+      out << value (i, *normal[0]) << ' ' << value (i, *normal[1]) << ' ' << value (i, *normal[2]) << '\n';
+  }
+  if (colour)
+  {
+    const bool alpha = colour->name == "rgba";
+    out << "COLOR_SCALARS RGB" << (alpha ? "A 4" : " 3") << '\n';
+    out.precision (6);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      std::uint32_t packed;
+      std::memcpy (&packed, mesh.cloud.data.data () + i * mesh.cloud.point_step + colour->offset, 4);
+      out << ((packed >> 16) & 0xffu) / 255.0 << ' ' << ((packed >> 8) & 0xffu) / 255.0 << ' ' << (packed & 0xffu) / 255.0;
+      if (alpha)
+        out << ' ' << (packed >> 24) / 255.0;
+      out << '\n';
+    }
+    out.precision (9);
+  }
+  for (const pcl::PCLPointField* f : scalars)
+  {
+    out << "SCALARS " << f->name << (f->datatype == pcl::PCLPointField::FLOAT64 ? " double" : " float")
+        << " 1\nLOOKUP_TABLE default\n";
+    for (std::size_t i = 0; i < n; ++i)
+      out << value (i, *f) << '\n';
   }
   out.close ();
   return !out.fail ();
@@ -450,7 +634,7 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
     return Status::failure ("unknown output extension of '" + path + "' (use .ply, .obj, .vtk or .stl)");
   pcl::PolygonMesh shifted;
   const pcl::PolygonMesh* to_write = &mesh;
-  if (!origin.isZero () && ext != ".ply")
+  if (!origin.isZero () && ext != ".ply" && ext != ".vtk")
   {
     pcl::PointCloud<pcl::PointXYZ> vertices;
     pcl::fromPCLPointCloud2 (mesh.cloud, vertices);
@@ -466,19 +650,18 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
   }
   bool ok = false;
   const pcl::PolygonMesh& mesh_out = *to_write;
+  errno = 0; // the reason of a failed write (our writers stop at the first failed stream write)
   const int vtk_warnings = vtkObject::GetGlobalWarningDisplay ();
   vtkObject::GlobalWarningDisplayOff (); // VTK's STL writer reports a full disk itself
   try
   {
     const ScopedPclVerbosity quiet;
-    if (ext == ".ply" && !origin.isZero ())
-      ok = savePLYDouble (path, mesh, origin);
-    else if (ext == ".ply")
-      ok = pcl::io::savePLYFileBinary (path, mesh) == 0;
+    if (ext == ".ply")
+      ok = savePLYMesh (path, mesh, origin);
     else if (ext == ".obj")
       ok = pcl::io::saveOBJFile (path, mesh_out) == 0;
     else if (ext == ".vtk")
-      ok = pcl::io::saveVTKFile (path, mesh_out) == 0;
+      ok = saveVTKMesh (path, mesh, origin);
     else
       ok = pcl::io::savePolygonFileSTL (path, mesh_out, true);
   }
@@ -487,9 +670,10 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
     ok = false; // PCL's writers throw pcl::IOException on some failures, return -1 on others
   }
   vtkObject::SetGlobalWarningDisplay (vtk_warnings);
+  const int err = errno;
   std::error_code ec;
   if (!ok || !fs::is_regular_file (path, ec) || fs::file_size (path, ec) == 0)
-    return Status::failure ("writing '" + path + "' failed");
+    return Status::failure ("writing '" + path + "' failed" + (!ok && err != 0 ? std::string (": ") + std::strerror (err) : ""));
   return Status::success ();
 }
 
@@ -506,7 +690,12 @@ saveMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Ve
     return s;
   s = writeMesh (tmp.writePath (), mesh, origin, ext);
   if (!s.ok)
-    return Status::failure ("writing '" + path + "' failed");
+  {
+    // The reason ("File too large", "No space left on device"), named after the final path.
+    const std::size_t reason = s.message.find ("' failed");
+    return Status::failure ("writing '" + path + "' failed" +
+                            (reason == std::string::npos ? std::string () : s.message.substr (reason + 8)));
+  }
   if (proceed && !proceed ())
     return Status::failure ("writing '" + path + "' cancelled before the rename");
   return tmp.commit ();

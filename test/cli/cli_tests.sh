@@ -292,6 +292,34 @@ case_boolean() {
   expect_closed_obj tv.obj
 }
 
+case_colours() {
+  # An ASCII PLY sphere with uchar red green blue (red above z = 0, blue below) and a float
+  # intensity (= z): the mesh gets both, and its confidence, in PLY and VTK; OBJ keeps the shape.
+  write_sphere_xyz unit.xyz 3000
+  { printf 'ply\nformat ascii 1.0\nelement vertex 3000\nproperty float x\nproperty float y\nproperty float z\n'
+    printf 'property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float intensity\nend_header\n'
+    awk '{ if ($3 > 0) c = "220 30 30"; else c = "30 60 220"; print $1, $2, $3, c, $3 }' unit.xyz; } >rgb.ply
+  expect_success mesh.ply rgb.ply mesh.ply -resolution 48
+  local header
+  header=$(sed -n '1,/^end_header/p' mesh.ply | tr -d '\r')
+  for p in "uchar red" "uchar green" "uchar blue" "float intensity" "float sample_distance" "float sample_density"; do
+    grep -q "^property $p\$" <<<"$header" || fail "mesh.ply has no '$p' property"
+  done
+  ! grep -q 'fields ignored: .*red' out.txt || fail "the colours were reported as ignored"
+  expect_success mesh.vtk rgb.ply mesh.vtk -resolution 48
+  grep -q '^COLOR_SCALARS RGB 3' mesh.vtk || fail "mesh.vtk has no colours"
+  grep -q '^SCALARS sample_distance float 1' mesh.vtk || fail "mesh.vtk has no sample_distance"
+  grep -q '^SCALARS intensity float 1' mesh.vtk || fail "mesh.vtk has no intensity"
+  # Every vertex above z = 0.1 red, below -0.1 blue (VTK colours are ASCII floats in [0, 1]).
+  awk '/^POINTS/ { n = $2; mode = "p"; i = 0; next } /^POLYGONS/ { mode = ""; next }
+       /^COLOR_SCALARS/ { mode = "c"; i = 0; next } /^(SCALARS|NORMALS|LOOKUP_TABLE)/ { mode = ""; next }
+       mode == "p" { z[i++] = $3 } mode == "c" { if (z[i] > 0.1 && !($1 > $3)) bad++; if (z[i] < -0.1 && !($3 > $1)) bad++; i++; seen++ }
+       END { if (seen != n || bad > 0) { print seen " colours of " n ", " bad " on the wrong side" > "/dev/stderr"; exit 1 } }' mesh.vtk ||
+    fail "vertex colours do not follow the input's"
+  expect_success mesh.obj rgb.ply mesh.obj -resolution 48
+  expect_closed_obj mesh.obj
+}
+
 case_sample_mesh() {
   write_octahedron_off octa.off
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2

@@ -5,6 +5,7 @@
 #include <pcl_ext/io/cloud_io.h>
 #include <pcl_ext/io/mesh_io.h>
 
+#include <pcl/common/io.h>
 #include <pcl/conversions.h>
 #include <pcl/point_types.h>
 
@@ -203,6 +204,90 @@ TEST (SaveMesh, PlyKeepsDoubleCoordinatesFarFromTheOrigin)
   EXPECT_NEAR (mesh.vertices[4].y (), origin.y () + 0.5, kMillimetre);
   EXPECT_NEAR (mesh.vertices[4].z (), origin.z () + 1.0, kMillimetre);
   fs::remove (path);
+}
+
+TEST (SaveMesh, ColoursAndScalarFieldsSurvivePlyAndVtk)
+{
+  // A pyramid with PCL's packed rgb and two float fields (as vertex_attributes.h writes them),
+  // far from the origin: PLY (binary, double x y z) and VTK (ASCII, double POINTS) keep them all.
+  Eigen::Vector3d origin;
+  const pcl::PolygonMesh plain = pyramidAt (Eigen::Vector3d (kTileOffset + 0.123, 10.0, 20.0), origin);
+  pcl::PointCloud<pcl::PointXYZ> xyz;
+  pcl::fromPCLPointCloud2 (plain.cloud, xyz);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> v;
+  pcl::copyPointCloud (xyz, v);
+  pcl::PointCloud<pcl::Intensity> extra;
+  for (std::size_t i = 0; i < v.size (); ++i)
+  {
+    v[i].normal_x = v[i].normal_y = 0.f;
+    v[i].normal_z = 1.f;
+    v[i].curvature = 0.f;
+    v[i].r = static_cast<std::uint8_t> (40 * i + 1);
+    v[i].g = static_cast<std::uint8_t> (200 - 30 * i);
+    v[i].b = static_cast<std::uint8_t> (7 * i);
+    pcl::Intensity p;
+    p.intensity = 0.25f * static_cast<float> (i) + 0.5f;
+    extra.push_back (p);
+  }
+  pcl::PolygonMesh pm;
+  pm.polygons = plain.polygons;
+  pcl::PCLPointCloud2 a, b;
+  pcl::toPCLPointCloud2 (v, a);
+  pcl::toPCLPointCloud2 (extra, b);
+  pcl::concatenateFields (a, b, pm.cloud);
+  for (const std::string ext : {".ply", ".vtk"})
+  {
+    const std::string path = tempPath ("attributes" + ext);
+    const Status w = pcl_ext::io::saveMesh (path, pm, origin);
+    ASSERT_TRUE (w.ok) << ext << ": " << w.message;
+    std::ifstream in (path, std::ios::binary);
+    const std::string text ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
+    if (ext == ".vtk")
+    {
+      EXPECT_NE (text.find ("POINTS 5 double"), std::string::npos);
+      EXPECT_NE (text.find ("COLOR_SCALARS RGB 3"), std::string::npos);
+      EXPECT_NE (text.find ("SCALARS intensity float 1"), std::string::npos);
+      EXPECT_NE (text.find ("NORMALS Normals float"), std::string::npos);
+    }
+    else
+    {
+      for (const char* header : {"property double x", "property uchar red", "property uchar green", "property uchar blue",
+                                 "property float intensity", "property float nx"})
+        EXPECT_NE (text.find (header), std::string::npos) << header;
+    }
+    pcl::PolygonMesh back;
+    const Status r = pcl_ext::io::loadPolygonMesh (path, back);
+    ASSERT_TRUE (r.ok) << ext << ": " << r.message;
+    ASSERT_EQ (back.cloud.width * back.cloud.height, 5u) << ext;
+    EXPECT_EQ (back.polygons.size (), pm.polygons.size ()) << ext;
+    pcl::PointCloud<pcl::PointXYZRGB> c;
+    pcl::fromPCLPointCloud2 (back.cloud, c);
+    for (std::size_t i = 0; i < v.size (); ++i)
+    {
+      EXPECT_EQ (c[i].r, v[i].r) << ext << " vertex " << i;
+      EXPECT_EQ (c[i].g, v[i].g) << ext << " vertex " << i;
+      EXPECT_EQ (c[i].b, v[i].b) << ext << " vertex " << i;
+    }
+    if (ext == ".ply")
+    {
+      pcl::PointCloud<pcl::Intensity> ib;
+      pcl::fromPCLPointCloud2 (back.cloud, ib);
+      for (std::size_t i = 0; i < extra.size (); ++i)
+        EXPECT_EQ (ib[i].intensity, extra[i].intensity) << "vertex " << i;
+      // Through the cloud reader too: colours and intensity, and the coordinates to the millimetre.
+      pcl_ext::io::LoadedCloud cloud;
+      ASSERT_TRUE (pcl_ext::io::loadCloud (path, false, cloud).ok);
+      ASSERT_EQ (cloud.rgb.size (), 5u);
+      ASSERT_EQ (cloud.intensity.size (), 5u);
+      for (std::size_t i = 0; i < v.size (); ++i)
+      {
+        EXPECT_EQ (cloud.rgb[i], v[i].rgba & 0x00ffffffu) << "vertex " << i;
+        EXPECT_EQ (cloud.intensity[i], extra[i].intensity) << "vertex " << i;
+      }
+      EXPECT_NEAR (cloud.origin.x () + cloud.xyz->points[4].x, origin.x () + 0.5, kMillimetre);
+    }
+    fs::remove (path);
+  }
 }
 
 TEST (AtomicOutput, NothingAppearsUnlessCommitted)

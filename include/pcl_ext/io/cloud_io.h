@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -34,7 +35,12 @@ struct LoadedCloud
     * |coordinate| over 8 bounding-box diagonals, e.g. a LiDAR tile at 6e5 m): then it is the
     * per-axis median of the points, and the mesh must be shifted back (in double) when written. */
   Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
-  /** Fields of the file other than x y z and the normals, ignored (e.g. "rgb intensity label"). */
+  /** Colours per point (0x00RRGGBB, the order of the clouds) when the file has PCL's rgb / rgba
+    * field or PLY's red green blue; empty otherwise. */
+  std::vector<std::uint32_t> rgb;
+  /** Intensity per point when the file has an intensity field (any numeric type); empty otherwise. */
+  std::vector<float> intensity;
+  /** Fields of the file other than x y z, the normals, the colours and intensity, ignored (e.g. "label"). */
   std::string ignored_fields;
   /** What the caller should tell the user about the file (one line each), e.g. float32
     * coordinates so far from the origin that the file itself has lost the detail. */

@@ -74,11 +74,14 @@ numerics::Status loadPolygonMesh (const std::string& path, pcl::PolygonMesh& mes
   * positions as the file's float x y z). Fails on a vertex index out of range. */
 numerics::Status loadMesh (const std::string& path, numerics::IndexedMesh& mesh);
 
-/** \brief Write \a mesh to \a path as it is, by extension: .ply (binary), .obj, .vtk, .stl
-  * (binary). With a non-zero \a origin the vertices are shifted by it: in double for .ply (binary
-  * little-endian PLY with double x y z, since PCL's writer has float only), rounded to float for
-  * the other formats. \a extension (".ply", ...) chooses the format when \a path is a temporary
-  * name; empty: the extension of \a path. No temporary file: see saveMesh. */
+/** \brief Write \a mesh to \a path as it is, by extension: .ply (binary little-endian, pcl_ext's
+  * writer: every vertex field, so the colours, intensity and confidence of vertex_attributes.h
+  * too, PCL's packed rgb as uchar red green blue), .vtk (legacy ASCII polydata, pcl_ext's writer:
+  * double POINTS, NORMALS, COLOR_SCALARS and one SCALARS array per other field), .obj and .stl
+  * (PCL's and VTK's writers: positions and faces, OBJ normals). With a non-zero \a origin the
+  * vertices are shifted by it: in double for .ply and .vtk, rounded to float for the other
+  * formats. \a extension (".ply", ...) chooses the format when \a path is a temporary name;
+  * empty: the extension of \a path. No temporary file: see saveMesh. */
 numerics::Status writeMesh (const std::string& path, const pcl::PolygonMesh& mesh,
                             const Eigen::Vector3d& origin = Eigen::Vector3d::Zero (),
                             const std::string& extension = "");

@@ -19,6 +19,7 @@
   */
 
 #include <pcl_ext/grid/field_boolean.h>
+#include <pcl_ext/surface/vertex_attributes.h>
 
 #include <pcl/PolygonMesh.h>
 #include <pcl/console/print.h>
@@ -41,8 +42,10 @@ bool booleanMesh (const numerics::ImplicitField& a, const numerics::ImplicitFiel
 
 /** \brief Reconstruct \a a and \a b with \a method as configured (same parameters for both), then
   * mesh \a a op \a b with booleanMesh. \a method is any pcl_ext reconstruction (pcl::LevelSetPDE,
-  * pcl::TVSpline); its input is \a b afterwards. A failed reconstruction is reported (PCL_ERROR,
-  * "first cloud: ..." / "second cloud: ...") and gives an empty \a output. */
+  * pcl::TVSpline); its input is \a b afterwards. The mesh gets the vertex attributes of both
+  * clouds (vertex_attributes.h; sample_distance in voxels of the combined grid). A failed
+  * reconstruction is reported (PCL_ERROR, "first cloud: ..." / "second cloud: ...") and gives an
+  * empty \a output. */
 template <typename Reconstruction, typename CloudPtr> bool
 reconstructBoolean (Reconstruction& method, const CloudPtr& a, const CloudPtr& b, BooleanOperation op,
                     pcl::PolygonMesh& output, double voxel_size = 0.0, numerics::BooleanResult* result = nullptr,
@@ -67,7 +70,23 @@ reconstructBoolean (Reconstruction& method, const CloudPtr& a, const CloudPtr& b
     }
     fields[i] = method.getImplicitField ();
   }
-  const bool ok = booleanMesh (fields[0], fields[1], op, output, voxel_size, result, error);
+  numerics::BooleanResult r;
+  const bool ok = booleanMesh (fields[0], fields[1], op, output, voxel_size, &r, error);
+  if (ok)
+  {
+    // Colours / intensity (when the point type has them) and confidence from both clouds, the
+    // distances in voxels of the combined grid.
+    AttributeSamples samples = attributeSamples (*a);
+    const AttributeSamples sb = attributeSamples (*b);
+    samples.points.insert (samples.points.end (), sb.points.begin (), sb.points.end ());
+    samples.rgb.insert (samples.rgb.end (), sb.rgb.begin (), sb.rgb.end ());
+    samples.intensity.insert (samples.intensity.end (), sb.intensity.begin (), sb.intensity.end ());
+    VertexAttributeOptions opt;
+    opt.cell = r.voxel;
+    addVertexAttributes (samples, opt, output);
+  }
+  if (result)
+    *result = std::move (r);
   if (a)
     output.header = a->header;
   return ok;

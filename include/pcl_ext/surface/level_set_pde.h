@@ -142,6 +142,14 @@ public:
   void setParameters (const Parameters& p) { params_ = p; }
   const Parameters& getParameters () const { return params_; }
 
+  /** \brief Vertex attributes of the output PolygonMesh (pcl_ext/surface/vertex_attributes.h):
+    * colour (rgb) and intensity interpolated from the nearest samples when the point type has them,
+    * and the confidence of each vertex: sample_distance (to the nearest sample, in cells of the
+    * finest level) and sample_density (samples per square cell). Default true; false gives x y z
+    * and normals only. (The points-and-polygons overload of reconstruct() never has them.) */
+  void setVertexAttributes (bool on) { vertex_attributes_ = on; }
+  bool getVertexAttributes () const { return vertex_attributes_; }
+
   /** \brief Called with (fraction, phase); returning false cancels (empty mesh, PCL_WARN). */
   void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
 
@@ -175,6 +183,9 @@ private:
   Parameters params_;
   bool use_normals_ = true;
   ProgressCallback progress_;
+  bool vertex_attributes_ = true;
+  std::vector<int> attribute_indices_; ///< the input points the last run used (for the attributes)
+  double attribute_cell_ = 0.0;        ///< the world length of its finest cell
   pcl_ext::numerics::LevelSetPDEResult result_;
   std::string last_error_;
   std::vector<std::string> last_warnings_;

@@ -10,6 +10,7 @@
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/vertex_attributes.h>
 
 #include <pcl/PolygonMesh.h>
 #include <pcl/Vertices.h>
@@ -176,6 +177,23 @@ emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vec
   polygons.clear ();
   if (run (mesh, frame))
     toPointsAndPolygons (mesh, frame, points, polygons);
+}
+
+/** \brief The vertex attributes both classes add to their PolygonMesh (vertex_attributes.h): the
+  * samples \a indices of \a input (the points the reconstruction used), \a cell the world length
+  * of the finest cell. Nothing when \a enabled is false or the mesh is empty; a failure is a
+  * warning (the mesh stays as it is). */
+template <typename PointT> void
+addAttributes (const std::string& class_name, const pcl::PointCloud<PointT>& input, const std::vector<int>& indices,
+               double cell, bool enabled, pcl::PolygonMesh& output, std::vector<std::string>& warnings)
+{
+  if (!enabled || output.polygons.empty () || indices.empty ())
+    return;
+  VertexAttributeOptions opt;
+  opt.cell = cell;
+  const numerics::Status s = addVertexAttributes (attributeSamples (input, indices), opt, output);
+  if (!s.ok)
+    reportWarning (class_name, "no vertex attributes: " + s.message, warnings);
 }
 
 } // namespace detail

@@ -64,6 +64,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   }
   pcl_ext::detail::PreparedInput in;
   pcl_ext::detail::prepareInput (*input_, *indices_, use_normals_, in, params_.remove_outliers);
+  attribute_indices_ = in.original;
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in, 10); !s.ok)
   {
     fail (s.message);
@@ -202,13 +203,18 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;
+  attribute_cell_ = in.frame.scale / (result_.clamped_resolution > 0 ? result_.clamped_resolution : params_.resolution);
   return true;
 }
 
 template <typename PointT> void
 pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PolygonMesh& output)
 {
+  attribute_indices_.clear ();
   pcl_ext::detail::emitPolygonMesh ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, output);
+  pcl_ext::detail::addAttributes (getClassName (), *input_, attribute_indices_, attribute_cell_, vertex_attributes_,
+                                  output, last_warnings_);
+  attribute_indices_.clear ();
 }
 
 template <typename PointT> void

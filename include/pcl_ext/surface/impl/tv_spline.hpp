@@ -53,6 +53,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   }
   pcl_ext::detail::PreparedInput in;
   pcl_ext::detail::prepareInput (*input_, *indices_, true, in, params_.remove_outliers);
+  attribute_indices_ = in.original;
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (in, 10); !s.ok)
   {
     fail (s.message);
@@ -100,13 +101,18 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   result_.outliers_removed = in.outliers;
   mesh = result_.mesh;
   frame = in.frame;
+  attribute_cell_ = in.frame.scale / params_.resolution;
   return true;
 }
 
 template <typename PointNT> void
 pcl::TVSpline<PointNT>::performReconstruction (pcl::PolygonMesh& output)
 {
+  attribute_indices_.clear ();
   pcl_ext::detail::emitPolygonMesh ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, output);
+  pcl_ext::detail::addAttributes (getClassName (), *input_, attribute_indices_, attribute_cell_, vertex_attributes_,
+                                  output, last_warnings_);
+  attribute_indices_.clear ();
 }
 
 template <typename PointNT> void
