@@ -99,6 +99,7 @@ pcl_ext_add_library(surface
   src/surface/pcl_mesh.cpp
   src/surface/boolean.cpp
   src/surface/vertex_attributes.cpp
+  src/surface/mesh_trimming.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
 )

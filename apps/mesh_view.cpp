@@ -187,7 +187,18 @@ public:
       normals->ConsistencyOff ();
       normals->Update ();
       vtkSmartPointer<vtkPolyData> shaded = normals->GetOutput ();
-      shaded->GetPointData ()->SetScalars (nullptr); // a mesh's own RGB, if any, is not shown
+      // A mesh's own colours (vertex_attributes.h's rgb, read by mesh2vtk as unsigned char
+      // scalars) are shown as they are unless the distance colouring is on.
+      vtkSmartPointer<vtkDataArray> colours = shaded->GetPointData ()->GetScalars ();
+      const bool has_colours = colours && colours->GetDataType () == VTK_UNSIGNED_CHAR &&
+                               (colours->GetNumberOfComponents () == 3 || colours->GetNumberOfComponents () == 4) &&
+                               colours->GetNumberOfTuples () == shaded->GetNumberOfPoints ();
+      shaded->GetPointData ()->SetScalars (nullptr);
+      if (has_colours)
+      {
+        colours->SetName (kColourArray);
+        shaded->GetPointData ()->AddArray (colours);
+      }
 
       bool has_distances = false;
       if (!scene.clouds.empty () && diagonal > 0)
@@ -209,7 +220,7 @@ public:
               ++counted;
             }
           }
-          shaded->GetPointData ()->SetScalars (values);
+          shaded->GetPointData ()->AddArray (values);
           has_distances = true;
         }
       }
@@ -218,7 +229,7 @@ public:
       mapper->SetInputData (shaded);
       mapper->SetLookupTable (lut_);
       mapper->UseLookupTableScalarRangeOn ();
-      mapper->SetScalarModeToUsePointData ();
+      mapper->SetScalarModeToUsePointFieldData ();
       mapper->SetScalarVisibility (0);
       auto actor = vtkSmartPointer<vtkActor>::New ();
       actor->SetMapper (mapper);
@@ -227,7 +238,8 @@ public:
       actor->GetProperty ()->SetSpecularPower (30.0);
       actor->GetProperty ()->SetInterpolationToGouraud ();
       mesh_renderer->AddActor (actor);
-      meshes_.push_back ({actor, mapper, has_distances});
+      meshes_.push_back ({actor, mapper, has_distances, has_colours});
+      showColours (meshes_.back (), false);
     }
     if (counted > 0)
     {
@@ -332,7 +344,7 @@ public:
   {
     distance_colors_ = on && distances_available_;
     for (auto& m : meshes_)
-      m.mapper->SetScalarVisibility (distance_colors_ && m.has_distances ? 1 : 0);
+      showColours (m, distance_colors_);
     if (bar_)
       bar_->SetVisibility (distance_colors_ ? 1 : 0);
   }
@@ -363,12 +375,34 @@ public:
   }
 
 private:
+  static constexpr const char* kColourArray = "mesh_colours";
   struct MeshActor
   {
     vtkSmartPointer<vtkActor> actor;
     vtkSmartPointer<vtkPolyDataMapper> mapper;
     bool has_distances;
+    bool has_colours;
   };
+
+  /** The distances (through the lookup table) when \a distances, else the mesh's own colours,
+    * else the uniform mesh colour. */
+  static void showColours (MeshActor& m, bool distances)
+  {
+    if (distances && m.has_distances)
+    {
+      m.mapper->SelectColorArray ("distance_percent");
+      m.mapper->SetColorModeToMapScalars ();
+      m.mapper->SetScalarVisibility (1);
+    }
+    else if (m.has_colours)
+    {
+      m.mapper->SelectColorArray (kColourArray);
+      m.mapper->SetColorModeToDirectScalars ();
+      m.mapper->SetScalarVisibility (1);
+    }
+    else
+      m.mapper->SetScalarVisibility (0);
+  }
 
   std::unique_ptr<pcl::visualization::PCLVisualizer> viewer_;
   std::vector<MeshActor> meshes_;

@@ -12,6 +12,7 @@
 
 #include <pcl_ext/surface/boolean.h>
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/mesh_trimming.h>
 #include <pcl_ext/core/timing.h>
 #include <pcl_ext/io/cloud_io.h>
 #include <pcl_ext/io/mesh_io.h>
@@ -69,6 +70,31 @@ struct Failure : std::runtime_error
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void onInterrupt (int) { g_interrupted = 1; }
 
+/** A length given as world units ("0.05") or as a percentage of the input's bounding-box
+  * diagonal ("2%"). */
+struct Length
+{
+  double value = 0.0;
+  bool percent = false;
+  bool given = false;
+  double resolve (double diagonal) const { return percent ? 0.01 * value * diagonal : value; }
+};
+
+/** A length > 0 (world units, or "N%"). */
+bool parseLength (const std::string& text, Length& out)
+{
+  std::string number = text;
+  out.percent = !number.empty () && number.back () == '%';
+  if (out.percent)
+    number.pop_back ();
+  double v = 0.0;
+  if (!pcl_ext::tools::parseDouble (number, v) || !std::isfinite (v) || !(v > 0.0))
+    return false;
+  out.value = v;
+  out.given = true;
+  return true;
+}
+
 struct Options
 {
   std::string input, output;
@@ -85,6 +111,8 @@ struct Options
   bool demo = false;
   bool view = false;               ///< -view: window after the reconstruction
   std::string screenshot;          ///< -screenshot FILE.png (empty: none)
+  Length trim;                     ///< -trim D: remove the surface farther than D from the data
+  Length max_hole_size;            ///< -max_hole_size S: holes up to S stay closed, larger ones open
   pcl_ext::view::ViewOptions view_options; ///< -screenshot_size, -distance_colors
 };
 
@@ -186,6 +214,16 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         n (pcl_ext::detail::kOutlierLinkFactor) + " median " + n (pcl_ext::detail::kOutlierK) +
                         "-NN distances, are dropped)");
   parser.addSwitch ("-quiet", opt.quiet, "print errors only");
+  parser.beginSection ("Open surfaces (after the reconstruction; a length is world units, or N% of the input's\n"
+                       "bounding-box diagonal):");
+  parser.addCustom ("-trim", [&opt] (const std::string& v) { return parseLength (v, opt.trim); },
+                    "a length > 0 (world units, or N%)",
+                    {"D", "remove the surface farther than D from every input point, cutting along that distance "
+                          "(with -max_hole_size: default " + n (pcl_ext::kTrimSpacings) +
+                          " median point spacings); without -max_hole_size every such region goes"});
+  parser.addCustom ("-max_hole_size", [&opt] (const std::string& v) { return parseLength (v, opt.max_hole_size); },
+                    "a length > 0 (world units, or N%)",
+                    {"S", "keep holes up to diameter S closed, open larger ones (default: everything closed)"});
   bool op_union = false, op_intersection = false, op_difference = false;
   parser.beginSection ("Boolean operations (A B OUTPUT; each input reconstructed with the options above, the fields\n"
                        "combined on the finer of the two grids):");
@@ -228,8 +266,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     {"B", "narrow-band half width in voxels, finer levels (default " + n (p.fine_band_width) + ")"});
   parser.addDouble ("-max_hole_fill", p.max_hole_fill,
                     {"D", "cap of the edge weight in voxels (default " + n (p.max_hole_fill) + ")"});
-  parser.addInt ("-max_hole_size", p.max_hole_size,
-                 {"R", "closing radius in coarsest voxels, -1 = automatic (default " + n (p.max_hole_size) + ")"});
+  parser.addInt ("-closing_radius", p.fixed_closing_radius,
+                 {"R", "closing radius in coarsest voxels, -1 = automatic (default " + n (p.fixed_closing_radius) + ")"});
   parser.addInt ("-k", p.rbf.k_neighbors, {"K", "neighbours per local RBF patch, 4 to 64 (default " + n (p.rbf.k_neighbors) + ")"});
   parser.addInt ("-smoothing", p.smoothing,
                  {"M", "MLS smoothing of noisy input: -1 automatic, 0 off, 1 on (default " + n (p.smoothing) + ")"});
@@ -496,7 +534,7 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << "," << p.max_steps_fine << " (" << p.max_steps_coarse_winding << " after the winding number, on the "
     << (p.winding_finest ? "finest" : "coarsest") << " level)" << ", tolerance " << p.tolerance << "\n"
     << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
-    << ", max_hole_size " << (p.max_hole_size < 0 ? std::string ("auto") : std::to_string (p.max_hole_size))
+    << ", closing_radius " << (p.fixed_closing_radius < 0 ? std::string ("auto") : std::to_string (p.fixed_closing_radius))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
     << ", projection " << onOff (p.project_vertices) << ", fairing " << onOff (p.fair_unsupported) << ", smoothing "
     << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
@@ -868,6 +906,32 @@ void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::V
   }
 }
 
+/** -trim / -max_hole_size on \a mesh, the distances measured to \a samples. */
+void trimOutput (const Options& opt, const pcl_ext::AttributeSamples& samples, pcl::PolygonMesh& mesh)
+{
+  if (!opt.trim.given && !opt.max_hole_size.given)
+    return;
+  Eigen::Vector3d lo = samples.points.front (), hi = lo;
+  for (const auto& p : samples.points)
+  {
+    lo = lo.cwiseMin (p);
+    hi = hi.cwiseMax (p);
+  }
+  const double diagonal = (hi - lo).norm ();
+  pcl_ext::TrimOptions o;
+  o.distance = opt.trim.given ? opt.trim.resolve (diagonal) : pcl_ext::defaultTrimDistance (samples.points);
+  o.max_hole_size = opt.max_hole_size.given ? opt.max_hole_size.resolve (diagonal) : 0.0;
+  pcl_ext::TrimResult r;
+  const pcl_ext::numerics::Status s = pcl_ext::trimMesh (samples.points, o, mesh, &r);
+  if (!s.ok)
+    throw Failure ("trimming: " + s.message);
+  if (!opt.quiet)
+    std::cout << "trim:       distance " << o.distance << (opt.trim.given ? "" : " (default)")
+              << (o.max_hole_size > 0.0 ? ", holes up to " + formatNumber (o.max_hole_size) + " closed" : std::string ())
+              << ": " << r.regions << " region(s) beyond it, " << r.opened << " opened, " << r.boundary_loops
+              << " boundary loop(s)\n" << std::flush;
+}
+
 /** One input: loaded, described, reconstructed with the chosen method. */
 struct Reconstructed
 {
@@ -901,7 +965,10 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
                                : compute<pcl::PointXYZ> (r.in.xyz, opt, t, r.field);
   }
   if (!opt.boolean)
+  {
     addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
+    trimOutput (opt, samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.mesh);
+  }
   return r;
 }
 
@@ -988,6 +1055,7 @@ int run (int argc, char** argv)
       if (!s.ok)
         throw Failure ("vertex attributes: " + s.message);
       addFileAttributes ({{&a.in, a.in.origin - origin}, {&b.in, b.in.origin - origin}}, mesh);
+      trimOutput (opt, both, mesh);
     }
     const double seconds = secondsSince (start);
     if (!opt.quiet)

@@ -288,14 +288,14 @@ head -n 5 sphere3.xyz >five.xyz; expect_refused geometry.five_points o.ply five.
 expect_refused args.unknown_flag o.ply sphere.xyz o.ply -bogus
 expect_refused args.bad_number o.ply sphere.xyz o.ply -resolution 64x
 expect_refused args.resolution_range o.ply sphere.xyz o.ply -resolution 5
-expect_refused args.negative_hole_size o.ply sphere.xyz o.ply -max_hole_size -1000
+expect_refused args.negative_hole_size o.ply sphere.xyz o.ply -closing_radius -1000
 expect_refused args.k_100000 o.ply sphere.xyz o.ply -k 100000
 expect_refused args.flag_of_other_method o.ply sphere.xyz o.ply -alpha 1
 expect_refused args.unknown_method o.ply sphere.xyz o.ply -method poisson
 expect_refused args.one_positional o.ply sphere.xyz
 for bad in "-resolution nan" "-resolution inf" "-resolution 1e9" "-resolution 2000" "-resolution" "-levels 0" \
            "-levels 7" "-level_ratio 2" "-epsilon 0" "-epsilon nan" "-time_step -1" "-max_steps 8" "-max_steps a,b" \
-           "-band_width 100" "-k 3" "-k 65" "-smoothing 2" "-tolerance -1" "-max_hole_size 1000" \
+           "-band_width 100" "-k 3" "-k 65" "-smoothing 2" "-tolerance -1" "-closing_radius 1000" \
            "-screenshot_size 0x0" "-screenshot_size abc" "-method tvspline -resolution 512" \
            "-method tvspline -alpha -1" "-method tvspline -lambda nan" "-method tvspline -iterations 0" \
            "-method tvspline -normal_k 0" "-method tvspline -mu 0"; do

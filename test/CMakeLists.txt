@@ -35,6 +35,7 @@ pcl_ext_add_test(surface test_robustness pcl_ext_test_common)
 pcl_ext_add_test(surface test_custom_point pcl_ext_test_common)
 pcl_ext_add_test(surface test_boolean pcl_ext_test_common)
 pcl_ext_add_test(surface test_vertex_attributes pcl_ext_test_common)
+pcl_ext_add_test(surface test_mesh_trimming pcl_ext_test_common)
 if(TARGET pcl_ext_io)
   pcl_ext_add_test(io test_cloud_io pcl_ext_io GTest::gtest_main)
   pcl_ext_add_test(io test_mesh_io pcl_ext_io GTest::gtest_main)
@@ -44,7 +45,7 @@ endif()
 if(TARGET pcd_to_mesh AND TARGET sample_mesh)
   foreach(case help bad_flag bad_value empty_input missing_input unknown_extension output_faults normals_faults
                valid_sphere valid_bunny output_formats normals_input sample_mesh
-               tvspline_sphere tvspline_no_normals tvspline_bad_flag far_from_origin boolean colours)
+               tvspline_sphere tvspline_no_normals tvspline_bad_flag far_from_origin boolean colours trim)
     add_test(NAME cli.${case}
              COMMAND ${PROJECT_SOURCE_DIR}/test/cli/cli_tests.sh ${case}
                      $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh> ${PROJECT_SOURCE_DIR}/data)

@@ -44,7 +44,7 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
              const openvdb::math::Transform::Ptr& xform, int& radius_used)
 {
   const double h = xform->voxelSize ()[0];
-  const int r_max = p.max_hole_size >= 0 ? p.max_hole_size : p.max_closing_radius;
+  const int r_max = p.fixed_closing_radius >= 0 ? p.fixed_closing_radius : p.max_closing_radius;
   const int pad = r_max + static_cast<int> (std::ceil (p.tag_threshold)) + static_cast<int> (std::ceil (p.band_width)) + 3;
   // The dense box: the samples' bounding box plus the padding.
   Eigen::Vector3d bmin = rbf.points ().front (), bmax = bmin;
@@ -207,8 +207,8 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
 
   // Closing radii to try: the user's, or 0 then geometrically growing up to the maximum.
   std::vector<int> radii;
-  if (p.max_hole_size >= 0)
-    radii.push_back (p.max_hole_size);
+  if (p.fixed_closing_radius >= 0)
+    radii.push_back (p.fixed_closing_radius);
   else
     for (int R = 0; R <= r_max; R = std::max (R + 1, static_cast<int> (std::lround (R * 1.4))))
       radii.push_back (R);
@@ -230,7 +230,7 @@ tagInterior (const RbfDistance& rbf, const LevelSetPDEParameters& p,
   // few instead of one per radius.
   const int count = static_cast<int> (radii.size ());
   int found = -1;
-  if (p.max_hole_size >= 0)
+  if (p.fixed_closing_radius >= 0)
     found = 0;
   else
   {

@@ -311,7 +311,7 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("min weight must be in (0, max hole fill)");
   if (!(p.tag_threshold > 0.0))
     return Status::failure ("tag threshold must be > 0");
-  if (p.max_hole_size < -1 || p.max_hole_size > 64)
+  if (p.fixed_closing_radius < -1 || p.fixed_closing_radius > 64)
     return Status::failure ("max hole size must be -1 (automatic) or a closing radius in [0, 64] coarsest voxels");
   if (p.max_closing_radius < 0 || p.max_closing_radius > 64)
     return Status::failure ("max closing radius must be in [0, 64] voxels");
@@ -366,7 +366,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   // finest level (winding_finest: then that level alone runs) or of the coarsest.
   detail::WindingInterior winding_interior;
   double winding_seconds = 0.0;
-  if (p.winding_decisive <= 1.0 && p.max_hole_size < 0 && !oriented_normals.empty () &&
+  if (p.winding_decisive <= 1.0 && p.fixed_closing_radius < 0 && !oriented_normals.empty () &&
       oriented_normals.size () == rbf.points ().size ())
   {
     const auto t_winding = Clock::now ();

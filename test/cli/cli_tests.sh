@@ -320,6 +320,35 @@ case_colours() {
   expect_closed_obj mesh.obj
 }
 
+case_trim() {
+  # A unit sphere sampled below z = 0.7 only (with its normals: at z < 0.5 the flow falls through
+  # the opening at 48 and 64): reconstructed closed, then opened where the data ends.
+  write_sphere_normals_xyz unit.xyz 4000
+  awk '$3 < 0.7' unit.xyz >open.xyz
+  expect_success closed.obj open.xyz closed.obj -resolution 64
+  expect_closed_obj closed.obj
+  # Cut 0.1 beyond the last samples (rim at polar angle acos 0.7 = 0.795, cut at 0.695: z 0.768).
+  expect_success open.obj open.xyz open.obj -resolution 64 -max_hole_size 1% -trim 0.1
+  grep -q '^trim: .*1 opened, 1 boundary loop(s)' out.txt || { cat out.txt; fail "the opening at z = 0.7 was not cut"; }
+  # Every edge in at most two faces, one boundary loop's edges once; no vertex above the data's rim.
+  awk '$1 == "v" { z[++V] = $4; if ($4 > 0.78) high++ }
+       $1 == "f" { for (i = 2; i <= 4; ++i) { split($i, a, "/"); w[i - 1] = a[1] + 0 }
+                   for (i = 1; i <= 3; ++i) { p = w[i]; q = w[i % 3 + 1]; u[(p < q) ? p "," q : q "," p]++ } }
+       END { for (e in u) { if (u[e] == 1) open++; if (u[e] > 2) bad++ }
+             if (open == 0 || bad > 0 || high > 0) { print open " open edges, " bad " non-manifold, " high " above the rim" > "/dev/stderr"; exit 1 } }' open.obj ||
+    fail "open.obj is not a clean open surface"
+  expect_success kept.ply open.xyz kept.ply -resolution 64 -max_hole_size 200%
+  grep -q '^trim: .*0 opened, 0 boundary loop(s)' out.txt || fail "a hole under the limit was opened"
+  expect_success cut.ply open.xyz cut.ply -resolution 64 -trim 2%
+  grep -q '^trim:       distance 0.0[0-9]*: .*1 opened' out.txt || { cat out.txt; fail "-trim 2% did not open the hole"; }
+  expect_success default.ply open.xyz default.ply -resolution 64 -max_hole_size 1%
+  grep -q '^trim:       distance 0.[0-9]* (default).*1 opened, 1 boundary loop(s)' out.txt || fail "the default distance did not open the hole"
+  expect_error none.ply open.xyz none.ply -trim 0
+  expect_error none.ply open.xyz none.ply -trim -1
+  expect_error none.ply open.xyz none.ply -trim 5x%
+  expect_error none.ply open.xyz none.ply -max_hole_size 0
+}
+
 case_sample_mesh() {
   write_octahedron_off octa.off
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2

@@ -526,17 +526,17 @@ TEST (LevelSetPDE, BadInputIsRejectedWithoutCrashing)
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_NE (lsp.getLastError ().find ("level ratio"), std::string::npos) << lsp.getLastError ();
 
-  // A hole size below -1 (issue 11: -max_hole_size -1000 was accepted).
+  // A hole size below -1 (issue 11: -closing_radius -1000 was accepted).
   lsp.setLevelRatio (0.625);
   auto params = lsp.getParameters ();
-  params.max_hole_size = -1000;
+  params.fixed_closing_radius = -1000;
   lsp.setParameters (params);
   lsp.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
   EXPECT_NE (lsp.getLastError ().find ("max hole size"), std::string::npos) << lsp.getLastError ();
 
   // k beyond the documented [4, 64] (issue 11: -k 100000 ran for 10 minutes at 1.3 GB, deaf to SIGINT).
-  params.max_hole_size = -1;
+  params.fixed_closing_radius = -1;
   params.rbf.k_neighbors = 100000;
   lsp.setParameters (params);
   lsp.reconstruct (mesh);

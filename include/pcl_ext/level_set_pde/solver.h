@@ -72,7 +72,7 @@ struct LevelSetPDEParameters
   double tag_threshold = 1.0;
   /** Closing radius R before the flood, in coarsest voxels; < 0 picks the smallest R that leaves
     * an interior with real volume (automatic). Default -1. */
-  int max_hole_size = -1;
+  int fixed_closing_radius = -1;
   /** Largest R tried by the automatic choice (coarsest voxels). Default 16 (1/10 of the box at 160). */
   int max_closing_radius = 16;
   /** With oriented normals (given, or MLS normals oriented by the given ones), the initial

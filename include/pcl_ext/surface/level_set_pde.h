@@ -3,6 +3,7 @@
 
 #include <pcl_ext/level_set_pde/solver.h>
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/mesh_trimming.h>
 
 #include <pcl/point_types.h>
 #include <pcl/surface/reconstruction.h>
@@ -100,8 +101,8 @@ public:
   double getMaxHoleFill () const { return params_.max_hole_fill; }
 
   /** \brief Closing radius before the flood, in coarsest-level voxels; -1 = automatic (default). */
-  void setMaxHoleSize (int voxels) { params_.max_hole_size = voxels; }
-  int getMaxHoleSize () const { return params_.max_hole_size; }
+  void setClosingRadius (int voxels) { params_.fixed_closing_radius = voxels; }
+  int getClosingRadius () const { return params_.fixed_closing_radius; }
 
   /** \brief Neighbours per local RBF patch. Default 12, range [4, 64]. */
   void setKNeighbors (int k) { params_.rbf.k_neighbors = k; }
@@ -150,6 +151,19 @@ public:
   void setVertexAttributes (bool on) { vertex_attributes_ = on; }
   bool getVertexAttributes () const { return vertex_attributes_; }
 
+  /** \brief Open the surface where there is no data (pcl_ext/surface/mesh_trimming.h): holes of
+    * diameter up to \a max_hole_size (world units) stay closed, larger ones are cut open along the
+    * line \a distance (world units) from the nearest input point; \a max_hole_size 0: every
+    * hole is opened; \a distance 0: kTrimSpacings median point spacings. setTrim (0, 0)
+    * (default) keeps the surface closed. Negative or non-finite values are an error at
+    * reconstruct(). */
+  void setTrim (double distance, double max_hole_size)
+  {
+    trim_.distance = distance;
+    trim_.max_hole_size = max_hole_size;
+  }
+  const pcl_ext::TrimOptions& getTrim () const { return trim_; }
+
   /** \brief Called with (fraction, phase); returning false cancels (empty mesh, PCL_WARN). */
   void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
 
@@ -184,6 +198,7 @@ private:
   bool use_normals_ = true;
   ProgressCallback progress_;
   bool vertex_attributes_ = true;
+  pcl_ext::TrimOptions trim_;
   std::vector<int> attribute_indices_; ///< the input points the last run used (for the attributes)
   double attribute_cell_ = 0.0;        ///< the world length of its finest cell
   pcl_ext::numerics::LevelSetPDEResult result_;

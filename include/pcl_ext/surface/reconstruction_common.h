@@ -10,6 +10,7 @@
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/mesh_trimming.h>
 #include <pcl_ext/surface/vertex_attributes.h>
 
 #include <pcl/PolygonMesh.h>
@@ -179,21 +180,51 @@ emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vec
     toPointsAndPolygons (mesh, frame, points, polygons);
 }
 
-/** \brief The vertex attributes both classes add to their PolygonMesh (vertex_attributes.h): the
-  * samples \a indices of \a input (the points the reconstruction used), \a cell the world length
-  * of the finest cell. Nothing when \a enabled is false or the mesh is empty; a failure is a
-  * warning (the mesh stays as it is). */
-template <typename PointT> void
-addAttributes (const std::string& class_name, const pcl::PointCloud<PointT>& input, const std::vector<int>& indices,
-               double cell, bool enabled, pcl::PolygonMesh& output, std::vector<std::string>& warnings)
+/** \brief What both classes do to their PolygonMesh after the reconstruction: the vertex
+  * attributes (vertex_attributes.h) when \a attributes, then the trim (mesh_trimming.h) when
+  * \a trim.distance > 0 or \a trim.max_hole_size > 0 (distance 0 then: defaultTrimDistance).
+  * The samples are the points \a indices of \a input (those the reconstruction used), \a cell
+  * the world length of the finest cell. Nothing on an empty mesh. A failed attribute pass is a
+  * warning (the mesh stays as it is); a failed trim is an error (\a output emptied). */
+template <typename PointT> bool
+finishMesh (const std::string& class_name, const pcl::PointCloud<PointT>& input, const std::vector<int>& indices,
+            double cell, bool attributes, const TrimOptions& trim, pcl::PolygonMesh& output,
+            std::vector<std::string>& warnings, std::string& last_error)
 {
-  if (!enabled || output.polygons.empty () || indices.empty ())
-    return;
-  VertexAttributeOptions opt;
-  opt.cell = cell;
-  const numerics::Status s = addVertexAttributes (attributeSamples (input, indices), opt, output);
-  if (!s.ok)
-    reportWarning (class_name, "no vertex attributes: " + s.message, warnings);
+  if (output.polygons.empty () || indices.empty ())
+    return true;
+  if (!std::isfinite (trim.distance) || !std::isfinite (trim.max_hole_size) || trim.distance < 0.0 ||
+      trim.max_hole_size < 0.0)
+  {
+    reportError (class_name, "setTrim: the distance and the hole size must be zero or positive and finite", last_error);
+    output.polygons.clear ();
+    return false;
+  }
+  const AttributeSamples samples = attributeSamples (input, indices);
+  if (attributes)
+  {
+    VertexAttributeOptions opt;
+    opt.cell = cell;
+    const numerics::Status s = addVertexAttributes (samples, opt, output);
+    if (!s.ok)
+      reportWarning (class_name, "no vertex attributes: " + s.message, warnings);
+  }
+  if (trim.distance > 0.0 || trim.max_hole_size > 0.0)
+  {
+    TrimOptions t = trim;
+    if (!(t.distance > 0.0))
+      t.distance = defaultTrimDistance (samples.points);
+    const numerics::Status s = trimMesh (samples.points, t, output);
+    if (!s.ok)
+    {
+      reportError (class_name, "trimming: " + s.message, last_error);
+      const auto header = output.header;
+      output = pcl::PolygonMesh ();
+      output.header = header;
+      return false;
+    }
+  }
+  return true;
 }
 
 } // namespace detail

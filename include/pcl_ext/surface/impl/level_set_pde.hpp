@@ -212,8 +212,8 @@ pcl::LevelSetPDE<PointT>::performReconstruction (pcl::PolygonMesh& output)
 {
   attribute_indices_.clear ();
   pcl_ext::detail::emitPolygonMesh ([this] (auto& mesh, auto& frame) { return run (mesh, frame); }, output);
-  pcl_ext::detail::addAttributes (getClassName (), *input_, attribute_indices_, attribute_cell_, vertex_attributes_,
-                                  output, last_warnings_);
+  pcl_ext::detail::finishMesh (getClassName (), *input_, attribute_indices_, attribute_cell_, vertex_attributes_, trim_,
+                               output, last_warnings_, last_error_);
   attribute_indices_.clear ();
 }
 
