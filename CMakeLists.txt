@@ -100,6 +100,7 @@ pcl_ext_add_library(surface
   src/surface/boolean.cpp
   src/surface/vertex_attributes.cpp
   src/surface/mesh_trimming.cpp
+  src/surface/height_field.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
 )

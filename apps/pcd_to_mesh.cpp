@@ -11,6 +11,7 @@
 #include "mesh_view.h"
 
 #include <pcl_ext/surface/boolean.h>
+#include <pcl_ext/surface/height_field.h>
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/mesh_trimming.h>
 #include <pcl_ext/core/timing.h>
@@ -113,6 +114,7 @@ struct Options
   std::string screenshot;          ///< -screenshot FILE.png (empty: none)
   Length trim;                     ///< -trim D: remove the surface farther than D from the data
   Length max_hole_size;            ///< -max_hole_size S: holes up to S stay closed, larger ones open
+  bool height_field = false;       ///< -height_field: close an airborne scan by a skirt, reconstruct, trim
   pcl_ext::view::ViewOptions view_options; ///< -screenshot_size, -distance_colors
 };
 
@@ -224,6 +226,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addCustom ("-max_hole_size", [&opt] (const std::string& v) { return parseLength (v, opt.max_hole_size); },
                     "a length > 0 (world units, or N%)",
                     {"S", "keep holes up to diameter S closed, open larger ones (default: everything closed)"});
+  parser.addSwitch ("-height_field", opt.height_field,
+                    "the input is an open airborne scan (terrain, buildings; z up): closed by a floor and walls "
+                    "(pcl_ext::heightFieldSkirt) for the reconstruction, which are trimmed off again (with -trim "
+                    "and -max_hole_size as given)");
   bool op_union = false, op_intersection = false, op_difference = false;
   parser.beginSection ("Boolean operations (A B OUTPUT; each input reconstructed with the options above, the fields\n"
                        "combined on the finer of the two grids):");
@@ -390,6 +396,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   opt.operation = op_intersection ? pcl_ext::BooleanOperation::Intersection
                 : op_difference   ? pcl_ext::BooleanOperation::Difference
                                   : pcl_ext::BooleanOperation::Union;
+  if (opt.boolean && opt.height_field)
+    throw Failure ("-height_field and the Boolean operations exclude each other");
   if (opt.boolean)
   {
     if (files.size () != 3)
@@ -907,9 +915,10 @@ void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::V
 }
 
 /** -trim / -max_hole_size on \a mesh, the distances measured to \a samples. */
-void trimOutput (const Options& opt, const pcl_ext::AttributeSamples& samples, pcl::PolygonMesh& mesh)
+void trimOutput (const Options& opt, const pcl_ext::AttributeSamples& samples, pcl::PolygonMesh& mesh,
+                 const std::vector<Eigen::Vector3d>& remove = {})
 {
-  if (!opt.trim.given && !opt.max_hole_size.given)
+  if (!opt.trim.given && !opt.max_hole_size.given && remove.empty ())
     return;
   Eigen::Vector3d lo = samples.points.front (), hi = lo;
   for (const auto& p : samples.points)
@@ -921,6 +930,7 @@ void trimOutput (const Options& opt, const pcl_ext::AttributeSamples& samples, p
   pcl_ext::TrimOptions o;
   o.distance = opt.trim.given ? opt.trim.resolve (diagonal) : pcl_ext::defaultTrimDistance (samples.points);
   o.max_hole_size = opt.max_hole_size.given ? opt.max_hole_size.resolve (diagonal) : 0.0;
+  o.remove = remove;
   pcl_ext::TrimResult r;
   const pcl_ext::numerics::Status s = pcl_ext::trimMesh (samples.points, o, mesh, &r);
   if (!s.ok)
@@ -950,24 +960,50 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
     std::cerr << "pcd_to_mesh: warning: " << w << "\n";
   if (g_interrupted)
     throw Failure ("interrupted");
+  // -height_field: the reconstruction sees the scan plus its skirt (without normals), the
+  // attributes and the trim the scan alone.
+  LoadedCloud closed;
+  const LoadedCloud* to_reconstruct = &r.in;
+  std::vector<Eigen::Vector3d> skirt;
+  if (opt.height_field)
+  {
+    const pcl_ext::AttributeSamples scan = samplesOf (r.in, Eigen::Vector3d::Zero (), false);
+    const pcl_ext::numerics::Status s = pcl_ext::heightFieldSkirt (scan.points, pcl_ext::HeightFieldOptions (), skirt);
+    if (!s.ok)
+      throw Failure ("-height_field: " + s.message);
+    closed = r.in;
+    closed.with_normals.reset ();
+    closed.xyz.reset (new pcl::PointCloud<pcl::PointXYZ>);
+    for (const auto& p : scan.points)
+      closed.xyz->push_back (pcl::PointXYZ (static_cast<float> (p.x ()), static_cast<float> (p.y ()), static_cast<float> (p.z ())));
+    for (const auto& p : skirt)
+      closed.xyz->push_back (pcl::PointXYZ (static_cast<float> (p.x ()), static_cast<float> (p.y ()), static_cast<float> (p.z ())));
+    closed.points = closed.finite_points = closed.xyz->size ();
+    closed.valid_normals = 0;
+    to_reconstruct = &closed;
+    if (!opt.quiet)
+      std::cout << "height field: " << skirt.size () << " points of floor and walls added below and around the "
+                << scan.points.size () << " of the scan (trimmed off after the reconstruction)\n" << std::flush;
+  }
+  const LoadedCloud& in = *to_reconstruct;
   if (opt.method == Method::tvspline)
   {
     if (!opt.quiet)
       printTVSplineParameters (opt, r.in);
-    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, r.in, t);
+    const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, in, t);
     r.mesh = computeTVSpline (cloud, opt, t, r.field);
   }
   else
   {
     if (!opt.quiet)
       printParameters (opt, r.in);
-    r.mesh = r.in.with_normals ? compute<pcl::PointNormal> (r.in.with_normals, opt, t, r.field)
-                               : compute<pcl::PointXYZ> (r.in.xyz, opt, t, r.field);
+    r.mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t, r.field)
+                             : compute<pcl::PointXYZ> (in.xyz, opt, t, r.field);
   }
   if (!opt.boolean)
   {
     addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
-    trimOutput (opt, samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.mesh);
+    trimOutput (opt, samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.mesh, skirt);
   }
   return r;
 }

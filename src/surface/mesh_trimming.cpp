@@ -159,16 +159,37 @@ trimMesh (const std::vector<Eigen::Vector3d>& samples, const TrimOptions& opt, p
       m = std::max (m, f[i]);
     }
   res.regions = region_max.size ();
+  // Regions that reach the points to remove open whatever their size.
+  std::map<int, bool> region_forced;
+  if (!opt.remove.empty ())
+  {
+    const auto remove_tree = sampleTree (opt.remove);
+    std::vector<char> near_removed (nv, 0);
+    numerics::detail::parallelFor (static_cast<long> (nv), [&] (long i) {
+      if (!(f[i] > D))
+        return;
+      pcl::Indices idx (1);
+      std::vector<float> d2 (1);
+      near_removed[i] = remove_tree->nearestKSearch (v[i], 1, idx, d2) == 1 && std::sqrt (static_cast<double> (d2[0])) < f[i];
+    });
+    for (std::size_t i = 0; i < nv; ++i)
+      if (near_removed[i])
+        region_forced[uf.find (static_cast<int> (i))] = true;
+  }
   // A region opens when it is a hole (deeper than the sampling's own gaps) larger than the limit.
-  const auto opens = [&] (double depth) {
-    return depth > kMinHoleDepth * D && !(opt.max_hole_size > 0.0 && 2.0 * depth <= opt.max_hole_size);
+  const auto opens = [&] (int region, double depth) {
+    return region_forced.count (region) > 0 ||
+           (depth > kMinHoleDepth * D && !(opt.max_hole_size > 0.0 && 2.0 * depth <= opt.max_hole_size));
   };
   // g: the distance where the surface may be opened, 0 where it stays (closed holes, gaps).
   std::vector<double> g (nv);
   for (std::size_t i = 0; i < nv; ++i)
-    g[i] = f[i] > D && !opens (region_max[uf.find (static_cast<int> (i))]) ? 0.0 : f[i];
+  {
+    const int r = f[i] > D ? uf.find (static_cast<int> (i)) : -1;
+    g[i] = r >= 0 && !opens (r, region_max[r]) ? 0.0 : f[i];
+  }
   for (const auto& r : region_max)
-    res.opened += opens (r.second);
+    res.opened += opens (r.first, r.second);
   if (res.opened == 0)
   {
     if (result)

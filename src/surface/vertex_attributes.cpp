@@ -168,4 +168,31 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
   return Status::success ();
 }
 
+double
+sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<Eigen::Vector3d>& vertices, double distance)
+{
+  if (vertices.empty () || samples.empty ())
+    return 0.0;
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  cloud->resize (vertices.size ());
+  for (std::size_t i = 0; i < vertices.size (); ++i)
+    (*cloud)[i].getVector3fMap () = vertices[i].cast<float> ();
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree (false);
+  tree.setInputCloud (cloud);
+  const double d2 = distance * distance;
+  return numerics::detail::parallelSum<double> (static_cast<long> (samples.size ()), 1024, [&] (long b, long e) {
+           pcl::Indices idx (1);
+           std::vector<float> dist (1);
+           double near = 0.0;
+           for (long i = b; i < e; ++i)
+           {
+             pcl::PointXYZ q;
+             q.getVector3fMap () = samples[static_cast<std::size_t> (i)].cast<float> ();
+             near += tree.nearestKSearch (q, 1, idx, dist) == 1 && dist[0] <= d2;
+           }
+           return near;
+         }) /
+         static_cast<double> (samples.size ());
+}
+
 } // namespace pcl_ext

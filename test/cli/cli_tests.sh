@@ -240,15 +240,32 @@ case_far_from_origin() {
   expect_success tile.ply tile.xyz tile.ply -resolution 48
   grep -q 'far from the origin: shifted by' out.txt || fail "no shift reported"
   grep -aq 'property double x' tile.ply || fail "tile.ply has no double coordinates"
-  local header nv
-  header=$(grep -abo 'end_header' tile.ply | head -1 | cut -d: -f1)
-  nv=$(grep -a '^element vertex' tile.ply | awk '{ print $3 }')
-  [[ $nv -gt 100 ]] || fail "too few vertices ($nv)"
-  od -A n -v -t f8 -j $((header + 11)) -N $((24 * nv)) tile.ply | tr -s ' ' '\n' | awk 'NF' |
-    awk -v nv="$nv" '{ c[NR % 3] = $1 } NR % 3 == 0 { x = c[1] - 600000.123; y = c[2] - 5000000.456; z = c[0] - 300;
-           r = sqrt(x * x + y * y + z * z); if (r < 0.99 || r > 1.01) bad++; n++ }
-         END { if (n != nv || bad > 0) { print n " vertices, " bad " off the sphere" > "/dev/stderr"; exit 1 } }' ||
-    fail "vertices not on the sphere in world coordinates"
+  # The vertex records as the header describes them (x y z double first, then normals and the
+  # confidence): every vertex within 1 % of the unit sphere around the offset.
+  python3 - tile.ply <<'END_PY' || fail "vertices not on the sphere in world coordinates"
+import struct, sys
+data = open(sys.argv[1], "rb").read()
+end = data.index(b"end_header\n") + len(b"end_header\n")
+sizes = {"char": 1, "uchar": 1, "short": 2, "ushort": 2, "int": 4, "uint": 4, "float": 4, "double": 8}
+props, n = [], 0
+for line in data[:end].decode().splitlines():
+    w = line.split()
+    if w[:2] == ["element", "vertex"]:
+        n, in_vertex = int(w[2]), True
+    elif w[:1] == ["element"]:
+        in_vertex = False
+    elif w[:1] == ["property"] and in_vertex:
+        props.append((w[1], w[2]))
+assert [p[1] for p in props[:3]] == ["x", "y", "z"] and all(p[0] == "double" for p in props[:3]), props
+step = sum(sizes[t] for t, _ in props)
+bad = 0
+for i in range(n):
+    x, y, z = struct.unpack_from("<ddd", data, end + i * step)
+    r = ((x - 600000.123) ** 2 + (y - 5000000.456) ** 2 + (z - 300) ** 2) ** 0.5
+    bad += not (0.99 < r < 1.01)
+if n < 100 or bad:
+    sys.exit("%d vertices, %d off the sphere" % (n, bad))
+END_PY
 }
 
 case_boolean() {

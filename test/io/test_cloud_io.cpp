@@ -191,16 +191,22 @@ TEST (CloudIO, AsciiPlyWithDoubleAndExtraProperties)
   const Reference ref;
   std::ostringstream f;
   f << "ply\nformat ascii 1.0\nelement vertex 8\nproperty double x\nproperty double y\nproperty double z\n"
-    << "property float intensity\nproperty float nx\nproperty float ny\nproperty float nz\nend_header\n";
+    << "property float intensity\nproperty float nx\nproperty float ny\nproperty float nz\nproperty uchar label\n"
+    << "end_header\n";
   f.precision (17);
   for (std::size_t i = 0; i < 8; ++i)
-    f << ref.p[i][0] << ' ' << ref.p[i][1] << ' ' << ref.p[i][2] << " 0.5 " << ref.n[i][0] << ' ' << ref.n[i][1]
-      << ' ' << ref.n[i][2] << "\n";
+    f << ref.p[i][0] << ' ' << ref.p[i][1] << ' ' << ref.p[i][2] << ' ' << 0.5 + 0.25 * i << ' ' << ref.n[i][0] << ' '
+      << ref.n[i][1] << ' ' << ref.n[i][2] << " 3\n";
   const std::string path = tempPath ("ascii.ply");
   write (path, f.str ());
   const LoadedCloud c = loadCloud (path, true);
   expectPoints (c, ref, true, Eigen::Vector3d::Zero (), 1e-9);
-  EXPECT_NE (c.ignored_fields.find ("intensity"), std::string::npos) << c.ignored_fields;
+  // The intensity is read (it goes onto the mesh), the label ignored and said so; no colours.
+  ASSERT_EQ (c.intensity.size (), 8u);
+  for (std::size_t i = 0; i < 8; ++i)
+    EXPECT_EQ (c.intensity[i], static_cast<float> (0.5 + 0.25 * i));
+  EXPECT_EQ (c.ignored_fields, "label");
+  EXPECT_TRUE (c.rgb.empty ());
   std::remove (path.c_str ());
 }
 

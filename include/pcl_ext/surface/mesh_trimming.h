@@ -34,6 +34,10 @@ struct TrimOptions
   /** World diameter up to which a hole stays closed; 0: every hole (a region beyond \a distance
     * deeper than kMinHoleDepth x distance) is opened (a plain trim). */
   double max_hole_size = 0.0;
+  /** Points the surface must not keep (added only to close it, e.g. heightFieldSkirt): a region
+    * beyond \a distance with a vertex nearer to one of them than to the data is opened whatever
+    * its size. They do not count as data. */
+  std::vector<Eigen::Vector3d> remove;
 };
 
 struct TrimResult

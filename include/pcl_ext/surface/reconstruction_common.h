@@ -180,6 +180,23 @@ emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vec
     toPointsAndPolygons (mesh, frame, points, polygons);
 }
 
+/** \brief The collapse check of both classes (vertex_attributes.h, kMinCoverage): "" when the
+  * unit-frame \a mesh passes within kCoverageVoxels voxels of \a voxel of enough of the prepared
+  * points, else the error message. */
+inline std::string
+collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel)
+{
+  const double coverage = sampleCoverage (in.points, mesh.vertices, kCoverageVoxels * voxel);
+  if (coverage >= kMinCoverage)
+    return "";
+  std::ostringstream o;
+  o.precision (3);
+  o << "the surface collapsed: it passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage
+    << " % of the points (an open surface such as a terrain, a facade or a single sheet encloses no volume; "
+       "close it first, e.g. pcd_to_mesh -height_field for an airborne scan, then trim)";
+  return o.str ();
+}
+
 /** \brief What both classes do to their PolygonMesh after the reconstruction: the vertex
   * attributes (vertex_attributes.h) when \a attributes, then the trim (mesh_trimming.h) when
   * \a trim.distance > 0 or \a trim.max_hole_size > 0 (distance 0 then: defaultTrimDistance).

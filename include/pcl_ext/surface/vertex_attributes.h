@@ -82,4 +82,17 @@ attributeSamples (const pcl::PointCloud<PointT>& cloud, const std::vector<int>& 
 numerics::Status addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptions& opt,
                                       pcl::PolygonMesh& mesh);
 
+/** \brief Share of \a samples within \a distance of a vertex of \a vertices (the same frame):
+  * how much of the data a surface passes by. 0 without vertices. */
+double sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<Eigen::Vector3d>& vertices,
+                       double distance);
+
+/** \brief A reconstruction that passes within kCoverageVoxels finest voxels of fewer than
+  * kMinCoverage of its input points has collapsed (an open surface such as a terrain encloses no
+  * volume: the flow shrinks it to a few cells) and is an error, not a mesh. A good reconstruction
+  * passes by nearly all of them; noise of 2.5 voxels (1 % of the diagonal at 256) leaves 77 %
+  * within 3 voxels. Chosen by reasoning, not tuned on the corpus. */
+constexpr double kCoverageVoxels = 3.0;
+constexpr double kMinCoverage = 0.25;
+
 } // namespace pcl_ext

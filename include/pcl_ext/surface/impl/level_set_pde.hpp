@@ -188,6 +188,15 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     return false;
   }
   result_.rbf_seconds = rbf_seconds;
+  {
+    const int finest = result_.clamped_resolution > 0 ? result_.clamped_resolution : params_.resolution;
+    const std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / finest);
+    if (!collapsed.empty ())
+    {
+      fail (collapsed);
+      return false;
+    }
+  }
   if (result_.clamped_resolution > 0)
   {
     std::ostringstream o;

@@ -95,6 +95,12 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     return false;
   }
   result_.orientation_disagreement = disagreement;
+  if (const std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / params_.resolution);
+      !collapsed.empty ())
+  {
+    fail (collapsed);
+    return false;
+  }
   if (result_.normals_inward)
     warn ("the normals point inward: the surface was fitted to the reversed normals (the mesh faces outward)");
   result_.field.setFrame (in.frame);
