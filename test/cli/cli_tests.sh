@@ -366,6 +366,58 @@ case_trim() {
   expect_error none.ply open.xyz none.ply -max_hole_size 0
 }
 
+case_height_field() {
+  # A synthetic airborne tile (scripts/make_lidar_tile.py: 60 x 60 m of rolling ground, two
+  # buildings, RGB, 3 cm noise, double coordinates at (601234.5, 5432109.75, 120)). Without
+  # -height_field the open sheet collapses and that is an error; with it the terrain comes out
+  # open along the tile's border, coloured, in world coordinates: the ground vertices within 5 cm
+  # (median) of the analytic ground, and y not rounded to float32's 0.5 m steps at 5.4e6 m.
+  python3 "$data_dir/../scripts/make_lidar_tile.py" tile.ply --points 20000
+  expect_error none.ply tile.ply none.ply -resolution 128 -quiet
+  grep -Eq "the surface (collapsed|vanished)" err.txt || fail "the collapse is not named"
+  expect_success terrain.ply tile.ply terrain.ply -resolution 128 -height_field -max_hole_size 5%
+  grep -q '^height field: ' out.txt || fail "no height field line"
+  grep -q '^trim: .*boundary loop' out.txt || fail "no trim line"
+  python3 - terrain.ply <<'END_PY' || fail "the terrain is not where the scan was"
+import math, struct, sys
+data = open(sys.argv[1], "rb").read()
+end = data.index(b"end_header\n") + len(b"end_header\n")
+fmt = {"char": "b", "uchar": "B", "short": "h", "ushort": "H", "int": "i", "uint": "I", "float": "f", "double": "d"}
+props, n, element = [], 0, None
+for line in data[:end].decode().splitlines():
+    w = line.split()
+    if w[:1] == ["element"]:
+        element = w[1]
+        n = int(w[2]) if element == "vertex" else n
+    elif w[:1] == ["property"] and element == "vertex":
+        props.append((w[1], w[2]))
+names = [p[1] for p in props]
+assert names[:3] == ["x", "y", "z"] and props[0][0] == "double", props
+for needed in ("red", "green", "blue", "sample_distance"):
+    assert needed in names, needed
+rec = "<" + "".join(fmt[t] for t, _ in props)
+step = struct.calcsize(rec)
+ox, oy, oz = 601234.5, 5432109.75, 120.0
+errors, fractions, green = [], [], 0
+for i in range(n):
+    v = dict(zip(names, struct.unpack_from(rec, data, end + i * step)))
+    x, y, z = v["x"] - ox, v["y"] - oy, v["z"] - oz
+    assert -2 < x < 62 and -2 < y < 62 and -4 < z < 10, (x, y, z)
+    fractions.append(v["y"] % 0.5)
+    # Ground away from the buildings, the road and the border.
+    if 4 < x < 56 and 4 < y < 56 and abs(x - 30) > 4 and not (4 < x < 26 and 6 < y < 24) and not (32 < x < 48 and 30 < y < 46):
+        errors.append(abs(z - 0.6 * math.sin(x / 9.0) * math.cos(y / 11.0)))
+        green += v["green"] > v["red"] and v["green"] > v["blue"]
+errors.sort()
+median = errors[len(errors) // 2]
+spread = sum(1 for f in fractions if 0.1 < f < 0.4) / len(fractions)
+print("vertices %d, ground %d: median |dz| %.4f m, green %.3f, y mod 0.5 in (0.1, 0.4): %.3f" %
+      (n, len(errors), median, green / len(errors), spread))
+assert len(errors) > 1000 and median < 0.05 and green > 0.99 * len(errors) and spread > 0.4
+END_PY
+  expect_error none.ply a.ply b.ply none.ply -union -height_field
+}
+
 case_sample_mesh() {
   write_octahedron_off octa.off
   run_tool "$sample_mesh" octa.off a.pcd -n 2000 -seed 7 -noise 0.01 -normal_noise 5 -holes 2
