@@ -222,7 +222,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     "a length > 0 (world units, or N%)",
                     {"D", "remove the surface farther than D from every input point, cutting along that distance "
                           "(with -max_hole_size: default " + n (pcl_ext::kTrimSpacings) +
-                          " median point spacings); without -max_hole_size every such region goes"});
+                          " median point spacings); without -max_hole_size every hole (a region deeper than " +
+                          n (pcl_ext::kMinHoleDepth) + " D) is opened"});
   parser.addCustom ("-max_hole_size", [&opt] (const std::string& v) { return parseLength (v, opt.max_hole_size); },
                     "a length > 0 (world units, or N%)",
                     {"S", "keep holes up to diameter S closed, open larger ones (default: everything closed)"});
@@ -890,6 +891,19 @@ void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::V
 {
   for (const bool colours : {true, false})
   {
+    // Only when every input has them: a part without would take the colours of the nearest
+    // coloured points, however far.
+    if (!std::all_of (inputs.begin (), inputs.end (), [colours] (const auto& in) {
+          return colours ? !in.first->rgb.empty () : !in.first->intensity.empty ();
+        }))
+    {
+      if (inputs.size () > 1 && std::any_of (inputs.begin (), inputs.end (), [colours] (const auto& in) {
+            return colours ? !in.first->rgb.empty () : !in.first->intensity.empty ();
+          }))
+        std::cerr << "pcd_to_mesh: warning: only one input has " << (colours ? "colours" : "intensity")
+                  << ": the result has none\n";
+      continue;
+    }
     pcl_ext::AttributeSamples samples;
     for (const auto& [in, shift] : inputs)
     {

@@ -6,6 +6,7 @@
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/GridTransformer.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ValueTransformer.h>
 
 #include <algorithm>
@@ -84,7 +85,7 @@ copyInCommon (const ImplicitField& f, const Frame& common)
   return g;
 }
 
-/** \a f resampled onto \a target (a lattice of \a common's unit frame, no coarser than \a f's):
+/** \a f resampled onto \a target (a lattice of \a common's unit frame; a coarser one is rebuilt):
   * trilinear interpolation of the band (openvdb::tools::GridTransformer), then the signs of the
   * rest by a signed flood fill; values in the common frame's units. The fields are smooth at the
   * scale of a voxel (distances, or TVSpline's spline values), so interpolation moves the zero set
@@ -95,6 +96,14 @@ resample (const ImplicitField& f, const Frame& common, const openvdb::math::Tran
   openvdb::FloatGrid::Ptr view = f.grid ()->copy (); // the same tree, through another transform
   view->setTransform (indexToCommon (f, common));
   view->setGridClass (openvdb::GRID_LEVEL_SET);
+  if (target.voxelSize ()[0] > 1.0001 * view->voxelSize ()[0])
+  {
+    // A coarser lattice (a voxel given, or far-apart inputs): interpolation would lose the narrow
+    // band's zero crossings; rebuild through the zero set instead (distances in the common frame).
+    openvdb::FloatGrid::Ptr out = openvdb::tools::levelSetRebuild (*view, 0.f, 3.f, &target);
+    out->setGridClass (openvdb::GRID_LEVEL_SET);
+    return out;
+  }
   openvdb::FloatGrid::Ptr out = openvdb::FloatGrid::create (view->background ());
   out->setTransform (target.copy ());
   out->setGridClass (openvdb::GRID_LEVEL_SET);

@@ -217,9 +217,26 @@ const char* plyTypeName (std::uint8_t datatype)
   case pcl::PCLPointField::UINT16: return "ushort";
   case pcl::PCLPointField::INT32: return "int";
   case pcl::PCLPointField::UINT32: return "uint";
-  case pcl::PCLPointField::FLOAT64: return "double";
-  default: return "float";
+  case pcl::PCLPointField::FLOAT32: return "float";
+  default: return "double"; // FLOAT64, and 64-bit integers and BOOL written converted (PLY has neither)
   }
+}
+
+/** Whether a field is written with its own bytes (PLY has the type), else converted to double. */
+bool plyNative (std::uint8_t datatype) { return datatype <= pcl::PCLPointField::FLOAT64; }
+
+/** The polygons are writable: each at most 255 corners (PLY's uchar count), every index a vertex. */
+bool validPolygons (const pcl::PolygonMesh& mesh, std::size_t n)
+{
+  for (const auto& poly : mesh.polygons)
+  {
+    if (poly.vertices.size () > 255)
+      return false;
+    for (const auto idx : poly.vertices)
+      if (static_cast<std::size_t> (idx) >= n)
+        return false;
+  }
+  return true;
 }
 
 bool isColourField (const pcl::PCLPointField& f) { return (f.name == "rgb" || f.name == "rgba") && detail::typeSize (f.datatype) == 4; }
@@ -231,17 +248,20 @@ bool isColourField (const pcl::PCLPointField& f) { return (f.name == "rgb" || f.
 bool savePLYMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
 {
   const VertexLayout l = vertexLayout (mesh.cloud);
-  if (!l.ok)
-    return false;
   const std::size_t n = static_cast<std::size_t> (mesh.cloud.width) * mesh.cloud.height;
+  if (!l.ok || !validPolygons (mesh, n))
+    return false;
+  // Double when shifted, or when the cloud has double coordinates (nothing rounded).
   const bool shifted = !origin.isZero ();
+  const bool wide = shifted || l.xyz[0]->datatype == pcl::PCLPointField::FLOAT64 ||
+                    l.xyz[1]->datatype == pcl::PCLPointField::FLOAT64 || l.xyz[2]->datatype == pcl::PCLPointField::FLOAT64;
   std::ofstream out (path, std::ios::binary | std::ios::trunc);
   if (!out)
     return false;
-  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext" << (shifted ? ": double coordinates" : "") << "\n"
+  out << "ply\nformat binary_little_endian 1.0\ncomment pcl_ext" << (wide ? ": double coordinates" : "") << "\n"
       << "element vertex " << n << "\n";
   for (const char* c : {"x", "y", "z"})
-    out << "property " << (shifted ? "double " : "float ") << c << "\n";
+    out << "property " << (wide ? "double " : "float ") << c << "\n";
   for (const pcl::PCLPointField* f : l.others)
   {
     if (isColourField (*f))
@@ -271,7 +291,7 @@ bool savePLYMesh (const std::string& path, const pcl::PolygonMesh& mesh, const E
     for (int k = 0; k < 3; ++k)
     {
       const double c = detail::readValue (rec + l.xyz[k]->offset, l.xyz[k]->datatype);
-      if (shifted)
+      if (wide)
       {
         const double w = origin[k] + c;
         put (&w, 8);
@@ -292,20 +312,21 @@ bool savePLYMesh (const std::string& path, const pcl::PolygonMesh& mesh, const E
                                       static_cast<std::uint8_t> (packed), static_cast<std::uint8_t> (packed >> 24)};
         out.write (reinterpret_cast<const char*> (rgba), f->name == "rgba" ? 4 : 3);
       }
-      else
+      else if (plyNative (f->datatype))
         put (rec + f->offset, detail::typeSize (f->datatype));
+      else
+      {
+        const double w = detail::readValue (rec + f->offset, f->datatype);
+        put (&w, 8);
+      }
     }
   }
   for (const auto& poly : mesh.polygons)
   {
-    if (poly.vertices.size () > 255)
-      return false;
     const std::uint8_t count = static_cast<std::uint8_t> (poly.vertices.size ());
     out.write (reinterpret_cast<const char*> (&count), 1);
     for (const auto idx : poly.vertices)
     {
-      if (static_cast<std::size_t> (idx) >= n)
-        return false;
       const std::int32_t v = static_cast<std::int32_t> (idx);
       put (&v, 4);
     }
@@ -321,9 +342,9 @@ bool savePLYMesh (const std::string& path, const pcl::PolygonMesh& mesh, const E
 bool saveVTKMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::Vector3d& origin)
 {
   const VertexLayout l = vertexLayout (mesh.cloud);
-  if (!l.ok)
-    return false;
   const std::size_t n = static_cast<std::size_t> (mesh.cloud.width) * mesh.cloud.height;
+  if (!l.ok || !validPolygons (mesh, n))
+    return false;
   std::ofstream out (path, std::ios::trunc);
   if (!out)
     return false;
@@ -343,11 +364,7 @@ bool saveVTKMesh (const std::string& path, const pcl::PolygonMesh& mesh, const E
   {
     out << poly.vertices.size ();
     for (const auto idx : poly.vertices)
-    {
-      if (static_cast<std::size_t> (idx) >= n)
-        return false;
       out << ' ' << idx;
-    }
     out << '\n';
   }
   const pcl::PCLPointField* normal[3] = {nullptr, nullptr, nullptr};
@@ -650,7 +667,7 @@ writeMesh (const std::string& path, const pcl::PolygonMesh& mesh, const Eigen::V
   }
   bool ok = false;
   const pcl::PolygonMesh& mesh_out = *to_write;
-  errno = 0; // the reason of a failed write (our writers stop at the first failed stream write)
+  errno = 0; // the reason of a failed write: our writers check everything else before they open
   const int vtk_warnings = vtkObject::GetGlobalWarningDisplay ();
   vtkObject::GlobalWarningDisplayOff (); // VTK's STL writer reports a full disk itself
   try

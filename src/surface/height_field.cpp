@@ -31,7 +31,7 @@ heightFieldSkirt (const std::vector<Eigen::Vector3d>& points, const HeightFieldO
   double s = opt.spacing > 0.0 ? opt.spacing : std::sqrt (wx * wy / static_cast<double> (points.size ()));
   // At most 4 million skirt points (a floor of 2000 x 2000): coarser for huge sparse tiles.
   s = std::max ({s, std::sqrt (wx * wy / 4e6), 1e-9 * std::max (wx, wy)});
-  const double depth = opt.depth > 0.0 ? opt.depth : std::max (kSkirtDepthFraction * std::max (wx, wy), kSkirtDepthSpacings * s);
+  const double depth = opt.depth > 0.0 ? opt.depth : std::max (kSkirtDepthFraction * std::min (wx, wy), kSkirtDepthSpacings * s);
   const double floor_z = lo.z () - depth;
 
   // The terrain's height along the border: the highest point of each border cell (cells of 2
@@ -65,8 +65,10 @@ heightFieldSkirt (const std::vector<Eigen::Vector3d>& points, const HeightFieldO
     for (int i = 0; i <= fx; ++i)
       skirt.emplace_back (lo.x () - s + i * s, lo.y () - s + j * s, floor_z);
   // Walls one spacing outside the box, from the floor up to one spacing below the terrain.
+  // At most 2000 points per wall column (a deep floor under a long narrow tile).
   const auto wall = [&] (double x, double y, double height) {
-    for (double z = floor_z + s; z < height - s; z += s)
+    const double dz = std::max (s, (height - floor_z) / 2000.0);
+    for (double z = floor_z + dz; z < height - s; z += dz)
       skirt.emplace_back (x, y, z);
   };
   for (int i = 0; i <= fx; ++i)

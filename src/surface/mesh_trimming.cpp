@@ -53,9 +53,9 @@ interpolateRecord (const pcl::PCLPointCloud2& cloud, const std::uint8_t* a, cons
   std::memcpy (out, t < 0.5 ? a : b, cloud.point_step);
   for (const auto& f : cloud.fields)
   {
-    if (f.count != 1)
+    if (f.count != 1 || static_cast<std::size_t> (f.offset) + pcl::getFieldSize (f.datatype) > cloud.point_step)
       continue;
-    if (f.name == "rgb" || f.name == "rgba")
+    if ((f.name == "rgb" || f.name == "rgba") && pcl::getFieldSize (f.datatype) == 4)
     {
       std::uint32_t pa, pb, r = 0;
       std::memcpy (&pa, a + f.offset, 4);
@@ -99,6 +99,10 @@ defaultTrimDistance (const std::vector<Eigen::Vector3d>& samples)
     q.getVector3fMap () = samples[i].cast<float> ();
     nn[i] = tree->nearestKSearch (q, 2, idx, d2) == 2 ? std::sqrt (static_cast<double> (d2[1])) : 0.0;
   });
+  // Repeated points are no spacing.
+  nn.erase (std::remove_if (nn.begin (), nn.end (), [] (double d) { return !(d > 0.0); }), nn.end ());
+  if (nn.empty ())
+    return 0.0;
   auto mid = nn.begin () + static_cast<std::ptrdiff_t> (nn.size () / 2);
   std::nth_element (nn.begin (), mid, nn.end ());
   return kTrimSpacings * *mid;
@@ -128,6 +132,12 @@ trimMesh (const std::vector<Eigen::Vector3d>& samples, const TrimOptions& opt, p
     for (const auto v : p.vertices)
       if (static_cast<std::size_t> (v) >= nv)
         return Status::failure ("a triangle refers to a vertex that does not exist");
+  }
+  for (const char* name : {"x", "y", "z"})
+  {
+    const int fi = pcl::getFieldIndex (cloud, name);
+    if (fi < 0 || cloud.fields[fi].datatype != pcl::PCLPointField::FLOAT32)
+      return Status::failure (std::string ("the mesh cloud has no float32 '") + name + "' field");
   }
   pcl::PointCloud<pcl::PointXYZ> v;
   pcl::fromPCLPointCloud2 (cloud, v);

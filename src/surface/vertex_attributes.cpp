@@ -36,7 +36,14 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
       (!samples.intensity.empty () && samples.intensity.size () != samples.points.size ()))
     return Status::failure ("the samples' colours or intensities do not match their points");
 
-  // The vertex positions (the other fields are copied as they are below).
+  // The vertex positions (the other fields are copied as they are below): float x y z, as every
+  // mesh of the library has (pcl::fromPCLPointCloud2 would leave other types at zero).
+  for (const char* name : {"x", "y", "z"})
+  {
+    const int f = pcl::getFieldIndex (mesh.cloud, name);
+    if (f < 0 || mesh.cloud.fields[f].datatype != pcl::PCLPointField::FLOAT32)
+      return Status::failure (std::string ("the mesh cloud has no float32 '") + name + "' field");
+  }
   pcl::PointCloud<pcl::PointXYZ> v;
   pcl::fromPCLPointCloud2 (mesh.cloud, v);
   if (v.size () != nv)
@@ -134,6 +141,8 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
     cloud.fields.push_back (field);
     step += 4;
   }
+  if (static_cast<std::uint64_t> (step) * nv > 0xffffffffu)
+    return Status::failure ("the mesh with its attributes would exceed PCL's 32-bit row size");
   cloud.width = static_cast<std::uint32_t> (nv);
   cloud.height = 1;
   cloud.point_step = step;

@@ -24,13 +24,13 @@ struct HeightFieldOptions
   /** Spacing of the added points, world units; <= 0: the scan's, sqrt (x y area / points), so
     * that the floor has about as many points as the scan. */
   double spacing = 0.0;
-  /** Floor below the lowest point, world units; <= 0: kSkirtDepthFraction of the longer side of
+  /** Floor below the lowest point, world units; <= 0: kSkirtDepthFraction of the shorter side of
     * the x y box, at least kSkirtDepthSpacings spacings. */
   double depth = 0.0;
 };
 
-/** \brief The default floor depth: 5 % of the tile's longer side, so that the slab is thick at any
-  * resolution over 40 (two voxels at least), but at least 8 spacings. */
+/** \brief The default floor depth: 5 % of the tile's shorter side (a square tile: thick enough at
+  * any resolution over 40, two voxels at least), but at least 8 spacings. */
 constexpr double kSkirtDepthFraction = 0.05;
 constexpr double kSkirtDepthSpacings = 8.0;
 
