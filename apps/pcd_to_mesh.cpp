@@ -115,6 +115,7 @@ struct Options
   Length trim;                     ///< -trim D: remove the surface farther than D from the data
   Length max_hole_size;            ///< -max_hole_size S: holes up to S stay closed, larger ones open
   bool height_field = false;       ///< -height_field: close an airborne scan by a skirt, reconstruct, trim
+  bool attributes = true;          ///< vertex colours / intensity / confidence (-no_attributes: off)
   pcl_ext::view::ViewOptions view_options; ///< -screenshot_size, -distance_colors
 };
 
@@ -216,6 +217,9 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         n (pcl_ext::detail::kOutlierLinkFactor) + " median " + n (pcl_ext::detail::kOutlierK) +
                         "-NN distances, are dropped)");
   parser.addSwitch ("-quiet", opt.quiet, "print errors only");
+  bool no_attributes = false;
+  parser.addSwitch ("-no_attributes", no_attributes,
+                    "write x y z and normals only: no colours, intensity, sample_distance, sample_density");
   parser.beginSection ("Open surfaces (after the reconstruction; a length is world units, or N% of the input's\n"
                        "bounding-box diagonal):");
   parser.addCustom ("-trim", [&opt] (const std::string& v) { return parseLength (v, opt.trim); },
@@ -341,6 +345,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
     throw Failure ("option '" + foreign.front () + "' belongs to -method " + other + ", not " + method);
   if (no_normals)
     opt.use_normals = false;
+  opt.attributes = !no_attributes;
   if (parser.given ("-screenshot") && lowerExtension (opt.screenshot) != ".png")
     throw Failure ("-screenshot '" + opt.screenshot + "' must end in .png");
   if (parser.given ("-screenshot_size") &&
@@ -618,6 +623,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
 {
   pcl::LevelSetPDE<PointT> lsp;
   lsp.setParameters (opt.params);
+  lsp.setVertexAttributes (opt.attributes);
   lsp.setUseNormals (opt.use_normals);
   lsp.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, t);
@@ -749,6 +755,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
 {
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setParameters (opt.tv);
+  tvs.setVertexAttributes (opt.attributes);
   tvs.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, t);
   field = tvs.getImplicitField ();
@@ -889,6 +896,7 @@ pcl_ext::AttributeSamples samplesOf (const LoadedCloud& in, const Eigen::Vector3
   * confidence they added stays. */
 void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::Vector3d>>& inputs, pcl::PolygonMesh& mesh)
 {
+  // (Called only with the attributes on.)
   for (const bool colours : {true, false})
   {
     // Only when every input has them: a part without would take the colours of the nearest
@@ -1016,7 +1024,8 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
   }
   if (!opt.boolean)
   {
-    addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
+    if (opt.attributes)
+      addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
     trimOutput (opt, samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.mesh, skirt);
   }
   return r;
@@ -1099,12 +1108,15 @@ int run (int argc, char** argv)
       pcl_ext::AttributeSamples both = samplesOf (a.in, a.in.origin - origin, false);
       const pcl_ext::AttributeSamples sb = samplesOf (b.in, b.in.origin - origin, false);
       both.points.insert (both.points.end (), sb.points.begin (), sb.points.end ());
-      pcl_ext::VertexAttributeOptions o;
-      o.cell = result.voxel;
-      const pcl_ext::numerics::Status s = pcl_ext::addVertexAttributes (both, o, mesh);
-      if (!s.ok)
-        throw Failure ("vertex attributes: " + s.message);
-      addFileAttributes ({{&a.in, a.in.origin - origin}, {&b.in, b.in.origin - origin}}, mesh);
+      if (opt.attributes)
+      {
+        pcl_ext::VertexAttributeOptions o;
+        o.cell = result.voxel;
+        const pcl_ext::numerics::Status s = pcl_ext::addVertexAttributes (both, o, mesh);
+        if (!s.ok)
+          throw Failure ("vertex attributes: " + s.message);
+        addFileAttributes ({{&a.in, a.in.origin - origin}, {&b.in, b.in.origin - origin}}, mesh);
+      }
       trimOutput (opt, both, mesh);
     }
     const double seconds = secondsSince (start);
