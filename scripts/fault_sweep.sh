@@ -298,7 +298,8 @@ for bad in "-resolution nan" "-resolution inf" "-resolution 1e9" "-resolution 20
            "-band_width 100" "-k 3" "-k 65" "-smoothing 2" "-tolerance -1" "-closing_radius 1000" \
            "-screenshot_size 0x0" "-screenshot_size abc" "-method tvspline -resolution 512" \
            "-method tvspline -alpha -1" "-method tvspline -lambda nan" "-method tvspline -iterations 0" \
-           "-method tvspline -normal_k 0" "-method tvspline -mu 0"; do
+           "-method tvspline -normal_k 0" "-method tvspline -mu 0" "-trim 0" "-trim -1" "-trim nan" "-trim 5%%" \
+           "-trim %" "-max_hole_size 0" "-max_hole_size inf" "-union" "-union -intersection"; do
   # shellcheck disable=SC2086
   expect_refused "args.${bad// /_}" o.ply sphere.xyz o.ply $bad
 done

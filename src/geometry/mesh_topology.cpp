@@ -9,26 +9,14 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "geometry/union_find.h"
+
 namespace pcl_ext {
 namespace numerics {
 
 namespace {
 
-struct UnionFind
-{
-  std::vector<int> parent;
-  explicit UnionFind (std::size_t n) : parent (n) { std::iota (parent.begin (), parent.end (), 0); }
-  int find (int x)
-  {
-    while (parent[x] != x)
-    {
-      parent[x] = parent[parent[x]];
-      x = parent[x];
-    }
-    return x;
-  }
-  void unite (int a, int b) { parent[find (a)] = find (b); }
-};
+using detail::UnionFind;
 
 bool
 degenerate (const Eigen::Vector3i& t)

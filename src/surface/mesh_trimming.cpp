@@ -3,6 +3,9 @@
 
 #include <pcl_ext/core/parallel.h>
 
+#include "geometry/union_find.h"
+#include "surface/sample_tree.h"
+
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -19,30 +22,9 @@ namespace pcl_ext {
 
 namespace {
 
-std::shared_ptr<pcl::KdTreeFLANN<pcl::PointXYZ>>
-sampleTree (const std::vector<Eigen::Vector3d>& samples)
-{
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  cloud->resize (samples.size ());
-  for (std::size_t i = 0; i < samples.size (); ++i)
-    (*cloud)[i].getVector3fMap () = samples[i].cast<float> ();
-  auto tree = std::make_shared<pcl::KdTreeFLANN<pcl::PointXYZ>> (false);
-  tree->setInputCloud (cloud);
-  return tree;
-}
+using detail::sampleTree;
+using numerics::detail::UnionFind;
 
-struct UnionFind
-{
-  std::vector<int> parent;
-  explicit UnionFind (std::size_t n) : parent (n) { std::iota (parent.begin (), parent.end (), 0); }
-  int find (int x)
-  {
-    while (parent[x] != x)
-      x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite (int a, int b) { parent[find (a)] = find (b); }
-};
 
 /** The record of a vertex on the edge (a, b) at t in [0, 1] from a: FLOAT32 / FLOAT64 fields
   * interpolated (PCL's packed rgb / rgba per channel), other types taken from the nearer end. */

@@ -3,6 +3,8 @@
 
 #include <pcl_ext/core/parallel.h>
 
+#include "surface/sample_tree.h"
+
 #include <pcl/common/io.h>
 #include <pcl/PCLPointField.h>
 #include <pcl/conversions.h>
@@ -49,12 +51,8 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
   if (v.size () != nv)
     return Status::failure ("the mesh cloud has no x, y, z");
 
-  auto tree_cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  tree_cloud->resize (samples.points.size ());
-  for (std::size_t i = 0; i < samples.points.size (); ++i)
-    (*tree_cloud)[i].getVector3fMap () = samples.points[i].cast<float> ();
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree (false);
-  tree.setInputCloud (tree_cloud);
+  const auto tree_ptr = detail::sampleTree (samples.points);
+  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = *tree_ptr;
 
   const bool colours = opt.colours && !samples.rgb.empty ();
   const bool intensity = opt.intensity && !samples.intensity.empty ();
@@ -182,12 +180,8 @@ sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<E
 {
   if (vertices.empty () || samples.empty ())
     return 0.0;
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  cloud->resize (vertices.size ());
-  for (std::size_t i = 0; i < vertices.size (); ++i)
-    (*cloud)[i].getVector3fMap () = vertices[i].cast<float> ();
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree (false);
-  tree.setInputCloud (cloud);
+  const auto tree_ptr = detail::sampleTree (vertices);
+  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = *tree_ptr;
   const double d2 = distance * distance;
   return numerics::detail::parallelSum<double> (static_cast<long> (samples.size ()), 1024, [&] (long b, long e) {
            pcl::Indices idx (1);
