@@ -21,7 +21,7 @@
 #include <pcl/PolygonMesh.h>
 #include <pcl/common/point_tests.h>
 #include <pcl/point_cloud.h>
-#include <pcl/point_traits.h>
+#include <pcl/type_traits.h>
 #include <pcl/point_types.h>
 
 #include <cstdint>
