@@ -28,6 +28,14 @@
 namespace pcl_ext {
 namespace tools {
 
+/** \brief The file name of \a argv0 (the help's usage lines must not grow with the install path). */
+inline std::string programName (const char* argv0)
+{
+  const std::string s = argv0 ? argv0 : "";
+  const std::size_t slash = s.find_last_of ('/');
+  return slash == std::string::npos ? s : s.substr (slash + 1);
+}
+
 /** \brief Parse all of \a s as a base-10 integer in [lo, hi]. */
 inline bool parseInteger (const std::string& s, long long lo, long long hi, long long& value)
 {

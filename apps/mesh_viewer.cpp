@@ -91,7 +91,7 @@ int run (int argc, char** argv)
     throw Failure (error);
   if (parser.help ())
   {
-    printHelp (argv[0], parser);
+    printHelp (pcl_ext::tools::programName (argv[0]), parser);
     return 0;
   }
   if (files.empty ())

@@ -330,7 +330,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
     throw Failure (error);
   if (parser.help ())
   {
-    printHelp (argv[0], parser);
+    printHelp (pcl_ext::tools::programName (argv[0]), parser);
     return false;
   }
   if (method == "levelset")

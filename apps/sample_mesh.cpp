@@ -74,7 +74,7 @@ int run (int argc, char** argv)
   }
   if (parser.help ())
   {
-    printHelp (argv[0], parser);
+    printHelp (pcl_ext::tools::programName (argv[0]), parser);
     return 0;
   }
   if (positionals.size () != 2)

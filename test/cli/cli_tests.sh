@@ -113,6 +113,8 @@ case_help() {
   run_tool "$pcd_to_mesh" -h
   [[ $rc -eq 0 ]] || fail "-h exit code $rc"
   grep -q '^Usage:' out.txt || fail "-h prints no usage"
+  # The usage names the program by its file name: a long install path must not widen the help.
+  grep -q '^Usage: pcd_to_mesh ' out.txt || fail "-h usage does not name the program 'pcd_to_mesh'"
   grep -q -- '-resolution' out.txt || fail "-h does not list -resolution"
   grep -q -- '-method M .*tvspline' out.txt || fail "-h does not offer -method tvspline"
   grep -q -- '-orient_normals' out.txt || fail "-h does not list -orient_normals"
