@@ -619,7 +619,7 @@ pcl::PolygonMesh reconstructWith (Reconstructor& method, const Options& opt, Tim
 
 template <typename PointT>
 pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, const Options& opt, Timings& t,
-                          pcl_ext::numerics::ImplicitField& field)
+                          pcl_ext::numerics::ImplicitField& field, double& cell)
 {
   pcl::LevelSetPDE<PointT> lsp;
   lsp.setParameters (opt.params);
@@ -628,6 +628,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   lsp.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, t);
   field = lsp.getImplicitField ();
+  cell = lsp.getCellSize ();
   const auto& r = lsp.getLastResult ();
   t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
@@ -751,7 +752,7 @@ void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStat
 }
 
 pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, const Options& opt, Timings& t,
-                                  pcl_ext::numerics::ImplicitField& field)
+                                  pcl_ext::numerics::ImplicitField& field, double& cell)
 {
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setParameters (opt.tv);
@@ -759,6 +760,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   tvs.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, t);
   field = tvs.getImplicitField ();
+  cell = tvs.getCellSize ();
   const auto& r = tvs.getLastResult ();
   t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}};
@@ -936,6 +938,18 @@ void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::V
   }
 }
 
+/** sample_distance and sample_density of \a mesh's vertices (replacing those it has), measured to
+  * \a samples in cells of \a cell. */
+void addConfidence (const pcl_ext::AttributeSamples& samples, double cell, pcl::PolygonMesh& mesh)
+{
+  pcl_ext::VertexAttributeOptions o;
+  o.colours = o.intensity = false;
+  o.cell = cell;
+  const pcl_ext::numerics::Status st = pcl_ext::addVertexAttributes (samples, o, mesh);
+  if (!st.ok)
+    throw Failure ("vertex confidence: " + st.message);
+}
+
 /** -trim / -max_hole_size on \a mesh, the distances measured to \a samples. */
 void trimOutput (const Options& opt, const pcl_ext::AttributeSamples& samples, pcl::PolygonMesh& mesh,
                  const std::vector<Eigen::Vector3d>& remove = {})
@@ -970,6 +984,7 @@ struct Reconstructed
   LoadedCloud in;
   pcl::PolygonMesh mesh;
   pcl_ext::numerics::ImplicitField field;
+  double cell = 0.0; ///< world length of the finest cell (the unit of sample_distance)
 };
 
 Reconstructed reconstructInput (const Options& opt, Timings& t)
@@ -1013,19 +1028,24 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
     if (!opt.quiet)
       printTVSplineParameters (opt, r.in);
     const pcl::PointCloud<pcl::PointNormal>::Ptr cloud = prepareNormals (opt, in, t);
-    r.mesh = computeTVSpline (cloud, opt, t, r.field);
+    r.mesh = computeTVSpline (cloud, opt, t, r.field, r.cell);
   }
   else
   {
     if (!opt.quiet)
       printParameters (opt, r.in);
-    r.mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t, r.field)
-                             : compute<pcl::PointXYZ> (in.xyz, opt, t, r.field);
+    r.mesh = in.with_normals ? compute<pcl::PointNormal> (in.with_normals, opt, t, r.field, r.cell)
+                             : compute<pcl::PointXYZ> (in.xyz, opt, t, r.field, r.cell);
   }
   if (!opt.boolean)
   {
     if (opt.attributes)
+    {
       addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
+      // The class measured the confidence to the scan and its skirt: measured again to the scan.
+      if (opt.height_field)
+        addConfidence (samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.cell, r.mesh);
+    }
     trimOutput (opt, samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.mesh, skirt);
   }
   return r;

@@ -373,7 +373,10 @@ case_height_field() {
   # buildings, RGB, 3 cm noise, double coordinates at (601234.5, 5432109.75, 120)). Without
   # -height_field the open sheet collapses and that is an error; with it the terrain comes out
   # open along the tile's border, coloured, in world coordinates: the ground vertices within 5 cm
-  # (median) of the analytic ground, and y not rounded to float32's 0.5 m steps at 5.4e6 m.
+  # (median) of the analytic ground, and y not rounded to float32's 0.5 m steps at 5.4e6 m. The
+  # confidence is measured to the scan, not to the skirt added for the reconstruction: the
+  # surface the trim leaves beyond the tile's edge is farther from the samples than the ground
+  # inside (median sample_distance over 2x; measured with the skirt it was 1.2x).
   python3 "$data_dir/../scripts/make_lidar_tile.py" tile.ply --points 20000
   expect_error none.ply tile.ply none.ply -resolution 128 -quiet
   grep -Eq "the surface (collapsed|vanished)" err.txt || fail "the collapse is not named"
@@ -401,21 +404,27 @@ rec = "<" + "".join(fmt[t] for t, _ in props)
 step = struct.calcsize(rec)
 ox, oy, oz = 601234.5, 5432109.75, 120.0
 errors, fractions, green = [], [], 0
+edge_distance, inner_distance = [], []
 for i in range(n):
     v = dict(zip(names, struct.unpack_from(rec, data, end + i * step)))
     x, y, z = v["x"] - ox, v["y"] - oy, v["z"] - oz
     assert -2 < x < 62 and -2 < y < 62 and -4 < z < 10, (x, y, z)
     fractions.append(v["y"] % 0.5)
+    if min(x, 60 - x, y, 60 - y) < 0.5:
+        edge_distance.append(v["sample_distance"])
     # Ground away from the buildings, the road and the border.
     if 4 < x < 56 and 4 < y < 56 and abs(x - 30) > 4 and not (4 < x < 26 and 6 < y < 24) and not (32 < x < 48 and 30 < y < 46):
         errors.append(abs(z - 0.6 * math.sin(x / 9.0) * math.cos(y / 11.0)))
         green += v["green"] > v["red"] and v["green"] > v["blue"]
-errors.sort()
-median = errors[len(errors) // 2]
+        inner_distance.append(v["sample_distance"])
+median_of = lambda a: sorted(a)[len(a) // 2]
+median = median_of(errors)
+edge_ratio = median_of(edge_distance) / median_of(inner_distance)
 spread = sum(1 for f in fractions if 0.1 < f < 0.4) / len(fractions)
-print("vertices %d, ground %d: median |dz| %.4f m, green %.3f, y mod 0.5 in (0.1, 0.4): %.3f" %
-      (n, len(errors), median, green / len(errors), spread))
+print("vertices %d, ground %d: median |dz| %.4f m, green %.3f, y mod 0.5 in (0.1, 0.4): %.3f, "
+      "sample_distance edge / inside %.2f" % (n, len(errors), median, green / len(errors), spread, edge_ratio))
 assert len(errors) > 1000 and median < 0.05 and green > 0.99 * len(errors) and spread > 0.4
+assert len(edge_distance) > 100 and edge_ratio > 2.0, edge_ratio
 END_PY
   expect_error none.ply a.ply b.ply none.ply -union -height_field
 }

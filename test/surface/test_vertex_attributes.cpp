@@ -34,6 +34,10 @@ constexpr double kSupportedCells = 2.0;
 constexpr double kSupportedQuantile = 0.95;
 /** The middle of a removed cap (|z| > 0.92: radius ~0.39 = 12 cells) is this far from any sample. */
 constexpr double kHoleCells = 5.0;
+/** In world units (sample_distance x getCellSize ()): every sample has |z| <= 0.92, so the pole is
+  * sqrt (2 (1 - 0.92)) = 0.40 from the nearest; the surface the flow spans over the hole is at
+  * most that far (flatter than the sphere: nearer). */
+constexpr double kHoleWorldMin = 0.30, kHoleWorldMax = 0.42;
 
 /// Euclidean distance between two packed colours.
 double
@@ -137,11 +141,13 @@ TEST (VertexAttributes, ConfidenceIsLowOverHolesAndHighOnTheData)
 {
   // Caps |z| > 0.92 removed: the patches over them are far from every sample, the rest is not.
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  EXPECT_EQ (lsp.getCellSize (), 0.0) << "no cell before a run";
   lsp.setInputCloud (t::sphereWithoutCaps ().sample (kPoints, kSeed));
   lsp.setResolution (kResolution);
   pcl::PolygonMesh mesh;
   lsp.reconstruct (mesh);
   ASSERT_FALSE (mesh.polygons.empty ()) << lsp.getLastError ();
+  const double cell = lsp.getCellSize ();
   EXPECT_FALSE (hasField (mesh, "rgb")) << "no colours in, none out";
   std::vector<float> distance, z, density;
   confidence (mesh, distance, z, density);
@@ -165,6 +171,8 @@ TEST (VertexAttributes, ConfidenceIsLowOverHolesAndHighOnTheData)
   std::nth_element (supported.begin (), q, supported.end ());
   EXPECT_LT (*q, kSupportedCells);
   EXPECT_GT (best_hole, kHoleCells);
+  EXPECT_GE (best_hole * cell, kHoleWorldMin) << "sample_distance is in cells of getCellSize ()";
+  EXPECT_LE (best_hole * cell, kHoleWorldMax) << "sample_distance is in cells of getCellSize ()";
   const auto median = supported_density.begin () + static_cast<std::ptrdiff_t> (supported_density.size () / 2);
   std::nth_element (supported_density.begin (), median, supported_density.end ());
   EXPECT_LT (density_hole, 0.5 * *median) << "fewer samples around the patch over a hole";
@@ -177,6 +185,14 @@ TEST (VertexAttributes, ConfidenceIsLowOverHolesAndHighOnTheData)
   ASSERT_FALSE (mesh.polygons.empty ());
   EXPECT_FALSE (hasField (mesh, pcl_ext::kSampleDistanceField));
   EXPECT_TRUE (hasField (mesh, "normal_x"));
+
+  // A failed run (all points on one spot) leaves no cell behind.
+  const auto spot = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  spot->resize (100, (*t::sphere ().sample (1, kSeed))[0]);
+  lsp.setInputCloud (spot);
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_EQ (lsp.getCellSize (), 0.0) << "a failed run keeps the cell of the one before";
 }
 
 TEST (VertexAttributes, IntensityIsInterpolatedAndFieldsAreReplacedNotRepeated)

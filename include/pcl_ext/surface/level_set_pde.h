@@ -170,6 +170,9 @@ public:
   /** \brief Final implicit field of the last run: signedDistance(world point) in world units,
     * negative inside. Empty before a successful run. */
   const pcl_ext::numerics::ImplicitField& getImplicitField () const { return result_.field; }
+  /** \brief World length of the finest cell of the last run: the unit of the sample_distance
+    * vertex field (sample_density is per square cell); 0 before a run and after a failed one. */
+  double getCellSize () const { return attribute_cell_; }
   /** \brief Per-level statistics of the last run, coarsest first. */
   const std::vector<LevelStatistics>& getLevelStatistics () const { return result_.levels; }
   /** \brief Everything the last run produced: mesh (unit frame), field, statistics, phase times (s). */

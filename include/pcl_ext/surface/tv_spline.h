@@ -113,6 +113,9 @@ public:
   /** \brief f sampled on the narrow band of the last run: signedDistance(world point), world
     * units near the surface (|grad f| ~ 1 there), negative inside. */
   const pcl_ext::numerics::ImplicitField& getImplicitField () const { return result_.field; }
+  /** \brief World length of the finest cell of the last run: the unit of the sample_distance
+    * vertex field (sample_density is per square cell); 0 before a run and after a failed one. */
+  double getCellSize () const { return attribute_cell_; }
   /** \brief Per-level statistics of the last run, coarsest first. */
   const std::vector<LevelStatistics>& getLevelStatistics () const { return result_.levels; }
   /** \brief Everything the last run produced (spline and mesh in the unit frame, sheets, times). */

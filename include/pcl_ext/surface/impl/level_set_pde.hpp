@@ -57,6 +57,7 @@ template <typename PointT> bool
 pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
 {
   const auto t0 = std::chrono::steady_clock::now ();
+  attribute_cell_ = 0.0;
   if (pcl_ext::numerics::Status s = pcl_ext::numerics::validate (params_); !s.ok)
   {
     fail (s.message);

@@ -46,6 +46,7 @@ pcl::TVSpline<PointNT>::reconstruct (pcl::PolygonMesh& output)
 template <typename PointNT> bool
 pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::numerics::Frame& frame)
 {
+  attribute_cell_ = 0.0;
   if (pcl_ext::numerics::Status s = pcl_ext::numerics::validate (params_); !s.ok)
   {
     fail (s.message);
