@@ -894,48 +894,28 @@ pcl_ext::AttributeSamples samplesOf (const LoadedCloud& in, const Eigen::Vector3
 }
 
 /** The files' colours and intensity onto \a mesh's vertices, from the points of the \a inputs
-  * (each moved by its shift) that have them; the library's classes got the points only, the
-  * confidence they added stays. */
+  * (each moved by its shift) when every input has them; the library's classes got the points
+  * only, the confidence they added stays. */
 void addFileAttributes (const std::vector<std::pair<const LoadedCloud*, Eigen::Vector3d>>& inputs, pcl::PolygonMesh& mesh)
 {
-  // (Called only with the attributes on.)
+  // (Called only with the attributes on.) Colours and intensity only when every input has them.
+  pcl_ext::AttributeSamples samples;
+  for (const auto& [in, shift] : inputs)
+    pcl_ext::appendSamples (samplesOf (*in, shift, true), samples);
   for (const bool colours : {true, false})
-  {
-    // Only when every input has them: a part without would take the colours of the nearest
-    // coloured points, however far.
-    if (!std::all_of (inputs.begin (), inputs.end (), [colours] (const auto& in) {
+    if ((colours ? samples.rgb.empty () : samples.intensity.empty ()) &&
+        std::any_of (inputs.begin (), inputs.end (), [colours] (const auto& in) {
           return colours ? !in.first->rgb.empty () : !in.first->intensity.empty ();
         }))
-    {
-      if (inputs.size () > 1 && std::any_of (inputs.begin (), inputs.end (), [colours] (const auto& in) {
-            return colours ? !in.first->rgb.empty () : !in.first->intensity.empty ();
-          }))
-        std::cerr << "pcd_to_mesh: warning: only one input has " << (colours ? "colours" : "intensity")
-                  << ": the result has none\n";
-      continue;
-    }
-    pcl_ext::AttributeSamples samples;
-    for (const auto& [in, shift] : inputs)
-    {
-      if ((colours ? in->rgb.empty () : in->intensity.empty ()))
-        continue;
-      const pcl_ext::AttributeSamples s = samplesOf (*in, shift, true);
-      samples.points.insert (samples.points.end (), s.points.begin (), s.points.end ());
-      if (colours)
-        samples.rgb.insert (samples.rgb.end (), s.rgb.begin (), s.rgb.end ());
-      else
-        samples.intensity.insert (samples.intensity.end (), s.intensity.begin (), s.intensity.end ());
-    }
-    if (samples.points.empty ())
-      continue;
-    pcl_ext::VertexAttributeOptions o;
-    o.confidence = false;
-    o.colours = colours;
-    o.intensity = !colours;
-    const pcl_ext::numerics::Status st = pcl_ext::addVertexAttributes (samples, o, mesh);
-    if (!st.ok)
-      throw Failure ("vertex " + std::string (colours ? "colours" : "intensity") + ": " + st.message);
-  }
+      std::cerr << "pcd_to_mesh: warning: only one input has " << (colours ? "colours" : "intensity")
+                << ": the result has none\n";
+  if (samples.rgb.empty () && samples.intensity.empty ())
+    return;
+  pcl_ext::VertexAttributeOptions o;
+  o.confidence = false;
+  const pcl_ext::numerics::Status st = pcl_ext::addVertexAttributes (samples, o, mesh);
+  if (!st.ok)
+    throw Failure ("vertex colours / intensity: " + st.message);
 }
 
 /** sample_distance and sample_density of \a mesh's vertices (replacing those it has), measured to
@@ -1126,8 +1106,7 @@ int run (int argc, char** argv)
     // input that has them.
     {
       pcl_ext::AttributeSamples both = samplesOf (a.in, a.in.origin - origin, false);
-      const pcl_ext::AttributeSamples sb = samplesOf (b.in, b.in.origin - origin, false);
-      both.points.insert (both.points.end (), sb.points.begin (), sb.points.end ());
+      pcl_ext::appendSamples (samplesOf (b.in, b.in.origin - origin, false), both);
       if (opt.attributes)
       {
         pcl_ext::VertexAttributeOptions o;

@@ -175,6 +175,27 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
   return Status::success ();
 }
 
+void
+appendSamples (const AttributeSamples& from, AttributeSamples& to)
+{
+  if (from.points.empty ())
+    return;
+  if (to.points.empty ())
+  {
+    to = from;
+    return;
+  }
+  const auto append = [] (const auto& a, auto& b) {
+    if (a.empty () || b.empty ())
+      b.clear ();
+    else
+      b.insert (b.end (), a.begin (), a.end ());
+  };
+  append (from.rgb, to.rgb);
+  append (from.intensity, to.intensity);
+  to.points.insert (to.points.end (), from.points.begin (), from.points.end ());
+}
+
 double
 sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<Eigen::Vector3d>& vertices, double distance)
 {

@@ -337,6 +337,16 @@ case_colours() {
     fail "vertex colours do not follow the input's"
   expect_success mesh.obj rgb.ply mesh.obj -resolution 48
   expect_closed_obj mesh.obj
+  # A Boolean keeps the colours when both inputs have them, and says so when only one has.
+  awk 'NR <= 11 || NF != 7 { print; next } { $1 += 1; print }' rgb.ply >rgb_b.ply
+  expect_success union.ply rgb.ply rgb_b.ply union.ply -union -resolution 48
+  sed -n '1,/^end_header/p' union.ply | grep -q '^property uchar red' || fail "the union of coloured clouds has no colours"
+  ! grep -q 'only one input has' err.txt || fail "a warning for two coloured inputs"
+  awk '{ $1 += 1; print }' unit.xyz >plain_b.xyz
+  expect_success mixed.ply rgb.ply plain_b.xyz mixed.ply -union -resolution 48
+  grep -q 'only one input has colours' err.txt || fail "no warning when one input has no colours"
+  ! sed -n '1,/^end_header/p' mixed.ply | grep -q '^property uchar red' || fail "colours taken across to the uncoloured part"
+  sed -n '1,/^end_header/p' mixed.ply | grep -q '^property float sample_distance' || fail "the union has no confidence"
 }
 
 case_trim() {

@@ -239,3 +239,37 @@ TEST (VertexAttributes, IntensityIsInterpolatedAndFieldsAreReplacedNotRepeated)
   EXPECT_FALSE (pcl_ext::addVertexAttributes (s, opt, mesh).ok);
   EXPECT_EQ (mesh.cloud.data, before);
 }
+
+TEST (VertexAttributes, AppendedSamplesKeepColoursOnlyWhenBothHaveThem)
+{
+  pcl_ext::AttributeSamples coloured, plain, both;
+  coloured.points = {Eigen::Vector3d (0, 0, 0), Eigen::Vector3d (1, 0, 0)};
+  coloured.rgb = {kRed, kBlue};
+  coloured.intensity = {1.f, 2.f};
+  plain.points = {Eigen::Vector3d (0, 1, 0)};
+  plain.intensity = {3.f};
+
+  pcl_ext::appendSamples (coloured, both);
+  EXPECT_EQ (both.points.size (), 2u) << "an empty target takes the source";
+  EXPECT_EQ (both.rgb, coloured.rgb);
+  pcl_ext::appendSamples (pcl_ext::AttributeSamples (), both);
+  EXPECT_EQ (both.rgb.size (), 2u) << "nothing appended, nothing lost";
+  pcl_ext::appendSamples (coloured, both);
+  EXPECT_EQ (both.rgb.size (), 4u);
+  pcl_ext::appendSamples (plain, both);
+  EXPECT_EQ (both.points.size (), 5u);
+  EXPECT_TRUE (both.rgb.empty ()) << "a part without colours: none";
+  EXPECT_EQ (both.intensity, (std::vector<float>{1.f, 2.f, 1.f, 2.f, 3.f}));
+  // The result is consistent: addVertexAttributes takes it.
+  pcl::PolygonMesh mesh;
+  pcl::PointCloud<pcl::PointXYZ> v;
+  v.push_back (pcl::PointXYZ (0.f, 0.f, 0.f));
+  v.push_back (pcl::PointXYZ (1.f, 0.f, 0.f));
+  v.push_back (pcl::PointXYZ (0.f, 1.f, 0.f));
+  pcl::toPCLPointCloud2 (v, mesh.cloud);
+  mesh.polygons.resize (1);
+  mesh.polygons[0].vertices = {0, 1, 2};
+  EXPECT_TRUE (pcl_ext::addVertexAttributes (both, pcl_ext::VertexAttributeOptions (), mesh).ok);
+  EXPECT_LT (pcl::getFieldIndex (mesh.cloud, "rgb"), 0);
+  EXPECT_GE (pcl::getFieldIndex (mesh.cloud, "intensity"), 0);
+}

@@ -77,10 +77,7 @@ reconstructBoolean (Reconstruction& method, const CloudPtr& a, const CloudPtr& b
     // Colours / intensity (when the point type has them) and confidence from both clouds, the
     // distances in voxels of the combined grid.
     AttributeSamples samples = attributeSamples (*a);
-    const AttributeSamples sb = attributeSamples (*b);
-    samples.points.insert (samples.points.end (), sb.points.begin (), sb.points.end ());
-    samples.rgb.insert (samples.rgb.end (), sb.rgb.begin (), sb.rgb.end ());
-    samples.intensity.insert (samples.intensity.end (), sb.intensity.begin (), sb.intensity.end ());
+    appendSamples (attributeSamples (*b), samples);
     VertexAttributeOptions opt;
     opt.cell = r.voxel;
     addVertexAttributes (samples, opt, output);

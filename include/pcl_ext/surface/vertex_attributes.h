@@ -76,6 +76,11 @@ attributeSamples (const pcl::PointCloud<PointT>& cloud, const std::vector<int>& 
   return s;
 }
 
+/** \brief \a from appended to \a to: the points, and the colours (the intensity) only when both
+  * have them (an empty \a to takes \a from's): a part without colours would take those of the
+  * nearest coloured samples, however far. */
+void appendSamples (const AttributeSamples& from, AttributeSamples& to);
+
 /** \brief Rewrite \a mesh's cloud with the attributes of \a samples (see the file comment). A
   * mesh without vertices is left as it is. \return a failure when there are no samples, the
   * colour or intensity arrays do not match the points, or \a opt is out of range. */
