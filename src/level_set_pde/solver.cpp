@@ -255,8 +255,9 @@ vanished (int resolution, bool coarsest)
 {
   std::string msg = "the surface vanished during the flow at resolution " + std::to_string (resolution);
   if (coarsest)
-    msg += " (the data enclose no volume at this resolution: holes wider than the closing radius, "
-           "or parts thinner than a few voxels; raise the maximum hole size or the resolution)";
+    msg += " (the data enclose no volume at this resolution: an open scan, holes wider than the closing "
+           "radius, or parts thinner than a few voxels; raise the closing radius or the resolution, or "
+           "reconstruct an open scan with TVSpline and trim it)";
   return msg;
 }
 
@@ -539,7 +540,12 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   result.removed_components = removeSmallComponents (result.mesh, 2.0 / res.back ());
   result.mesh_seconds = secondsSince (t_mesh);
   if (result.mesh.empty ())
-    return Status::failure ("the zero level set is empty");
+  {
+    // The flow kept a band but no surface in it (or only bubbles): the surface vanished too, and
+    // a coarser finest level may hold it (solveLevelSetPDE).
+    result.vanished_resolution = res.back ();
+    return Status::failure (vanished (res.back (), res.size () == 1));
+  }
   {
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);

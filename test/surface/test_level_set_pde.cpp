@@ -394,6 +394,31 @@ TEST (LevelSetPDE, SparseSamplesClampTheResolutionAndSaySo)
     << lsp.getLastWarnings ()[0];
 }
 
+TEST (LevelSetPDE, AnOpenScanIsNamedWhenTheFlowLosesIt)
+{
+  // The lower half of a densely sampled sphere (an open scan, with normals): the flow does not
+  // bridge the opening at these resolutions. Whatever comes out is closed and manifold, and the
+  // message names the opening (an open scan), not sparse sampling: the samples are closer than
+  // kSparseSpacingCells.
+  const auto sphere = t::sphere ().sample (2 * kPoints, kSeed);
+  const auto open = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+  for (const auto& p : *sphere)
+    if (p.z < 0.f)
+      open->push_back (p);
+  for (const int res : {48, 64})
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    const IndexedMesh mesh = run<pcl::PointNormal> (open, res, lsp);
+    std::string said = lsp.getLastError ();
+    for (const auto& w : lsp.getLastWarnings ())
+      said += w;
+    if (!mesh.empty ())
+      expectClosedManifold (analyzeMesh (mesh), 0);
+    EXPECT_NE (said.find ("open scan"), std::string::npos) << "resolution " << res << ": " << said;
+    EXPECT_EQ (said.find ("too sparse"), std::string::npos) << "resolution " << res << ": " << said;
+  }
+}
+
 // ---- the flow ---------------------------------------------------------------------------------
 
 TEST (LevelSetPDE, DiscreteEnergyDoesNotIncrease)
