@@ -251,13 +251,20 @@ constexpr double kInitialPartVoxels = 4.0;
 
 
 std::string
-vanished (int resolution, bool coarsest)
+vanished (int resolution, bool coarsest, double spacing)
 {
   std::string msg = "the surface vanished during the flow at resolution " + std::to_string (resolution);
   if (coarsest)
     msg += " (the data enclose no volume at this resolution: an open scan, holes wider than the closing "
            "radius, or parts thinner than a few voxels; raise the closing radius or the resolution, or "
            "reconstruct an open scan with TVSpline and trim it)";
+  else if (spacing * resolution >= kSparseSpacingCells)
+    msg += " (the samples lie about " + std::to_string (static_cast<int> (std::lround (spacing * resolution))) +
+           " cells apart there, too sparse for cells that small; lower the resolution)";
+  else
+    msg += " (the samples are dense enough for it, so the shape is the cause: an opening wider than the "
+           "flow bridges, e.g. an open scan, or parts thinner than a few voxels; reconstruct an open scan "
+           "with TVSpline and trim it)";
   return msg;
 }
 
@@ -339,6 +346,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   openvdb::initialize ();
   result.vanished_resolution = 0;
   result.clamped_resolution = 0;
+  result.refused_winding_decisive = 0.0;
+  result.winding_forced = false;
   result.levels.clear ();
   result.mesh.clear ();
   result.cancelled = false;
@@ -391,6 +400,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
                                                   p.winding_decisive);
       if (winding_interior.mask && p.winding_finest)
         res = {res.back ()};
+      if (!winding_interior.mask)
+        result.refused_winding_decisive = std::max (winding_interior.decisive, 1e-9);
     }
     winding_seconds = secondsSince (t_winding);
   }
@@ -452,7 +463,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     if (!u || u->activeVoxelCount () == 0)
     {
       result.vanished_resolution = res[l];
-      return Status::failure (vanished (res[l], l == 0));
+      return Status::failure (vanished (res[l], l == 0, rbf.meanSpacing ()));
     }
 
     DistanceCache cache (rbf, xform);
@@ -503,7 +514,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         if (!u || u->activeVoxelCount () == 0)
         {
           result.vanished_resolution = res[l];
-          return Status::failure (vanished (res[l], l == 0));
+          return Status::failure (vanished (res[l], l == 0, rbf.meanSpacing ()));
         }
         band.reset ();
       }
@@ -544,7 +555,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     // The flow kept a band but no surface in it (or only bubbles): the surface vanished too, and
     // a coarser finest level may hold it (solveLevelSetPDE).
     result.vanished_resolution = res.back ();
-    return Status::failure (vanished (res.back (), res.size () == 1));
+    return Status::failure (vanished (res.back (), res.size () == 1, rbf.meanSpacing ()));
   }
   {
     std::vector<int> label;
@@ -641,6 +652,33 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   const Status s = solveLevels (rbf, p, result, progress, oriented_normals);
   if (s.ok || result.cancelled || result.vanished_resolution == 0)
     return s;
+  // The normals' winding number was refused as not decisive and the other start lost the
+  // surface: an open scan (w ~ 1/2 over the opening, so less of the volume is decisive) rather
+  // than normals oriented at random, whose winding number encloses nothing to flow from. Run
+  // from the winding number all the same; the caller warns.
+  if (result.refused_winding_decisive > 0.0)
+  {
+    LevelSetPDEParameters any = p;
+    any.winding_decisive = 0.0;
+    const double refused = result.refused_winding_decisive;
+    ProgressCallback forced;
+    if (progress)
+      forced = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.05 * f, "winding: " + phase); };
+    LevelSetPDEResult alt;
+    const Status t = solveLevels (rbf, any, alt, forced, oriented_normals);
+    if (t.ok)
+    {
+      result = std::move (alt);
+      result.refused_winding_decisive = refused;
+      result.winding_forced = true;
+      return t;
+    }
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      return t;
+    }
+  }
   // The surface vanished on a finer level after a coarser one held it (issue 11: 200 samples of
   // a sphere at resolution 256; 128 works): cells far smaller than the spacing let the flow pull
   // the surface through the gaps between the samples. Run again with the last level that held

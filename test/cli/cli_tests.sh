@@ -350,8 +350,8 @@ case_colours() {
 }
 
 case_trim() {
-  # A unit sphere sampled below z = 0.7 only (with its normals: at z < 0.5 the flow falls through
-  # the opening at 48 and 64): reconstructed closed, then opened where the data ends.
+  # A unit sphere sampled below z = 0.7 only (with its normals): reconstructed closed, then
+  # opened where the data ends.
   write_sphere_normals_xyz unit.xyz 4000
   awk '$3 < 0.7' unit.xyz >open.xyz
   expect_success closed.obj open.xyz closed.obj -resolution 64
@@ -366,6 +366,14 @@ case_trim() {
        END { for (e in u) { if (u[e] == 1) open++; if (u[e] > 2) bad++ }
              if (open == 0 || bad > 0 || high > 0) { print open " open edges, " bad " non-manifold, " high " above the rim" > "/dev/stderr"; exit 1 } }' open.obj ||
     fail "open.obj is not a clean open surface"
+  # The lower half only (an open scan: the closing start loses it, the winding number of the
+  # normals holds it, with a warning): cut 0.1 beyond the rim at z = 0, one boundary loop.
+  write_sphere_normals_xyz dense.xyz 8000
+  awk '$3 < 0' dense.xyz >half.xyz
+  expect_success half.obj half.xyz half.obj -resolution 64 -trim 0.1
+  grep -q 'warning: .*an open scan' err.txt || fail "no warning that the scan may be open"
+  grep -q '^trim: .*1 opened, 1 boundary loop(s)' out.txt || { cat out.txt; fail "the open half sphere was not cut once"; }
+  awk '$1 == "v" && $4 > 0.11 { high++ } END { exit high > 0 }' half.obj || fail "half.obj reaches above its cut"
   expect_success kept.ply open.xyz kept.ply -resolution 64 -max_hole_size 200%
   grep -q '^trim: .*0 opened, 0 boundary loop(s)' out.txt || fail "a hole under the limit was opened"
   expect_success cut.ply open.xyz cut.ply -resolution 64 -trim 2%

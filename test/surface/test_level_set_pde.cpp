@@ -394,28 +394,47 @@ TEST (LevelSetPDE, SparseSamplesClampTheResolutionAndSaySo)
     << lsp.getLastWarnings ()[0];
 }
 
-TEST (LevelSetPDE, AnOpenScanIsNamedWhenTheFlowLosesIt)
+TEST (LevelSetPDE, AnOpenScanWithNormalsStartsFromItsWindingNumber)
 {
-  // The lower half of a densely sampled sphere (an open scan, with normals): the flow does not
-  // bridge the opening at these resolutions. Whatever comes out is closed and manifold, and the
-  // message names the opening (an open scan), not sparse sampling: the samples are closer than
-  // kSparseSpacingCells.
+  // The lower half of a densely sampled sphere (an open scan): w is near 1/2 over the opening, so
+  // the winding number is refused as not decisive, and the closing start loses the surface. The
+  // run is repeated from the winding number and says so: a closed surface that lies on the data
+  // (the opening filled, to be trimmed). Without normals there is no winding number: the failure
+  // (or the clamped result) names the opening, not sparse sampling (the samples are closer than
+  // kSparseSpacingCells).
   const auto sphere = t::sphere ().sample (2 * kPoints, kSeed);
   const auto open = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
   for (const auto& p : *sphere)
     if (p.z < 0.f)
       open->push_back (p);
+  const auto said = [] (const auto& lsp) {
+    std::string s = lsp.getLastError ();
+    for (const auto& w : lsp.getLastWarnings ())
+      s += w;
+    return s;
+  };
   for (const int res : {48, 64})
   {
     pcl::LevelSetPDE<pcl::PointNormal> lsp;
     const IndexedMesh mesh = run<pcl::PointNormal> (open, res, lsp);
-    std::string said = lsp.getLastError ();
-    for (const auto& w : lsp.getLastWarnings ())
-      said += w;
-    if (!mesh.empty ())
-      expectClosedManifold (analyzeMesh (mesh), 0);
-    EXPECT_NE (said.find ("open scan"), std::string::npos) << "resolution " << res << ": " << said;
-    EXPECT_EQ (said.find ("too sparse"), std::string::npos) << "resolution " << res << ": " << said;
+    ASSERT_FALSE (mesh.empty ()) << "resolution " << res << ": " << lsp.getLastError ();
+    expectClosedManifold (analyzeMesh (mesh), 0);
+    EXPECT_TRUE (lsp.getLastResult ().winding_forced);
+    EXPECT_NE (said (lsp).find ("open scan"), std::string::npos) << said (lsp);
+    const double h = voxel (*open, res);
+    double worst = 0.0;
+    for (const auto& v : mesh.vertices)
+      if (v.z () < -0.1)
+        worst = std::max (worst, std::abs (v.norm () - 1.0));
+    EXPECT_LT (worst, kMaxErrorVoxels * h) << "resolution " << res << ": the surface on the data";
+
+    pcl::LevelSetPDE<pcl::PointXYZ> plain;
+    const IndexedMesh without = run<pcl::PointXYZ> (t::dropNormals (*open), res, plain);
+    EXPECT_FALSE (plain.getLastResult ().winding_forced);
+    if (!without.empty ())
+      expectClosedManifold (analyzeMesh (without), 0);
+    EXPECT_NE (said (plain).find ("open scan"), std::string::npos) << "resolution " << res << ": " << said (plain);
+    EXPECT_EQ (said (plain).find ("too sparse"), std::string::npos) << "resolution " << res << ": " << said (plain);
   }
 }
 

@@ -150,6 +150,14 @@ struct LevelStatistics
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
 };
 
+/** \brief When the level-set surface vanishes at a resolution whose cells are this many times
+  * smaller than the mean sample spacing (or more), the samples were too sparse for it (the
+  * surface slips between them: the flow's band is 3 voxels wide); with closer samples the cause
+  * is the shape (an opening the flow does not bridge, as in an open scan, or thin parts), and the
+  * message says that instead. By reasoning, not tuned: 150 samples of a sphere vanish at 128
+  * with a mean spacing of 25 cells, 4000 samples of an open hemisphere at 64 with 1.7. */
+constexpr double kSparseSpacingCells = 3.0;
+
 /** \brief Output of solveLevelSetPDE. */
 struct LevelSetPDEResult
 {
@@ -174,6 +182,13 @@ struct LevelSetPDEResult
     * finest (\a clamped_resolution; the PCL class warns "resolution clamped"): cells much
     * smaller than the spacing of sparse samples let the surface fall through between them. */
   int vanished_resolution = 0, clamped_resolution = 0;
+  /** The winding number of the normals was computed but refused (less than winding_decisive of
+    * the volume away from the data decisive; this share): 0 when it was accepted or not computed.
+    * An open scan with consistent normals has w near 1/2 over its opening and is refused so; when
+    * the flow from the other start then loses the surface, the run is repeated from the winding
+    * number all the same (\a winding_forced; the PCL class warns), before any resolution clamp. */
+  double refused_winding_decisive = 0.0;
+  bool winding_forced = false;
   bool cancelled = false;
 };
 

@@ -26,14 +26,6 @@
 namespace pcl_ext {
 namespace detail {
 
-/** \brief When the level-set surface vanishes at a resolution whose cells are this many times
-  * smaller than the mean sample spacing (or more), the samples were too sparse for it (the
-  * surface slips between them: the flow's band is 3 voxels wide); with closer samples the cause
-  * is the shape (an opening the flow does not bridge, as in an open scan, or thin parts), and the
-  * warning says that instead. By reasoning, not tuned: 150 samples of a sphere vanish at 128 with
-  * a spacing of 11 cells, a densely sampled open hemisphere at 64 with 1.8. */
-constexpr double kSparseSpacingCells = 3.0;
-
 /** \brief A unit-frame mesh as PCL's (points, polygons) pair, in world coordinates (the second
   * performReconstruction overload of pcl::SurfaceReconstruction). */
 template <typename PointT> void

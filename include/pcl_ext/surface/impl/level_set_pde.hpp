@@ -198,6 +198,15 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
       return false;
     }
   }
+  if (result_.winding_forced)
+  {
+    std::ostringstream o;
+    o << "the start from the tagging lost the surface, so the normals' winding number decided the inside although "
+         "only " << std::setprecision (3) << 100.0 * result_.refused_winding_decisive
+      << " % of the volume away from the data is decisive (winding_decisive " << params_.winding_decisive
+      << "): an open scan, whose opening is now filled (trim it), or inconsistently oriented normals";
+    warn (o.str ());
+  }
   if (result_.clamped_resolution > 0)
   {
     // The flow slips between samples several cells apart; closer samples point at the shape.
@@ -206,7 +215,7 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     o << "resolution clamped to " << result_.clamped_resolution << ": the surface vanished at resolution "
       << result_.vanished_resolution << " (the samples lie about " << std::setprecision (2) << spacing_cells
       << " cells apart there, "
-      << (spacing_cells >= pcl_ext::detail::kSparseSpacingCells
+      << (spacing_cells >= pcl_ext::numerics::kSparseSpacingCells
             ? "too sparse for cells that small)"
             : "dense enough, so the shape is the cause: an opening wider than the flow bridges (an open "
               "scan) or parts thinner than a few cells; TVSpline reconstructs open scans, then trim)");
