@@ -3,7 +3,7 @@
 
 #include <pcl_ext/tv_spline/solver.h>
 #include <pcl_ext/surface/input_preparation.h>
-#include <pcl_ext/surface/mesh_trimming.h>
+#include <pcl_ext/surface/reconstruction_output.h>
 
 #include <pcl/point_types.h>
 #include <pcl/surface/reconstruction.h>
@@ -33,7 +33,7 @@ namespace pcl {
   * Computer Aided Geometric Design 52-53 (2017) 135-153.
   */
 template <typename PointNT>
-class TVSpline : public SurfaceReconstruction<PointNT>
+class TVSpline : public SurfaceReconstruction<PointNT>, public pcl_ext::ReconstructionOutput
 {
 public:
   using Ptr = shared_ptr<TVSpline<PointNT>>;
@@ -86,45 +86,16 @@ public:
   void setParameters (const Parameters& p) { params_ = p; }
   const Parameters& getParameters () const { return params_; }
 
-  /** \brief Vertex attributes of the output PolygonMesh (pcl_ext/surface/vertex_attributes.h):
-    * colour (rgb) and intensity interpolated from the nearest samples when the point type has them,
-    * and the confidence of each vertex: sample_distance (to the nearest sample, in cells of the
-    * finest level) and sample_density (samples per square cell). Default true; false gives x y z
-    * and normals only. (The points-and-polygons overload of reconstruct() never has them.) */
-  void setVertexAttributes (bool on) { vertex_attributes_ = on; }
-  bool getVertexAttributes () const { return vertex_attributes_; }
-
-  /** \brief Open the surface where there is no data (pcl_ext/surface/mesh_trimming.h): holes of
-    * diameter up to \a max_hole_size (world units) stay closed, larger ones are cut open along the
-    * line \a distance (world units) from the nearest input point; \a max_hole_size 0: every
-    * hole is opened; \a distance 0: kTrimSpacings median point spacings. setTrim (0, 0)
-    * (default) keeps the surface closed. Negative or non-finite values are an error at
-    * reconstruct(). */
-  void setTrim (double distance, double max_hole_size)
-  {
-    trim_.distance = distance;
-    trim_.max_hole_size = max_hole_size;
-  }
-  const pcl_ext::TrimOptions& getTrim () const { return trim_; }
-
   /** \brief Called with (fraction, phase); returning false cancels (empty mesh, PCL_WARN). */
   void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
 
   /** \brief f sampled on the narrow band of the last run: signedDistance(world point), world
     * units near the surface (|grad f| ~ 1 there), negative inside. */
   const pcl_ext::numerics::ImplicitField& getImplicitField () const { return result_.field; }
-  /** \brief World length of the finest cell of the last run: the unit of the sample_distance
-    * vertex field (sample_density is per square cell); 0 before a run and after a failed one. */
-  double getCellSize () const { return attribute_cell_; }
   /** \brief Per-level statistics of the last run, coarsest first. */
   const std::vector<LevelStatistics>& getLevelStatistics () const { return result_.levels; }
   /** \brief Everything the last run produced (spline and mesh in the unit frame, sheets, times). */
   const pcl_ext::numerics::TVSplineResult& getLastResult () const { return result_; }
-  /** \brief Why the last run produced no mesh ("" if it did). */
-  const std::string& getLastError () const { return last_error_; }
-  /** \brief What the last run warned about (each also reported with PCL_WARN): points skipped or
-    * dropped as outliers, normals that look unoriented or were ignored, and the like. */
-  const std::vector<std::string>& getLastWarnings () const { return last_warnings_; }
 
 protected:
   std::string getClassName () const override { return "TVSpline"; }
@@ -139,13 +110,7 @@ private:
 
   Parameters params_;
   ProgressCallback progress_;
-  bool vertex_attributes_ = true;
-  pcl_ext::TrimOptions trim_;
-  std::vector<int> attribute_indices_; ///< the input points the last run used (for the attributes)
-  double attribute_cell_ = 0.0;        ///< the world length of its finest cell
   pcl_ext::numerics::TVSplineResult result_;
-  std::string last_error_;
-  std::vector<std::string> last_warnings_;
 };
 
 } // namespace pcl
