@@ -714,6 +714,10 @@ pcl::PointCloud<pcl::PointNormal>::Ptr prepareNormals (const Options& opt, const
     throw Failure ("interrupted");
   if (!status.ok)
     throw Failure (status.message);
+  if (!r.field_error.empty ())
+    std::cerr << "pcd_to_mesh: warning: normal orientation without a field: " << r.field_error << "; each of "
+              << r.seeded << " part(s) oriented from its point farthest from the centroid, then propagated; an open "
+                 "scan has no inside, check the side the normals face\n";
   if (!opt.quiet)
   {
     std::ostringstream o;

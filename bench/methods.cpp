@@ -184,6 +184,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                                                            orientation.orientation_seconds});
     report.values.push_back ({"normals_flipped", static_cast<double> (orientation.flipped)});
     report.values.push_back ({"normals_unresolved", static_cast<double> (orientation.unresolved)});
+    report.values.push_back ({"normals_seeded", static_cast<double> (orientation.seeded)}); // > 0: the field failed
   }
   std::ostringstream s;
   s << (source == pcl_ext::NormalSource::input    ? "input normals"

@@ -146,18 +146,18 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
   res.field_seconds = secondsSince (start);
   if (lsp.getLastResult ().cancelled)
     return cancelled ();
-  if (coarse.polygons.empty () || lsp.getImplicitField ().empty ())
-    return fail (error, "normal orientation: the coarse level set failed" +
-                          (lsp.getLastError ().empty () ? std::string () : ": " + lsp.getLastError ()));
+  const bool have_field = !coarse.polygons.empty () && !lsp.getImplicitField ().empty ();
+  if (!have_field)
+    res.field_error = lsp.getLastError ().empty () ? std::string ("no surface") : lsp.getLastError ();
   const pcl_ext::numerics::ImplicitField field = lsp.getImplicitField ();
 
   // 3. The field's verdict per point.
   start = Clock::now ();
-  const double h = static_cast<double> (field.grid ()->voxelSize ()[0]) * field.frame ().scale;
-  const double band = field.bandWidth ();
+  const double h = have_field ? static_cast<double> (field.grid ()->voxelSize ()[0]) * field.frame ().scale : 0.0;
+  const double band = have_field ? field.bandWidth () : 0.0;
   std::vector<Eigen::Vector3f> gradient (n, Eigen::Vector3f::Zero ());
   std::vector<bool> field_usable (n, false);
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; have_field && i < n; ++i)
   {
     const Eigen::Vector3d p = (*cloud)[i].getVector3fMap ().cast<double> ();
     const double f0 = field.signedDistance (p);
@@ -242,32 +242,72 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
     // (weight |n_to . n_from|, to, from): Prim's algorithm for a maximum spanning forest.
     using Edge = std::tuple<float, int, int>;
     std::priority_queue<Edge> queue;
+    const auto grow = [&] () {
+      while (!queue.empty ())
+      {
+        const auto [w, to, from] = queue.top ();
+        queue.pop ();
+        if (decided[to])
+          continue;
+        if (normal[to].dot (normal[from]) < 0.0f)
+        {
+          normal[to] = -normal[to];
+          flipped[to] = !flipped[to];
+        }
+        decided[to] = true;
+        ++res.propagated;
+        for (const int m : adjacency[to])
+          if (!decided[m])
+            queue.emplace (std::abs (normal[m].dot (normal[to])), m, to);
+      }
+    };
     for (const std::size_t i : open)
       for (const int j : adjacency[i])
         if (decided[j])
           queue.emplace (std::abs (normal[i].dot (normal[j])), static_cast<int> (i), j);
-    while (!queue.empty ())
+    grow ();
+    if (!have_field)
     {
-      const auto [w, to, from] = queue.top ();
-      queue.pop ();
-      if (decided[to])
-        continue;
-      if (normal[to].dot (normal[from]) < 0.0f)
+      // No field: seed each part by its point farthest from the centroid whose normal agrees with
+      // the direction away from it (|cos| >= min_agreement; none on a flat sheet), turned away.
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero ();
+      for (const std::size_t i : open)
+        centroid += (*cloud)[i].getVector3fMap ().cast<double> ();
+      centroid /= static_cast<double> (open.size ());
+      std::vector<std::pair<double, std::size_t>> by_distance;
+      by_distance.reserve (open.size ());
+      for (const std::size_t i : open)
+        by_distance.emplace_back (((*cloud)[i].getVector3fMap ().cast<double> () - centroid).squaredNorm (), i);
+      std::sort (by_distance.begin (), by_distance.end (), std::greater<> ());
+      for (const auto& [d2, i] : by_distance)
       {
-        normal[to] = -normal[to];
-        flipped[to] = !flipped[to];
+        if (decided[i])
+          continue;
+        const Eigen::Vector3f away = ((*cloud)[i].getVector3fMap ().cast<double> () - centroid).cast<float> ();
+        const float c = normal[i].dot (away.normalized ());
+        if (!(std::abs (c) >= opts.min_agreement))
+          continue;
+        if (c < 0.0f)
+        {
+          normal[i] = -normal[i];
+          flipped[i] = !flipped[i];
+        }
+        decided[i] = true;
+        ++res.seeded;
+        for (const int m : adjacency[i])
+          if (!decided[m])
+            queue.emplace (std::abs (normal[m].dot (normal[i])), m, static_cast<int> (i));
+        grow ();
       }
-      decided[to] = true;
-      ++res.propagated;
-      for (const int m : adjacency[to])
-        if (!decided[m])
-          queue.emplace (std::abs (normal[m].dot (normal[to])), m, to);
     }
     for (const std::size_t i : open)
       if (!decided[i])
         ++res.unresolved;
   }
   res.orientation_seconds = secondsSince (start);
+  if (!have_field && res.seeded == 0)
+    return fail (error, "normal orientation: the coarse level set failed (" + res.field_error +
+                          ") and no normal points away from the centroid (a flat sheet has no side to choose)");
 
   out.clear ();
   out.reserve (n - res.dropped);

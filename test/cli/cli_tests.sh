@@ -374,6 +374,13 @@ case_trim() {
   grep -q 'warning: .*an open scan' err.txt || fail "no warning that the scan may be open"
   grep -q '^trim: .*1 opened, 1 boundary loop(s)' out.txt || { cat out.txt; fail "the open half sphere was not cut once"; }
   awk '$1 == "v" && $4 > 0.11 { high++ } END { exit high > 0 }' half.obj || fail "half.obj reaches above its cut"
+  # Without normals: TVSpline orients PCA normals without a field (the coarse level set of the
+  # orientation loses the open scan), with a warning, and the result is cut once too.
+  cut -d' ' -f1-3 half.xyz >half_points.xyz
+  expect_success half_tv.obj half_points.xyz half_tv.obj -method tvspline -resolution 48 -trim 0.1
+  grep -q 'warning: normal orientation without a field' err.txt || fail "no warning that the normals were oriented without a field"
+  grep -q '^trim: .*1 opened, 1 boundary loop(s)' out.txt || { cat out.txt; fail "the open half sphere (tvspline) was not cut once"; }
+  awk '$1 == "v" && $4 > 0.11 { high++ } END { exit high > 0 }' half_tv.obj || fail "half_tv.obj reaches above its cut"
   expect_success kept.ply open.xyz kept.ply -resolution 64 -max_hole_size 200%
   grep -q '^trim: .*0 opened, 0 boundary loop(s)' out.txt || fail "a hole under the limit was opened"
   expect_success cut.ply open.xyz cut.ply -resolution 64 -trim 2%

@@ -116,6 +116,36 @@ TEST (NormalOrientation, PropagationOrientsWhatTheFieldLeavesOpen)
             << ", propagated " << r.propagated << ", outward " << 100.0 * a.outward_share << " %\n";
 }
 
+TEST (NormalOrientation, AnOpenScanIsOrientedWithoutAField)
+{
+  // The lower half of a sphere encloses no volume: the coarse level set fails (the samples are
+  // sparse for its 128 cells, and the opening lets the flow through), and the orientation is
+  // propagated from the point farthest from the centroid, turned away from it.
+  const auto sphere = t::sphere ().sample (2 * kPoints, kSeed);
+  pcl::PointCloud<pcl::PointNormal> truth;
+  for (const auto& p : *sphere)
+    if (p.z < 0.f)
+      truth.push_back (p);
+  pcl::PointCloud<pcl::PointNormal> out;
+  pcl_ext::NormalOrientationResult r;
+  std::string error;
+  ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*t::dropNormals (truth), out, {}, &r), error)) << error;
+  EXPECT_FALSE (r.field_error.empty ()) << "the level set was expected to fail on an open scan";
+  EXPECT_GE (r.seeded, 1u);
+  EXPECT_EQ (r.oriented_by_field, 0u);
+  EXPECT_EQ (r.seeded + r.propagated + r.unresolved, truth.size ());
+  const Accuracy a = accuracy (out, truth);
+  EXPECT_GE (a.outward_share, kMinOutwardShare);
+  std::cout << "[          ] open hemisphere: " << r.field_error << "; seeded " << r.seeded << ", propagated "
+            << r.propagated << ", unresolved " << r.unresolved << ", outward " << 100.0 * a.outward_share << " %\n";
+
+  // A closed shape keeps the field's verdict: no seeds.
+  pcl_ext::NormalOrientationResult closed;
+  ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*t::dropNormals (*sphere), out, {}, &closed), error)) << error;
+  EXPECT_TRUE (closed.field_error.empty ()) << closed.field_error;
+  EXPECT_EQ (closed.seeded, 0u);
+}
+
 TEST (NormalOrientation, ScrambledOrientationIsRepaired)
 {
   for (const t::Shape& shape : {t::sphere (), t::torus ()})
@@ -229,7 +259,7 @@ TEST (NormalOrientation, BadInputIsRejected)
   EXPECT_FALSE (succeeded (pcl_ext::estimateOrientedNormals (all_nan, out, {}, nullptr), error));
   EXPECT_FALSE (error.empty ());
 
-  pcl::PointCloud<pcl::PointXYZ> plane; // encloses no volume: the level set rejects it
+  pcl::PointCloud<pcl::PointXYZ> plane; // no volume for the level set, no side for a seed
   for (int i = 0; i < 20; ++i)
     for (int j = 0; j < 20; ++j)
       plane.emplace_back (0.05f * i, 0.05f * j, 0.f);

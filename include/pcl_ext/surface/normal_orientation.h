@@ -54,6 +54,10 @@ struct NormalOrientationResult
   std::size_t oriented_by_field = 0; ///< orientation decided by the field gradient
   std::size_t propagated = 0;        ///< orientation propagated from decided neighbours
   std::size_t unresolved = 0;        ///< neither: orientation left as PCA (or the input) gave it
+  /** Why the coarse level set gave no field ("" when it did): an open scan encloses no volume.
+    * The orientation was then propagated from seeds (\a seeded), not decided by a field. */
+  std::string field_error;
+  std::size_t seeded = 0;            ///< without a field: parts seeded by their point farthest from the centroid
   std::size_t flipped = 0;           ///< normals reversed (by the field or by propagation)
   double field_seconds = 0.0;        ///< the coarse level set
   double estimation_seconds = 0.0;   ///< PCA normals
@@ -71,6 +75,12 @@ struct NormalOrientationResult
   *    k-nearest-neighbour graph in order of decreasing |n_i . n_j| (a minimum spanning forest
   *    rooted at the decided points, as in Hoppe et al. 1992). Points no decided point reaches are
   *    counted as unresolved and keep the PCA orientation.
+  * When the level set fails (an open scan, a single sheet: they enclose no volume), step 2 is
+  * skipped and result->field_error says why: each connected part of the k-NN graph is seeded by
+  * its point farthest from the centroid of the cloud whose normal agrees with the direction away
+  * from the centroid (|cos| >= min_agreement), turned away from it (right for the extreme point of
+  * a shape seen from outside), and propagated as in 3; with no such point at all (a flat sheet)
+  * the call fails.
   * A point whose PCA normal is zero or non-finite gets the normalised field gradient if that is
   * usable (replaced_by_field), otherwise it is dropped (dropped). Points with non-finite
   * coordinates are dropped. \a out has no NaN and every normal has unit length; its curvature is
@@ -81,8 +91,8 @@ struct NormalOrientationResult
   * \param[in] opts options
   * \param[out] result counts and times (may be null)
   * \return a failure (with the reason; \a out empty) when the cloud has fewer than 10 finite
-  *         points, is flat, the options are invalid, the level set failed or \a opts.progress
-  *         cancelled.
+  *         points, the level set failed and no seed was found (a flat sheet), the options are
+  *         invalid or \a opts.progress cancelled.
   */
 numerics::Status
 estimateOrientedNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, pcl::PointCloud<pcl::PointNormal>& out,
