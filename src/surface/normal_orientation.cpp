@@ -242,23 +242,26 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
     // (weight |n_to . n_from|, to, from): Prim's algorithm for a maximum spanning forest.
     using Edge = std::tuple<float, int, int>;
     std::priority_queue<Edge> queue;
+    // Point i decided (reversed when \a reverse), counted, and its open neighbours queued.
+    const auto decide = [&] (int i, bool reverse, std::size_t& count) {
+      if (reverse)
+      {
+        normal[i] = -normal[i];
+        flipped[i] = !flipped[i];
+      }
+      decided[i] = true;
+      ++count;
+      for (const int m : adjacency[i])
+        if (!decided[m])
+          queue.emplace (std::abs (normal[m].dot (normal[i])), m, i);
+    };
     const auto grow = [&] () {
       while (!queue.empty ())
       {
         const auto [w, to, from] = queue.top ();
         queue.pop ();
-        if (decided[to])
-          continue;
-        if (normal[to].dot (normal[from]) < 0.0f)
-        {
-          normal[to] = -normal[to];
-          flipped[to] = !flipped[to];
-        }
-        decided[to] = true;
-        ++res.propagated;
-        for (const int m : adjacency[to])
-          if (!decided[m])
-            queue.emplace (std::abs (normal[m].dot (normal[to])), m, to);
+        if (!decided[to])
+          decide (to, normal[to].dot (normal[from]) < 0.0f, res.propagated);
       }
     };
     for (const std::size_t i : open)
@@ -287,16 +290,7 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
         const float c = normal[i].dot (away.normalized ());
         if (!(std::abs (c) >= opts.min_agreement))
           continue;
-        if (c < 0.0f)
-        {
-          normal[i] = -normal[i];
-          flipped[i] = !flipped[i];
-        }
-        decided[i] = true;
-        ++res.seeded;
-        for (const int m : adjacency[i])
-          if (!decided[m])
-            queue.emplace (std::abs (normal[m].dot (normal[i])), m, static_cast<int> (i));
+        decide (static_cast<int> (i), c < 0.0f, res.seeded);
         grow ();
       }
     }
