@@ -131,6 +131,10 @@ using pcl_ext::io::lowerExtension;
 
 std::string onOff (bool b) { return b ? "on" : "off"; }
 
+/** Whether the classes add the vertex attributes themselves: not with -height_field, whose
+  * classes see the skirt as samples (the confidence is measured to the scan alone afterwards). */
+bool classAttributes (const Options& opt) { return opt.attributes && !opt.height_field; }
+
 std::string formatNumber (double v)
 {
   std::ostringstream o;
@@ -623,7 +627,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
 {
   pcl::LevelSetPDE<PointT> lsp;
   lsp.setParameters (opt.params);
-  lsp.setVertexAttributes (opt.attributes);
+  lsp.setVertexAttributes (classAttributes (opt));
   lsp.setUseNormals (opt.use_normals);
   lsp.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (lsp, opt, t);
@@ -760,7 +764,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
 {
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setParameters (opt.tv);
-  tvs.setVertexAttributes (opt.attributes);
+  tvs.setVertexAttributes (classAttributes (opt));
   tvs.setInputCloud (cloud);
   const pcl::PolygonMesh mesh = reconstructWith (tvs, opt, t);
   field = tvs.getImplicitField ();
@@ -1026,7 +1030,7 @@ Reconstructed reconstructInput (const Options& opt, Timings& t)
     if (opt.attributes)
     {
       addFileAttributes ({{&r.in, Eigen::Vector3d::Zero ()}}, r.mesh);
-      // The class measured the confidence to the scan and its skirt: measured again to the scan.
+      // The class saw the scan and its skirt and added no attributes: the confidence to the scan.
       if (opt.height_field)
         addConfidence (samplesOf (r.in, Eigen::Vector3d::Zero (), false), r.cell, r.mesh);
     }

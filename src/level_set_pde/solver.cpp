@@ -250,6 +250,22 @@ interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const 
 constexpr double kInitialPartVoxels = 4.0;
 
 
+} // namespace
+
+std::string
+vanishedCause (double spacing, int resolution)
+{
+  const double cells = spacing * resolution;
+  if (cells >= kSparseSpacingCells)
+    return "the samples lie about " + std::to_string (static_cast<int> (std::lround (cells))) +
+           " cells apart there, too sparse for cells that small; lower the resolution";
+  return "the samples are dense enough for it, so the shape is the cause: an opening wider than the flow "
+         "bridges, e.g. an open scan, or parts thinner than a few voxels; reconstruct an open scan with "
+         "TVSpline and trim it";
+}
+
+namespace {
+
 std::string
 vanished (int resolution, bool coarsest, double spacing)
 {
@@ -258,13 +274,8 @@ vanished (int resolution, bool coarsest, double spacing)
     msg += " (the data enclose no volume at this resolution: an open scan, holes wider than the closing "
            "radius, or parts thinner than a few voxels; raise the closing radius or the resolution, or "
            "reconstruct an open scan with TVSpline and trim it)";
-  else if (spacing * resolution >= kSparseSpacingCells)
-    msg += " (the samples lie about " + std::to_string (static_cast<int> (std::lround (spacing * resolution))) +
-           " cells apart there, too sparse for cells that small; lower the resolution)";
   else
-    msg += " (the samples are dense enough for it, so the shape is the cause: an opening wider than the "
-           "flow bridges, e.g. an open scan, or parts thinner than a few voxels; reconstruct an open scan "
-           "with TVSpline and trim it)";
+    msg += " (" + vanishedCause (spacing, resolution) + ")";
   return msg;
 }
 
@@ -400,7 +411,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
                                                   p.winding_decisive);
       if (winding_interior.mask && p.winding_finest)
         res = {res.back ()};
-      if (!winding_interior.mask)
+      if (!winding_interior.mask) // refused (> 0 marks it, even when nothing was decisive)
         result.refused_winding_decisive = std::max (winding_interior.decisive, 1e-9);
     }
     winding_seconds = secondsSince (t_winding);

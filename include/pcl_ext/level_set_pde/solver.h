@@ -158,6 +158,11 @@ struct LevelStatistics
   * with a mean spacing of 25 cells, 4000 samples of an open hemisphere at 64 with 1.7. */
 constexpr double kSparseSpacingCells = 3.0;
 
+/** \brief Why the surface vanished at \a resolution, for samples \a spacing apart (unit frame):
+  * too sparse (spacing >= kSparseSpacingCells cells), or else the shape (an opening, an open scan,
+  * thin parts). The one wording of the solver's failure and the PCL class's clamp warning. */
+std::string vanishedCause (double spacing, int resolution);
+
 /** \brief Output of solveLevelSetPDE. */
 struct LevelSetPDEResult
 {

@@ -209,17 +209,9 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   }
   if (result_.clamped_resolution > 0)
   {
-    // The flow slips between samples several cells apart; closer samples point at the shape.
-    const double spacing_cells = rbf.meanSpacing () * result_.vanished_resolution;
-    std::ostringstream o;
-    o << "resolution clamped to " << result_.clamped_resolution << ": the surface vanished at resolution "
-      << result_.vanished_resolution << " (the samples lie about " << std::setprecision (2) << spacing_cells
-      << " cells apart there, "
-      << (spacing_cells >= pcl_ext::numerics::kSparseSpacingCells
-            ? "too sparse for cells that small)"
-            : "dense enough, so the shape is the cause: an opening wider than the flow bridges (an open "
-              "scan) or parts thinner than a few cells; TVSpline reconstructs open scans, then trim)");
-    warn (o.str ());
+    warn ("resolution clamped to " + std::to_string (result_.clamped_resolution) +
+          ": the surface vanished at resolution " + std::to_string (result_.vanished_resolution) + " (" +
+          pcl_ext::numerics::vanishedCause (rbf.meanSpacing (), result_.vanished_resolution) + ")");
   }
   if (result_.components > result_.initial_components && result_.initial_components > 0)
     warn ("the flow split the surface into " + std::to_string (result_.components) + " components (the initial "
