@@ -72,6 +72,7 @@ endfunction()
 pcl_ext_add_library(numerics
   src/core/types.cpp
   src/geometry/point_statistics.cpp
+  src/geometry/resolution_choice.cpp
   src/geometry/mesh_topology.cpp
   src/geometry/mesh_fairing.cpp
   src/geometry/winding_number.cpp

@@ -124,6 +124,7 @@ struct Timings
   double load = 0, normals = 0, reconstruct = 0, save = 0; // normals: -method tvspline, outside reconstruct
   /** The method's own phases, in the order they are printed ("rbf", "flow", ... or "normals", "solve", ...). */
   std::vector<std::pair<std::string, double>> phases;
+  int resolution = 0; ///< the finest resolution the method used (automatic or given), for the summary
 };
 
 using pcl_ext::numerics::secondsSince;
@@ -196,7 +197,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   TVParameters& tv = opt.tv;
 
   std::string method = "levelset";
-  int resolution = 0, levels = 0;
+  int resolution = 0, max_resolution = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
        keep_outliers = false, winding_coarse = false;
   // One table: each flag is registered once, under the method it belongs to ("" = both), with
@@ -207,8 +208,11 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.beginSection ("Options of both methods:");
   parser.addString ("-method", method, {"M", "levelset (pcl::LevelSetPDE, default) or tvspline (pcl::TVSpline)"});
   parser.addInt ("-resolution", resolution,
-                 {"N", "cells along the longest side of the bounding box (default levelset " + n (p.resolution) +
-                           ", tvspline " + n (tv.resolution) + ")"});
+                 {"N", "cells along the longest side of the bounding box; default 0: chosen from the samples' "
+                       "spacing and thinnest parts (printed)"});
+  parser.addInt ("-max_resolution", max_resolution,
+                 {"N", "upper bound of the automatic resolution (default levelset " +
+                           n (p.auto_resolution.max_resolution) + ", tvspline " + n (tv.auto_resolution.max_resolution) + ")"});
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) + ", tvspline " + n (tv.levels) + ")"});
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
@@ -362,6 +366,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   {
     if (parser.given ("-resolution"))
       p.resolution = resolution;
+    if (parser.given ("-max_resolution"))
+      p.auto_resolution.max_resolution = max_resolution;
     if (parser.given ("-levels"))
       p.levels = levels;
     if (no_curvature)
@@ -382,6 +388,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   {
     if (parser.given ("-resolution"))
       tv.resolution = resolution;
+    if (parser.given ("-max_resolution"))
+      tv.auto_resolution.max_resolution = max_resolution;
     if (parser.given ("-levels"))
       tv.levels = levels;
     if (no_projection)
@@ -541,13 +549,27 @@ std::string missingNormals (const Options& opt, const LoadedCloud& in)
   return in.normal_fields ? (opt.use_normals ? "none valid" : "ignored") : "none";
 }
 
+/** "N" for a given resolution, "auto (max M)" for the automatic one. */
+std::string resolutionSetting (int resolution, const pcl_ext::numerics::ResolutionRule& rule)
+{
+  return resolution > 0 ? std::to_string (resolution) : "auto (max " + std::to_string (rule.max_resolution) + ")";
+}
+
+/** The resolution line of the summary: the automatic choice and its reasons, or the given one. */
+void printResolution (int used, const pcl_ext::numerics::ResolutionChoice& choice)
+{
+  std::cout << "resolution: " << (choice.resolution > 0 ? choice.describe () : std::to_string (used) + " (given)")
+            << (choice.resolution > 0 && used != choice.resolution ? "; used " + std::to_string (used) : std::string ())
+            << "\n" << std::flush;
+}
+
 void printParameters (const Options& opt, const LoadedCloud& in)
 {
   const Parameters& p = opt.params;
   std::ostringstream o;
   o << describeInput (opt, in, in.with_normals ? std::to_string (in.valid_normals) + " valid (pcl::PointNormal)"
                                                : missingNormals (opt, in) + " -> PCA (pcl::PointXYZ)")
-    << "parameters: method levelset, resolution " << p.resolution << ", levels " << p.levels
+    << "parameters: method levelset, resolution " << resolutionSetting (p.resolution, p.auto_resolution) << ", levels " << p.levels
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
     << "," << p.max_steps_fine << " (" << p.max_steps_coarse_winding << " after the winding number, on the "
     << (p.winding_finest ? "finest" : "coarsest") << " level)" << ", tolerance " << p.tolerance << "\n"
@@ -636,8 +658,10 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   const auto& r = lsp.getLastResult ();
   t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
+  t.resolution = lsp.getUsedResolution ();
   if (!opt.quiet)
   {
+    printResolution (t.resolution, r.resolution_choice);
     printLevelStatistics (lsp.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.params.remove_outliers);
     std::cout << "components: " << r.components << " (initial surface " << r.initial_components << "; "
@@ -671,7 +695,7 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
                                      : missingNormals (opt, in) + " -> estimated and oriented";
   std::ostringstream o;
   o << describeInput (opt, in, normals + " (pcl::PointNormal)")
-    << "parameters: method tvspline, resolution " << p.resolution << ", levels " << p.levels << ", alpha "
+    << "parameters: method tvspline, resolution " << resolutionSetting (p.resolution, p.auto_resolution) << ", levels " << p.levels << ", alpha "
     << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
     << (p.lambda < 0 ? "auto (" + formatNumber (p.lambda_ratio) + " x alpha)" : formatNumber (p.lambda))
     << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine << "\n"
@@ -772,8 +796,10 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   const auto& r = tvs.getLastResult ();
   t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}};
+  t.resolution = tvs.getUsedResolution ();
   if (!opt.quiet)
   {
+    printResolution (t.resolution, r.resolution_choice);
     printTVSplineLevels (tvs.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.tv.remove_outliers);
     std::ostringstream o;
@@ -836,7 +862,7 @@ void showResult (const Options& opt, const std::vector<const LoadedCloud*>& inpu
     finite_points += in->finite_points;
   }
   scene.meshes.push_back (std::make_shared<pcl::PolygonMesh> (mesh));
-  const int resolution = opt.method == Method::tvspline ? opt.tv.resolution : opt.params.resolution;
+  const int resolution = t.resolution;
   std::ostringstream title;
   title << "pcd_to_mesh: " << (opt.method == Method::tvspline ? "tvspline" : "levelset") << ", resolution "
         << resolution << ", " << std::fixed << std::setprecision (2) << t.normals + t.reconstruct << " s - "

@@ -554,6 +554,12 @@ runNotes (const Run& run)
     notes += ", initial surface " + format ("%.0f", value ("initial_components")) + " component(s)";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
+  if (run.report.count ("resolution") && value ("resolution") > 0)
+  {
+    notes += std::string (notes.empty () ? "" : ", ") + "res " + format ("%.0f", value ("resolution"));
+    if (run.report.count ("resolution_feature_cells") && value ("resolution_feature_cells") > 0)
+      notes += " (feature " + format ("%.1f", value ("resolution_feature_cells")) + " cells)";
+  }
   return notes;
 }
 
@@ -807,7 +813,7 @@ main (int argc, char** argv)
   if (!parseOptions (argc, argv, opt))
     return 1;
   if (opt.resolutions.empty ())
-    opt.resolutions.push_back (opt.quick ? 128 : 256);
+    opt.resolutions.push_back (opt.quick ? 128 : 0); // 0: the methods' automatic resolution
   pcl_ext::numerics::MetricParameters metric_params;
   if (opt.samples > 0)
     metric_params.samples = opt.samples;
@@ -1072,7 +1078,7 @@ main (int argc, char** argv)
   // ---- 4. the table ----
   std::string resolutionList;
   for (int r : opt.resolutions)
-    resolutionList += (resolutionList.empty () ? "" : ", ") + std::to_string (r);
+    resolutionList += (resolutionList.empty () ? "" : ", ") + (r > 0 ? std::to_string (r) : std::string ("automatic"));
   std::ostringstream md;
   char when[64];
   std::strftime (when, sizeof (when), "%Y-%m-%d %H:%M", std::localtime (&started_at));

@@ -102,14 +102,17 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_fairing_seconds", r.fairing_seconds},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"initial_components", static_cast<double> (r.initial_components)},
-                   {"coarse_retry", r.coarse_retry ? 1.0 : 0.0}};
+                   {"coarse_retry", r.coarse_retry ? 1.0 : 0.0},
+                   {"resolution", static_cast<double> (ls.getUsedResolution ())},
+                   {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
+                   {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   if (!r.levels.empty ())
   {
     report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});
     report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
   }
   std::ostringstream s;
-  s << "resolution " << ls.getResolution () << ", levels " << ls.getLevels () << ", winding number on the "
+  s << "resolution " << (ls.getResolution () > 0 ? std::to_string (ls.getResolution ()) : "automatic (max " + std::to_string (ls.getMaxResolution ()) + ")") << ", levels " << ls.getLevels () << ", winding number on the "
     << (ls.getParameters ().winding_finest ? "finest" : "coarsest") << " level, winding steps "
     << ls.getParameters ().max_steps_coarse_winding << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
@@ -177,7 +180,10 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"phase_projection_seconds", r.projection_seconds},
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)},
-                   {"outliers_removed", static_cast<double> (r.outliers_removed)}};
+                   {"outliers_removed", static_cast<double> (r.outliers_removed)},
+                   {"resolution", static_cast<double> (tvs.getUsedResolution ())},
+                   {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
+                   {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   if (source != pcl_ext::NormalSource::input)
   {
     report.values.push_back ({"phase_normals_seconds", orientation.field_seconds + orientation.estimation_seconds +
@@ -190,7 +196,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
   s << (source == pcl_ext::NormalSource::input    ? "input normals"
         : source == pcl_ext::NormalSource::orient ? "input normals, invalid ones estimated, all re-oriented by a LevelSetPDE field at 128"
                                                   : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
-    << ", resolution " << tvs.getResolution () << ", levels " << tvs.getLevels ()
+    << ", resolution " << (tvs.getResolution () > 0 ? std::to_string (tvs.getResolution ()) : "automatic (max " + std::to_string (tvs.getMaxResolution ()) + ")") << ", levels " << tvs.getLevels ()
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())
     s << " (finest alpha " << r.levels.back ().alpha << ", lambda " << r.levels.back ().lambda << ")";
@@ -205,10 +211,10 @@ methods ()
 {
   static const std::vector<Method> table = {
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
-    {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), resolution 256",
+    {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), automatic resolution",
      runLevelSet},
     {"tvspline", false, false,
-     "pcl::TVSpline<pcl::PointNormal>, class defaults (resolution 64); without normals, PCL normals oriented by "
+     "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",
      runTVSpline},
 #endif

@@ -39,7 +39,7 @@ struct Method
 {
   const char* name;
   bool needs_normals; ///< false: also runs on pcl::PointXYZ input
-  /** true: bench_all passes its -resolution (default 256, 128 with -quick) to this method;
+  /** true: bench_all passes its -resolution (default none: the automatic resolution; 128 with -quick) to this method;
     * false: the method keeps its fixed benchmark setting (the PCL peers). */
   bool follows_resolution;
   const char* description;

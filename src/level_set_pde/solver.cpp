@@ -297,8 +297,12 @@ levelResolutions (const LevelSetPDEParameters& p)
 Status
 validate (const LevelSetPDEParameters& p)
 {
-  if (p.resolution < 16 || p.resolution > 1024)
-    return Status::failure ("resolution must be in [16, 1024]");
+  if (p.resolution != 0 && (p.resolution < 16 || p.resolution > 1024))
+    return Status::failure ("resolution must be 0 (automatic) or in [16, 1024]");
+  if (Status s = validate (p.auto_resolution); !s.ok)
+    return s;
+  if (p.auto_resolution.min_resolution < 16)
+    return Status::failure ("the automatic resolution's minimum must be at least 16");
   if (p.levels < 1 || p.levels > 6)
     return Status::failure ("levels must be in [1, 6]");
   if (!(p.level_ratio >= 0.25 && p.level_ratio <= 0.9))
@@ -654,11 +658,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   return Status::success ();
 }
 
-} // namespace
-
+/** The run at a given resolution (p.resolution > 0) with its fall-backs. */
 Status
-solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
-                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+solveAtResolution (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
+                   const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
 {
   const Status s = solveLevels (rbf, p, result, progress, oriented_normals);
   if (s.ok || result.cancelled || result.vanished_resolution == 0)
@@ -730,6 +733,33 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelS
   }
   result = LevelSetPDEResult ();
   result.vanished_resolution = vanished_at;
+  return s;
+}
+
+} // namespace
+
+Status
+solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, LevelSetPDEResult& result,
+                  const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+{
+  if (Status s = validate (params); !s.ok)
+    return s;
+  LevelSetPDEParameters p = params;
+  ResolutionChoice choice;
+  if (p.resolution == 0)
+  {
+    // The samples decide the finest cell; the RBF's normals (given, or PCA) give the normal lines
+    // along which thin parts and gaps are measured.
+    const std::vector<Eigen::Vector3d>& points = rbf.points ();
+    std::vector<Eigen::Vector3d> normals (points.size ());
+    for (std::size_t i = 0; i < points.size (); ++i)
+      normals[i] = rbf.normal (i);
+    choice = chooseResolution (points, normals, rbf.search (), p.auto_resolution);
+    p.resolution = std::max (16, choice.resolution);
+  }
+  const Status s = solveAtResolution (rbf, p, result, progress, oriented_normals);
+  result.resolution_choice = choice;
+  result.resolution = result.clamped_resolution > 0 ? result.clamped_resolution : s.ok ? p.resolution : 0;
   return s;
 }
 

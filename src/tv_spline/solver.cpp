@@ -218,11 +218,16 @@ BSplineVolume::subdivided () const
 Status
 validate (const TVSplineParameters& p)
 {
-  if (p.resolution < 8 || p.resolution > 256)
-    return Status::failure ("resolution must be in [8, 256]");
+  if (p.resolution != 0 && (p.resolution < 8 || p.resolution > 256))
+    return Status::failure ("resolution must be 0 (automatic) or in [8, 256]");
   if (p.levels < 1 || p.levels > 6)
     return Status::failure ("levels must be in [1, 6]");
-  if ((p.resolution >> (p.levels - 1)) < 4)
+  if (Status s = validate (p.auto_resolution); !s.ok)
+    return s;
+  if (p.auto_resolution.max_resolution > 256)
+    return Status::failure ("the automatic resolution's maximum must be at most 256");
+  const int finest = p.resolution != 0 ? p.resolution : p.auto_resolution.min_resolution;
+  if ((finest >> (p.levels - 1)) < 4)
     return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
   if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))
     return Status::failure ("alpha must be finite (<= 0: automatic) and alpha length > 0");
@@ -251,10 +256,13 @@ validate (const TVSplineParameters& p)
   return Status::success ();
 }
 
+namespace {
+
+/** solveTVSpline at a given resolution (p.resolution > 0). */
 Status
-solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-               const NeighborSearch& search, const TVSplineParameters& p, TVSplineResult& result,
-               const ProgressCallback& progress)
+solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                   const NeighborSearch& search, const TVSplineParameters& p, TVSplineResult& result,
+                   const ProgressCallback& progress)
 {
   openvdb::initialize ();
   result = TVSplineResult ();
@@ -407,6 +415,31 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   result.spline = std::move (spline);
   report (1.0, "done");
   return Status::success ();
+}
+
+} // namespace
+
+Status
+solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+               const NeighborSearch& search, const TVSplineParameters& params, TVSplineResult& result,
+               const ProgressCallback& progress)
+{
+  result = TVSplineResult ();
+  if (Status s = validate (params); !s.ok)
+    return s;
+  if (points.empty () || normals.size () != points.size ())
+    return Status::failure ("TVSpline needs one oriented normal per point");
+  TVSplineParameters p = params;
+  ResolutionChoice choice;
+  if (p.resolution == 0)
+  {
+    choice = chooseResolution (points, normals, search, p.auto_resolution);
+    p.resolution = choice.resolution;
+  }
+  const Status s = solveAtResolution (points, normals, search, p, result, progress);
+  result.resolution_choice = choice;
+  result.resolution = p.resolution;
+  return s;
 }
 
 } // namespace numerics

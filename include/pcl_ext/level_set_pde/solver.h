@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <pcl_ext/geometry/resolution_choice.h>
 #include <pcl_ext/grid/implicit_field.h>
 #include <pcl_ext/level_set_pde/rbf_distance.h>
 #include <pcl_ext/core/types.h>
@@ -16,8 +17,16 @@ namespace numerics {
   * Lengths in "voxels" are multiples of the voxel size h of the level concerned. */
 struct LevelSetPDEParameters
 {
-  /** Cells along the longest side of the bounding box at the finest level. Default 256, [16, 1024]. */
-  int resolution = 256;
+  /** Cells along the longest side of the bounding box at the finest level, [16, 1024]; 0 (the
+    * default): chosen from the samples by chooseResolution with auto_resolution (their spacing and
+    * the thinnest parts and gaps they show; doc/ARCHITECTURE.md, "Resolution"). */
+  int resolution = 0;
+  /** The rule of the automatic resolution: 1.6 cells per mean nearest-sample spacing (the 256 the
+    * fixed default had on the corpus' 50 000-point inputs), at most 2.5 (below kSparseSpacingCells,
+    * where the surface falls through the samples), the thinnest part or gap 4 cells across, within
+    * [32, 512] (512: a 10^6-point scan in less time and memory than Screened Poisson depth 10, issue
+    * 21). Its max_resolution is the upper bound a user sets (setMaxResolution, -max_resolution). */
+  ResolutionRule auto_resolution {1.6, 2.5, 4.0, 32, 512, 8};
   /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
     * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
   int levels = 2;
@@ -166,6 +175,12 @@ std::string vanishedCause (double spacing, int resolution);
 /** \brief Output of solveLevelSetPDE. */
 struct LevelSetPDEResult
 {
+  /** The finest resolution the result was made at: the parameter's, the automatic choice, or the
+    * clamped one (clamped_resolution). */
+  int resolution = 0;
+  /** The automatic choice (resolution 0 in the parameters); resolution_choice.resolution is 0
+    * when the resolution was given. */
+  ResolutionChoice resolution_choice;
   ImplicitField field;             ///< final u (unit frame; frame set by the caller)
   IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
   std::vector<LevelStatistics> levels;

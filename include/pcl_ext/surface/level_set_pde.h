@@ -25,9 +25,9 @@ namespace pcl {
   * \code
   * pcl::LevelSetPDE<pcl::PointXYZ> lsp;
   * lsp.setInputCloud (cloud);
-  * lsp.setResolution (256);
   * pcl::PolygonMesh mesh;
   * lsp.reconstruct (mesh);       // empty mesh + PCL_ERROR on bad input
+  * // lsp.getUsedResolution (): the cells the samples asked for (setResolution (n) fixes them)
   * \endcode
   * \note Based on Franchini, Morigi, Sgallari, "Implicit Shape Reconstruction of Unorganized Points
   * Using PDE-Based Deformable 3D Manifolds", Numer. Math. Theor. Meth. Appl. 3(4) (2010).
@@ -54,10 +54,18 @@ public:
   void reconstruct (pcl::PolygonMesh& output) override;
   using SurfaceReconstruction<PointT>::reconstruct;
 
-  /** \brief Cells along the longest side of the bounding box (like Poisson's 2^depth).
-    * Default 256, range [16, 1024]. */
+  /** \brief Cells along the longest side of the bounding box at the finest level (like Poisson's
+    * 2^depth), range [16, 1024]; 0 (the default): chosen from the samples' spacing and the
+    * thinnest parts and gaps they show (pcl_ext::numerics::chooseResolution), within
+    * [32, getMaxResolution ()]. The cells used are getUsedResolution (). */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
+  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 512, [32, 1024]. */
+  void setMaxResolution (int n) { params_.auto_resolution.max_resolution = n; }
+  int getMaxResolution () const { return params_.auto_resolution.max_resolution; }
+  /** \brief The finest resolution of the last run (0 before one, and after a failure unless it was
+    * the automatic choice); getLastResult ().resolution_choice says why, when it was automatic. */
+  int getUsedResolution () const { return result_.resolution > 0 ? result_.resolution : result_.resolution_choice.resolution; }
 
   /** \brief Coarse-to-fine levels. Default 2, range [1, 6]. */
   void setLevels (int n) { params_.levels = n; }

@@ -184,6 +184,14 @@ emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vec
   * unit-frame \a mesh passes within kCoverageVoxels voxels of \a voxel of enough of the prepared
   * points, else the error message. */
 inline std::string
+collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel);
+
+/** \brief With an automatic resolution, a collapsed surface (collapseProblem) is reconstructed
+  * again at half and at a quarter of the cells before the error is reported (issue 21: a surface
+  * that sags between sparse samples holds at coarser cells; a single open sheet does not, at any). */
+constexpr int kCollapseRetries = 2;
+
+inline std::string
 collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel)
 {
   const double coverage = sampleCoverage (in.points, mesh.vertices, kCoverageVoxels * voxel);

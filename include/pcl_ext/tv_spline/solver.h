@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <pcl_ext/geometry/resolution_choice.h>
 #include <pcl_ext/grid/implicit_field.h>
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/core/types.h>
@@ -49,9 +50,14 @@ struct BSplineVolume
   * box = 1). Defaults follow doc/TV_SPLINE.md section 6 where not measured otherwise. */
 struct TVSplineParameters
 {
-  /** Spline cells along the longest side of the data's bounding box at the finest level.
-    * Default 64, range [8, 256]. */
-  int resolution = 64;
+  /** Spline cells along the longest side of the data's bounding box at the finest level, [8, 256];
+    * 0 (the default): chosen from the samples by chooseResolution with auto_resolution. */
+  int resolution = 0;
+  /** The rule of the automatic resolution: 0.4 spline cells per mean nearest-sample spacing (the 64
+    * the fixed default had on the corpus' 50 000-point inputs; a spline cell is two mesh voxels),
+    * at most 0.625, the thinnest part or gap 2 cells across, within [24, 96] (96: the coefficient
+    * and split Bregman arrays still cover the whole box, issue 21). */
+  ResolutionRule auto_resolution {0.4, 0.625, 2.0, 24, 96, 8};
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
     * range [1, 6]; the coarsest must keep at least 4 cells. */
   int levels = 3;
@@ -140,6 +146,9 @@ struct TVSplineLevelStatistics
 
 struct TVSplineResult
 {
+  int resolution = 0;                 ///< finest spline cells used (the parameter or the automatic choice)
+  /** The automatic choice (resolution 0 in the parameters; .resolution 0 when it was given). */
+  ResolutionChoice resolution_choice;
   BSplineVolume spline;               ///< the final f (unit frame)
   ImplicitField field;                ///< f sampled on the narrow band of the mesh grid (unit frame)
   IndexedMesh mesh;                   ///< f = 0, unit frame, outward

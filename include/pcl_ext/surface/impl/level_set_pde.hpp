@@ -189,9 +189,39 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     return false;
   }
   result_.rbf_seconds = rbf_seconds;
+  if (std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / result_.resolution);
+      !collapsed.empty ())
   {
-    const int finest = result_.clamped_resolution > 0 ? result_.clamped_resolution : params_.resolution;
-    const std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / finest);
+    // An automatic resolution tries what the message would advise: coarser cells (a surface that
+    // sags between sparse samples or walls without samples holds at a coarser grid; issue 21), at
+    // most two halvings. A given resolution is the user's: reported as it is.
+    if (params_.resolution == 0)
+    {
+      const pcl_ext::numerics::ResolutionChoice choice = result_.resolution_choice;
+      const int first = result_.resolution;
+      for (int r = first / 2, attempt = 0; attempt < pcl_ext::detail::kCollapseRetries && r >= 16; r /= 2, ++attempt)
+      {
+        params.resolution = r;
+        pcl_ext::numerics::LevelSetPDEResult alt;
+        const pcl_ext::numerics::Status t = pcl_ext::numerics::solveLevelSetPDE (rbf, params, alt, flow_progress, oriented_normals);
+        if (alt.cancelled)
+        {
+          result_.cancelled = true;
+          pcl_ext::detail::reportSolveFailure (getClassName (), true, t.message, last_error_);
+          return false;
+        }
+        if (t.ok && pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
+        {
+          alt.resolution_choice = choice;
+          alt.rbf_seconds = rbf_seconds;
+          result_ = std::move (alt);
+          warn ("resolution lowered from " + std::to_string (first) + " to " + std::to_string (r) + ": at " +
+                std::to_string (first) + " " + collapsed);
+          collapsed.clear ();
+          break;
+        }
+      }
+    }
     if (!collapsed.empty ())
     {
       fail (collapsed);
@@ -216,11 +246,11 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   if (result_.components > result_.initial_components && result_.initial_components > 0)
     warn ("the flow split the surface into " + std::to_string (result_.components) + " components (the initial "
           "surface had " + std::to_string (result_.initial_components) + "): parts thinner than about two voxels "
-          "pinched off; raise the resolution (now " + std::to_string (params_.resolution) + ")");
+          "pinched off; raise the resolution (now " + std::to_string (result_.resolution) + ")");
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;
-  attribute_cell_ = in.frame.scale / (result_.clamped_resolution > 0 ? result_.clamped_resolution : params_.resolution);
+  attribute_cell_ = in.frame.scale / result_.resolution;
   return true;
 }
 

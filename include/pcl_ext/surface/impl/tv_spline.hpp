@@ -96,11 +96,43 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     return false;
   }
   result_.orientation_disagreement = disagreement;
-  if (const std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / params_.resolution);
+  if (std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / result_.resolution);
       !collapsed.empty ())
   {
-    fail (collapsed);
-    return false;
+    // An automatic resolution tries coarser cells first (as LevelSetPDE does; issue 21).
+    if (params_.resolution == 0)
+    {
+      const pcl_ext::numerics::ResolutionChoice choice = result_.resolution_choice;
+      const int first = result_.resolution;
+      pcl_ext::numerics::TVSplineParameters params = params_;
+      for (int r = first / 2, attempt = 0; attempt < pcl_ext::detail::kCollapseRetries && (r >> (params.levels - 1)) >= 4; r /= 2, ++attempt)
+      {
+        params.resolution = r;
+        pcl_ext::numerics::TVSplineResult alt;
+        const pcl_ext::numerics::Status t = pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params, alt, progress_);
+        if (alt.cancelled)
+        {
+          result_.cancelled = true;
+          pcl_ext::detail::reportSolveFailure (getClassName (), true, t.message, last_error_);
+          return false;
+        }
+        if (t.ok && pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
+        {
+          alt.resolution_choice = choice;
+          result_ = std::move (alt);
+          result_.orientation_disagreement = disagreement;
+          warn ("resolution lowered from " + std::to_string (first) + " to " + std::to_string (r) + ": at " +
+                std::to_string (first) + " " + collapsed);
+          collapsed.clear ();
+          break;
+        }
+      }
+    }
+    if (!collapsed.empty ())
+    {
+      fail (collapsed);
+      return false;
+    }
   }
   if (result_.normals_inward)
     warn ("the normals point inward: the surface was fitted to the reversed normals (the mesh faces outward)");
@@ -108,7 +140,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   result_.outliers_removed = in.outliers;
   mesh = result_.mesh;
   frame = in.frame;
-  attribute_cell_ = in.frame.scale / params_.resolution;
+  attribute_cell_ = in.frame.scale / result_.resolution;
   return true;
 }
 
