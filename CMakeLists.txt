@@ -71,6 +71,7 @@ endfunction()
 # ---- numerics: PCL-free building blocks (no PCL include path on purpose) ----
 pcl_ext_add_library(numerics
   src/core/types.cpp
+  src/core/memory.cpp
   src/geometry/point_statistics.cpp
   src/geometry/resolution_choice.cpp
   src/geometry/mesh_topology.cpp

@@ -450,7 +450,7 @@ parseOptions (int argc, char** argv, Options& o)
     }
     return !items.empty ();
   }, "positive integers, comma-separated",
-                    {"N[,N...]", "for the methods that follow it (levelset), default 256 (128 with -quick); a list "
+                    {"N[,N...]", "for the methods that follow it (levelset), default none: automatic (128 with -quick); a list "
                                  "(64,128,256,512) runs each such method at each, labelled name@N"});
   parser.addSwitch ("-quick", o.quick, "smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples");
   int samples = 0;

@@ -46,8 +46,8 @@ validate (const ResolutionRule& r)
   if (!(r.cells_per_spacing > 0.0) || !(r.max_cells_per_spacing >= r.cells_per_spacing) || !(r.feature_cells > 0.0))
     return Status::failure ("resolution rule: cells per spacing and feature cells must be > 0, the cap at least the "
                             "cells per spacing");
-  if (r.min_resolution < 8 || r.max_resolution > 1024 || r.min_resolution > r.max_resolution)
-    return Status::failure ("resolution rule: need 8 <= min resolution <= max resolution <= 1024 (min " +
+  if (r.min_resolution < 8 || r.max_resolution < 8 || r.max_resolution > 1024)
+    return Status::failure ("resolution rule: need min and max resolution in [8, 1024] (min " +
                             std::to_string (r.min_resolution) + ", max " + std::to_string (r.max_resolution) + ")");
   if (r.multiple < 1 || r.multiple > 64)
     return Status::failure ("resolution rule: the multiple must be in [1, 64]");
@@ -75,10 +75,12 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
 {
   ResolutionChoice c;
   const long n = static_cast<long> (points.size ());
+  // A maximum below the minimum (a user's low bound) wins.
+  const int min_resolution = std::min (rule.min_resolution, rule.max_resolution);
   c.spacing = nearestSpacing (points, search);
   if (n < 2 || !(c.spacing > 0.0))
   {
-    c.resolution = std::clamp (roundUp (rule.min_resolution, rule.multiple), rule.min_resolution, rule.max_resolution);
+    c.resolution = std::clamp (roundUp (min_resolution, rule.multiple), min_resolution, rule.max_resolution);
     c.limited_by = "min_resolution";
     return c;
   }
@@ -180,11 +182,11 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
     c.limited_by = rule.max_cells_per_spacing / c.spacing <= rule.max_resolution ? "density cap" : "max_resolution";
   }
   int res = roundUp (r, rule.multiple);
-  if (res > cap && res - rule.multiple >= rule.min_resolution)
+  if (res > cap && res - rule.multiple >= min_resolution)
     res -= rule.multiple; // the rounding must not cross the cap
-  if (res < rule.min_resolution)
+  if (res < min_resolution)
   {
-    res = rule.min_resolution;
+    res = min_resolution;
     c.limited_by = "min_resolution";
   }
   c.resolution = std::min (res, rule.max_resolution);

@@ -301,8 +301,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("resolution must be 0 (automatic) or in [16, 1024]");
   if (Status s = validate (p.auto_resolution); !s.ok)
     return s;
-  if (p.auto_resolution.min_resolution < 16)
-    return Status::failure ("the automatic resolution's minimum must be at least 16");
+  if (p.auto_resolution.min_resolution < 16 || p.auto_resolution.max_resolution < 16)
+    return Status::failure ("the automatic resolution's bounds must be at least 16");
   if (p.levels < 1 || p.levels > 6)
     return Status::failure ("levels must be in [1, 6]");
   if (!(p.level_ratio >= 0.25 && p.level_ratio <= 0.9))

@@ -176,6 +176,8 @@ TEST (ResolutionChoice, KeepsToItsBounds)
   EXPECT_EQ (c.resolution, rule.min_resolution);
   EXPECT_EQ (c.limited_by, "min_resolution");
   EXPECT_FALSE (c.describe ().empty ());
-  rule.min_resolution = 600;
+  rule.max_resolution = 16; // below the minimum: the maximum wins
+  EXPECT_EQ (sparse.choose (rule).resolution, 16);
+  rule.max_resolution = 2000;
   EXPECT_FALSE (validate (rule).ok);
 }

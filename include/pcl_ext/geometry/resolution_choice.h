@@ -31,7 +31,8 @@ struct ResolutionRule
   double max_cells_per_spacing = 2.5;
   /** The thinnest part or narrowest gap the samples show gets at least this many cells across. */
   double feature_cells = 4.0;
-  /** Bounds of the result (cells along the longest side of the unit frame). */
+  /** Bounds of the result (cells along the longest side of the unit frame); a maximum below the
+    * minimum wins. */
   int min_resolution = 32;
   int max_resolution = 512;
   /** The result is rounded up to a multiple of this. */
@@ -74,7 +75,7 @@ struct ResolutionChoice
 ResolutionChoice chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
                                    const NeighborSearch& search, const ResolutionRule& rule);
 
-/** \brief Check \a rule (positive constants, 8 <= min <= max <= 1024). */
+/** \brief Check \a rule (positive constants, cap >= cells per spacing, bounds in [8, 1024]). */
 Status validate (const ResolutionRule& rule);
 
 } // namespace numerics

@@ -21,12 +21,13 @@ struct LevelSetPDEParameters
     * default): chosen from the samples by chooseResolution with auto_resolution (their spacing and
     * the thinnest parts and gaps they show; doc/ARCHITECTURE.md, "Resolution"). */
   int resolution = 0;
-  /** The rule of the automatic resolution: 1.6 cells per mean nearest-sample spacing (the 256 the
-    * fixed default had on the corpus' 50 000-point inputs), at most 2.5 (below kSparseSpacingCells,
-    * where the surface falls through the samples), the thinnest part or gap 4 cells across, within
-    * [32, 512] (512: a 10^6-point scan in less time and memory than Screened Poisson depth 10, issue
-    * 21). Its max_resolution is the upper bound a user sets (setMaxResolution, -max_resolution). */
-  ResolutionRule auto_resolution {1.6, 2.5, 4.0, 32, 512, 8};
+  /** The rule of the automatic resolution: 0.85 cells per mean nearest-sample spacing (the 256 the
+    * fixed default had on the corpus' 50 000-point inputs), at most 1.3 (the 4 000-point corpus
+    * inputs: 11 of 16 correct at 72 and 96 cells, 9 at 128, 8 at 256; thin parts need the finer
+    * end), the thinnest part or gap 4 cells across, within [32, 512] (512: a 10^6-point scan in
+    * less time and memory than Screened Poisson depth 10, issue 21). Its max_resolution is the
+    * upper bound a user sets (setMaxResolution, -max_resolution). */
+  ResolutionRule auto_resolution {0.85, 1.3, 4.0, 32, 512, 8};
   /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
     * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
   int levels = 2;

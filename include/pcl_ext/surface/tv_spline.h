@@ -56,11 +56,11 @@ public:
 
   /** \brief Spline cells along the longest side of the bounding box at the finest level, range
     * [8, 256]; 0 (the default): chosen from the samples' spacing and the thinnest parts and gaps
-    * they show (pcl_ext::numerics::chooseResolution), within [24, getMaxResolution ()]. The cells
+    * they show (pcl_ext::numerics::chooseResolution), within [min(64, getMaxResolution ()), getMaxResolution ()]. The cells
     * used are getUsedResolution (). */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
-  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 96, [24, 256]. */
+  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 96, [8, 256]. */
   void setMaxResolution (int n) { params_.auto_resolution.max_resolution = n; }
   int getMaxResolution () const { return params_.auto_resolution.max_resolution; }
   /** \brief The finest resolution of the last run (0 before one); getLastResult ().resolution_choice
