@@ -10,6 +10,7 @@
 #include "cli_args.h"
 #include "mesh_view.h"
 
+#include <pcl_ext/core/memory.h>
 #include <pcl_ext/surface/boolean.h>
 #include <pcl_ext/surface/height_field.h>
 #include <pcl_ext/surface/level_set_pde.h>
@@ -132,6 +133,14 @@ using pcl_ext::io::lowerExtension;
 
 std::string onOff (bool b) { return b ? "on" : "off"; }
 
+/** -max_memory MB in bytes (at least 1 MB). */
+std::size_t memoryBytes (int megabytes)
+{
+  if (megabytes < 1)
+    throw Failure ("-max_memory must be at least 1 (MB)");
+  return static_cast<std::size_t> (megabytes) * 1000000;
+}
+
 /** Whether the classes add the vertex attributes themselves: not with -height_field, whose
   * classes see the skirt as samples (the confidence is measured to the scan alone afterwards). */
 bool classAttributes (const Options& opt) { return opt.attributes && !opt.height_field; }
@@ -197,7 +206,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   TVParameters& tv = opt.tv;
 
   std::string method = "levelset";
-  int resolution = 0, max_resolution = 0, levels = 0;
+  int resolution = 0, max_resolution = 0, max_memory = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
        keep_outliers = false, winding_coarse = false;
   // One table: each flag is registered once, under the method it belongs to ("" = both), with
@@ -213,6 +222,9 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addInt ("-max_resolution", max_resolution,
                  {"N", "upper bound of the automatic resolution (default levelset " +
                            n (p.auto_resolution.max_resolution) + ", tvspline " + n (tv.auto_resolution.max_resolution) + ")"});
+  parser.addInt ("-max_memory", max_memory,
+                 {"MB", "memory the reconstruction may add, in MB: above its estimate it refuses before the work "
+                        "(default: what the system has available)"});
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) + ", tvspline " + n (tv.levels) + ")"});
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
@@ -368,6 +380,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.resolution = resolution;
     if (parser.given ("-max_resolution"))
       p.auto_resolution.max_resolution = max_resolution;
+    if (parser.given ("-max_memory"))
+      p.max_memory = memoryBytes (max_memory);
     if (parser.given ("-levels"))
       p.levels = levels;
     if (no_curvature)
@@ -390,6 +404,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       tv.resolution = resolution;
     if (parser.given ("-max_resolution"))
       tv.auto_resolution.max_resolution = max_resolution;
+    if (parser.given ("-max_memory"))
+      tv.max_memory = memoryBytes (max_memory);
     if (parser.given ("-levels"))
       tv.levels = levels;
     if (no_projection)
@@ -556,11 +572,16 @@ std::string resolutionSetting (int resolution, const pcl_ext::numerics::Resoluti
 }
 
 /** The resolution line of the summary: the automatic choice and its reasons, or the given one. */
-void printResolution (int used, const pcl_ext::numerics::ResolutionChoice& choice)
+void printResolution (int used, const pcl_ext::numerics::ResolutionChoice& choice, double estimated_bytes)
 {
   std::cout << "resolution: " << (choice.resolution > 0 ? choice.describe () : std::to_string (used) + " (given)")
             << (choice.resolution > 0 && used != choice.resolution ? "; used " + std::to_string (used) : std::string ())
-            << "\n" << std::flush;
+            << "\n";
+  if (estimated_bytes > 0.0)
+    std::cout << "memory:     " << pcl_ext::numerics::formatBytes (estimated_bytes) << " estimated for the run, "
+              << pcl_ext::numerics::formatBytes (static_cast<double> (pcl_ext::numerics::peakResidentBytes ()))
+              << " peak of the process\n";
+  std::cout << std::flush;
 }
 
 void printParameters (const Options& opt, const LoadedCloud& in)
@@ -661,7 +682,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   t.resolution = lsp.getUsedResolution ();
   if (!opt.quiet)
   {
-    printResolution (t.resolution, r.resolution_choice);
+    printResolution (t.resolution, r.resolution_choice, r.estimated_bytes);
     printLevelStatistics (lsp.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.params.remove_outliers);
     std::cout << "components: " << r.components << " (initial surface " << r.initial_components << "; "
@@ -799,7 +820,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   t.resolution = tvs.getUsedResolution ();
   if (!opt.quiet)
   {
-    printResolution (t.resolution, r.resolution_choice);
+    printResolution (t.resolution, r.resolution_choice, r.estimated_bytes);
     printTVSplineLevels (tvs.getLevelStatistics ());
     printOutliers (r.outliers_removed, opt.tv.remove_outliers);
     std::ostringstream o;

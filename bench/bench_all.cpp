@@ -104,6 +104,7 @@ corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::str
     int holes;
     bool normals;
     const char* description;
+    bool in_corpus = true; ///< false: only when named in -variants (the scaling run)
   };
   static const Variant kVariants[] = {
     {"clean", 50000, 10000, 0.0, 0.0, 0.0, 0, true, "50 000 points, exact face normals"},
@@ -113,6 +114,10 @@ corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::str
     {"outliers", 50000, 10000, 0.0, 0.0, 0.02, 0, true,
      "50 000 points plus 2 % outliers uniform in the box enlarged by 10 % per side (random normals)"},
     {"nonormals", 50000, 10000, 0.0, 0.0, 0.0, 0, false, "50 000 points, no normals"},
+    // The scaling run (issue 21): the same surface sampled ever more densely, with normals.
+    {"n10k", 10000, 2000, 0.0, 0.0, 0.0, 0, true, "10 000 points with normals (scaling)", false},
+    {"n100k", 100000, 10000, 0.0, 0.0, 0.0, 0, true, "100 000 points with normals (scaling)", false},
+    {"n1m", 1000000, 20000, 0.0, 0.0, 0.0, 0, true, "1 000 000 points with normals (scaling)", false},
   };
   std::vector<InputSpec> out;
   for (const char* shape : kCorpusShapes)
@@ -121,7 +126,7 @@ corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::str
       continue;
     for (const Variant& v : kVariants)
     {
-      if (!variants.empty () && std::find (variants.begin (), variants.end (), v.name) == variants.end ())
+      if (variants.empty () ? !v.in_corpus : std::find (variants.begin (), variants.end (), v.name) == variants.end ())
         continue;
       InputSpec in{std::string (shape) + "-" + v.name, shape, v.points, v.quick_points, v.noise, v.normal_noise,
                    v.holes, v.normals, std::string (shape) + ": " + v.description, v.outliers, v.name};
@@ -159,6 +164,7 @@ struct Options
   bool corpus = false;                      // -corpus: every shape x every variant
   std::vector<std::string> shapes, variants; // subsets of the corpus (empty: all)
   std::string spr;                          // PoissonRecon binary ("": $PCL_EXT_SPR or the default build path)
+  int spr_depth = 8;                        // its --depth (10 for the 10^6-point scaling inputs)
   int winding_steps = -1;                   // levelset: passed as -winding_steps (a sweep), -1 = default
   bool winding_coarse = false;              // levelset: passed as -winding_coarse 1 (a sweep)
   std::string readme;                       // -readme FILE: the summary written between its markers
@@ -425,11 +431,15 @@ parseOptions (int argc, char** argv, Options& o)
                     "tables against Screened Poisson");
   parser.addCustom ("-shapes", list (o.shapes), "a comma-separated list",
                     {"a,b", "subset of the corpus shapes (" + corpusShapeList () + ")"});
-  parser.addCustom ("-variants", list (o.variants), "a comma-separated list", {"a,b", "subset of the corpus variants"});
+  parser.addCustom ("-variants", list (o.variants), "a comma-separated list",
+                    {"a,b", "subset of the corpus variants; n10k, n100k, n1m (10^4 - 10^6 points with normals, "
+                            "the scaling run) only when named"});
   parser.addString ("-spr", o.spr,
                     {"PATH", "Screened Poisson binary (PoissonRecon 18.75; default $PCL_EXT_SPR or the path "
-                             "../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2, 'not available' "
-                             "in the table when missing"});
+                             "../shared/peers/build_spr.sh prints); run as --depth 8 --parallel 2 (spr) and "
+                             "--parallel 0 (spr_omp, OpenMP), 'not available' in the table when missing"});
+  parser.addIntInRange ("-spr_depth", o.spr_depth, 4, 14, "an integer in [4, 14]",
+                        {"D", "Screened Poisson's --depth (default 8)"});
   parser.addIntInRange ("-winding_steps", o.winding_steps, 1, 1000, "an integer in [1, 1000]",
                         {"W", "levelset: coarsest-level steps after the winding number (a sweep of the default "
                               "max_steps_coarse_winding; rows keep the name levelset)"});
@@ -560,6 +570,11 @@ runNotes (const Run& run)
     if (run.report.count ("resolution_feature_cells") && value ("resolution_feature_cells") > 0)
       notes += " (feature " + format ("%.1f", value ("resolution_feature_cells")) + " cells)";
   }
+  // The class's memory estimate beside what the run added to the process (peak - before), MB.
+  if (run.report.count ("memory_estimate_mb") && run.report.count ("memory_before_mb") && value ("memory_estimate_mb") > 0 &&
+      run.child.maxrss_kb > 0)
+    notes += ", mem est " + format ("%.0f", value ("memory_estimate_mb")) + " / run " +
+             format ("%.0f", run.child.maxrss_kb * 1024.0 / 1e6 - value ("memory_before_mb")) + " MB";
   return notes;
 }
 
@@ -608,12 +623,13 @@ corpusTables (const std::vector<Run>& runs, const std::vector<MethodInfo>& metho
         "over the inputs where both produced a mesh; time and memory ratios over the 50 000-point inputs "
         "(all variants but sparse) of the whole process.\n\n";
   md << "| method | correct | of inputs run | median Chamfer / spr | worst Chamfer / spr | inputs > 2x spr | "
-        "min F@1% | inputs F@1% < 0.95 | median time / spr | max time / spr | median mem / spr | max mem / spr |\n"
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "min F@1% | inputs F@1% < 0.95 | median time / spr | max time / spr | median mem / spr | max mem / spr | "
+        "median time / spr_omp | median mem / spr_omp |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const MethodInfo& m : methods)
   {
     int correct = 0, applicable = 0, above2 = 0, below_f = 0;
-    std::vector<double> chamfer_ratio, time_ratio, mem_ratio;
+    std::vector<double> chamfer_ratio, time_ratio, mem_ratio, omp_time_ratio, omp_mem_ratio;
     double worst = 0.0, min_f = 2.0;
     std::string worst_input, min_f_input;
     for (const Run& run : runs)
@@ -647,10 +663,16 @@ corpusTables (const std::vector<Run>& runs, const std::vector<MethodInfo>& metho
         time_ratio.push_back (run.child.wall / spr->child.wall);
         mem_ratio.push_back (run.child.maxrss_kb / double (spr->child.maxrss_kb));
       }
+      const Run* omp = peerOf (run, "spr_omp");
+      if (omp && run.child.exitedOk () && run.input->variant != "sparse")
+      {
+        omp_time_ratio.push_back (run.child.wall / omp->child.wall);
+        omp_mem_ratio.push_back (run.child.maxrss_kb / double (omp->child.maxrss_kb));
+      }
     }
     if (applicable == 0)
     {
-      md << "| " << m.label << " | not available or not applicable | | | | | | | | | | |\n";
+      md << "| " << m.label << " | not available or not applicable | | | | | | | | | | | | |\n";
       continue;
     }
     const double max_t = time_ratio.empty () ? std::nan ("") : *std::max_element (time_ratio.begin (), time_ratio.end ());
@@ -662,7 +684,9 @@ corpusTables (const std::vector<Run>& runs, const std::vector<MethodInfo>& metho
        << (time_ratio.empty () ? "–" : format ("%.2f", median (time_ratio))) << " | "
        << (time_ratio.empty () ? "–" : format ("%.2f", max_t)) << " | "
        << (mem_ratio.empty () ? "–" : format ("%.2f", median (mem_ratio))) << " | "
-       << (mem_ratio.empty () ? "–" : format ("%.2f", max_m)) << " |\n";
+       << (mem_ratio.empty () ? "–" : format ("%.2f", max_m)) << " | "
+       << (omp_time_ratio.empty () ? "–" : format ("%.2f", median (omp_time_ratio))) << " | "
+       << (omp_mem_ratio.empty () ? "–" : format ("%.2f", median (omp_mem_ratio))) << " |\n";
   }
 
   md << "\n### Correct topology per variant\n\n| method |";
@@ -843,8 +867,12 @@ main (int argc, char** argv)
     spr.name = "spr";
     spr.needs_normals = true;
     spr.external = true;
-    spr.description = "Screened Poisson (PoissonRecon 18.75, Kazhdan & Hoppe 2013), --depth 8 --parallel 2, "
-                      "defaults otherwise (" + opt.spr + ")";
+    spr.description = "Screened Poisson (PoissonRecon 18.75, Kazhdan & Hoppe 2013), --depth " +
+                      std::to_string (opt.spr_depth) + " --parallel 2 (no threads), defaults otherwise (" + opt.spr + ")";
+    all_methods.push_back (spr);
+    // The same on both cores (its default, OpenMP): the ratio that counts on a quiet machine.
+    spr.name = "spr_omp";
+    spr.description = "Screened Poisson as spr but --parallel 0 (OpenMP, every core)";
     all_methods.push_back (spr);
   }
   if (opt.methods.empty () && opt.corpus)
@@ -1010,7 +1038,8 @@ main (int argc, char** argv)
       }
       std::vector<std::string> args = {opt.bench_run, m.name, input_path[in->name], run.mesh_path};
       if (m.external)
-        args = {opt.spr, "--in", input_ply[in->name], "--out", run.mesh_path, "--depth", "8", "--parallel", "2"};
+        args = {opt.spr, "--in", input_ply[in->name], "--out", run.mesh_path, "--depth", std::to_string (opt.spr_depth),
+                "--parallel", m.name == "spr_omp" ? "0" : "2"};
       if (!m.external && m.resolution > 0)
         args.insert (args.end (), {"-resolution", std::to_string (m.resolution)});
       if (m.name == "levelset" && opt.winding_steps > 0)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "methods.h"
 
+#include <pcl_ext/core/memory.h>
+
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -91,6 +93,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   }
   // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
   ls.setInputCloud (convert<PointT> (input));
+  const double before = static_cast<double> (pcl_ext::numerics::currentResidentBytes ());
   ls.reconstruct (output);
   if (!ls.getLastError ().empty ())
     report.error = ls.getLastError ();
@@ -104,6 +107,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"initial_components", static_cast<double> (r.initial_components)},
                    {"coarse_retry", r.coarse_retry ? 1.0 : 0.0},
                    {"resolution", static_cast<double> (ls.getUsedResolution ())},
+                   {"memory_estimate_mb", r.estimated_bytes / 1e6},
+                   {"memory_before_mb", before / 1e6},
                    {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
                    {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   if (!r.levels.empty ())
@@ -171,6 +176,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     }
   }
   tvs.setInputCloud (cloud);
+  const double before = static_cast<double> (pcl_ext::numerics::currentResidentBytes ());
   tvs.reconstruct (output);
   if (!tvs.getLastError ().empty ())
     report.error = tvs.getLastError ();
@@ -182,6 +188,8 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"removed_components", static_cast<double> (r.removed_components)},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"resolution", static_cast<double> (tvs.getUsedResolution ())},
+                   {"memory_estimate_mb", r.estimated_bytes / 1e6},
+                   {"memory_before_mb", before / 1e6},
                    {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
                    {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   if (source != pcl_ext::NormalSource::input)

@@ -2,6 +2,7 @@
 #include <pcl_ext/core/memory.h>
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstring>
@@ -26,6 +27,16 @@ availableMemoryBytes ()
       return value * 1024;
   }
   return 0;
+}
+
+std::size_t
+currentResidentBytes ()
+{
+  std::ifstream in ("/proc/self/statm");
+  std::size_t size = 0, resident = 0;
+  if (!(in >> size >> resident))
+    return 0;
+  return resident * static_cast<std::size_t> (sysconf (_SC_PAGESIZE));
 }
 
 std::size_t

@@ -7,6 +7,8 @@
 #include <pcl_ext/level_set_pde/co_volume.h>
 #include <pcl_ext/core/timing.h>
 #include <pcl_ext/level_set_pde/solver.h>
+
+#include <pcl_ext/core/memory.h>
 #include <pcl_ext/grid/vertex_projection.h>
 #include <pcl_ext/geometry/mesh_fairing.h>
 #include <pcl_ext/geometry/mesh_topology.h>
@@ -32,6 +34,12 @@ namespace pcl_ext {
 namespace numerics {
 
 namespace {
+
+/// estimateLevelSetPDEBytes: bytes per sample and per cell of the finest surface (measured on the
+/// corpus; doc/ARCHITECTURE.md, "Memory").
+constexpr double kLevelSetBytesPerPoint = 1500.0;
+constexpr double kLevelSetBytesPerSurfaceCell = 700.0;
+
 
 using openvdb::Coord;
 using openvdb::FloatGrid;
@@ -757,10 +765,44 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, L
     choice = chooseResolution (points, normals, rbf.search (), p.auto_resolution);
     p.resolution = std::max (16, choice.resolution);
   }
+  // The memory the run will add, known before the flow: refused above the limit, with the
+  // resolution that would fit, instead of being killed by the system.
+  const std::size_t n = rbf.points ().size ();
+  const double spacing = choice.resolution > 0 ? choice.spacing : nearestSpacing (rbf.points (), rbf.search ());
+  const double estimate = estimateLevelSetPDEBytes (n, spacing, p.resolution);
+  const std::size_t limit = memoryLimit (p.max_memory);
+  if (limit > 0 && estimate > static_cast<double> (limit))
+  {
+    int fit = 0;
+    for (int r = (p.resolution - 1) / 8 * 8; r >= 16 && fit == 0; r -= 8)
+      if (estimateLevelSetPDEBytes (n, spacing, r) <= static_cast<double> (limit))
+        fit = r;
+    result = LevelSetPDEResult ();
+    result.resolution_choice = choice;
+    result.estimated_bytes = estimate;
+    result.memory_limit = static_cast<double> (limit);
+    return Status::failure (
+      "needs about " + formatBytes (estimate) + " at resolution " + std::to_string (p.resolution) +
+      " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
+      (p.max_memory > 0 ? " allowed (max_memory)" : " available") +
+      (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " +
+                   formatBytes (estimateLevelSetPDEBytes (n, spacing, fit)) + ")"
+               : "; no resolution of 16 or more fits: reconstruct fewer points"));
+  }
   const Status s = solveAtResolution (rbf, p, result, progress, oriented_normals);
   result.resolution_choice = choice;
   result.resolution = result.clamped_resolution > 0 ? result.clamped_resolution : s.ok ? p.resolution : 0;
+  result.estimated_bytes = estimate;
+  result.memory_limit = static_cast<double> (limit);
   return s;
+}
+
+double
+estimateLevelSetPDEBytes (std::size_t points, double spacing, int resolution)
+{
+  const double cells = spacing * resolution;
+  const double surface_cells = 4.0 * static_cast<double> (points) * cells * cells;
+  return kLevelSetBytesPerPoint * static_cast<double> (points) + kLevelSetBytesPerSurfaceCell * surface_cells;
 }
 
 } // namespace numerics

@@ -5,6 +5,8 @@
 #include <pcl_ext/core/timing.h>
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/tv_spline/solver.h>
+
+#include <pcl_ext/core/memory.h>
 #include <pcl_ext/grid/vertex_projection.h>
 
 #include <pcl_ext/core/parallel.h>
@@ -30,6 +32,12 @@ namespace pcl_ext {
 namespace numerics {
 
 namespace {
+
+/// estimateTVSplineBytes: bytes per sample and per coefficient of the finest box (measured on
+/// the corpus; doc/ARCHITECTURE.md, "Memory").
+constexpr double kTVSplineBytesPerPoint = 2000.0;
+constexpr double kTVSplineBytesPerCoefficient = 100.0;
+
 
 using Clock = std::chrono::steady_clock;
 using namespace detail; // tv_spline/basis.h, level.h, diagnostics.h
@@ -436,10 +444,59 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     choice = chooseResolution (points, normals, search, p.auto_resolution);
     p.resolution = choice.resolution;
   }
+  // The memory the fit will add, known before it starts (its arrays cover the whole box).
+  Eigen::Vector3d lo = points.front (), hi = lo;
+  for (const auto& x : points)
+  {
+    lo = lo.cwiseMin (x);
+    hi = hi.cwiseMax (x);
+  }
+  const double estimate = estimateTVSplineBytes (points.size (), hi - lo, p);
+  const std::size_t limit = memoryLimit (p.max_memory);
+  if (limit > 0 && estimate > static_cast<double> (limit))
+  {
+    int fit = 0;
+    TVSplineParameters q = p;
+    for (int r = (p.resolution - 1) / 8 * 8; r >= 8 && (r >> (p.levels - 1)) >= 4 && fit == 0; r -= 8)
+    {
+      q.resolution = r;
+      if (estimateTVSplineBytes (points.size (), hi - lo, q) <= static_cast<double> (limit))
+        fit = r;
+    }
+    q.resolution = fit;
+    result.resolution_choice = choice;
+    result.estimated_bytes = estimate;
+    result.memory_limit = static_cast<double> (limit);
+    return Status::failure (
+      "needs about " + formatBytes (estimate) + " at resolution " + std::to_string (p.resolution) +
+      " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
+      (p.max_memory > 0 ? " allowed (max_memory)" : " available") +
+      (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " +
+                   formatBytes (estimateTVSplineBytes (points.size (), hi - lo, q)) + ")"
+               : "; no resolution fits: reconstruct fewer points"));
+  }
   const Status s = solveAtResolution (points, normals, search, p, result, progress);
   result.resolution_choice = choice;
   result.resolution = p.resolution;
+  result.estimated_bytes = estimate;
+  result.memory_limit = static_cast<double> (limit);
   return s;
+}
+
+double
+estimateTVSplineBytes (std::size_t points, const Eigen::Vector3d& extent, const TVSplineParameters& p)
+{
+  // The box of solveAtResolution: the data's box plus padding in whole coarse cells, subdivided.
+  const int coarse = std::max (1, p.resolution >> (p.levels - 1));
+  const double h = 1.0 / coarse;
+  const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / h - 1e-9)));
+  double coefficients = 1.0;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int cells = (std::max (1, static_cast<int> (std::ceil (extent[a] / h - 1e-9))) + 2 * pad) << (p.levels - 1);
+    coefficients *= cells + 3;
+  }
+  return kTVSplineBytesPerPoint * static_cast<double> (points) + kTVSplineBytesPerCoefficient * coefficients;
 }
 
 } // namespace numerics

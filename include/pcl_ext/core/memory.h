@@ -15,6 +15,9 @@ namespace numerics {
   * bytes; 0 when unknown (then no limit applies unless one is set). */
 std::size_t availableMemoryBytes ();
 
+/** \brief Resident memory of this process now (/proc/self/statm), in bytes; 0 when unknown. */
+std::size_t currentResidentBytes ();
+
 /** \brief Peak resident memory of this process so far (getrusage), in bytes; 0 when unknown. */
 std::size_t peakResidentBytes ();
 

@@ -24,10 +24,12 @@ struct LevelSetPDEParameters
   /** The rule of the automatic resolution: 0.85 cells per mean nearest-sample spacing (the 256 the
     * fixed default had on the corpus' 50 000-point inputs), at most 1.3 (the 4 000-point corpus
     * inputs: 11 of 16 correct at 72 and 96 cells, 9 at 128, 8 at 256; thin parts need the finer
-    * end), the thinnest part or gap 4 cells across, within [32, 512] (512: a 10^6-point scan in
+    * end), the thinnest part or gap 6 cells across (two spheres fuse across a gap up to 3.9 cells
+    * wide and stay apart at 4.1; a gap that narrows to a point reads 1.2 - 1.4 times its width),
+    * within [32, 512] (512: a 10^6-point scan in
     * less time and memory than Screened Poisson depth 10, issue 21). Its max_resolution is the
     * upper bound a user sets (setMaxResolution, -max_resolution). */
-  ResolutionRule auto_resolution {0.85, 1.3, 4.0, 32, 512, 8};
+  ResolutionRule auto_resolution {0.85, 1.3, 6.0, 32, 512, 8};
   /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
     * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
   int levels = 2;
@@ -138,9 +140,21 @@ struct LevelSetPDEParameters
     * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
     * that strays neither decide the bounding box nor grow blobs. Default true. */
   bool remove_outliers = true;
+  /** Memory the run may add, in bytes: above it (estimateLevelSetPDEBytes at the chosen
+    * resolution) the run is refused before the flow, with the estimate and the resolution that
+    * would fit. Default 0: what the system has available (availableMemoryBytes). */
+  std::size_t max_memory = 0;
   /** The local RBF interpolants. */
   RbfDistanceParameters rbf;
 };
+
+/** \brief The memory a LevelSetPDE run adds to its process, in bytes (the peak over the memory in
+  * use when it starts), for \a points samples a mean nearest distance \a spacing apart (unit
+  * frame) at \a resolution: per sample (kd-tree, RBF patches, the input's copies) and per cell of
+  * the finest surface, whose count is about 4 points (spacing resolution)^2 (the area of a
+  * uniformly sampled surface is 4 points spacing^2): its band, linear system, distance cache and
+  * mesh. Constants measured on the corpus (doc/ARCHITECTURE.md, "Memory"). */
+double estimateLevelSetPDEBytes (std::size_t points, double spacing, int resolution);
 
 /** \brief What one level did. */
 struct LevelStatistics
@@ -182,6 +196,9 @@ struct LevelSetPDEResult
   /** The automatic choice (resolution 0 in the parameters); resolution_choice.resolution is 0
     * when the resolution was given. */
   ResolutionChoice resolution_choice;
+  /** estimateLevelSetPDEBytes at the first resolution tried, and the limit it was checked against
+    * (0: none known). */
+  double estimated_bytes = 0.0, memory_limit = 0.0;
   ImplicitField field;             ///< final u (unit frame; frame set by the caller)
   IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
   std::vector<LevelStatistics> levels;

@@ -90,6 +90,12 @@ public:
   void setRemoveOutliers (bool on) { params_.remove_outliers = on; }
   bool getRemoveOutliers () const { return params_.remove_outliers; }
 
+  /** \brief Memory the run may add, in bytes: the run estimates its peak at the chosen resolution
+    * before the heavy work and, above this, refuses (PCL_ERROR with the estimate and the resolution
+    * that would fit; getLastResult ().estimated_bytes). Default 0: what the system has available. */
+  void setMaxMemory (std::size_t bytes) { params_.max_memory = bytes; }
+  std::size_t getMaxMemory () const { return params_.max_memory; }
+
   /** \brief All parameters at once (the CLI reads its defaults from here). */
   void setParameters (const Parameters& p) { params_ = p; }
   const Parameters& getParameters () const { return params_; }

@@ -120,7 +120,18 @@ struct TVSplineParameters
     * than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so that strays neither
     * decide the bounding box nor grow blobs. Default true. */
   bool remove_outliers = true;
+  /** Memory the run may add, in bytes: above it (estimateTVSplineBytes) the fit is refused before
+    * it starts, with the estimate and the resolution that would fit. Default 0: what the system
+    * has available (availableMemoryBytes). */
+  std::size_t max_memory = 0;
 };
+
+/** \brief The memory a TVSpline fit adds to its process, in bytes, for \a points samples whose
+  * bounding box (unit frame) has sides \a extent, at \a p.resolution (> 0): per sample (the data
+  * part of the c-step) and per coefficient of the finest box (coefficient and CG vectors, split
+  * Bregman variables of 8 quadrature points per cell, the sampled field and mesh). Constants
+  * measured on the corpus (doc/ARCHITECTURE.md, "Memory"). */
+double estimateTVSplineBytes (std::size_t points, const Eigen::Vector3d& extent, const TVSplineParameters& p);
 
 /** \brief What one level of the hierarchy did. */
 struct TVSplineLevelStatistics
@@ -151,6 +162,8 @@ struct TVSplineResult
   int resolution = 0;                 ///< finest spline cells used (the parameter or the automatic choice)
   /** The automatic choice (resolution 0 in the parameters; .resolution 0 when it was given). */
   ResolutionChoice resolution_choice;
+  /** estimateTVSplineBytes at the resolution used, and the limit it was checked against (0: none). */
+  double estimated_bytes = 0.0, memory_limit = 0.0;
   BSplineVolume spline;               ///< the final f (unit frame)
   ImplicitField field;                ///< f sampled on the narrow band of the mesh grid (unit frame)
   IndexedMesh mesh;                   ///< f = 0, unit frame, outward
