@@ -45,7 +45,7 @@ endif()
 
 # Command-line tool and installed-package tests (shell drivers).
 if(TARGET pcd_to_mesh AND TARGET sample_mesh)
-  foreach(case help bad_flag bad_value empty_input missing_input unknown_extension output_faults normals_faults
+  foreach(case help automatic_resolution bad_flag bad_value empty_input missing_input unknown_extension output_faults normals_faults
                valid_sphere valid_bunny output_formats normals_input sample_mesh
                tvspline_sphere tvspline_no_normals tvspline_bad_flag far_from_origin boolean colours trim height_field)
     add_test(NAME cli.${case}

@@ -131,6 +131,23 @@ case_help() {
   echo "ok: -h"
 }
 
+case_automatic_resolution() {
+  # The default resolution is the samples' (issue 21), printed with its reasons and the memory
+  # estimate; -max_resolution bounds it; above -max_memory the run is refused before the work.
+  expect_success auto.ply "$data_dir/bunny_sample.pcd" auto.ply
+  grep -Eq '^resolution: [0-9]+ \(automatic, limited by (spacing|feature|density cap)\): samples' out.txt ||
+    { cat out.txt >&2; fail "no automatic resolution line"; }
+  grep -q '^memory: .* estimated for the run' out.txt || fail "no memory estimate line"
+  expect_success low.ply "$data_dir/bunny_sample.pcd" low.ply -max_resolution 64
+  grep -q '^resolution: 64 (automatic, limited by max_resolution)' out.txt || { cat out.txt >&2; fail "-max_resolution 64 not kept"; }
+  expect_success tv.ply "$data_dir/bunny_sample.pcd" tv.ply -method tvspline -max_resolution 48
+  grep -q '^resolution: 48 (automatic, limited by max_resolution)' out.txt || { cat out.txt >&2; fail "tvspline -max_resolution 48 not kept"; }
+  expect_error none.ply "$data_dir/bunny_sample.pcd" none.ply -max_memory 5 -quiet
+  grep -q 'more than the 5 MB allowed (max_memory)' err.txt || fail "the refusal does not give the estimate and the limit"
+  expect_error none.ply "$data_dir/bunny_sample.pcd" none.ply -max_memory 0 -quiet
+  echo "ok: automatic resolution"
+}
+
 case_bad_flag() {
   expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -bogus
   expect_error out.ply "$data_dir/bunny_sample.pcd" out.ply -resolution 64 -resolution 64

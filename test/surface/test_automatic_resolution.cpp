@@ -16,6 +16,7 @@
 #include <malloc.h>
 
 #include <cmath>
+#include <cstdio>
 
 using pcl_ext::numerics::IndexedMesh;
 namespace t = pcl_ext::test;
@@ -75,4 +76,96 @@ TEST (AutomaticResolution, TwoSpheresANarrowGapApartStayTwo)
   coarse.reconstruct (fused);
   ASSERT_FALSE (fused.polygons.empty ()) << coarse.getLastError ();
   EXPECT_EQ (components (fused), 1u) << "at " << choice.density_resolution;
+}
+
+namespace {
+
+/** Reconstruct \a n samples of the unit sphere with \a method at its automatic resolution and
+  * compare its memory estimate with what the run added to this process (peak - resident before).
+  * The sizes grow from test to test, so that each run's peak is this process's highest even when
+  * the tests share one process (ctest gives each its own). */
+template <typename Method> void
+expectMemoryEstimate (Method& method, int n)
+{
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP () << "AddressSanitizer's shadow memory and redzones multiply the peak: the estimate is of a plain build";
+#endif
+  const auto cloud = t::sphere ().sample (n, kSeed);
+  malloc_trim (0);
+  const double before = static_cast<double> (pcl_ext::numerics::currentResidentBytes ());
+  method.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  method.reconstruct (mesh);
+  ASSERT_FALSE (mesh.polygons.empty ()) << method.getLastError ();
+  const double used = static_cast<double> (pcl_ext::numerics::peakResidentBytes ()) - before;
+  const double estimate = method.getLastResult ().estimated_bytes;
+  ASSERT_GT (used, 0.0);
+  const auto& choice = method.getLastResult ().resolution_choice;
+  std::printf ("memory: %d points at %d, samples %.3f cells apart: estimate %.1f MB, used %.1f MB\n", n,
+               method.getUsedResolution (), choice.spacing * choice.resolution, estimate / 1e6, used / 1e6);
+  EXPECT_NEAR (estimate, used, kMemoryEstimateTol * used)
+    << n << " points at resolution " << method.getUsedResolution () << ": estimate "
+    << pcl_ext::numerics::formatBytes (estimate) << ", used " << pcl_ext::numerics::formatBytes (used);
+}
+
+} // namespace
+
+// Three sizes each: the estimate follows the points and the cells the samples chose.
+TEST (AutomaticResolution, LevelSetPDEMemoryEstimateA_5000Points)
+{
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  expectMemoryEstimate (lsp, 5000);
+}
+
+TEST (AutomaticResolution, LevelSetPDEMemoryEstimateB_20000Points)
+{
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  expectMemoryEstimate (lsp, 20000);
+}
+
+TEST (AutomaticResolution, LevelSetPDEMemoryEstimateC_80000Points)
+{
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  expectMemoryEstimate (lsp, 80000);
+}
+
+TEST (AutomaticResolution, TVSplineMemoryEstimateA_5000Points)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  expectMemoryEstimate (tvs, 5000);
+}
+
+TEST (AutomaticResolution, TVSplineMemoryEstimateB_50000Points)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  expectMemoryEstimate (tvs, 50000);
+}
+
+TEST (AutomaticResolution, TVSplineMemoryEstimateC_300000Points)
+{
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  expectMemoryEstimate (tvs, 300000);
+}
+
+TEST (AutomaticResolution, AboveTheMemoryLimitTheRunIsRefusedWithWhatWouldFit)
+{
+  const auto cloud = t::sphere ().sample (5000, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  lsp.setMaxMemory (5000000); // 5 MB
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (lsp.getLastError ().find ("more than the 5 MB allowed"), std::string::npos) << lsp.getLastError ();
+  EXPECT_GT (lsp.getLastResult ().estimated_bytes, 5e6);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setInputCloud (cloud);
+  tvs.setMaxMemory (1000000); // 1 MB: nothing fits
+  tvs.reconstruct (mesh);
+  EXPECT_TRUE (mesh.polygons.empty ());
+  EXPECT_NE (tvs.getLastError ().find ("more than the 1 MB allowed"), std::string::npos) << tvs.getLastError ();
+  // A limit the estimate is under changes nothing.
+  lsp.setMaxMemory (static_cast<std::size_t> (4.0 * lsp.getLastResult ().estimated_bytes));
+  lsp.reconstruct (mesh);
+  EXPECT_FALSE (mesh.polygons.empty ()) << lsp.getLastError ();
 }
