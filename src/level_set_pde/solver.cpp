@@ -35,10 +35,14 @@ namespace numerics {
 
 namespace {
 
-/// estimateLevelSetPDEBytes: bytes per sample and per cell of the finest surface (measured on the
-/// corpus; doc/ARCHITECTURE.md, "Memory").
-constexpr double kLevelSetBytesPerPoint = 1500.0;
-constexpr double kLevelSetBytesPerSurfaceCell = 700.0;
+/// estimateLevelSetPDEBytes: what a first run adds whatever its size (thread pools, OpenVDB's
+/// tables, allocator arenas), bytes per sample and per cell of the finest surface. Least squares
+/// over the 20 first LevelSetPDE runs of the corpus (50 000 and 4 000 points, 104 - 512 cells) and
+/// three spheres (5 000 - 80 000 points): within 15 % on 19 of the 23, the worst +30 %
+/// (fandisk-nonormals); doc/ARCHITECTURE.md, "Memory".
+constexpr double kLevelSetBaseBytes = 30e6;
+constexpr double kLevelSetBytesPerPoint = 460.0;
+constexpr double kLevelSetBytesPerSurfaceCell = 680.0;
 
 
 using openvdb::Coord;
@@ -802,7 +806,8 @@ estimateLevelSetPDEBytes (std::size_t points, double spacing, int resolution)
 {
   const double cells = spacing * resolution;
   const double surface_cells = 4.0 * static_cast<double> (points) * cells * cells;
-  return kLevelSetBytesPerPoint * static_cast<double> (points) + kLevelSetBytesPerSurfaceCell * surface_cells;
+  return kLevelSetBaseBytes + kLevelSetBytesPerPoint * static_cast<double> (points) +
+         kLevelSetBytesPerSurfaceCell * surface_cells;
 }
 
 } // namespace numerics

@@ -33,10 +33,16 @@ namespace numerics {
 
 namespace {
 
-/// estimateTVSplineBytes: bytes per sample and per coefficient of the finest box (measured on
-/// the corpus; doc/ARCHITECTURE.md, "Memory").
-constexpr double kTVSplineBytesPerPoint = 2000.0;
-constexpr double kTVSplineBytesPerCoefficient = 100.0;
+/// estimateTVSplineBytes: what a first fit adds whatever its size, bytes per sample, per
+/// coefficient of the finest box (the dense arrays) and per cell of the finest surface (the
+/// active blocks, the sampled field and the mesh). Least squares over the 22 first TVSpline runs
+/// of the corpus and three spheres (5 000 - 300 000 points): within 17 % on 22 of the 25, the
+/// worst +32 % (elephant-nonormals) and -23 % (the 5 000-point sphere); doc/ARCHITECTURE.md,
+/// "Memory".
+constexpr double kTVSplineBaseBytes = 32e6;
+constexpr double kTVSplineBytesPerPoint = 550.0;
+constexpr double kTVSplineBytesPerCoefficient = 106.0;
+constexpr double kTVSplineBytesPerSurfaceCell = 1000.0;
 
 
 using Clock = std::chrono::steady_clock;
@@ -451,7 +457,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     lo = lo.cwiseMin (x);
     hi = hi.cwiseMax (x);
   }
-  const double estimate = estimateTVSplineBytes (points.size (), hi - lo, p);
+  const double spacing = choice.resolution > 0 ? choice.spacing : nearestSpacing (points, search);
+  const double estimate = estimateTVSplineBytes (points.size (), spacing, hi - lo, p);
   const std::size_t limit = memoryLimit (p.max_memory);
   if (limit > 0 && estimate > static_cast<double> (limit))
   {
@@ -460,7 +467,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     for (int r = (p.resolution - 1) / 8 * 8; r >= 8 && (r >> (p.levels - 1)) >= 4 && fit == 0; r -= 8)
     {
       q.resolution = r;
-      if (estimateTVSplineBytes (points.size (), hi - lo, q) <= static_cast<double> (limit))
+      if (estimateTVSplineBytes (points.size (), spacing, hi - lo, q) <= static_cast<double> (limit))
         fit = r;
     }
     q.resolution = fit;
@@ -472,7 +479,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
       " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
       (p.max_memory > 0 ? " allowed (max_memory)" : " available") +
       (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " +
-                   formatBytes (estimateTVSplineBytes (points.size (), hi - lo, q)) + ")"
+                   formatBytes (estimateTVSplineBytes (points.size (), spacing, hi - lo, q)) + ")"
                : "; no resolution fits: reconstruct fewer points"));
   }
   const Status s = solveAtResolution (points, normals, search, p, result, progress);
@@ -484,7 +491,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
 }
 
 double
-estimateTVSplineBytes (std::size_t points, const Eigen::Vector3d& extent, const TVSplineParameters& p)
+estimateTVSplineBytes (std::size_t points, double spacing, const Eigen::Vector3d& extent, const TVSplineParameters& p)
 {
   // The box of solveAtResolution: the data's box plus padding in whole coarse cells, subdivided.
   const int coarse = std::max (1, p.resolution >> (p.levels - 1));
@@ -496,7 +503,11 @@ estimateTVSplineBytes (std::size_t points, const Eigen::Vector3d& extent, const 
     const int cells = (std::max (1, static_cast<int> (std::ceil (extent[a] / h - 1e-9))) + 2 * pad) << (p.levels - 1);
     coefficients *= cells + 3;
   }
-  return kTVSplineBytesPerPoint * static_cast<double> (points) + kTVSplineBytesPerCoefficient * coefficients;
+  // Cells of the finest surface: a uniformly sampled surface has area 4 points spacing^2.
+  const double cells = spacing * p.resolution;
+  const double surface_cells = 4.0 * static_cast<double> (points) * cells * cells;
+  return kTVSplineBaseBytes + kTVSplineBytesPerPoint * static_cast<double> (points) +
+         kTVSplineBytesPerCoefficient * coefficients + kTVSplineBytesPerSurfaceCell * surface_cells;
 }
 
 } // namespace numerics

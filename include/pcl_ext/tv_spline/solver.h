@@ -126,12 +126,14 @@ struct TVSplineParameters
   std::size_t max_memory = 0;
 };
 
-/** \brief The memory a TVSpline fit adds to its process, in bytes, for \a points samples whose
-  * bounding box (unit frame) has sides \a extent, at \a p.resolution (> 0): per sample (the data
-  * part of the c-step) and per coefficient of the finest box (coefficient and CG vectors, split
-  * Bregman variables of 8 quadrature points per cell, the sampled field and mesh). Constants
-  * measured on the corpus (doc/ARCHITECTURE.md, "Memory"). */
-double estimateTVSplineBytes (std::size_t points, const Eigen::Vector3d& extent, const TVSplineParameters& p);
+/** \brief The memory a TVSpline fit adds to its process, in bytes, for \a points samples a mean
+  * nearest distance \a spacing apart whose bounding box (unit frame) has sides \a extent, at
+  * \a p.resolution (> 0): per sample (the data part of the c-step), per coefficient of the finest
+  * box (the dense coefficient and CG vectors) and per cell of the finest surface, about
+  * 4 points (spacing resolution)^2 (the active blocks' split Bregman variables, the sampled field,
+  * the mesh). Constants measured on the corpus (doc/ARCHITECTURE.md, "Memory"). */
+double estimateTVSplineBytes (std::size_t points, double spacing, const Eigen::Vector3d& extent,
+                              const TVSplineParameters& p);
 
 /** \brief What one level of the hierarchy did. */
 struct TVSplineLevelStatistics
