@@ -67,5 +67,15 @@ memoryLimit (std::size_t max_memory_bytes)
   return max_memory_bytes > 0 ? max_memory_bytes : availableMemoryBytes ();
 }
 
+std::string
+memoryRefusal (double estimate, int resolution, std::size_t limit, bool limit_given, int fit, double fit_estimate)
+{
+  return "needs about " + formatBytes (estimate) + " at resolution " + std::to_string (resolution) +
+         " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
+         (limit_given ? " allowed (max_memory)" : " available") +
+         (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " + formatBytes (fit_estimate) + ")"
+                  : "; no resolution fits: reconstruct fewer points");
+}
+
 } // namespace numerics
 } // namespace pcl_ext

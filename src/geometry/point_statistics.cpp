@@ -12,6 +12,24 @@
 namespace pcl_ext {
 namespace numerics {
 
+Eigen::Vector3d
+pcaNormal (const std::vector<Eigen::Vector3d>& pts, const std::vector<int>& idx)
+{
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (int j : idx)
+    mean += pts[j];
+  mean /= static_cast<double> (idx.size ());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+  for (int j : idx)
+  {
+    const Eigen::Vector3d d = pts[j] - mean;
+    cov += d * d.transpose ();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect (cov);
+  return es.eigenvectors ().col (0).normalized ();
+}
+
 double
 nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int stride)
 {

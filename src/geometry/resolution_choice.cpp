@@ -4,7 +4,6 @@
 #include <pcl_ext/core/parallel.h>
 #include <pcl_ext/geometry/point_statistics.h>
 
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -109,16 +108,7 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
         search.knn (points[i], kPcaNeighbours, idx, sqd);
         if (idx.size () < 4)
           return;
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-        for (int j : idx)
-          mean += points[j];
-        mean /= static_cast<double> (idx.size ());
-        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
-        for (int j : idx)
-          cov += (points[j] - mean) * (points[j] - mean).transpose ();
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-        es.computeDirect (cov);
-        normal = es.eigenvectors ().col (0);
+        normal = pcaNormal (points, idx);
       }
       const double len = normal.norm ();
       if (len > 1e-12 && std::isfinite (len))

@@ -2,6 +2,7 @@
 #include <pcl_ext/level_set_pde/rbf_distance.h>
 
 #include <pcl_ext/core/parallel.h>
+#include <pcl_ext/geometry/point_statistics.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -16,24 +17,6 @@ namespace pcl_ext {
 namespace numerics {
 
 namespace {
-
-Eigen::Vector3d
-pcaNormal (const std::vector<Eigen::Vector3d>& pts, const std::vector<int>& idx)
-{
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-  for (int j : idx)
-    mean += pts[j];
-  mean /= static_cast<double> (idx.size ());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
-  for (int j : idx)
-  {
-    const Eigen::Vector3d d = pts[j] - mean;
-    cov += d * d.transpose ();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-  es.computeDirect (cov);
-  return es.eigenvectors ().col (0).normalized ();
-}
 
 bool
 usableNormal (const Eigen::Vector3d& n)

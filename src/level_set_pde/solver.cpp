@@ -785,13 +785,8 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, L
     result.resolution_choice = choice;
     result.estimated_bytes = estimate;
     result.memory_limit = static_cast<double> (limit);
-    return Status::failure (
-      "needs about " + formatBytes (estimate) + " at resolution " + std::to_string (p.resolution) +
-      " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
-      (p.max_memory > 0 ? " allowed (max_memory)" : " available") +
-      (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " +
-                   formatBytes (estimateLevelSetPDEBytes (n, spacing, fit)) + ")"
-               : "; no resolution of 16 or more fits: reconstruct fewer points"));
+    return Status::failure (memoryRefusal (estimate, p.resolution, limit, p.max_memory > 0, fit,
+                                           fit > 0 ? estimateLevelSetPDEBytes (n, spacing, fit) : 0.0));
   }
   const Status s = solveAtResolution (rbf, p, result, progress, oriented_normals);
   result.resolution_choice = choice;

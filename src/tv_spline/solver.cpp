@@ -474,13 +474,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     result.resolution_choice = choice;
     result.estimated_bytes = estimate;
     result.memory_limit = static_cast<double> (limit);
-    return Status::failure (
-      "needs about " + formatBytes (estimate) + " at resolution " + std::to_string (p.resolution) +
-      " (estimated), more than the " + formatBytes (static_cast<double> (limit)) +
-      (p.max_memory > 0 ? " allowed (max_memory)" : " available") +
-      (fit > 0 ? "; resolution " + std::to_string (fit) + " would fit (about " +
-                   formatBytes (estimateTVSplineBytes (points.size (), spacing, hi - lo, q)) + ")"
-               : "; no resolution fits: reconstruct fewer points"));
+    return Status::failure (memoryRefusal (estimate, p.resolution, limit, p.max_memory > 0, fit,
+                                           fit > 0 ? estimateTVSplineBytes (points.size (), spacing, hi - lo, q) : 0.0));
   }
   const Status s = solveAtResolution (points, normals, search, p, result, progress);
   result.resolution_choice = choice;

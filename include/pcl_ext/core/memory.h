@@ -28,5 +28,10 @@ std::string formatBytes (double bytes);
   * availableMemoryBytes () reports (0: none). */
 std::size_t memoryLimit (std::size_t max_memory_bytes);
 
+/** \brief The one refusal of both methods: "needs about E at resolution R (estimated), more than
+  * the L allowed (max_memory) / available; resolution F would fit (about G)" (\a fit 0: none). */
+std::string memoryRefusal (double estimate, int resolution, std::size_t limit, bool limit_given, int fit,
+                           double fit_estimate);
+
 } // namespace numerics
 } // namespace pcl_ext

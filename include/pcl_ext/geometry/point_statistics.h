@@ -28,6 +28,10 @@ struct NoiseEstimate
 NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
                              int k = 16, int samples = 2000);
 
+/** \brief Unit normal of the least-squares plane through \a points[\a indices] (the eigenvector of
+  * the smallest eigenvalue of their covariance; either sign). */
+Eigen::Vector3d pcaNormal (const std::vector<Eigen::Vector3d>& points, const std::vector<int>& indices);
+
 /** \brief Mean distance from a point to its nearest other point, over every \a stride-th point
   * (unit frame; 0 for fewer than two points). */
 double nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,

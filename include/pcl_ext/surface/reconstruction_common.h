@@ -191,6 +191,47 @@ collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, dou
   * that sags between sparse samples holds at coarser cells; a single open sheet does not, at any). */
 constexpr int kCollapseRetries = 2;
 
+/** \brief What one collapse retry (retryAtCoarserCells) came to. */
+enum class RetryOutcome { adopted, failed, cancelled };
+
+/** \brief The collapse retries of both classes: \a attempt (r) reconstructs at r = first / 2, then
+  * first / 4 (kCollapseRetries halvings, while \a allowed (r)) and keeps a surface that does not
+  * collapse (adopted). On adoption \a collapsed is cleared and a warning added ("resolution
+  * lowered ..."); a cancelled attempt is reported as the cancellation. Returns false when cancelled. */
+template <typename Allowed, typename Attempt> bool
+retryAtCoarserCells (const std::string& class_name, int first, const Allowed& allowed, const Attempt& attempt,
+                     std::string& collapsed, std::vector<std::string>& warnings, std::string& last_error);
+
+/** \brief The warning of an adopted retry: "resolution lowered from F to R: at F <why>". */
+inline std::string
+loweredResolutionWarning (int first, int resolution, const std::string& collapsed)
+{
+  return "resolution lowered from " + std::to_string (first) + " to " + std::to_string (resolution) + ": at " +
+         std::to_string (first) + " " + collapsed;
+}
+
+template <typename Allowed, typename Attempt> bool
+retryAtCoarserCells (const std::string& class_name, int first, const Allowed& allowed, const Attempt& attempt,
+                     std::string& collapsed, std::vector<std::string>& warnings, std::string& last_error)
+{
+  for (int r = first / 2, k = 0; k < kCollapseRetries && allowed (r); r /= 2, ++k)
+  {
+    const RetryOutcome outcome = attempt (r);
+    if (outcome == RetryOutcome::cancelled)
+    {
+      reportSolveFailure (class_name, true, "cancelled", last_error);
+      return false;
+    }
+    if (outcome == RetryOutcome::adopted)
+    {
+      reportWarning (class_name, loweredResolutionWarning (first, r, collapsed), warnings);
+      collapsed.clear ();
+      return true;
+    }
+  }
+  return true;
+}
+
 inline std::string
 collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel)
 {

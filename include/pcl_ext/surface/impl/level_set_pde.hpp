@@ -197,30 +197,27 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     // most two halvings. A given resolution is the user's: reported as it is.
     if (params_.resolution == 0)
     {
+      using pcl_ext::detail::RetryOutcome;
       const pcl_ext::numerics::ResolutionChoice choice = result_.resolution_choice;
       const int first = result_.resolution;
-      for (int r = first / 2, attempt = 0; attempt < pcl_ext::detail::kCollapseRetries && r >= 16; r /= 2, ++attempt)
-      {
+      const bool going = pcl_ext::detail::retryAtCoarserCells (getClassName (), first, [] (int r) { return r >= 16; }, [&] (int r) {
         params.resolution = r;
         pcl_ext::numerics::LevelSetPDEResult alt;
         const pcl_ext::numerics::Status t = pcl_ext::numerics::solveLevelSetPDE (rbf, params, alt, flow_progress, oriented_normals);
         if (alt.cancelled)
         {
           result_.cancelled = true;
-          pcl_ext::detail::reportSolveFailure (getClassName (), true, t.message, last_error_);
-          return false;
+          return RetryOutcome::cancelled;
         }
-        if (t.ok && pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
-        {
-          alt.resolution_choice = choice;
-          alt.rbf_seconds = rbf_seconds;
-          result_ = std::move (alt);
-          warn ("resolution lowered from " + std::to_string (first) + " to " + std::to_string (r) + ": at " +
-                std::to_string (first) + " " + collapsed);
-          collapsed.clear ();
-          break;
-        }
-      }
+        if (!t.ok || !pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
+          return RetryOutcome::failed;
+        alt.resolution_choice = choice;
+        alt.rbf_seconds = rbf_seconds;
+        result_ = std::move (alt);
+        return RetryOutcome::adopted;
+      }, collapsed, last_warnings_, last_error_);
+      if (!going)
+        return false;
     }
     if (!collapsed.empty ())
     {

@@ -102,31 +102,29 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     // An automatic resolution tries coarser cells first (as LevelSetPDE does; issue 21).
     if (params_.resolution == 0)
     {
+      using pcl_ext::detail::RetryOutcome;
       const pcl_ext::numerics::ResolutionChoice choice = result_.resolution_choice;
       const int first = result_.resolution;
       pcl_ext::numerics::TVSplineParameters params = params_;
-      for (int r = first / 2, attempt = 0; attempt < pcl_ext::detail::kCollapseRetries && (r >> (params.levels - 1)) >= 4; r /= 2, ++attempt)
-      {
-        params.resolution = r;
-        pcl_ext::numerics::TVSplineResult alt;
-        const pcl_ext::numerics::Status t = pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params, alt, progress_);
-        if (alt.cancelled)
-        {
-          result_.cancelled = true;
-          pcl_ext::detail::reportSolveFailure (getClassName (), true, t.message, last_error_);
-          return false;
-        }
-        if (t.ok && pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
-        {
+      const bool going = pcl_ext::detail::retryAtCoarserCells (
+        getClassName (), first, [&params] (int r) { return (r >> (params.levels - 1)) >= 4; }, [&] (int r) {
+          params.resolution = r;
+          pcl_ext::numerics::TVSplineResult alt;
+          const pcl_ext::numerics::Status t = pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params, alt, progress_);
+          if (alt.cancelled)
+          {
+            result_.cancelled = true;
+            return RetryOutcome::cancelled;
+          }
+          if (!t.ok || !pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
+            return RetryOutcome::failed;
           alt.resolution_choice = choice;
           result_ = std::move (alt);
           result_.orientation_disagreement = disagreement;
-          warn ("resolution lowered from " + std::to_string (first) + " to " + std::to_string (r) + ": at " +
-                std::to_string (first) + " " + collapsed);
-          collapsed.clear ();
-          break;
-        }
-      }
+          return RetryOutcome::adopted;
+        }, collapsed, last_warnings_, last_error_);
+      if (!going)
+        return false;
     }
     if (!collapsed.empty ())
     {
