@@ -55,11 +55,14 @@ struct TVSplineParameters
   int resolution = 0;
   /** The rule of the automatic resolution: 0.21 spline cells per mean nearest-sample spacing (the
     * 64 the fixed default had on the corpus' 50 000-point inputs; a spline cell is two mesh
-    * voxels), at most 0.35, the thinnest part or gap 2 cells across, within [64, 96]: below 64 the
-    * 4 000-point inputs lose topology (6 of 16 correct at 40 - 88 chosen per input against 8 at
-    * 64 and at 48), and the coefficient and split Bregman arrays still cover the whole box (a
-    * dense structure; issue 21 keeps it coarse until its unknowns follow the surface). */
-  ResolutionRule auto_resolution {0.21, 0.35, 2.0, 64, 96, 8};
+    * voxels), within [64, 96], and no finer for thin parts (the cap equals the density): finer
+    * spline cells make TVSpline's topology worse, not better (the corpus with thin parts asking for
+    * up to 0.35 cells per spacing: 59 of 96 correct, outliers 3 of 16, against 72 and 9 at 64;
+    * bench/results/corpus_auto_b3bb1f2.md), and below 64 the 4 000-point inputs lose topology (6
+    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). 96: the coefficient
+    * and split Bregman arrays still cover the whole box (issue 21 keeps it coarse until its
+    * unknowns follow the surface). */
+  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 96, 8};
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
     * range [1, 6]; the coarsest must keep at least 4 cells. */
   int levels = 3;
