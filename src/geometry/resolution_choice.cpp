@@ -177,7 +177,8 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   if (res < min_resolution)
   {
     res = min_resolution;
-    c.limited_by = "min_resolution";
+    // A maximum below the minimum is the bound that decided.
+    c.limited_by = rule.max_resolution < rule.min_resolution ? "max_resolution" : "min_resolution";
   }
   c.resolution = std::min (res, rule.max_resolution);
   return c;

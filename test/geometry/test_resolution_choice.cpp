@@ -176,8 +176,10 @@ TEST (ResolutionChoice, KeepsToItsBounds)
   EXPECT_EQ (c.resolution, rule.min_resolution);
   EXPECT_EQ (c.limited_by, "min_resolution");
   EXPECT_FALSE (c.describe ().empty ());
-  rule.max_resolution = 16; // below the minimum: the maximum wins
-  EXPECT_EQ (sparse.choose (rule).resolution, 16);
+  rule.max_resolution = 16; // below the minimum: the maximum wins, and says so
+  c = sparse.choose (rule);
+  EXPECT_EQ (c.resolution, 16);
+  EXPECT_EQ (c.limited_by, "max_resolution");
   rule.max_resolution = 2000;
   EXPECT_FALSE (validate (rule).ok);
 }

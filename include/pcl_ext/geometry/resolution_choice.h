@@ -19,18 +19,19 @@ namespace pcl_ext {
 namespace numerics {
 
 /** \brief Constants of the rule, in cells of the finest level (each method has its own:
-  * LevelSetPDEParameters::resolutionRule, TVSplineParameters::resolutionRule). */
+  * LevelSetPDEParameters::auto_resolution, TVSplineParameters::auto_resolution; these defaults are
+  * LevelSetPDE's). */
 struct ResolutionRule
 {
   /** Cells per mean nearest-sample spacing where nothing thin asks for more: the density's cell
     * is spacing / cells_per_spacing. */
-  double cells_per_spacing = 1.6;
+  double cells_per_spacing = 0.85;
   /** Never finer than spacing / max_cells_per_spacing, whatever a thin part asks: cells much
     * smaller than the gaps between samples let the surface fall through them (LevelSetPDE's
     * vanish, kSparseSpacingCells) or grow handles between them (TVSpline). */
-  double max_cells_per_spacing = 2.5;
+  double max_cells_per_spacing = 1.0;
   /** The thinnest part or narrowest gap the samples show gets at least this many cells across. */
-  double feature_cells = 4.0;
+  double feature_cells = 6.0;
   /** Bounds of the result (cells along the longest side of the unit frame); a maximum below the
     * minimum wins. */
   int min_resolution = 32;
