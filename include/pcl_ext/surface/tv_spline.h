@@ -60,7 +60,7 @@ public:
     * used are getUsedResolution (). */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
-  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 96, [8, 256]. */
+  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 64 (see TVSplineParameters::auto_resolution), [8, 256]. */
   void setMaxResolution (int n) { params_.auto_resolution.max_resolution = n; }
   int getMaxResolution () const { return params_.auto_resolution.max_resolution; }
   /** \brief The finest resolution of the last run (0 before one); getLastResult ().resolution_choice

@@ -59,10 +59,12 @@ struct TVSplineParameters
     * spline cells make TVSpline's topology worse, not better (the corpus with thin parts asking for
     * up to 0.35 cells per spacing: 59 of 96 correct, outliers 3 of 16, against 72 and 9 at 64;
     * bench/results/corpus_auto_b3bb1f2.md), and below 64 the 4 000-point inputs lose topology (6
-    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). 96: the coefficient
-    * and split Bregman arrays still cover the whole box (issue 21 keeps it coarse until its
-    * unknowns follow the surface). */
-  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 96, 8};
+    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). At most 64 for
+    * now: with [64, 96] the density alone gave 66 of 96 correct against 72 at a fixed 64
+    * (bench/results/corpus.md, the run at 84cc45a), so the automatic TVSpline is the former 64
+    * until its unknowns follow the surface (its arrays still cover the whole box); a user raises
+    * it with setMaxResolution. */
+  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 64, 8};
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
     * range [1, 6]; the coarsest must keep at least 4 cells. */
   int levels = 3;
