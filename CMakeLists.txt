@@ -90,6 +90,7 @@ pcl_ext_add_library(numerics
   src/level_set_pde/closing_interior.cpp
   src/level_set_pde/solver.cpp
   src/tv_spline/solver.cpp
+  src/tv_spline/hierarchy.cpp
   src/tv_spline/diagnostics.cpp
 )
 target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb)

@@ -226,7 +226,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
                  {"MB", "memory the reconstruction may add, in MB: above its estimate it refuses before the work "
                         "(default: what the system has available)"});
   parser.addInt ("-levels", levels,
-                 {"N", "coarse-to-fine levels (default levelset " + n (p.levels) + ", tvspline " + n (tv.levels) + ")"});
+                 {"N", "coarse-to-fine levels (default levelset " + n (p.levels) +
+                        ", tvspline automatic: at least 3, the coarsest at most 32 cells)"});
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
   parser.addSwitch ("-no_projection", no_projection,
                     "no final projection of the vertices onto the surface (default " + onOff (p.project_vertices) +
@@ -716,7 +717,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
                                      : missingNormals (opt, in) + " -> estimated and oriented";
   std::ostringstream o;
   o << describeInput (opt, in, normals + " (pcl::PointNormal)")
-    << "parameters: method tvspline, resolution " << resolutionSetting (p.resolution, p.auto_resolution) << ", levels " << p.levels << ", alpha "
+    << "parameters: method tvspline, resolution " << resolutionSetting (p.resolution, p.auto_resolution) << ", levels "
+    << (p.levels > 0 ? std::to_string (p.levels) : std::string ("auto")) << ", alpha "
     << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
     << (p.lambda < 0 ? "auto (" + formatNumber (p.lambda_ratio) + " x alpha)" : formatNumber (p.lambda))
     << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine << "\n"
@@ -787,15 +789,16 @@ void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStat
 {
   std::ostringstream o;
   o << "levels:\n"
-    << "  level  res         cells  active      alpha     lambda  iterations  converged  pcg_its  max_residual  last_change"
-       "  components  unsupported  seconds\n";
+    << "  level  res         cells   points  active   stored      alpha     lambda  iterations  converged  pcg_its  max_residual"
+       "  last_change  components  unsupported  seconds\n";
   for (std::size_t i = 0; i < levels.size (); ++i)
   {
     const auto& s = levels[i];
     const std::string cells = std::to_string (s.cells[0]) + "x" + std::to_string (s.cells[1]) + "x" +
                               std::to_string (s.cells[2]);
-    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells << std::fixed
-      << std::setprecision (2) << std::setw (8) << s.active_fraction << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
+    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells << std::setw (9) << s.points
+      << std::fixed << std::setprecision (2) << std::setw (8) << s.active_fraction << std::setw (9)
+      << (std::to_string (s.stored_coefficients / 1000) + "k") << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
       << std::setw (12) << s.iterations << std::setw (11) << (s.converged ? "yes" : "no")
       << std::setw (9) << s.solver_iterations << std::setw (14) << s.max_solver_residual
       << std::setw (13) << s.last_change << std::setw (12) << s.components << std::setw (13)

@@ -296,7 +296,7 @@ expect_refused args.one_positional o.ply sphere.xyz
 for bad in "-resolution nan" "-resolution inf" "-resolution 1e9" "-resolution 2000" "-resolution" "-levels 0" \
            "-levels 7" "-level_ratio 2" "-epsilon 0" "-epsilon nan" "-time_step -1" "-max_steps 8" "-max_steps a,b" \
            "-band_width 100" "-k 3" "-k 65" "-smoothing 2" "-tolerance -1" "-closing_radius 1000" \
-           "-screenshot_size 0x0" "-screenshot_size abc" "-method tvspline -resolution 512" \
+           "-screenshot_size 0x0" "-screenshot_size abc" "-method tvspline -resolution 2048" \
            "-method tvspline -alpha -1" "-method tvspline -lambda nan" "-method tvspline -iterations 0" \
            "-method tvspline -normal_k 0" "-method tvspline -mu 0" "-trim 0" "-trim -1" "-trim nan" "-trim 5%%" \
            "-trim %" "-max_hole_size 0" "-max_hole_size inf" "-union" "-union -intersection"; do

@@ -115,6 +115,9 @@ count (const Dims& d)
   return static_cast<std::size_t> (d[0]) * d[1] * d[2];
 }
 
+/// Arrays up to this many output elements are applied without a parallel loop.
+constexpr long kSerialApplyElements = 1L << 15;
+
 /// out = m applied along \a axis of \a in (dims \a d); out has d[axis] replaced by m.rows. \a out
 /// keeps its capacity between calls (no fresh pages in the solver's inner loop).
 template <typename In, typename Out> void
@@ -130,7 +133,7 @@ applyAxis (const Mat1D& m, int axis, const std::vector<In>& in, const Dims& d, s
   out_dims = d;
   out_dims[axis] = m.rows;
   out.resize (static_cast<std::size_t> (outer * n_out * inner));
-  detail::parallelFor (outer * n_out, [&] (long ar) {
+  auto row = [&] (long ar) {
     const long a = ar / n_out, r = ar % n_out;
     Out* o = &out[static_cast<std::size_t> ((a * n_out + r) * inner)];
     const int e0 = m.start[r], e1 = m.start[r + 1];
@@ -152,7 +155,14 @@ applyAxis (const Mat1D& m, int axis, const std::vector<In>& in, const Dims& d, s
       for (long b = 0; b < inner; ++b)
         o[b] += static_cast<Out> (v * src[b]);
     }
-  }, std::max (1L, 4096 / std::max (1L, inner)));
+  };
+  // A block's small arrays (the TV operator applies them per block, already in parallel) in
+  // this thread: a parallel loop costs more than their work.
+  if (outer * n_out * inner <= kSerialApplyElements)
+    for (long ar = 0; ar < outer * n_out; ++ar)
+      row (ar);
+  else
+    detail::parallelFor (outer * n_out, row, std::max (1L, 4096 / std::max (1L, inner)));
 }
 
 /// m_x (x) m_y (x) m_z applied to \a in; \a a, \a b are scratch.

@@ -11,6 +11,8 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <array>
+#include <tuple>
 #include <cmath>
 #include <vector>
 
@@ -55,51 +57,48 @@ struct Stencil
 class Level
 {
 public:
-  /// \a active_margin < 0: the whole box (one block); otherwise blocks of kBlock^3 cells within
-  /// active_margin cells of a cell holding a point, the other coefficients fixed.
-  Level (const BSplineVolume& s, const std::vector<Eigen::Vector3d>& points,
+  /// Solves on the blocks \a s covers (one block of the whole box when s.block_active is empty);
+  /// the other coefficients stored in \a s stay fixed. Every point must lie in a covered cell, and
+  /// \a s must store the coefficients of every covered block (chooseActiveBlocks, subdivideInto).
+  Level (const SplineLevel& s, const std::vector<Eigen::Vector3d>& points,
          const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p, double alpha,
-         double lambda, int active_margin)
+         double lambda)
     : s_ (s), p_ (p), n_ (points.size ()), alpha_ (alpha)
   {
-    dims_ = {s.size (0), s.size (1), s.size (2)};
     // (h^3 / 8) / |Omega| with Omega the whole box, active or not: energies compare across levels.
     w_hat_ = 1.0 / (8.0 * static_cast<double> (s.cells[0]) * s.cells[1] * s.cells[2]);
     lambda_ = lambda;
     mu_ = p.mu_factor * lambda;
     beta_ = kBeta;
 
-    stencils_.resize (n_);
+    points_ = &points;
+    // Stencils are computed when used (a stored one takes 204 bytes a point); only the cells here.
+    std::vector<std::array<int, 3>> base (n_);
     for (std::size_t i = 0; i < n_; ++i)
-    {
-      Stencil& st = stencils_[i];
       for (int a = 0; a < 3; ++a)
       {
         double t;
-        st.base[a] = locate (points[i][a], s.origin[a], s.h, s.cells[a], t);
-        basisValues (t, st.w[a]);
-        basisDerivatives (t, st.d[a]);
-        for (double& v : st.d[a])
-          v /= s.h;
+        base[i][a] = locate (points[i][a], s.origin[a], s.h, s.cells[a], t);
       }
-    }
     // Slabs of 4 cells along x: points of slabs two apart never share a coefficient.
     const int n_slabs = (s.cells[0] + 3) / 4;
     slabs_.assign (n_slabs, {});
     for (std::size_t i = 0; i < n_; ++i)
-      slabs_[stencils_[i].base[0] / 4].push_back (static_cast<int> (i));
+      slabs_[base[i][0] / 4].push_back (static_cast<int> (i));
     // Within a slab, points in (y, z, x) cell order: consecutive points share coefficient rows
     // (the file order is arbitrary; measured 42 % of the fit in the data term before this).
     for (auto& slab : slabs_)
       std::sort (slab.begin (), slab.end (), [&] (int u, int v) {
-        const Stencil& a = stencils_[u];
-        const Stencil& b = stencils_[v];
-        return std::tie (a.base[1], a.base[2], a.base[0]) < std::tie (b.base[1], b.base[2], b.base[0]);
+        const auto& a = base[u];
+        const auto& b = base[v];
+        return std::tie (a[1], a[2], a[0]) < std::tie (b[1], b[2], b[0]);
       });
+    base.clear ();
+    base.shrink_to_fit ();
 
     // Right side of the data part, 2 g = (2 alpha / N) sum D^T n, and the Jacobi diagonal.
-    data_rhs_.assign (s.numCoefficients (), 0.0);
-    diag_.assign (s.numCoefficients (), 0.0);
+    data_rhs_.assign (s.coef.size (), 0.0);
+    diag_.assign (s.coef.size (), 0.0);
     scatterPoints ([&] (std::size_t i, const Stencil& st, double* values) {
       (void) values;
       const Eigen::Vector3d& nrm = normals[i];
@@ -108,7 +107,7 @@ public:
         diag_[idx] += 2.0 / n_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
       });
     });
-    buildBlocks (active_margin);
+    buildBlocks ();
     // TV (and conditioning) part of the Jacobi diagonal, block by block.
     for (const Block& bl : blocks_)
     {
@@ -120,7 +119,7 @@ public:
             const double t = ax[0]->stiff.diagonal (i) * ax[1]->mass.diagonal (j) * ax[2]->mass.diagonal (k) +
                              ax[0]->mass.diagonal (i) * ax[1]->stiff.diagonal (j) * ax[2]->mass.diagonal (k) +
                              ax[0]->mass.diagonal (i) * ax[1]->mass.diagonal (j) * ax[2]->stiff.diagonal (k);
-            diag_[s.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] += (mu_ + beta_) * w_hat_ * t;
+            diag_[at (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] += (mu_ + beta_) * w_hat_ * t;
           }
     }
     normals_ = &normals;
@@ -135,15 +134,13 @@ public:
   {
     const std::size_t q = gauss_count_;
     std::vector<float> b[3], r[3];
-    std::vector<float> g[3];
-    gradientAtGauss (c, g);
     // d = shrink(G c), b = 0: the warm start's own split.
     for (int a = 0; a < 3; ++a)
     {
       b[a].assign (q, 0.0f);
       r[a].assign (q, 0.0f);
     }
-    shrinkStep (g, b, r);
+    gradientShrink (c, b, r);
     std::vector<double> rhs, prev;
     for (int it = 0; it < max_iterations; ++it)
     {
@@ -164,10 +161,8 @@ public:
       pcg (rhs, c, iters, residual);
       stats.solver_iterations += iters;
       stats.max_solver_residual = std::max (stats.max_solver_residual, residual);
-      gradientAtGauss (c, g);
-      const double tv = tvOf (g);
+      const double tv = gradientShrink (c, b, r);
       stats.energy.push_back (dataEnergy (c) + lambda_ * tv);
-      shrinkStep (g, b, r);
       double dc = 0.0, cn = 0.0;
       for (std::size_t i = 0; i < c.size (); ++i)
       {
@@ -195,7 +190,7 @@ public:
       for (long i = b; i < e; ++i)
       {
         Eigen::Vector3d g;
-        const double f = evalPoint (stencils_[i], c, g);
+        const double f = evalPoint (stencil (static_cast<std::size_t> (i)), c, g);
         sum += f * f + alpha_ * (g - (*normals_)[i]).squaredNorm ();
       }
       return sum;
@@ -204,24 +199,79 @@ public:
 
 private:
   static constexpr double kBeta = 1e-6; ///< Dirichlet term int |grad f|^2 for conditioning only
-  static constexpr int kBlock = 8;      ///< cells per block side at the sparse levels (>= 4: blocks of
-                                        ///< one colour are a block apart and share no coefficient)
+  /// cells per block side at the sparse levels (>= 4: blocks of one colour are a block apart and
+  /// share no coefficient)
+  static constexpr int kBlock = SplineLevel::kBlock;
+
+  /// Position of a stored coefficient in the level's vectors.
+  std::size_t at (int i, int j, int k) const { return static_cast<std::size_t> (s_.index (i, j, k)); }
+
+  /// Positions of coefficients (i, j, k .. k + 3): one run unless it crosses a brick.
+  void zrow (int i, int j, int k, std::size_t* r) const
+  {
+    const std::size_t b = at (i, j, k);
+    if (k % SplineLevel::kBrick <= SplineLevel::kBrick - 4)
+      for (int t = 0; t < 4; ++t)
+        r[t] = b + t;
+    else
+    {
+      r[0] = b;
+      for (int t = 1; t < 4; ++t)
+        r[t] = at (i, j, k + t);
+    }
+  }
+
+  /// The basis functions of point i (cell, values, derivatives in space).
+  Stencil stencil (std::size_t i) const
+  {
+    Stencil st;
+    const Eigen::Vector3d& x = (*points_)[i];
+    for (int a = 0; a < 3; ++a)
+    {
+      double t;
+      st.base[a] = locate (x[a], s_.origin[a], s_.h, s_.cells[a], t);
+      basisValues (t, st.w[a]);
+      basisDerivatives (t, st.d[a]);
+      for (double& v : st.d[a])
+        v /= s_.h;
+    }
+    return st;
+  }
 
   template <typename F> void forEach (const Stencil& st, const F& f) const
   {
     for (int a = 0; a < 4; ++a)
       for (int bb = 0; bb < 4; ++bb)
       {
-        const std::size_t row = s_.index (st.base[0] + a, st.base[1] + bb, st.base[2]);
+        std::size_t row[4];
+        zrow (st.base[0] + a, st.base[1] + bb, st.base[2], row);
         const double wxy = st.w[0][a] * st.w[1][bb];
         const double dxy = st.d[0][a] * st.w[1][bb], xdy = st.w[0][a] * st.d[1][bb];
         for (int k = 0; k < 4; ++k)
-          f (row + k, wxy * st.w[2][k], dxy * st.w[2][k], xdy * st.w[2][k], wxy * st.d[2][k]);
+          f (row[k], wxy * st.w[2][k], dxy * st.w[2][k], xdy * st.w[2][k], wxy * st.d[2][k]);
       }
+  }
+
+  /// Positions of a point's 64 coefficients, rows (a, b) of four along z.
+  struct Rows
+  {
+    std::size_t r[4][4][4];
+  };
+  void rowsOf (const Stencil& st, Rows& rows) const
+  {
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        zrow (st.base[0] + a, st.base[1] + b, st.base[2], rows.r[a][b]);
   }
 
   /// f and grad f at a point, by sum factorisation (z, then y, then x: 190 products, not 450).
   double evalPoint (const Stencil& st, const std::vector<double>& c, Eigen::Vector3d& g) const
+  {
+    Rows rows;
+    rowsOf (st, rows);
+    return evalPoint (st, rows, c, g);
+  }
+  double evalPoint (const Stencil& st, const Rows& rows, const std::vector<double>& c, Eigen::Vector3d& g) const
   {
     double f = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
     for (int a = 0; a < 4; ++a)
@@ -229,7 +279,8 @@ private:
       double t00 = 0.0, t10 = 0.0, t01 = 0.0;
       for (int b = 0; b < 4; ++b)
       {
-        const double* row = &c[s_.index (st.base[0] + a, st.base[1] + b, st.base[2])];
+        const std::size_t* r = rows.r[a][b];
+        const double row[4] = {c[r[0]], c[r[1]], c[r[2]], c[r[3]]};
         const double s0 = st.w[2][0] * row[0] + st.w[2][1] * row[1] + st.w[2][2] * row[2] + st.w[2][3] * row[3];
         const double s1 = st.d[2][0] * row[0] + st.d[2][1] * row[1] + st.d[2][2] * row[2] + st.d[2][3] * row[3];
         t00 += st.w[1][b] * s0;
@@ -246,17 +297,17 @@ private:
   }
 
   /// y += cf * B + cg . D at the point's 64 coefficients (the transpose of evalPoint).
-  void scatterPoint (const Stencil& st, double cf, const Eigen::Vector3d& cg, std::vector<double>& y) const
+  void scatterPoint (const Stencil& st, const Rows& rows, double cf, const Eigen::Vector3d& cg, std::vector<double>& y) const
   {
     for (int a = 0; a < 4; ++a)
     {
       const double ax = cf * st.w[0][a] + cg.x () * st.d[0][a], bx = cg.y () * st.w[0][a], cx = cg.z () * st.w[0][a];
       for (int b = 0; b < 4; ++b)
       {
-        double* row = &y[s_.index (st.base[0] + a, st.base[1] + b, st.base[2])];
+        const std::size_t* r = rows.r[a][b];
         const double u = ax * st.w[1][b] + bx * st.d[1][b], v = cx * st.w[1][b];
         for (int k = 0; k < 4; ++k)
-          row[k] += u * st.w[2][k] + v * st.d[2][k];
+          y[r[k]] += u * st.w[2][k] + v * st.d[2][k];
       }
     }
   }
@@ -272,7 +323,7 @@ private:
         if (sl >= slabs_.size ())
           return;
         for (int i : slabs_[sl])
-          body (static_cast<std::size_t> (i), stencils_[i], nullptr);
+          body (static_cast<std::size_t> (i), stencil (static_cast<std::size_t> (i)), nullptr);
       }, 1);
     }
   }
@@ -309,9 +360,11 @@ private:
     });
     // Data part, 2 H x.
     scatterPoints ([&] (std::size_t, const Stencil& st, double*) {
+      Rows rows;
+      rowsOf (st, rows);
       Eigen::Vector3d g;
-      const double f = evalPoint (st, x, g);
-      scatterPoint (st, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
+      const double f = evalPoint (st, rows, x, g);
+      scatterPoint (st, rows, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
     });
   }
 
@@ -380,31 +433,50 @@ private:
     residual = report.relative_residual;
   }
 
-  /// grad f at the Gauss points of the blocks, block after block in g[0..2].
-  void gradientAtGauss (const std::vector<double>& c, std::vector<float>* g) const
+  /// g = grad f at the Gauss points of each block (not stored); s = g + b; d = shrink(s, lambda / mu);
+  /// b = s - d; r = d - b, block after block. Returns TV(f) = w sum |g| (the g of \a c).
+  double gradientShrink (const std::vector<double>& c, std::vector<float>* b, std::vector<float>* r) const
   {
-    for (int a = 0; a < 3; ++a)
-      g[a].resize (gauss_count_);
-    detail::parallelFor (static_cast<long> (blocks_.size ()), [&] (long bi) {
-      const Block& bl = blocks_[bi];
-      Scratch& w = scratch ();
-      extract (bl, c, w.local);
-      const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
-      const Dims d {bl.nc[0] + 3, bl.nc[1] + 3, bl.nc[2] + 3};
-      Dims od;
-      for (int a = 0; a < 3; ++a)
+    const double thr = mu_ > 0.0 ? lambda_ / mu_ : 0.0;
+    const double sum = detail::parallelSum<double> (static_cast<long> (blocks_.size ()), 1, [&] (long first, long end) {
+      double acc = 0.0;
+      for (long bi = first; bi < end; ++bi)
       {
-        applyKron (a == 0 ? ax[0]->e1 : ax[0]->e0, a == 1 ? ax[1]->e1 : ax[1]->e0, a == 2 ? ax[2]->e1 : ax[2]->e0,
-                   w.local, d, w.gauss, od, w.t[0], w.t[1]);
-        std::copy (w.gauss.begin (), w.gauss.end (), g[a].begin () + bl.gauss_offset);
+        const Block& bl = blocks_[bi];
+        Scratch& w = scratch ();
+        extract (bl, c, w.local);
+        const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
+        const Dims d {bl.nc[0] + 3, bl.nc[1] + 3, bl.nc[2] + 3};
+        Dims od;
+        for (int a = 0; a < 3; ++a)
+          applyKron (a == 0 ? ax[0]->e1 : ax[0]->e0, a == 1 ? ax[1]->e1 : ax[1]->e0, a == 2 ? ax[2]->e1 : ax[2]->e0,
+                     w.local, d, w.grad[a], od, w.t[0], w.t[1]);
+        const std::size_t nq = w.grad[0].size ();
+        for (std::size_t k = 0; k < nq; ++k)
+        {
+          const std::size_t i = bl.gauss_offset + k;
+          const Eigen::Vector3d g (w.grad[0][k], w.grad[1][k], w.grad[2][k]);
+          acc += g.norm ();
+          const Eigen::Vector3d sv (g.x () + b[0][i], g.y () + b[1][i], g.z () + b[2][i]);
+          const double sn = sv.norm ();
+          const Eigen::Vector3d dv = sn > thr ? Eigen::Vector3d (sv * ((sn - thr) / sn)) : Eigen::Vector3d::Zero ();
+          const Eigen::Vector3d bn = sv - dv;
+          for (int a = 0; a < 3; ++a)
+          {
+            b[a][i] = static_cast<float> (bn[a]);
+            r[a][i] = static_cast<float> (dv[a] - bn[a]);
+          }
+        }
       }
-    }, 1);
+      return acc;
+    });
+    return w_hat_ * sum;
   }
 
-  /// out = G^T v (v block after block as gradientAtGauss leaves it).
+  /// out = G^T v (v block after block, as gradientShrink leaves b and r).
   void gradientTranspose (const std::vector<float>* v, std::vector<double>& out) const
   {
-    out.assign (s_.numCoefficients (), 0.0);
+    out.assign (s_.coef.size (), 0.0);
     forBlocks ([&] (const Block& bl, Scratch& w) {
       const Axis* ax[3] = {&axis (bl.nc[0]), &axis (bl.nc[1]), &axis (bl.nc[2])};
       const Dims dq {2 * bl.nc[0], 2 * bl.nc[1], 2 * bl.nc[2]};
@@ -422,39 +494,11 @@ private:
     });
   }
 
-  double tvOf (const std::vector<float>* g) const
-  {
-    return w_hat_ * detail::parallelSum<double> (static_cast<long> (g[0].size ()), 8192, [&] (long s, long e) {
-      double acc = 0.0;
-      for (long i = s; i < e; ++i)
-        acc += std::sqrt (double (g[0][i]) * g[0][i] + double (g[1][i]) * g[1][i] + double (g[2][i]) * g[2][i]);
-      return acc;
-    });
-  }
-
-  /// s = G c + b; d = shrink(s, lambda / mu); b = s - d; r = d - b (r may alias g).
-  void shrinkStep (const std::vector<float>* g, std::vector<float>* b, std::vector<float>* r) const
-  {
-    const double thr = mu_ > 0.0 ? lambda_ / mu_ : 0.0;
-    detail::parallelFor (static_cast<long> (g[0].size ()), [&] (long i) {
-      const Eigen::Vector3d s (g[0][i] + b[0][i], g[1][i] + b[1][i], g[2][i] + b[2][i]);
-      const double sn = s.norm ();
-      const Eigen::Vector3d d = sn > thr ? Eigen::Vector3d (s * ((sn - thr) / sn)) : Eigen::Vector3d::Zero ();
-      const Eigen::Vector3d bn = s - d;
-      for (int a = 0; a < 3; ++a)
-      {
-        b[a][i] = static_cast<float> (bn[a]);
-        r[a][i] = static_cast<float> (d[a] - bn[a]);
-      }
-    });
-  }
-
-  const BSplineVolume& s_;
+  const SplineLevel& s_;
   const TVSplineParameters& p_;
   std::size_t n_;
   double alpha_;
   const std::vector<Eigen::Vector3d>* normals_ = nullptr;
-  Dims dims_;
   double w_hat_ = 0.0, lambda_ = 0.0, mu_ = 0.0, beta_ = 0.0;
   /// 1-D Gauss, mass and stiffness matrices of a run of nc cells (the same for every run of nc
   /// cells: the knots are uniform).
@@ -484,7 +528,8 @@ private:
   struct Scratch
   {
     std::vector<double> local, t[8];
-    std::vector<float> gauss, vq;
+    std::vector<float> vq;
+    std::vector<double> grad[3];
   };
   mutable tbb::enumerable_thread_specific<Scratch> scratch_;
   Scratch& scratch () const { return scratch_.local (); }
@@ -502,11 +547,7 @@ private:
     std::size_t q = 0;
     for (int i = 0; i < bl.nc[0] + 3; ++i)
       for (int j = 0; j < n1; ++j)
-      {
-        const double* src = &x[s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2])];
-        std::copy (src, src + n2, local.begin () + q);
-        q += n2;
-      }
+        forRun (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2], n2, [&] (int, std::size_t idx) { local[q++] = x[idx]; });
   }
 
   void scatterAdd (const Block& bl, const std::vector<double>& local, std::vector<double>& y) const
@@ -515,21 +556,27 @@ private:
     std::size_t q = 0;
     for (int i = 0; i < bl.nc[0] + 3; ++i)
       for (int j = 0; j < n1; ++j)
-      {
-        double* dst = &y[s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2])];
-        for (int k = 0; k < n2; ++k)
-          dst[k] += local[q + k];
-        q += n2;
-      }
+        forRun (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2], n2, [&] (int, std::size_t idx) { y[idx] += local[q++]; });
   }
 
-  void buildBlocks (int margin)
+  /// body(t, position) for coefficients (i, j, k0 + t), t < n, brick run by brick run.
+  template <typename F> void forRun (int i, int j, int k0, int n, const F& body) const
+  {
+    for (int t = 0; t < n;)
+    {
+      const int k = k0 + t;
+      const std::size_t b = at (i, j, k);
+      const int run = std::min (n - t, SplineLevel::kBrick - k % SplineLevel::kBrick);
+      for (int u = 0; u < run; ++u)
+        body (t + u, b + u);
+      t += run;
+    }
+  }
+
+  void buildBlocks ()
   {
     const int* cells = s_.cells.data ();
     const std::size_t n_cells = static_cast<std::size_t> (cells[0]) * cells[1] * cells[2];
-    auto cell_index = [&] (int i, int j, int k) { return (static_cast<std::size_t> (i) * cells[1] + j) * cells[2] + k; };
-    std::vector<char> is_free (s_.numCoefficients (), 1);
-    active_fraction_ = 1.0;
     auto add_axis = [&] (int nc) {
       if (axes_.count (nc))
         return;
@@ -540,80 +587,33 @@ private:
       a.mass = a.e0.gram ();
       a.stiff = a.e1.gram ();
     };
-    if (margin < 0)
+    const bool whole = s_.block_active.empty ();
+    if (whole)
     {
       blocks_.push_back (Block {{0, 0, 0}, {cells[0], cells[1], cells[2]}, 0, 0});
       for (int a = 0; a < 3; ++a)
         add_axis (cells[a]);
+      active_fraction_ = 1.0;
     }
     else
     {
-      // Cells holding a point, dilated by margin cells (separable, one axis at a time).
-      std::vector<char> near (n_cells, 0);
-      for (const Stencil& st : stencils_)
-        near[cell_index (st.base[0], st.base[1], st.base[2])] = 1;
-      std::vector<char> tmp (n_cells);
-      for (int a = 0; a < 3; ++a)
-      {
-        tmp = near;
-        for (int i = 0; i < cells[0]; ++i)
-          for (int j = 0; j < cells[1]; ++j)
-            for (int k = 0; k < cells[2]; ++k)
-            {
-              if (!tmp[cell_index (i, j, k)])
-                continue;
-              int c[3] = {i, j, k};
-              const int lo = std::max (0, c[a] - margin), hi = std::min (cells[a] - 1, c[a] + margin);
-              for (int m = lo; m <= hi; ++m)
-              {
-                c[a] = m;
-                near[cell_index (c[0], c[1], c[2])] = 1;
-              }
-            }
-      }
-      // Blocks of kBlock^3 cells (the last along an axis may be smaller) touching a near cell.
-      int nb[3];
-      for (int a = 0; a < 3; ++a)
-        nb[a] = (cells[a] + kBlock - 1) / kBlock;
-      std::vector<char> cell_active (n_cells, 0);
       std::size_t active_cells = 0;
-      for (int bx = 0; bx < nb[0]; ++bx)
-        for (int by = 0; by < nb[1]; ++by)
-          for (int bz = 0; bz < nb[2]; ++bz)
+      for (int bx = 0; bx < s_.blocks[0]; ++bx)
+        for (int by = 0; by < s_.blocks[1]; ++by)
+          for (int bz = 0; bz < s_.blocks[2]; ++bz)
           {
+            if (!s_.block_active[s_.blockIndex (bx, by, bz)])
+              continue;
             Block bl {{bx * kBlock, by * kBlock, bz * kBlock}, {0, 0, 0}, (bx & 1) | ((by & 1) << 1) | ((bz & 1) << 2), 0};
             for (int a = 0; a < 3; ++a)
+            {
               bl.nc[a] = std::min (kBlock, cells[a] - bl.c0[a]);
-            bool any = false;
-            for (int i = 0; i < bl.nc[0] && !any; ++i)
-              for (int j = 0; j < bl.nc[1] && !any; ++j)
-                for (int k = 0; k < bl.nc[2] && !any; ++k)
-                  any = near[cell_index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] != 0;
-            if (!any)
-              continue;
-            for (int i = 0; i < bl.nc[0]; ++i)
-              for (int j = 0; j < bl.nc[1]; ++j)
-                for (int k = 0; k < bl.nc[2]; ++k)
-                  cell_active[cell_index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] = 1;
-            active_cells += static_cast<std::size_t> (bl.nc[0]) * bl.nc[1] * bl.nc[2];
-            for (int a = 0; a < 3; ++a)
               add_axis (bl.nc[a]);
+            }
+            active_cells += static_cast<std::size_t> (bl.nc[0]) * bl.nc[1] * bl.nc[2];
             blocks_.push_back (bl);
           }
       active_fraction_ = static_cast<double> (active_cells) / static_cast<double> (n_cells);
-      // A coefficient is free when every cell its basis function reaches (cells m-3 .. m) is
-      // active: f then changes only where the level's energy sees it.
-      for (int i = 0; i < dims_[0]; ++i)
-        for (int j = 0; j < dims_[1]; ++j)
-          for (int k = 0; k < dims_[2]; ++k)
-          {
-            bool ok = true;
-            for (int ci = std::max (0, i - 3); ci <= std::min (cells[0] - 1, i) && ok; ++ci)
-              for (int cj = std::max (0, j - 3); cj <= std::min (cells[1] - 1, j) && ok; ++cj)
-                for (int ck = std::max (0, k - 3); ck <= std::min (cells[2] - 1, k) && ok; ++ck)
-                  ok = cell_active[cell_index (ci, cj, ck)] != 0;
-            is_free[s_.index (i, j, k)] = ok;
-          }
     }
     std::size_t offset = 0;
     for (std::size_t b = 0; b < blocks_.size (); ++b)
@@ -623,27 +623,44 @@ private:
       by_colour_[blocks_[b].colour].push_back (static_cast<int> (b));
     }
     gauss_count_ = offset;
-    // Index lists of the free coefficients and of those the blocks reach (the solver's support).
-    std::vector<char> touched (s_.numCoefficients (), 0);
+    // The coefficients the blocks reach (the solver's support) and the free ones among them: a
+    // coefficient is free when every cell its basis function reaches (cells m-3 .. m) is covered,
+    // so that f changes only where the level's energy sees it.
+    std::vector<char> seen (s_.coef.size (), 0);
+    free_list_.clear ();
+    touched_list_.clear ();
+    auto covered = [&] (int a, int m, int& lo, int& hi) {
+      lo = std::max (0, m - 3) / kBlock;
+      hi = std::min (cells[a] - 1, m) / kBlock;
+    };
     for (const Block& bl : blocks_)
       for (int i = 0; i < bl.nc[0] + 3; ++i)
         for (int j = 0; j < bl.nc[1] + 3; ++j)
-        {
-          const std::size_t row = s_.index (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2]);
-          std::fill (touched.begin () + row, touched.begin () + row + bl.nc[2] + 3, 1);
-        }
-    free_list_.clear ();
-    touched_list_.clear ();
-    for (std::size_t i = 0; i < is_free.size (); ++i)
-    {
-      if (is_free[i])
-        free_list_.push_back (i);
-      if (touched[i])
-        touched_list_.push_back (i);
-    }
+          forRun (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2], bl.nc[2] + 3, [&] (int t, std::size_t idx) {
+            if (seen[idx])
+              return;
+            seen[idx] = 1;
+            touched_list_.push_back (idx);
+            bool ok = true;
+            if (!whole)
+            {
+              const int m[3] = {bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + t};
+              int lo[3], hi[3];
+              for (int a = 0; a < 3; ++a)
+                covered (a, m[a], lo[a], hi[a]);
+              for (int x = lo[0]; x <= hi[0] && ok; ++x)
+                for (int y = lo[1]; y <= hi[1] && ok; ++y)
+                  for (int z = lo[2]; z <= hi[2] && ok; ++z)
+                    ok = s_.block_active[s_.blockIndex (x, y, z)] != 0;
+            }
+            if (ok)
+              free_list_.push_back (idx);
+          });
+    std::sort (free_list_.begin (), free_list_.end ());
+    std::sort (touched_list_.begin (), touched_list_.end ());
   }
 
-  std::vector<Stencil> stencils_;
+  const std::vector<Eigen::Vector3d>* points_ = nullptr;
   std::vector<std::vector<int>> slabs_;
   std::vector<double> data_rhs_, diag_;
 };

@@ -12,12 +12,11 @@
 #include <pcl_ext/core/parallel.h>
 #include "tv_spline/basis.h"
 #include "tv_spline/diagnostics.h"
+#include "tv_spline/hierarchy.h"
 #include "tv_spline/level.h"
 
 #include <tbb/enumerable_thread_specific.h>
 
-#include <openvdb/tools/LevelSetUtil.h>
-#include <openvdb/tools/SignedFloodFill.h>
 
 #include <algorithm>
 #include <sstream>
@@ -33,108 +32,34 @@ namespace numerics {
 
 namespace {
 
-/// estimateTVSplineBytes: what a first fit adds whatever its size, bytes per sample, per
-/// coefficient of the finest box (the dense arrays) and per cell of the finest surface (the
-/// active blocks, the sampled field and the mesh). Least squares over the 22 first TVSpline runs
-/// of the corpus and three spheres (5 000 - 300 000 points): within 17 % on 22 of the 25, the
-/// worst +32 % (elephant-nonormals) and -23 % (the 5 000-point sphere); doc/ARCHITECTURE.md,
-/// "Memory".
-constexpr double kTVSplineBaseBytes = 32e6;
-constexpr double kTVSplineBytesPerPoint = 550.0;
+/// estimateTVSplineBytes: what a fit adds whatever its size, bytes per sample, per coefficient of
+/// the coarsest level (stored on its whole box) and per cell of the finest surface (the finer
+/// levels' bricks near the data, the split Bregman variables of their active cells, the sampled
+/// zero set and the mesh). Least squares (relative) over spheres of 50 000, 150 000 and 300 000
+/// points (resolutions 64, 88, 128: test_automatic_resolution) and the corpus bunny with 10^6
+/// samples at 288 (bench_all -corpus -shapes bunny00 -variants n1m -methods tvspline@288): within
+/// 1.2 % on the four; doc/ARCHITECTURE.md, "Memory".
+constexpr double kTVSplineBaseBytes = 13e6;
+constexpr double kTVSplineBytesPerPoint = 42.0;
 constexpr double kTVSplineBytesPerCoefficient = 106.0;
-constexpr double kTVSplineBytesPerSurfaceCell = 1000.0;
+constexpr double kTVSplineBytesPerSurfaceCell = 5430.0;
+/// The automatic levels' coarsest level has at most this many cells (levelsFor).
+constexpr int kAutoCoarsestCells = 32;
 
 
 using Clock = std::chrono::steady_clock;
-using namespace detail; // tv_spline/basis.h, level.h, diagnostics.h
 
-
-/// Sample f at the voxels of \a xform within \a band (unit lengths) of its zero set.
-openvdb::FloatGrid::Ptr
-sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
+/// A fixed pseudo-random 64-bit value of \a i (splitmix64's finaliser): the subset of samples a
+/// level fits is spread like the samples, whatever order the file has them in.
+std::uint64_t
+mixBits (std::uint64_t i)
 {
-  auto grid = openvdb::FloatGrid::create (static_cast<float> (band));
-  grid->setTransform (openvdb::math::Transform::createLinearTransform (voxel));
-  grid->setGridClass (openvdb::GRID_LEVEL_SET);
-  // 1-D value matrices at the sample coordinates i * voxel inside the box.
-  Mat1D m[3];
-  int first[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    const double lo = s.origin[a], hi = s.origin[a] + s.cells[a] * s.h;
-    first[a] = static_cast<int> (std::ceil (lo / voxel));
-    const int last = static_cast<int> (std::floor (hi / voxel));
-    m[a].cols = s.size (a);
-    for (int i = first[a]; i <= last; ++i)
-    {
-      double t, b[4];
-      const int cell = locate (i * voxel, s.origin[a], s.h, s.cells[a], t);
-      basisValues (t, b);
-      for (int k = 0; k < 4; ++k)
-        m[a].add (cell + k, b[k]);
-      m[a].endRow ();
-    }
-  }
-  // x and y passes on the whole box (coefficients along z stay), z per sample row.
-  const Dims d {s.size (0), s.size (1), s.size (2)};
-  std::vector<double> a, xy;
-  Dims da, dxy;
-  applyAxis (m[1], 1, s.coef, d, a, da);
-  applyAxis (m[0], 0, a, da, xy, dxy);
-  a.clear ();
-  a.shrink_to_fit ();
-  // Slabs of constant x, three at a time, so that a sign change to any of the six neighbours puts
-  // both voxels in the band (a steep f can jump over the band between two samples; a crossing
-  // seen along one axis only would leave the flood fill inconsistent and the mesh open). Samples
-  // on the faces of the box are forced outside: f is not defined beyond it, and a zero set that
-  // reaches the box closes there instead of leaving the mesh open.
-  auto acc = grid->getAccessor ();
-  const int nx = dxy[0], ny = dxy[1], nz = m[2].rows;
-  const float fb = static_cast<float> (band);
-  const std::size_t slab_size = static_cast<std::size_t> (ny) * nz;
-  std::vector<float> slab[3];
-  for (auto& v : slab)
-    v.resize (slab_size);
-  auto compute = [&] (int i, std::vector<float>& out) {
-    for (int j = 0; j < ny; ++j)
-    {
-      const double* src = &xy[(static_cast<std::size_t> (i) * ny + j) * dxy[2]];
-      for (int k = 0; k < nz; ++k)
-      {
-        double f = 0.0;
-        for (int e = m[2].start[k]; e < m[2].start[k + 1]; ++e)
-          f += m[2].val[e] * src[m[2].col[e]];
-        const bool face = i == 0 || i == nx - 1 || j == 0 || j == ny - 1 || k == 0 || k == nz - 1;
-        out[static_cast<std::size_t> (j) * nz + k] = face ? fb : static_cast<float> (f);
-      }
-    }
-  };
-  if (nx > 0)
-    compute (0, slab[2]);
-  for (int i = 0; i < nx; ++i)
-  {
-    // previous <- current, current <- next; slab[2] is then free for the next slab
-    std::swap (slab[0], slab[1]);
-    std::swap (slab[1], slab[2]);
-    if (i + 1 < nx)
-      compute (i + 1, slab[2]);
-    const std::vector<float>& cur = slab[1];
-    for (int j = 0; j < ny; ++j)
-      for (int k = 0; k < nz; ++k)
-      {
-        const std::size_t q = static_cast<std::size_t> (j) * nz + k;
-        const float v = cur[q];
-        const bool neg = v < 0.0f;
-        bool crossing = (k > 0 && (cur[q - 1] < 0.0f) != neg) || (k + 1 < nz && (cur[q + 1] < 0.0f) != neg) ||
-                        (j > 0 && (cur[q - nz] < 0.0f) != neg) || (j + 1 < ny && (cur[q + nz] < 0.0f) != neg) ||
-                        (i > 0 && (slab[0][q] < 0.0f) != neg) || (i + 1 < nx && (slab[2][q] < 0.0f) != neg);
-        if (std::abs (v) < fb || crossing)
-          acc.setValue (openvdb::Coord (first[0] + i, first[1] + j, first[2] + k), std::clamp (v, -fb, fb));
-      }
-  }
-  openvdb::tools::signedFloodFill (grid->tree ());
-  return grid;
+  std::uint64_t z = i + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
 }
+using namespace detail; // tv_spline/basis.h, level.h, diagnostics.h
 
 
 /** f at the corners of the coarsest box (in the padding, at least two cells from the data) is
@@ -142,8 +67,9 @@ sampleNarrowBand (const BSplineVolume& s, double voxel, double band)
   * a sphere and a torus, and exactly the negative for the reversed normals). The finer levels'
   * far field is flattened towards 0 by the total variation and may change sign: not used. */
 bool
-coarsestIsNegativeOutside (const BSplineVolume& spline)
+coarsestIsNegativeOutside (const HierarchicalBSpline& hierarchy)
 {
+  const SplineLevel& spline = hierarchy.levels.front ();
   int negative = 0;
   for (int c = 0; c < 8; ++c)
   {
@@ -151,7 +77,7 @@ coarsestIsNegativeOutside (const BSplineVolume& spline)
     for (int a = 0; a < 3; ++a)
       if ((c >> a) & 1)
         x[a] += spline.cells[a] * spline.h;
-    negative += spline.evaluate (x) < 0.0;
+    negative += hierarchy.evaluate (x, nullptr, 0) < 0.0;
   }
   return negative > 4;
 }
@@ -232,21 +158,23 @@ BSplineVolume::subdivided () const
 Status
 validate (const TVSplineParameters& p)
 {
-  if (p.resolution != 0 && (p.resolution < 8 || p.resolution > 256))
-    return Status::failure ("resolution must be 0 (automatic) or in [8, 256]");
-  if (p.levels < 1 || p.levels > 6)
-    return Status::failure ("levels must be in [1, 6]");
+  if (p.resolution != 0 && (p.resolution < 8 || p.resolution > 1024))
+    return Status::failure ("resolution must be 0 (automatic) or in [8, 1024]");
+  if (p.levels < 0 || p.levels > 8)
+    return Status::failure ("levels must be 0 (automatic) or in [1, 8]");
   if (Status s = validate (p.auto_resolution); !s.ok)
     return s;
-  if (p.auto_resolution.max_resolution > 256)
-    return Status::failure ("the automatic resolution's maximum must be at most 256");
+  if (p.auto_resolution.max_resolution > 1024)
+    return Status::failure ("the automatic resolution's maximum must be at most 1024");
   const int finest = p.resolution != 0 ? p.resolution : p.auto_resolution.min_resolution;
-  if ((finest >> (p.levels - 1)) < 4)
+  if ((finest >> (levelsFor (p, finest) - 1)) < 4)
     return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
   if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))
     return Status::failure ("alpha must be finite (<= 0: automatic) and alpha length > 0");
   if (!std::isfinite (p.lambda) || !(p.lambda_ratio >= 0.0 && std::isfinite (p.lambda_ratio)))
     return Status::failure ("lambda must be finite (< 0: automatic) and lambda ratio >= 0");
+  if (!(p.max_points_per_cell >= 0.0 && std::isfinite (p.max_points_per_cell)))
+    return Status::failure ("max points per cell must be >= 0 (0: every sample)");
   if (!(p.mu_factor > 0.0 && std::isfinite (p.mu_factor)))
     return Status::failure ("mu factor must be > 0");
   if (p.iterations_coarse < 1 || p.iterations_fine < 0)
@@ -304,27 +232,49 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     lo = lo.cwiseMin (x);
     hi = hi.cwiseMax (x);
   }
-  const int coarse = p.resolution >> (p.levels - 1);
+  const int levels = levelsFor (p, p.resolution);
+  const int coarse = p.resolution >> (levels - 1);
   const double spacing = nearestSpacing (points, search);
-  BSplineVolume spline;
-  spline.h = 1.0 / coarse;
-  const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / spline.h - 1e-9)));
-  for (int a = 0; a < 3; ++a)
+  HierarchicalBSpline hierarchy;
+  hierarchy.levels.reserve (levels);
   {
-    spline.cells[a] = std::max (1, static_cast<int> (std::ceil ((hi[a] - lo[a]) / spline.h - 1e-9))) + 2 * pad;
-    spline.origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * spline.cells[a] * spline.h;
+    const double h = 1.0 / coarse;
+    const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / h - 1e-9)));
+    std::array<int, 3> cells;
+    Eigen::Vector3d origin;
+    for (int a = 0; a < 3; ++a)
+    {
+      cells[a] = std::max (1, static_cast<int> (std::ceil ((hi[a] - lo[a]) / h - 1e-9))) + 2 * pad;
+      origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * cells[a] * h;
+    }
+    SplineLevel& first = hierarchy.levels.emplace_back ();
+    first.reset (origin, h, cells);
+    first.storeAll ();
   }
-  spline.coef.assign (spline.numCoefficients (), 0.0);
 
   const std::vector<Eigen::Vector3d>* fit_normals = &normals;
   std::vector<Eigen::Vector3d> reversed;
   double done = 0.0, total = 0.0;
-  for (int l = 0; l < p.levels; ++l)
+  for (int l = 0; l < levels; ++l)
     total += std::pow (8.0, l);
-  for (int l = 0; l < p.levels; ++l)
+  for (int l = 0; l < levels; ++l)
   {
     if (l > 0)
-      spline = spline.subdivided ();
+    {
+      // The finer level: stored and solved only near the data (active_margin), its coefficients
+      // the exact subdivision of the level below; elsewhere f stays the coarser level's.
+      const SplineLevel& below = hierarchy.levels.back ();
+      SplineLevel fine;
+      fine.reset (below.origin, 0.5 * below.h, {2 * below.cells[0], 2 * below.cells[1], 2 * below.cells[2]});
+      if (p.active_margin < 0)
+        fine.storeAll ();
+      else
+        detail::chooseActiveBlocks (below, fine, points, p.active_margin);
+      if (!detail::subdivideInto (below, fine))
+        return Status::failure ("internal error: a finer TVSpline level reaches coefficients its coarser level does not store");
+      hierarchy.levels.push_back (std::move (fine));
+    }
+    SplineLevel& spline = hierarchy.levels.back ();
     const auto t_level = Clock::now ();
     TVSplineLevelStatistics stats;
     stats.resolution = coarse << l;
@@ -332,8 +282,33 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     const double weight = std::pow (8.0, l) / total;
     stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
     stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
-    Level level (spline, points, *fit_normals, p, stats.alpha, stats.lambda, l == 0 ? -1 : p.active_margin);
+    // The samples this level fits: all, or a fixed subset of max_points_per_cell per surface cell.
+    const std::vector<Eigen::Vector3d>* level_points = &points;
+    const std::vector<Eigen::Vector3d>* level_normals = fit_normals;
+    std::vector<Eigen::Vector3d> subset_points, subset_normals;
+    if (p.max_points_per_cell > 0.0 && spacing > 0.0)
+    {
+      const double keep = 4.0 * p.max_points_per_cell * (spacing / spline.h) * (spacing / spline.h);
+      if (keep < 1.0)
+      {
+        const auto threshold = static_cast<std::uint64_t> (keep * 18446744073709551615.0);
+        for (std::size_t i = 0; i < points.size (); ++i)
+          if (mixBits (i) < threshold)
+          {
+            subset_points.push_back (points[i]);
+            subset_normals.push_back ((*fit_normals)[i]);
+          }
+        if (subset_points.size () >= 64)
+        {
+          level_points = &subset_points;
+          level_normals = &subset_normals;
+        }
+      }
+    }
+    stats.points = level_points->size ();
+    Level level (spline, *level_points, *level_normals, p, stats.alpha, stats.lambda);
     stats.active_fraction = level.activeFraction ();
+    stats.stored_coefficients = spline.coef.size ();
     const int iterations = l == 0 ? p.iterations_coarse : p.iterations_fine;
     if (iterations > 0)
     {
@@ -344,7 +319,7 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
         return s;
     }
     done += weight;
-    if (l == 0 && coarsestIsNegativeOutside (spline))
+    if (l == 0 && coarsestIsNegativeOutside (hierarchy))
     {
       // The normals point inward as a whole: -f is the fit to the reversed normals exactly (the
       // data terms are odd in f and n, |grad f| even), and the finer levels fit those.
@@ -359,26 +334,27 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     stats.seconds = secondsSince (t_level);
     // Sheets at the coarser levels: the level's zero set sampled once per cell (cheap next to the
     // solve), components counted, nothing removed. The finest level gets the final mesh's counts.
-    if (l + 1 < p.levels && p.level_diagnostics)
+    if (l + 1 < levels && p.level_diagnostics)
     {
       IndexedMesh coarse_mesh;
-      openvdb::FloatGrid::Ptr g = sampleNarrowBand (spline, spline.h, 3.0 * spline.h);
+      openvdb::FloatGrid::Ptr g = detail::sampleZeroSet (hierarchy, l, spline.h, 3.0 * spline.h);
       meshNarrowBand (*g, coarse_mesh);
       std::vector<int> label;
       std::vector<char> unsupported;
-      stats.components = countUnsupported (coarse_mesh, points, p.support_distance * spline.h, p.min_support_points,
+      stats.components = countUnsupported (coarse_mesh, *level_points, p.support_distance * spline.h, p.min_support_points,
                                            p.min_support_fraction, label, unsupported);
       stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
     }
     result.levels.push_back (stats);
   }
+  const SplineLevel& spline = hierarchy.levels.back ();
   result.solve_seconds = secondsSince (t_solve);
 
   if (!report (0.9, "mesh"))
     return Status::failure ("cancelled");
   const auto t_mesh = Clock::now ();
   const double voxel = spline.h / p.sampling;
-  openvdb::FloatGrid::Ptr grid = sampleNarrowBand (spline, voxel, 3.0 * voxel);
+  openvdb::FloatGrid::Ptr grid = detail::sampleZeroSet (hierarchy, levels - 1, voxel, 3.0 * voxel);
   meshNarrowBand (*grid, result.mesh);
   if (result.mesh.empty ())
     return Status::failure ("f has no zero level set inside the box");
@@ -415,7 +391,7 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
                          if (!active[i])
                            return;
                          Eigen::Vector3d g;
-                         const double f = spline.evaluate (v[i], &g);
+                         const double f = hierarchy.evaluate (v[i], &g);
                          const double g2 = g.squaredNorm ();
                          if (!(g2 > 1e-12))
                            active[i] = 0;
@@ -426,7 +402,7 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     result.projection_seconds = secondsSince (t_proj);
   }
   result.field = ImplicitField (grid, Frame {});
-  result.spline = std::move (spline);
+  result.spline = std::move (hierarchy);
   report (1.0, "done");
   return Status::success ();
 }
@@ -464,7 +440,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   {
     int fit = 0;
     TVSplineParameters q = p;
-    for (int r = (p.resolution - 1) / 8 * 8; r >= 8 && (r >> (p.levels - 1)) >= 4 && fit == 0; r -= 8)
+    for (int r = (p.resolution - 1) / 8 * 8; r >= 8 && (r >> (levelsFor (p, r) - 1)) >= 4 && fit == 0; r -= 8)
     {
       q.resolution = r;
       if (estimateTVSplineBytes (points.size (), spacing, hi - lo, q) <= static_cast<double> (limit))
@@ -485,17 +461,30 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   return s;
 }
 
+int
+levelsFor (const TVSplineParameters& p, int resolution)
+{
+  if (p.levels > 0)
+    return p.levels;
+  int levels = 3;
+  while ((resolution >> (levels - 1)) > kAutoCoarsestCells && levels < 8)
+    ++levels;
+  return levels;
+}
+
 double
 estimateTVSplineBytes (std::size_t points, double spacing, const Eigen::Vector3d& extent, const TVSplineParameters& p)
 {
-  // The box of solveAtResolution: the data's box plus padding in whole coarse cells, subdivided.
-  const int coarse = std::max (1, p.resolution >> (p.levels - 1));
+  // The coarsest level is stored on its whole box (the data's box plus padding in whole coarse
+  // cells); the finer ones near the data only, which the surface cells account for.
+  const int levels = levelsFor (p, p.resolution);
+  const int coarse = std::max (1, p.resolution >> (levels - 1));
   const double h = 1.0 / coarse;
   const int pad = std::max (2, static_cast<int> (std::ceil (p.padding / h - 1e-9)));
   double coefficients = 1.0;
   for (int a = 0; a < 3; ++a)
   {
-    const int cells = (std::max (1, static_cast<int> (std::ceil (extent[a] / h - 1e-9))) + 2 * pad) << (p.levels - 1);
+    const int cells = std::max (1, static_cast<int> (std::ceil (extent[a] / h - 1e-9))) + 2 * pad;
     coefficients *= cells + 3;
   }
   // Cells of the finest surface: a uniformly sampled surface has area 4 points spacing^2.

@@ -529,7 +529,7 @@ case_tvspline_sphere() {
   expect_success sphere.obj sphere.xyz sphere.obj -method tvspline -resolution 32
   grep -q 'normals: 3000 valid, used as given (pcl::PointNormal)' out.txt || { cat out.txt; fail "input normals not used as given"; }
   ! grep -q '^normals:' out.txt || fail "normals estimated although the input has them"
-  grep -q '^parameters: method tvspline, resolution 32, levels 3, alpha auto' out.txt || { cat out.txt; fail "parameters not printed"; }
+  grep -q '^parameters: method tvspline, resolution 32, levels auto, alpha auto' out.txt || { cat out.txt; fail "parameters not printed"; }
   grep -q '^components: ' out.txt || fail "no component counts"
   grep -q '^time \[s\]: .*normals .*solve .*mesh .*projection' out.txt || fail "no phase times"
   grep -q '^  progress: fit' err.txt || fail "no progress on stderr"

@@ -37,6 +37,15 @@ constexpr double kSparseVsDenseCells = 0.02; ///< |mean error near-data solve - 
 constexpr double kConsistentDisagreement = 0.02; ///< opposite neighbour pairs, oriented normals
 constexpr double kScrambledDisagreement = 0.3;   ///< at least, randomly flipped normals (~0.5)
 constexpr double kExactVolumeRel = 1e-6;   ///< the same surface from -f: round-off only, of the volume
+/// Coefficients the finest level stores at 64 over those at 32 (sphere): 4 for storage that
+/// follows the surface, 8 for the whole box.
+constexpr double kStoredGrowth = 5.0;
+/// Samples the coarsest level fits, of 20 000 on a sphere at 64 with at most kPointsPerCell per
+/// surface cell (about 6 there: about a third).
+constexpr double kSubsetFraction = 0.5;
+constexpr double kPointsPerCell = 2.0;
+/// |f| at the vertices over |grad f| h: the mesh lies on the hierarchy's zero set (Newton-projected).
+constexpr double kZeroSetCells = 0.01;
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -214,6 +223,79 @@ TEST (TVSpline, FineLevelsSolveOnlyNearTheData)
   const t::SurfaceError err_whole = t::surfaceError (whole, shape);
   EXPECT_NEAR (err.mean, err_whole.mean, kSparseVsDenseCells * h);
   RecordProperty ("finest_active_fraction", std::to_string (levels.back ().active_fraction));
+}
+
+TEST (TVSpline, FinerLevelsAreStoredOnlyNearTheSurface)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (4 * kPoints, kSeed);
+  const int res = 64;
+  const double h = cell (*cloud, res);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (res);
+  const IndexedMesh mesh = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (mesh), 0);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  EXPECT_LT (err.mean, kMeanErrorCells * h);
+  EXPECT_LT (err.max, kMaxErrorCells * h);
+  const auto& levels = tvs.getLevelStatistics ();
+  ASSERT_EQ (levels.size (), 3u) << "automatic levels: at least 3";
+  EXPECT_EQ (levels.front ().resolution, 16);
+  const std::size_t stored = levels.back ().stored_coefficients;
+  {
+    pcl::TVSpline<pcl::PointNormal> coarse;
+    coarse.setResolution (res / 2);
+    expectClosedManifold (analyzeMesh (run (cloud, coarse)), 0);
+    const std::size_t stored_half = coarse.getLevelStatistics ().back ().stored_coefficients;
+    ASSERT_GT (stored_half, 0u);
+    EXPECT_LT (static_cast<double> (stored), kStoredGrowth * static_cast<double> (stored_half))
+      << stored << " coefficients at " << res << ", " << stored_half << " at " << res / 2;
+    RecordProperty ("stored_growth", std::to_string (static_cast<double> (stored) / stored_half));
+  }
+  // The mesh is the zero set of the hierarchy the result holds (the finest level where it covers
+  // the cell, a coarser one elsewhere), in the unit frame of the result.
+  const auto& result = tvs.getLastResult ();
+  const auto& unit = result.mesh.vertices;
+  ASSERT_FALSE (unit.empty ());
+  const double h_unit = 1.0 / res;
+  std::size_t off = 0;
+  for (const auto& v : unit)
+  {
+    Eigen::Vector3d g;
+    const double f = result.spline.evaluate (v, &g);
+    off += std::abs (f) > kZeroSetCells * g.norm () * h_unit;
+  }
+  EXPECT_EQ (off, 0u) << "of " << unit.size () << " vertices";
+}
+
+TEST (TVSpline, CoarseLevelsOfDenseSamplesFitASubset)
+{
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (5 * kPoints, kSeed);
+  const int res = 64;
+  const double h = cell (*cloud, res);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (res);
+  auto p = tvs.getParameters ();
+  p.max_points_per_cell = kPointsPerCell;
+  tvs.setParameters (p);
+  const IndexedMesh subset = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (subset), 0);
+  const auto levels = tvs.getLevelStatistics ();
+  ASSERT_EQ (levels.size (), 3u);
+  EXPECT_LT (static_cast<double> (levels.front ().points), kSubsetFraction * static_cast<double> (cloud->size ()))
+    << "the coarsest level";
+  EXPECT_EQ (levels.back ().points, cloud->size ()) << "the finest level fits every sample";
+  const t::SurfaceError err = t::surfaceError (subset, shape);
+  EXPECT_LT (err.mean, kMeanErrorCells * h);
+
+  p.max_points_per_cell = 0.0;
+  tvs.setParameters (p);
+  const IndexedMesh all = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (all), 0);
+  for (const auto& level : tvs.getLevelStatistics ())
+    EXPECT_EQ (level.points, cloud->size ());
+  EXPECT_NEAR (err.mean, t::surfaceError (all, shape).mean, kSparseVsDenseCells * h);
 }
 
 TEST (TVSpline, TorusAndGenusTwoHaveTheirGenus)

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -46,28 +47,94 @@ struct BSplineVolume
   BSplineVolume subdivided () const;
 };
 
+/** \brief One level of a hierarchical tricubic B-spline, stored only where the level was solved.
+  *
+  * The coefficient lattice (cells[a] + 3 per axis, as BSplineVolume) is kept in bricks of 8^3
+  * coefficients, allocated where the level's active blocks (8^3 cells) reach; the block table says
+  * which cells the level covers. An empty \a block_active means the whole box (the coarsest level,
+  * or active_margin < 0). Tables are per brick and per block: 1/512 of the lattice. */
+struct SplineLevel
+{
+  static constexpr int kBrick = 8; ///< coefficients per brick side
+  static constexpr int kBlock = 4; ///< cells per block side
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
+  double h = 1.0;
+  std::array<int, 3> cells {{1, 1, 1}};
+  std::array<int, 3> bricks {{0, 0, 0}};  ///< bricks per axis of the coefficient lattice
+  std::vector<std::int32_t> brick_slot;   ///< brick -> slot in coef (units of 512), -1: not stored
+  std::vector<double> coef;               ///< 512 coefficients per stored brick, z fastest in a brick
+  std::array<int, 3> blocks {{0, 0, 0}};  ///< blocks per axis of the cells
+  std::vector<char> block_active;         ///< per block: the level covers it (empty: every block)
+
+  int size (int axis) const { return cells[axis] + 3; }
+  /** Position of coefficient (i, j, k) in coef; -1 when its brick is not stored. */
+  std::int64_t index (int i, int j, int k) const
+  {
+    const std::int64_t b = (static_cast<std::int64_t> (i / kBrick) * bricks[1] + j / kBrick) * bricks[2] + k / kBrick;
+    const std::int32_t slot = brick_slot[b];
+    if (slot < 0)
+      return -1;
+    return static_cast<std::int64_t> (slot) * (kBrick * kBrick * kBrick) + ((i % kBrick) * kBrick + j % kBrick) * kBrick + k % kBrick;
+  }
+  std::size_t blockIndex (int bi, int bj, int bk) const
+  {
+    return (static_cast<std::size_t> (bi) * blocks[1] + bj) * blocks[2] + bk;
+  }
+  /** The level covers cell (i, j, k): its 64 coefficients are stored and are the final ones. */
+  bool coversCell (int i, int j, int k) const
+  {
+    return block_active.empty () || block_active[blockIndex (i / kBlock, j / kBlock, k / kBlock)] != 0;
+  }
+  /** Empty level of \a cells cells of side \a h from \a origin (tables sized, nothing stored). */
+  void reset (const Eigen::Vector3d& origin, double h, const std::array<int, 3>& cells);
+  /** Store every brick (the whole box). */
+  void storeAll ();
+  /** Store the bricks that the coefficients lo .. hi (inclusive, per axis) reach. */
+  void storeRange (const std::array<int, 3>& lo, const std::array<int, 3>& hi);
+  std::size_t storedBricks () const { return coef.size () / (kBrick * kBrick * kBrick); }
+};
+
+/** \brief A tricubic B-spline refined level by level (the TVSpline fit's f).
+  *
+  * Level l + 1 has cells half the size of level l's and covers a subset of the cells level l
+  * covers; where level l + 1 does not cover a cell, f is level l's there (the finer levels leave
+  * the subdivided coefficients of the cells they do not cover unchanged, so this is the finest
+  * level's function exactly, without storing it over the whole box). */
+struct HierarchicalBSpline
+{
+  std::vector<SplineLevel> levels;
+  /** The finest level that covers the cell of \a x (at most \a top; < 0: the finest). */
+  int levelAt (const Eigen::Vector3d& x, int top = -1) const;
+  /** f(x) and its gradient, on the finest level covering x (at most \a top; < 0: the finest).
+    * Points outside the box are evaluated on the polynomial of the nearest cell. */
+  double evaluate (const Eigen::Vector3d& x, Eigen::Vector3d* gradient = nullptr, int top = -1) const;
+  /** Coefficients stored over all levels. */
+  std::size_t storedCoefficients () const;
+};
+
 /** \brief Parameters of the TVSpline fit, in the unit frame (longest side of the data's bounding
   * box = 1). Defaults follow doc/TV_SPLINE.md section 6 where not measured otherwise. */
 struct TVSplineParameters
 {
-  /** Spline cells along the longest side of the data's bounding box at the finest level, [8, 256];
+  /** Spline cells along the longest side of the data's bounding box at the finest level, [8, 1024];
     * 0 (the default): chosen from the samples by chooseResolution with auto_resolution. */
   int resolution = 0;
   /** The rule of the automatic resolution: 0.21 spline cells per mean nearest-sample spacing (the
     * 64 the fixed default had on the corpus' 50 000-point inputs; a spline cell is two mesh
-    * voxels), within [64, 96], and no finer for thin parts (the cap equals the density): finer
+    * voxels), within [64, 512], and no finer for thin parts (the cap equals the density): finer
     * spline cells make TVSpline's topology worse, not better (the corpus with thin parts asking for
     * up to 0.35 cells per spacing: 59 of 96 correct, outliers 3 of 16, against 72 and 9 at 64;
     * bench/results/corpus_auto_b3bb1f2.md), and below 64 the 4 000-point inputs lose topology (6
-    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). At most 64 for
-    * now: with [64, 96] the density alone gave 66 of 96 correct against 72 at a fixed 64
-    * (bench/results/corpus.md, the run at 84cc45a), so the automatic TVSpline is the former 64
-    * until its unknowns follow the surface (its arrays still cover the whole box); a user raises
-    * it with setMaxResolution. */
-  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 64, 8};
-  /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 3,
-    * range [1, 6]; the coarsest must keep at least 4 cells. */
-  int levels = 3;
+    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). The corpus' inputs
+    * get 64 as before; dense scans get the cells their density supports now that the finer levels
+    * are stored near the data only: 10^6 samples of the corpus bunny get 288 (Chamfer 0.008 ‰,
+    * Screened Poisson depth 10 0.009 ‰; at 64 it was 0.059 ‰; bench/results/scaling.md). */
+  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 512, 8};
+  /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 0:
+    * automatic, levelsFor (resolution): the fewest levels, at least 3, whose coarsest level has at
+    * most 32 cells (3 up to 128, then one more per doubling), so that the level solved on the
+    * whole box stays small; range [1, 8] when given; the coarsest must keep at least 4 cells. */
+  int levels = 0;
   /** Weight alpha of the normal term (1/N) sum |grad f(p_i) - n_i|^2; <= 0 automatic, per level:
     * (alpha_length * max(h, s))^2 with h the level's cell and s the mean distance between nearest
     * input points. Default -1. alpha sets the length sqrt(alpha) below which the fit prefers the
@@ -88,6 +155,14 @@ struct TVSplineParameters
     * below (the coarsest level solves on the whole box, so sheets far from the data are the coarse
     * level's to suppress). Default 3; < 0: every level on the whole box (doc/TUNING.md). */
   int active_margin = 3;
+  /** A level fits at most this many samples per cell of its surface (about 4 N (s / h)^2 cells
+    * for N samples a mean nearest distance s apart and cells of side h): above it, a fixed
+    * pseudo-random subset of that density (every sample has the same chance). Coarse levels of
+    * dense scans need far fewer samples than the finest (10^6 samples, 288 cells: the coarsest
+    * level had 3 600 per surface cell), and the coarsest level's 30 iterations are the fit's
+    * largest cost. Default 128 (the 50 000-sample corpus inputs have at most about 90 per cell
+    * at their coarsest level, so their fits are unchanged); 0: every sample at every level. */
+  double max_points_per_cell = 128.0;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
   /** Split Bregman iterations at the coarsest level / at each finer level. Default 30 / 5. The
@@ -131,12 +206,15 @@ struct TVSplineParameters
   std::size_t max_memory = 0;
 };
 
+/** \brief The levels a fit at \a resolution uses: \a p.levels, or the automatic rule when it is 0. */
+int levelsFor (const TVSplineParameters& p, int resolution);
+
 /** \brief The memory a TVSpline fit adds to its process, in bytes, for \a points samples a mean
   * nearest distance \a spacing apart whose bounding box (unit frame) has sides \a extent, at
-  * \a p.resolution (> 0): per sample (the data part of the c-step), per coefficient of the finest
-  * box (the dense coefficient and CG vectors) and per cell of the finest surface, about
-  * 4 points (spacing resolution)^2 (the active blocks' split Bregman variables, the sampled field,
-  * the mesh). Constants measured on the corpus (doc/ARCHITECTURE.md, "Memory"). */
+  * \a p.resolution (> 0): per sample, per coefficient of the coarsest level (the only one stored
+  * on the whole box) and per cell of the finest surface, about 4 points (spacing resolution)^2
+  * (the finer levels are stored and solved near the data only: their bricks, the split Bregman
+  * variables, the sampled zero set, the mesh). Constants measured (doc/ARCHITECTURE.md, "Memory"). */
 double estimateTVSplineBytes (std::size_t points, double spacing, const Eigen::Vector3d& extent,
                               const TVSplineParameters& p);
 
@@ -147,6 +225,8 @@ struct TVSplineLevelStatistics
   double alpha = 0.0, lambda = 0.0;   ///< the weights used at this level
   std::array<int, 3> cells {{0, 0, 0}}; ///< cells of the spline box per axis (with padding)
   double active_fraction = 1.0;       ///< fraction of the box's cells solved on (1: whole box)
+  std::size_t stored_coefficients = 0; ///< coefficients the level stores (bricks of 8^3 near the data)
+  std::size_t points = 0;            ///< samples the level fitted (max_points_per_cell)
   int iterations = 0;                 ///< split Bregman iterations taken
   int solver_iterations = 0;          ///< PCG iterations summed over them
   double max_solver_residual = 0.0;   ///< worst final relative residual of the c-steps
@@ -171,7 +251,7 @@ struct TVSplineResult
   ResolutionChoice resolution_choice;
   /** estimateTVSplineBytes at the resolution used, and the limit it was checked against (0: none). */
   double estimated_bytes = 0.0, memory_limit = 0.0;
-  BSplineVolume spline;               ///< the final f (unit frame)
+  HierarchicalBSpline spline;         ///< the final f (unit frame), stored near the data
   ImplicitField field;                ///< f sampled on the narrow band of the mesh grid (unit frame)
   IndexedMesh mesh;                   ///< f = 0, unit frame, outward
   std::vector<TVSplineLevelStatistics> levels;
