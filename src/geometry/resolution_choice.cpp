@@ -50,6 +50,8 @@ validate (const ResolutionRule& r)
                             std::to_string (r.min_resolution) + ", max " + std::to_string (r.max_resolution) + ")");
   if (r.multiple < 1 || r.multiple > 64)
     return Status::failure ("resolution rule: the multiple must be in [1, 64]");
+  if (!(r.count_reference >= 0.0) || !std::isfinite (r.count_reference))
+    return Status::failure ("resolution rule: the count reference must be >= 0 (0: none)");
   return Status::success ();
 }
 
@@ -85,7 +87,14 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   }
   c.sigma = estimateNoise (points, search).sigma;
   const double density = rule.cells_per_spacing / c.spacing;
-  const double cap = std::min<double> (rule.max_cells_per_spacing / c.spacing, rule.max_resolution);
+  double cap = std::min<double> (rule.max_cells_per_spacing / c.spacing, rule.max_resolution);
+  double count_cap = std::numeric_limits<double>::infinity ();
+  if (rule.count_reference > 0.0)
+  {
+    count_cap = min_resolution * std::sqrt (static_cast<double> (n) / rule.count_reference);
+    c.count_resolution = static_cast<int> (std::floor (count_cap));
+    cap = std::min (cap, count_cap);
+  }
   c.density_resolution = roundUp (density, 1);
   c.cap_resolution = static_cast<int> (std::floor (cap));
 
@@ -169,7 +178,9 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   if (r > cap)
   {
     r = cap;
-    c.limited_by = rule.max_cells_per_spacing / c.spacing <= rule.max_resolution ? "density cap" : "max_resolution";
+    c.limited_by = cap == count_cap ? "sample count"
+                   : rule.max_cells_per_spacing / c.spacing <= rule.max_resolution ? "density cap"
+                                                                                    : "max_resolution";
   }
   int res = roundUp (r, rule.multiple);
   if (res > cap && res - rule.multiple >= min_resolution)

@@ -98,6 +98,32 @@ TEST (ResolutionChoice, FollowsTheSampleDensityOnASmoothShape)
   }
 }
 
+TEST (ResolutionChoice, TheSampleCountBoundsTheCellsWhenAsked)
+{
+  // TVSpline's form: the density would give more than min_resolution to a compact shape at the
+  // reference count; the count bound keeps min_resolution there and grows as sqrt(N) above it.
+  ResolutionRule rule {1.6, 2.5, 4.0, 32, 1024, 8};
+  rule.count_reference = 8000.0;
+  int previous = 0;
+  for (int n : {8000, 32000})
+  {
+    const Prepared p (t::sphere ().sample (n, 3));
+    const ResolutionChoice c = p.choose (rule);
+    ASSERT_GT (c.density_resolution, rule.min_resolution * std::sqrt (n / rule.count_reference)) << c.describe ();
+    EXPECT_EQ (c.limited_by, "sample count") << c.describe ();
+    EXPECT_LE (c.resolution, c.count_resolution) << c.describe ();
+    EXPECT_GT (c.resolution, c.count_resolution - rule.multiple) << c.describe ();
+    if (previous > 0) // four times the points: about twice the cells
+    {
+      EXPECT_NEAR (static_cast<double> (c.resolution) / previous, 2.0, 2.0 * kDensityTol) << n;
+    }
+    previous = c.resolution;
+  }
+  rule.count_reference = 0.0;
+  const Prepared p (t::sphere ().sample (8000, 3));
+  EXPECT_EQ (p.choose (rule).limited_by, "spacing") << "no count bound without a reference";
+}
+
 TEST (ResolutionChoice, AThinFinGetsFeatureCellsAcrossUpToTheDensityCap)
 {
   const ResolutionRule rule {1.6, 2.5, 4.0, 32, 1024, 8};

@@ -38,6 +38,11 @@ struct ResolutionRule
   int max_resolution = 512;
   /** The result is rounded up to a multiple of this. */
   int multiple = 8;
+  /** > 0: never more than min_resolution * sqrt(N / count_reference) cells for N samples (the
+    * spacing of a surface of fixed size): a method validated at min_resolution on inputs of
+    * count_reference samples keeps that resolution there, whatever the shape's size in its box,
+    * and denser inputs get finer cells. 0 (default): no such bound. */
+  double count_reference = 0.0;
 };
 
 /** \brief What chooseResolution decided, and from what (unit-frame lengths). */
@@ -52,8 +57,10 @@ struct ResolutionChoice
   std::size_t feature_samples = 0; ///< sampled points that see such a feature across their normal
   int density_resolution = 0;   ///< cells_per_spacing / spacing
   int feature_resolution = 0;   ///< feature_cells / feature (0: no feature asked)
-  int cap_resolution = 0;       ///< min(max_cells_per_spacing / spacing, max_resolution)
-  /** Which bound decided: "spacing", "feature", "density cap", "max_resolution", "min_resolution". */
+  int cap_resolution = 0;       ///< min(max_cells_per_spacing / spacing, max_resolution, count cap)
+  int count_resolution = 0;     ///< min_resolution * sqrt(N / count_reference) (0: no count_reference)
+  /** Which bound decided: "spacing", "feature", "density cap", "sample count", "max_resolution",
+    * "min_resolution". */
   std::string limited_by;
   /** One line for summaries and warnings ("304 (automatic, limited by feature): samples 1.68 cells
     * apart, ..."): the resolution, spacing, feature and noise in its cells, the bound that decided. */

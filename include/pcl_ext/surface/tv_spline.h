@@ -55,18 +55,20 @@ public:
   using SurfaceReconstruction<PointNT>::reconstruct;
 
   /** \brief Spline cells along the longest side of the bounding box at the finest level, range
-    * [8, 256]; 0 (the default): chosen from the samples' spacing and the thinnest parts and gaps
-    * they show (pcl_ext::numerics::chooseResolution), within [min(64, getMaxResolution ()), getMaxResolution ()]. The cells
-    * used are getUsedResolution (). */
+    * [8, 1024]; 0 (the default): chosen from the samples' spacing and count
+    * (pcl_ext::numerics::chooseResolution, TVSplineParameters::auto_resolution), within
+    * [min(64, getMaxResolution ()), getMaxResolution ()]. The cells used are getUsedResolution ().
+    * The finer levels are stored near the data only, so memory follows the surface. */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
-  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 64 (see TVSplineParameters::auto_resolution), [8, 256]. */
+  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 512 (see TVSplineParameters::auto_resolution), [8, 1024]. */
   void setMaxResolution (int n) { params_.auto_resolution.max_resolution = n; }
   int getMaxResolution () const { return params_.auto_resolution.max_resolution; }
   /** \brief The finest resolution of the last run (0 before one); getLastResult ().resolution_choice
     * says why, when it was automatic. */
   int getUsedResolution () const { return result_.resolution; }
-  /** \brief Levels of the subdivision hierarchy. Default 3, range [1, 6] (coarsest >= 4 cells). */
+  /** \brief Levels of the subdivision hierarchy. Default 0: automatic (at least 3, the coarsest at
+    * most 32 cells; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
   /** \brief Weight of the normal term; <= 0 automatic (see Parameters). Default -1. */

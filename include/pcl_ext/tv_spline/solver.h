@@ -125,11 +125,15 @@ struct TVSplineParameters
     * spline cells make TVSpline's topology worse, not better (the corpus with thin parts asking for
     * up to 0.35 cells per spacing: 59 of 96 correct, outliers 3 of 16, against 72 and 9 at 64;
     * bench/results/corpus_auto_b3bb1f2.md), and below 64 the 4 000-point inputs lose topology (6
-    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). The corpus' inputs
-    * get 64 as before; dense scans get the cells their density supports now that the finer levels
-    * are stored near the data only: 10^6 samples of the corpus bunny get 288 (Chamfer 0.008 ‰,
-    * Screened Poisson depth 10 0.009 ‰; at 64 it was 0.059 ‰; bench/results/scaling.md). */
-  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 512, 8};
+    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). And at most
+    * 64 sqrt(N / 50 000) for N samples (count_reference): with the density alone, within [64, 512],
+    * the compact corpus shapes got 72 - 104 and the corpus fell to 67 of 96 correct from 72 (dino
+    * and triceratops grow a handle between close parts at 88 - 104;
+    * bench/results/corpus_tvspline_density_512.md), so the 50 000-sample inputs keep the 64 they were validated at, and
+    * denser scans get finer cells, which their finer levels, stored near the data only, afford:
+    * 10^6 samples get about 280 (the corpus bunny at 288: Chamfer 0.008 ‰ against Screened
+    * Poisson depth 10's 0.009 ‰, 0.059 ‰ at 64; bench/results/scaling.md). */
+  ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 512, 8, 50000.0};
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 0:
     * automatic, levelsFor (resolution): the fewest levels, at least 3, whose coarsest level has at
     * most 32 cells (3 up to 128, then one more per doubling), so that the level solved on the
