@@ -184,6 +184,72 @@ applyKron (const Mat1D& mx, const Mat1D& my, const Mat1D& mz, const std::vector<
   applyKron (mx, my, mz, in, d, out, out_dims, a, b);
 }
 
+/// Rows of the exact cubic B-spline refinement along one axis for fine coefficients lo .. hi, over
+/// the coarse coefficients clo .. chi (columns 0 .. chi - clo; entries outside are dropped):
+/// c'_{2j-1} = (c_{j-1} + 6 c_j + c_{j+1}) / 8, c'_{2j} = (c_j + c_{j+1}) / 2.
+inline Mat1D
+subdivisionRows (int lo, int hi, int clo, int chi)
+{
+  Mat1D r;
+  r.cols = chi - clo + 1;
+  auto add = [&] (int j, double v) {
+    if (j >= clo && j <= chi)
+      r.add (j - clo, v);
+  };
+  for (int k = lo; k <= hi; ++k)
+  {
+    if (k % 2 == 1)
+    {
+      const int j = (k + 1) / 2;
+      add (j - 1, 0.125);
+      add (j, 0.75);
+      add (j + 1, 0.125);
+    }
+    else
+    {
+      add (k / 2, 0.5);
+      add (k / 2 + 1, 0.5);
+    }
+    r.endRow ();
+  }
+  return r;
+}
+
+/// f(x) and, with \a gradient (3 values), its gradient for a tricubic B-spline on cells of side
+/// \a h from \a origin, coefficient (i, j, k) given by \a coef_at (the cell's 64 must exist).
+template <typename CoefAt> double
+evaluateTensor (const double* origin, double h, const int* cells, const CoefAt& coef_at, const double* x,
+                double* gradient)
+{
+  int base[3];
+  double w[3][4], d[3][4];
+  for (int a = 0; a < 3; ++a)
+  {
+    double t;
+    base[a] = locate (x[a], origin[a], h, cells[a], t);
+    basisValues (t, w[a]);
+    basisDerivatives (t, d[a]);
+  }
+  double f = 0.0, g[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k)
+      {
+        const double c = coef_at (base[0] + i, base[1] + j, base[2] + k);
+        f += c * w[0][i] * w[1][j] * w[2][k];
+        if (gradient)
+        {
+          g[0] += c * d[0][i] * w[1][j] * w[2][k];
+          g[1] += c * w[0][i] * d[1][j] * w[2][k];
+          g[2] += c * w[0][i] * w[1][j] * d[2][k];
+        }
+      }
+  if (gradient)
+    for (int a = 0; a < 3; ++a)
+      gradient[a] = g[a] / h;
+  return f;
+}
+
 } // namespace detail
 } // namespace numerics
 } // namespace pcl_ext

@@ -33,29 +33,10 @@ ceilDiv (int a, int b)
 double
 evaluateLevel (const SplineLevel& s, const Eigen::Vector3d& x, Eigen::Vector3d* gradient)
 {
-  int base[3];
-  double w[3][4], d[3][4];
-  for (int a = 0; a < 3; ++a)
-  {
-    double t;
-    base[a] = detail::locate (x[a], s.origin[a], s.h, s.cells[a], t);
-    detail::basisValues (t, w[a]);
-    detail::basisDerivatives (t, d[a]);
-  }
-  double f = 0.0;
-  Eigen::Vector3d g = Eigen::Vector3d::Zero ();
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j)
-      for (int k = 0; k < 4; ++k)
-      {
-        const double c = s.coef[static_cast<std::size_t> (s.index (base[0] + i, base[1] + j, base[2] + k))];
-        f += c * w[0][i] * w[1][j] * w[2][k];
-        if (gradient)
-          g += c * Eigen::Vector3d (d[0][i] * w[1][j] * w[2][k], w[0][i] * d[1][j] * w[2][k], w[0][i] * w[1][j] * d[2][k]);
-      }
-  if (gradient)
-    *gradient = g / s.h;
-  return f;
+  return detail::evaluateTensor (
+    s.origin.data (), s.h, s.cells.data (),
+    [&s] (int i, int j, int k) { return s.coef[static_cast<std::size_t> (s.index (i, j, k))]; }, x.data (),
+    gradient ? gradient->data () : nullptr);
 }
 
 } // namespace
@@ -68,18 +49,16 @@ SplineLevel::reset (const Eigen::Vector3d& o, double side, const std::array<int,
   origin = o;
   h = side;
   cells = c;
-  std::size_t nb = 1, nk = 1;
+  std::size_t nb = 1;
   for (int a = 0; a < 3; ++a)
   {
     bricks[a] = ceilDiv (c[a] + 3, kBrick);
     blocks[a] = ceilDiv (c[a], kBlock);
     nb *= static_cast<std::size_t> (bricks[a]);
-    nk *= static_cast<std::size_t> (blocks[a]);
   }
   brick_slot.assign (nb, -1);
   coef.clear ();
   block_active.clear ();
-  (void) nk;
 }
 
 void
@@ -211,27 +190,7 @@ subdivideInto (const SplineLevel& coarse, SplineLevel& fine)
       // fine k reads coarse (k + 1) / 2 - 1 .. (k + 1) / 2 + 1 (odd k), k / 2 .. k / 2 + 1 (even k)
       clo[a] = lo[a] / 2;
       chi[a] = std::min (coarse.size (a) - 1, (hi[a] + 1) / 2 + 1);
-      r[a].cols = chi[a] - clo[a] + 1;
-      for (int k = lo[a]; k <= hi[a]; ++k)
-      {
-        auto add = [&] (int j, double v) {
-          if (j >= clo[a] && j <= chi[a])
-            r[a].add (j - clo[a], v);
-        };
-        if (k % 2 == 1)
-        {
-          const int j = (k + 1) / 2;
-          add (j - 1, 0.125);
-          add (j, 0.75);
-          add (j + 1, 0.125);
-        }
-        else
-        {
-          add (k / 2, 0.5);
-          add (k / 2 + 1, 0.5);
-        }
-        r[a].endRow ();
-      }
+      r[a] = subdivisionRows (lo[a], hi[a], clo[a], chi[a]);
     }
     const Dims d {r[0].cols, r[1].cols, r[2].cols};
     std::vector<double> local (count (d)), out;

@@ -89,33 +89,8 @@ coarsestIsNegativeOutside (const HierarchicalBSpline& hierarchy)
 double
 BSplineVolume::evaluate (const Eigen::Vector3d& x, Eigen::Vector3d* gradient) const
 {
-  int base[3];
-  double w[3][4], d[3][4];
-  for (int a = 0; a < 3; ++a)
-  {
-    double t;
-    base[a] = locate (x[a], origin[a], h, cells[a], t);
-    basisValues (t, w[a]);
-    basisDerivatives (t, d[a]);
-  }
-  double f = 0.0;
-  Eigen::Vector3d g = Eigen::Vector3d::Zero ();
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j)
-    {
-      const std::size_t row = index (base[0] + i, base[1] + j, base[2]);
-      for (int k = 0; k < 4; ++k)
-      {
-        const double c = coef[row + k];
-        f += c * w[0][i] * w[1][j] * w[2][k];
-        if (gradient)
-          g += c * Eigen::Vector3d (d[0][i] * w[1][j] * w[2][k], w[0][i] * d[1][j] * w[2][k],
-                                    w[0][i] * w[1][j] * d[2][k]);
-      }
-    }
-  if (gradient)
-    *gradient = g / h;
-  return f;
+  return evaluateTensor (origin.data (), h, cells.data (), [this] (int i, int j, int k) { return coef[index (i, j, k)]; },
+                         x.data (), gradient ? gradient->data () : nullptr);
 }
 
 BSplineVolume
@@ -128,25 +103,7 @@ BSplineVolume::subdivided () const
   for (int a = 0; a < 3; ++a)
   {
     fine.cells[a] = 2 * cells[a];
-    r[a].cols = size (a);
-    // fine k: odd k = 2j - 1 <- (c_{j-1} + 6 c_j + c_{j+1}) / 8, even k = 2j <- (c_j + c_{j+1}) / 2
-    for (int k = 0; k < fine.size (a); ++k)
-    {
-      if (k % 2 == 1)
-      {
-        const int j = (k + 1) / 2;
-        r[a].add (j - 1, 0.125);
-        r[a].add (j, 0.75);
-        r[a].add (j + 1, 0.125);
-      }
-      else
-      {
-        const int j = k / 2;
-        r[a].add (j, 0.5);
-        r[a].add (j + 1, 0.5);
-      }
-      r[a].endRow ();
-    }
+    r[a] = subdivisionRows (0, fine.size (a) - 1, 0, size (a) - 1);
   }
   Dims od;
   applyKron (r[0], r[1], r[2], coef, Dims {size (0), size (1), size (2)}, fine.coef, od);
