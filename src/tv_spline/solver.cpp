@@ -157,10 +157,10 @@ validate (const TVSplineParameters& p)
 
 namespace {
 
-/** solveTVSpline at a given resolution (p.resolution > 0). */
+/** solveTVSpline at a given resolution (p.resolution > 0); \a spacing: nearestSpacing of the points (the caller has it). */
 Status
 solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                   const NeighborSearch& search, const TVSplineParameters& p, TVSplineResult& result,
+                   double spacing, const TVSplineParameters& p, TVSplineResult& result,
                    const ProgressCallback& progress)
 {
   openvdb::initialize ();
@@ -191,7 +191,6 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
   }
   const int levels = levelsFor (p, p.resolution);
   const int coarse = p.resolution >> (levels - 1);
-  const double spacing = nearestSpacing (points, search);
   HierarchicalBSpline hierarchy;
   hierarchy.levels.reserve (levels);
   {
@@ -410,7 +409,7 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     return Status::failure (memoryRefusal (estimate, p.resolution, limit, p.max_memory > 0, fit,
                                            fit > 0 ? estimateTVSplineBytes (points.size (), spacing, hi - lo, q) : 0.0));
   }
-  const Status s = solveAtResolution (points, normals, search, p, result, progress);
+  const Status s = solveAtResolution (points, normals, spacing, p, result, progress);
   result.resolution_choice = choice;
   result.resolution = p.resolution;
   result.estimated_bytes = estimate;
