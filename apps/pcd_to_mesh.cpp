@@ -236,7 +236,12 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     "keep every point (default: isolated points and clusters under " +
                         n (pcl_ext::detail::kOutlierMinClusterFraction * 100.0) + " % of the points, linked at " +
                         n (pcl_ext::detail::kOutlierLinkFactor) + " median " + n (pcl_ext::detail::kOutlierK) +
-                        "-NN distances, are dropped)");
+                        "-NN distances, and points whose given normal is within " +
+                        n (std::round (std::acos (pcl_ext::detail::kNormalOutlierMinCos) * 180.0 / M_PI)) +
+                        " degrees of " +
+                        (pcl_ext::detail::kNormalOutlierMinAgreeing == 1 ? std::string ("none")
+                                                                         : "fewer than " + n (pcl_ext::detail::kNormalOutlierMinAgreeing)) +
+                        " of its " + n (pcl_ext::detail::kNormalOutlierK) + " neighbours', are dropped)");
   parser.addSwitch ("-quiet", opt.quiet, "print errors only");
   bool no_attributes = false;
   parser.addSwitch ("-no_attributes", no_attributes,
@@ -631,8 +636,9 @@ void printOutliers (std::size_t removed, bool enabled)
   if (!enabled)
     std::cout << "outliers:   kept (-keep_outliers)\n" << std::flush;
   else
-    std::cout << "outliers:   " << removed << " points dropped (isolated, or in clusters under "
-              << pcl_ext::detail::kOutlierMinClusterFraction * 100.0 << " % of the points)\n" << std::flush;
+    std::cout << "outliers:   " << removed << " points dropped (isolated, in clusters under "
+              << pcl_ext::detail::kOutlierMinClusterFraction * 100.0
+              << " % of the points, or with a normal unlike its neighbours')\n" << std::flush;
 }
 
 /** The part both methods share: progress bar, the timed reconstruct() with PCL's console

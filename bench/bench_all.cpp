@@ -50,6 +50,8 @@ using pcl_ext::numerics::MeshMetrics;
 
 /** One benchmark condition (doc/QUALITY.md "Inputs"). Same sampler seed for all, so e.g. "noisy"
   * perturbs exactly the points of "clean". */
+constexpr std::uint32_t kSampleSeed = 1;
+
 struct InputSpec
 {
   std::string name;
@@ -63,6 +65,7 @@ struct InputSpec
   std::string description;
   double outliers = 0.0;    ///< fraction of the kept points, uniform in the enlarged box
   std::string variant = ""; ///< corpus variant name ("" for the bunny table)
+  std::uint32_t seed = kSampleSeed; ///< sample_mesh's seed (-seeds draws others)
 };
 
 const std::vector<InputSpec> kInputs = {
@@ -92,9 +95,11 @@ corpusShapeList ()
   return out;
 }
 
-/** Variants of the corpus: sample_mesh settings per variant (50 000 points, 4 000 sparse). */
+/** Variants of the corpus: sample_mesh settings per variant (50 000 points, 4 000 sparse). With
+  * \a seeds every input is drawn once per seed, named SHAPE-VARIANT-sSEED. */
 std::vector<InputSpec>
-corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::string>& variants)
+corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::string>& variants,
+              const std::vector<int>& seeds = {})
 {
   struct Variant
   {
@@ -118,6 +123,8 @@ corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::str
     {"n10k", 10000, 2000, 0.0, 0.0, 0.0, 0, true, "10 000 points with normals (scaling)", false},
     {"n100k", 100000, 10000, 0.0, 0.0, 0.0, 0, true, "100 000 points with normals (scaling)", false},
     {"n1m", 1000000, 20000, 0.0, 0.0, 0.0, 0, true, "1 000 000 points with normals (scaling)", false},
+    // Issue 21's sparse target: 3 000 points (with -seeds: several draws of them).
+    {"n3k", 3000, 1000, 0.0, 0.0, 0.0, 0, true, "3 000 points with normals (sparse target)", false},
   };
   std::vector<InputSpec> out;
   for (const char* shape : kCorpusShapes)
@@ -130,13 +137,20 @@ corpusInputs (const std::vector<std::string>& shapes, const std::vector<std::str
         continue;
       InputSpec in{std::string (shape) + "-" + v.name, shape, v.points, v.quick_points, v.noise, v.normal_noise,
                    v.holes, v.normals, std::string (shape) + ": " + v.description, v.outliers, v.name};
-      out.push_back (in);
+      if (seeds.empty ())
+        out.push_back (in);
+      for (const int seed : seeds)
+      {
+        InputSpec drawn = in;
+        drawn.name += "-s" + std::to_string (seed);
+        drawn.description += " (seed " + std::to_string (seed) + ")";
+        drawn.seed = static_cast<std::uint32_t> (seed);
+        out.push_back (drawn);
+      }
     }
   }
   return out;
 }
-
-constexpr std::uint32_t kSampleSeed = 1;
 
 struct MethodInfo
 {
@@ -163,6 +177,7 @@ struct Options
   std::string sample_mesh = PCL_EXT_SAMPLE_MESH;
   bool corpus = false;                      // -corpus: every shape x every variant
   std::vector<std::string> shapes, variants; // subsets of the corpus (empty: all)
+  std::vector<int> seeds;                   // -seeds: each corpus input drawn with each (empty: kSampleSeed)
   std::string spr;                          // PoissonRecon binary ("": $PCL_EXT_SPR or the default build path)
   int spr_depth = 8;                        // its --depth (10 for the 10^6-point scaling inputs)
   int winding_steps = -1;                   // levelset: passed as -winding_steps (a sweep), -1 = default
@@ -462,6 +477,19 @@ parseOptions (int argc, char** argv, Options& o)
   }, "positive integers, comma-separated",
                     {"N[,N...]", "for the methods that follow it (levelset), default none: automatic (128 with -quick); a list "
                                  "(64,128,256,512) runs each such method at each, labelled name@N"});
+  parser.addCustom ("-seeds", [&o] (const std::string& v) {
+    const std::vector<std::string> items = splitList (v);
+    for (const std::string& item : items)
+    {
+      long long seed = 0;
+      if (!parseInteger (item, 0, 2147483647LL, seed))
+        return false;
+      o.seeds.push_back (static_cast<int> (seed));
+    }
+    return !items.empty ();
+  }, "non-negative integers, comma-separated",
+                    {"S[,S...]", "with -corpus: draw every input once per seed (named SHAPE-VARIANT-sS; default one draw, "
+                                 "seed 1), e.g. -shapes bunny00 -variants n3k -seeds 2,3,4,5,6"});
   parser.addSwitch ("-quick", o.quick, "smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples");
   int samples = 0;
   parser.addIntInRange ("-samples", samples, 1, 1 << 20, "a positive integer",
@@ -504,12 +532,12 @@ parseOptions (int argc, char** argv, Options& o)
       std::fprintf (stderr, "bench_all: unknown shape '%s' (see -h)\n", name.c_str ());
       return false;
     }
-  if ((!o.shapes.empty () || !o.variants.empty ()) && !o.corpus)
+  if ((!o.shapes.empty () || !o.variants.empty () || !o.seeds.empty ()) && !o.corpus)
   {
-    std::fprintf (stderr, "bench_all: -shapes and -variants need -corpus\n");
+    std::fprintf (stderr, "bench_all: -shapes, -variants and -seeds need -corpus\n");
     return false;
   }
-  const std::vector<InputSpec> all_inputs = o.corpus ? corpusInputs (o.shapes, o.variants) : kInputs;
+  const std::vector<InputSpec> all_inputs = o.corpus ? corpusInputs (o.shapes, o.variants, o.seeds) : kInputs;
   if (all_inputs.empty ())
   {
     std::fprintf (stderr, "bench_all: no input selected (unknown variant? see -h)\n");
@@ -935,7 +963,7 @@ main (int argc, char** argv)
         methods.push_back (at);
       }
     }
-  const std::vector<InputSpec> all_inputs = opt.corpus ? corpusInputs (opt.shapes, opt.variants) : kInputs;
+  const std::vector<InputSpec> all_inputs = opt.corpus ? corpusInputs (opt.shapes, opt.variants, opt.seeds) : kInputs;
   const bool run_spr = spr_available && std::any_of (methods.begin (), methods.end (), [] (const MethodInfo& m) { return m.external; });
   if (!spr_available && std::any_of (methods.begin (), methods.end (), [] (const MethodInfo& m) { return m.external; }))
     std::fprintf (stderr, "bench_all: Screened Poisson not available (%s is not executable; build it with "
@@ -962,7 +990,7 @@ main (int argc, char** argv)
     const std::string pcd = opt.tmp_dir + "/" + in->name + (opt.quick ? "-quick" : "") + ".pcd";
     const std::size_t n = opt.quick ? in->quick_points : in->points;
     std::vector<std::string> args = {opt.sample_mesh, off, pcd, "-n", std::to_string (n), "-seed",
-                                     std::to_string (kSampleSeed)};
+                                     std::to_string (in->seed)};
     if (in->noise > 0.0)
       args.insert (args.end (), {"-noise", format ("%g", in->noise)});
     if (in->normal_noise > 0.0)
@@ -1171,7 +1199,8 @@ main (int argc, char** argv)
   }
 
   md << "\n## Notes\n\n";
-  md << "- Inputs (sample_mesh, seed " << kSampleSeed << (opt.quick ? ", -quick point counts" : "") << "):\n";
+  md << "- Inputs (sample_mesh, seed " << (opt.seeds.empty () ? std::to_string (kSampleSeed) : "as named")
+     << (opt.quick ? ", -quick point counts" : "") << "):\n";
   for (const InputSpec* in : inputs)
   {
     md << "  - `" << in->name << "`: " << in->description << " (" << input_points[in->name]

@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 
@@ -191,6 +192,78 @@ findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& fla
     return 0;
   }
   return count;
+}
+
+std::size_t
+findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                    std::vector<char>& flags)
+{
+  const std::size_t n = points.size ();
+  flags.assign (n, 0);
+  if (n < 50 || normals.size () != n)
+    return 0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (const auto& p : points)
+    mean += p;
+  mean /= static_cast<double> (n);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  cloud->resize (n);
+  std::vector<Eigen::Vector3d> unit (n, Eigen::Vector3d::Zero ());
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3d q = points[i] - mean;
+    (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
+    const double len = normals[i].norm ();
+    if (len > 1e-12 && std::isfinite (len))
+      unit[i] = normals[i] / len;
+  }
+  pcl::search::KdTree<pcl::PointXYZ> tree (false);
+  tree.setInputCloud (cloud);
+  std::atomic<std::size_t> count{0}, parallel{0}, opposite{0};
+  tbb::parallel_for (tbb::blocked_range<std::size_t> (0, n, 1024), [&] (const tbb::blocked_range<std::size_t>& r) {
+    pcl::Indices idx;
+    std::vector<float> d2;
+    std::size_t local = 0, local_parallel = 0, local_opposite = 0;
+    for (std::size_t i = r.begin (); i < r.end (); ++i)
+    {
+      if (unit[i].isZero ())
+        continue;
+      tree.nearestKSearch ((*cloud)[i], kNormalOutlierK + 1, idx, d2);
+      int agreeing = 0, judged = 0;
+      for (const auto j : idx)
+      {
+        const auto sj = static_cast<std::size_t> (j);
+        if (sj == i || unit[sj].isZero ())
+          continue;
+        ++judged;
+        const double c = unit[i].dot (unit[sj]);
+        if (c > kNormalOutlierMinCos)
+          ++agreeing;
+        if (std::abs (c) > kNormalOutlierParallelCos)
+        {
+          ++local_parallel;
+          local_opposite += c < 0.0;
+        }
+      }
+      if (judged >= kNormalOutlierMinAgreeing && agreeing < kNormalOutlierMinAgreeing)
+      {
+        flags[i] = 1;
+        ++local;
+      }
+    }
+    count += local;
+    parallel += local_parallel;
+    opposite += local_opposite;
+  });
+  // Unoriented normals (random signs: about half the parallel pairs opposite) or too many
+  // disagreeing points: the normals are not what says which point is astray.
+  if (static_cast<double> (opposite.load ()) > kNormalOutlierMaxOpposite * static_cast<double> (parallel.load ()) ||
+      static_cast<double> (count.load ()) > kNormalOutlierMaxShare * static_cast<double> (n))
+  {
+    flags.assign (n, 0);
+    return 0;
+  }
+  return count.load ();
 }
 
 } // namespace detail

@@ -258,6 +258,38 @@ sphereWithoutCaps (double cut)
   return s;
 }
 
+Shape
+box (const Eigen::Vector3d& half)
+{
+  Shape s;
+  s.name = "box";
+  s.volume = 8.0 * half.prod ();
+  s.sdf = [half] (const Eigen::Vector3d& x) {
+    const Eigen::Vector3d q = x.cwiseAbs () - half;
+    return q.cwiseMax (0.0).norm () + std::min (q.maxCoeff (), 0.0);
+  };
+  s.sample = [half] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    // Face pairs normal to x, y, z, chosen with probability proportional to their area.
+    const Eigen::Vector3d area (half.y () * half.z (), half.x () * half.z (), half.x () * half.y ());
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    for (int i = 0; i < n; ++i)
+    {
+      const double pick = rawUniform (rng) * area.sum ();
+      const int axis = pick < area.x () ? 0 : (pick < area.x () + area.y () ? 1 : 2);
+      const double side = rawUniform (rng) < 0.5 ? -1.0 : 1.0;
+      Eigen::Vector3d p, normal = Eigen::Vector3d::Zero ();
+      for (int a = 0; a < 3; ++a)
+        p[a] = (2.0 * rawUniform (rng) - 1.0) * half[a];
+      p[axis] = side * half[axis];
+      normal[axis] = side;
+      cloud->push_back (makePoint (p, normal));
+    }
+    return cloud;
+  };
+  return s;
+}
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud)
 {

@@ -38,6 +38,10 @@ Shape dumbbell (double rod);
 /** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
 Shape sphereWithoutCaps (double cut = 0.92);
 
+/** Axis-aligned box of half extents \a half centred at the origin: sharp creases and corners, exact
+  * face normals (genus 0); a small half extent makes a thin plate. */
+Shape box (const Eigen::Vector3d& half);
+
 /** The cloud moved by \a offset (normals kept). */
 pcl::PointCloud<pcl::PointNormal>::Ptr translated (const pcl::PointCloud<pcl::PointNormal>& cloud,
                                                    const Eigen::Vector3d& offset);

@@ -120,6 +120,119 @@ TEST (FindOutliers, UniformOutliersAreFlaggedAndSurfaceSamplesKept)
   EXPECT_GE (static_cast<double> (count), kMinFlaggedShare * static_cast<double> (n_outliers));
 }
 
+namespace {
+
+std::vector<Eigen::Vector3d>
+normalsOf (const pcl::PointCloud<pcl::PointNormal>& cloud)
+{
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : cloud)
+    out.emplace_back (p.normal_x, p.normal_y, p.normal_z);
+  return out;
+}
+
+/// The unit sphere's \a clean samples plus \a count strays within \a reach of the surface (inside
+/// the cluster link, so findOutliers keeps them), each with a random normal more than 60 degrees
+/// from the surface's: the corpus' uniform outliers that land next to the surface.
+pcl::PointCloud<pcl::PointNormal>::Ptr
+addNearSurfaceStrays (const pcl::PointCloud<pcl::PointNormal>& clean, int count, double reach, std::uint32_t seed)
+{
+  std::mt19937 rng (seed);
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>> (clean);
+  for (int i = 0; i < count; ++i)
+  {
+    const auto& base = clean[rng () % clean.size ()];
+    const Eigen::Vector3d d = base.getVector3fMap ().cast<double> ().normalized ();
+    const double t = (static_cast<double> (rng ()) + 0.5) / 4294967296.0;
+    const Eigen::Vector3d p = (1.0 + (2.0 * t - 1.0) * reach) * d;
+    // A random direction (z and azimuth from two raw draws), outside the 60-degree cone of the
+    // surface normal so that every stray is astray.
+    Eigen::Vector3d n;
+    do
+    {
+      const double z = 2.0 * (static_cast<double> (rng ()) + 0.5) / 4294967296.0 - 1.0;
+      const double phi = 6.283185307179586 * (static_cast<double> (rng ()) + 0.5) / 4294967296.0;
+      const double r = std::sqrt (std::max (0.0, 1.0 - z * z));
+      n = Eigen::Vector3d (r * std::cos (phi), r * std::sin (phi), z);
+    } while (n.dot (d) > 0.5);
+    pcl::PointNormal q;
+    q.getVector3fMap () = p.cast<float> ();
+    q.getNormalVector3fMap () = n.cast<float> ();
+    out->push_back (q);
+  }
+  out->width = static_cast<std::uint32_t> (out->size ());
+  out->height = 1;
+  return out;
+}
+
+constexpr int kNearStrays = 200;        ///< 1 % of 20 000 samples
+constexpr double kNearReach = 0.06;     ///< ~2.5 sample spacings of 20 000 points on the unit sphere
+/// Share of those strays findNormalOutliers must flag: two strays next to each other may agree
+/// with each other (about 16 neighbours x 1 % x 1/4 of them), and such pairs stay.
+constexpr double kNearFlaggedShare = 0.9;
+
+} // namespace
+
+TEST (FindNormalOutliers, SurfaceSamplesKeepTheirNormals)
+{
+  struct Case
+  {
+    const char* what;
+    pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
+  };
+  const std::vector<Case> cases = {
+    {"sphere 20000", t::sphere ().sample (20000, kSeed)},
+    {"torus 20000", t::torus ().sample (20000, kSeed)},
+    {"genus two 20000", t::genusTwo ().sample (20000, kSeed)},
+    {"sparse sphere 300", t::sphere ().sample (300, kSeed)},
+    {"noisy sphere (sigma 2 % of the radius)", t::addNoise (*t::sphere ().sample (20000, kSeed), 0.02, kSeed)},
+    {"cube (creases, face normals) 20000", t::box (Eigen::Vector3d (1.0, 1.0, 1.0)).sample (20000, kSeed)},
+    {"plate 1.5 spacings thick 20000", t::box (Eigen::Vector3d (1.0, 1.0, 0.015)).sample (20000, kSeed)},
+    {"thin rod dumbbell 20000", t::dumbbell (0.05).sample (20000, kSeed)},
+  };
+  for (const Case& c : cases)
+  {
+    std::vector<char> flags;
+    EXPECT_EQ (pcl_ext::detail::findNormalOutliers (positions (*c.cloud), normalsOf (*c.cloud), flags), 0u) << c.what;
+  }
+}
+
+TEST (FindNormalOutliers, StraysNextToTheSurfaceAreFlagged)
+{
+  const auto clean = t::sphere ().sample (20000, kSeed);
+  const auto cloud = addNearSurfaceStrays (*clean, kNearStrays, kNearReach, kSeed);
+  std::vector<char> cluster_flags;
+  EXPECT_EQ (pcl_ext::detail::findOutliers (positions (*cloud), cluster_flags), 0u)
+    << "the strays lie inside the cluster link: this case is findNormalOutliers' alone";
+  std::vector<char> flags;
+  const std::size_t count = pcl_ext::detail::findNormalOutliers (positions (*cloud), normalsOf (*cloud), flags);
+  std::size_t surface_flagged = 0;
+  for (std::size_t i = 0; i < clean->size (); ++i)
+    surface_flagged += flags[i];
+  EXPECT_EQ (surface_flagged, 0u);
+  EXPECT_GE (static_cast<double> (count), kNearFlaggedShare * kNearStrays);
+}
+
+TEST (FindNormalOutliers, UnorientedNormalsAreNotCalledOutliers)
+{
+  const auto cloud = t::scrambleOrientation (*t::sphere ().sample (20000, kSeed));
+  std::vector<char> flags;
+  EXPECT_EQ (pcl_ext::detail::findNormalOutliers (positions (*cloud), normalsOf (*cloud), flags), 0u);
+}
+
+TEST (TVSpline, StraysNextToTheSurfaceMakeNoHandleOrBubble)
+{
+  const t::Shape shape = t::sphere ();
+  const auto clean = shape.sample (20000, kSeed);
+  const auto cloud = addNearSurfaceStrays (*clean, kNearStrays, kNearReach, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  const IndexedMesh m = reconstructAt (tvs, cloud, 64);
+  EXPECT_GE (static_cast<double> (tvs.getLastResult ().outliers_removed), kNearFlaggedShare * kNearStrays);
+  ASSERT_FALSE (m.triangles.empty ()) << tvs.getLastError ();
+  t::expectClosedManifold (analyzeMesh (m), 0);
+  expectOnShape (m, shape, t::cellSize (*clean, 64));
+}
+
 TEST (LevelSetPDE, OutliersMakeNoComponents)
 {
   const t::Shape shape = t::sphere ();

@@ -30,7 +30,8 @@ struct PreparedInput
   std::vector<int> original;
   std::vector<int> compact;
   numerics::Frame frame;
-  std::size_t outliers = 0;   ///< finite points dropped as outliers
+  std::size_t outliers = 0;   ///< finite points dropped as outliers (both kinds)
+  std::size_t normal_outliers = 0; ///< of them, dropped by findNormalOutliers (normal agrees with no neighbour's)
   std::size_t duplicates = 0; ///< finite points dropped for repeating an earlier point's coordinates
 };
 
@@ -56,6 +57,29 @@ constexpr double kOutlierLinkFactor = 3.0;
 constexpr double kOutlierMinClusterFraction = 0.002;
 constexpr std::size_t kOutlierMinClusterPoints = 10;
 std::size_t findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& flags);
+
+/** \brief Outliers that findOutliers cannot see because they lie near the surface: points whose
+  * given normal agrees (cosine above kNormalOutlierMinCos) with fewer than
+  * kNormalOutlierMinAgreeing of the normals of their kNormalOutlierK nearest neighbours. A
+  * surface sample agrees with the samples around it (its own side of a thin part, its own face of
+  * a crease: face normals within 60 degrees); a stray return with a random normal next to the
+  * surface agrees with none, and a fit that honours its normal grows a bump, a bubble or a handle
+  * there (issue 21: 6 of the corpus' 16 outlier inputs got a handle from the ~120 of 1 000 outliers
+  * that lie within the cluster link of the surface). Points with a zero normal are neither
+  * flagged nor counted as agreeing. The normals themselves must be reliable: when more than
+  * kNormalOutlierMaxOpposite of the nearly parallel (|cos| > kNormalOutlierParallelCos) neighbour
+  * pairs point opposite ways (unoriented normals give about half; the orientation checks speak
+  * then), or more than kNormalOutlierMaxShare of the points would be flagged (samples too sparse
+  * for their neighbours to be on their side), nothing is flagged and 0 returned. Sets
+  * \a flags[i] = 1 for the outliers and returns their count; nothing below 50 points. */
+constexpr int kNormalOutlierK = 16;
+constexpr int kNormalOutlierMinAgreeing = 1;
+constexpr double kNormalOutlierMinCos = 0.5;
+constexpr double kNormalOutlierParallelCos = 0.7;
+constexpr double kNormalOutlierMaxOpposite = 0.1;
+constexpr double kNormalOutlierMaxShare = 0.05;
+std::size_t findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                                std::vector<char>& flags);
 
 /** \brief Drop the points of \a world whose coordinates equal an earlier point's (the first in
   * input order is kept; \a original and \a compact are updated). Repeated points add nothing to a
@@ -92,6 +116,7 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
     world.emplace_back (p.x, p.y, p.z);
   }
   out.duplicates = dropDuplicates (world, out.original, out.compact);
+  out.normal_outliers = 0;
   if (remove_outliers)
   {
     std::vector<char> flags;
@@ -99,24 +124,40 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
     if (out.outliers > 0)
       dropFlagged (flags, world, out.original, out.compact);
   }
-  out.frame = numerics::Frame::fromBoundingBox (world);
-  out.points.resize (world.size ());
-  for (std::size_t i = 0; i < world.size (); ++i)
-    out.points[i] = out.frame.toUnit (world[i]);
-  out.normals.clear ();
+  std::vector<Eigen::Vector3d> world_normals;
   if constexpr (pcl::traits::has_normal_v<PointT>)
   {
     if (use_normals)
     {
-      out.normals.resize (world.size ());
+      world_normals.resize (world.size ());
       for (std::size_t i = 0; i < world.size (); ++i)
       {
         const PointT& p = cloud[out.original[i]];
         const Eigen::Vector3d n (p.normal_x, p.normal_y, p.normal_z);
-        out.normals[i] = n.allFinite () ? n : Eigen::Vector3d::Zero ();
+        world_normals[i] = n.allFinite () ? n : Eigen::Vector3d::Zero ();
+      }
+      if (remove_outliers)
+      {
+        std::vector<char> flags;
+        out.normal_outliers = findNormalOutliers (world, world_normals, flags);
+        if (out.normal_outliers > 0)
+        {
+          std::size_t kept = 0;
+          for (std::size_t i = 0; i < world_normals.size (); ++i)
+            if (!flags[i])
+              world_normals[kept++] = world_normals[i];
+          world_normals.resize (kept);
+          dropFlagged (flags, world, out.original, out.compact);
+          out.outliers += out.normal_outliers;
+        }
       }
     }
   }
+  out.frame = numerics::Frame::fromBoundingBox (world);
+  out.points.resize (world.size ());
+  for (std::size_t i = 0; i < world.size (); ++i)
+    out.points[i] = out.frame.toUnit (world[i]);
+  out.normals = std::move (world_normals);
 }
 
 } // namespace detail

@@ -95,8 +95,15 @@ reportInputWarnings (const std::string& class_name, const PreparedInput& in, std
   if (in.outliers > 0)
   {
     std::ostringstream o;
-    o << in.outliers << " of " << given << " points dropped as outliers (isolated, or in clusters under "
-      << kOutlierMinClusterFraction * 100.0 << " % of the points; setRemoveOutliers (false) keeps them)";
+    o << in.outliers << " of " << given << " points dropped as outliers (";
+    if (in.outliers > in.normal_outliers)
+      o << in.outliers - in.normal_outliers << " isolated, or in clusters under " << kOutlierMinClusterFraction * 100.0
+        << " % of the points" << (in.normal_outliers > 0 ? "; " : "");
+    if (in.normal_outliers > 0)
+      o << in.normal_outliers << " with a normal within " << std::lround (std::acos (kNormalOutlierMinCos) * 180.0 / M_PI)
+        << " degrees of " << (kNormalOutlierMinAgreeing == 1 ? std::string ("none") : "fewer than " + std::to_string (kNormalOutlierMinAgreeing))
+        << " of its " << kNormalOutlierK << " neighbours'";
+    o << "; setRemoveOutliers (false) keeps them)";
     reportWarning (class_name, o.str (), warnings);
   }
 }
