@@ -40,6 +40,9 @@ usableNormal (const Eigen::Vector3f& n)
 constexpr double kMinGradientNorm = 0.5;
 /** A field sample must lie this many voxels inside the band (values beyond it are clamped). */
 constexpr double kBandMarginVoxels = 1.5;
+/// An edge of the propagation graph is "across" (a thin wall's other side) when its direction is
+/// within 45 degrees of the normal line of either end (|cos| above this).
+constexpr float kAcrossCos = 0.7071f;
 
 /** Shared implementation: \a normals holds the input's normals (zero = estimate by PCA). */
 bool
@@ -239,9 +242,21 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
         adjacency[i].erase (std::unique (adjacency[i].begin (), adjacency[i].end ()), adjacency[i].end ());
       }
     }
-    // (weight |n_to . n_from|, to, from): Prim's algorithm for a maximum spanning forest.
+    // (weight, to, from): Prim's algorithm for a maximum spanning forest. The weight is
+    // |n_to . n_from|, less 2 for an edge across: one whose direction lies within 45 degrees of
+    // the normal line of its end point (the other side of a thin wall or plate, whose normal line
+    // is as parallel as a neighbour's on the same side and whose orientation is the opposite).
+    // Such edges are taken only when no edge along a sheet reaches the point.
     using Edge = std::tuple<float, int, int>;
     std::priority_queue<Edge> queue;
+    const auto weight = [&] (int to, int from) {
+      const Eigen::Vector3f d = (*cloud)[to].getVector3fMap () - (*cloud)[from].getVector3fMap ();
+      const float len = d.norm ();
+      const float w = std::abs (normal[to].dot (normal[from]));
+      const bool across = len > 0.0f && (std::abs (normal[from].dot (d)) > kAcrossCos * len ||
+                                         std::abs (normal[to].dot (d)) > kAcrossCos * len);
+      return across ? w - 2.0f : w;
+    };
     // Point i decided (reversed when \a reverse), counted, and its open neighbours queued.
     const auto decide = [&] (int i, bool reverse, std::size_t& count) {
       if (reverse)
@@ -253,7 +268,7 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
       ++count;
       for (const int m : adjacency[i])
         if (!decided[m])
-          queue.emplace (std::abs (normal[m].dot (normal[i])), m, i);
+          queue.emplace (weight (m, i), m, i);
     };
     const auto grow = [&] () {
       while (!queue.empty ())
@@ -267,7 +282,7 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
     for (const std::size_t i : open)
       for (const int j : adjacency[i])
         if (decided[j])
-          queue.emplace (std::abs (normal[i].dot (normal[j])), static_cast<int> (i), j);
+          queue.emplace (weight (static_cast<int> (i), j), static_cast<int> (i), j);
     grow ();
     if (!have_field)
     {

@@ -29,6 +29,8 @@ constexpr double kKeptDirection = 1e-4;      ///< 1 - |n_out . n_in| when input 
 constexpr double kPropagationAgreement = 0.9999; ///< min_agreement that leaves many points to the propagation
 constexpr int kPoints = 4000;
 constexpr int kTorusPoints = 6000;
+constexpr int kPlatePoints = 20000;
+constexpr double kPlateHalfThickness = 0.05; ///< 0.04 thick: about two spacings of 20 000 samples
 constexpr std::uint32_t kSeed = 7;
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
@@ -113,6 +115,26 @@ TEST (NormalOrientation, PropagationOrientsWhatTheFieldLeavesOpen)
   const Accuracy a = accuracy (out, *truth);
   EXPECT_GE (a.outward_share, kMinOutwardShare);
   std::cout << "[          ] torus, min agreement " << kPropagationAgreement << ": by field " << r.oriented_by_field
+            << ", propagated " << r.propagated << ", outward " << 100.0 * a.outward_share << " %\n";
+}
+
+TEST (NormalOrientation, PropagationDoesNotCrossAThinPlate)
+{
+  // A plate three sample spacings thick, its points left to the propagation (the coarse level set
+  // gives no usable field this thin: one seed orients all): a neighbour on the other face has a
+  // normal line as parallel as one on the same face, and the opposite side (50 % outward before
+  // the propagation ranked such edges last).
+  const t::Shape shape = t::box (Eigen::Vector3d (1.0, 1.0, kPlateHalfThickness));
+  const auto truth = shape.sample (kPlatePoints, kSeed);
+  pcl_ext::NormalOrientationOptions opts;
+  pcl::PointCloud<pcl::PointNormal> out;
+  pcl_ext::NormalOrientationResult r;
+  std::string error;
+  ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*t::dropNormals (*truth), out, opts, &r), error)) << error;
+  EXPECT_GT (r.propagated, static_cast<std::size_t> (kPlatePoints / 10));
+  const Accuracy a = accuracy (out, *truth);
+  EXPECT_GE (a.outward_share, kMinOutwardShare);
+  std::cout << "[          ] plate: by field " << r.oriented_by_field
             << ", propagated " << r.propagated << ", outward " << 100.0 * a.outward_share << " %\n";
 }
 

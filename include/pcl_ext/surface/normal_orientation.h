@@ -72,9 +72,12 @@ struct NormalOrientationResult
   *    is negative; the field decides only where the point lies inside the field's band, |grad f|
   *    is not degenerate and the normal agrees with the gradient up to \a opts.min_agreement.
   * 3. The remaining points take the orientation of their decided neighbours, propagated along the
-  *    k-nearest-neighbour graph in order of decreasing |n_i . n_j| (a minimum spanning forest
-  *    rooted at the decided points, as in Hoppe et al. 1992). Points no decided point reaches are
-  *    counted as unresolved and keep the PCA orientation.
+  *    k-nearest-neighbour graph in order of decreasing |n_i . n_j| (a maximum spanning forest
+  *    rooted at the decided points, as in Hoppe et al. 1992), except that an edge across (its
+  *    direction within 45 degrees of the normal line of either end: the other side of a thin
+  *    wall, as parallel as a neighbour on the same side and oriented the opposite way) is taken
+  *    only when no other edge reaches the point. Points no decided point reaches are counted as
+  *    unresolved and keep the PCA orientation.
   * When the level set fails (an open scan, a single sheet: they enclose no volume), step 2 is
   * skipped and result->field_error says why: each connected part of the k-NN graph is seeded by
   * its point farthest from the centroid of the cloud whose normal agrees with the direction away
