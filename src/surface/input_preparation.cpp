@@ -110,6 +110,30 @@ checkGeometry (const PreparedInput& in, std::size_t min_points)
   return numerics::Status::success ();
 }
 
+namespace {
+
+/// \a points relative to their mean, in float (PCL's search), and a kd-tree on them: the outlier
+/// rules' neighbourhoods (float keeps the precision near the mean, not near the world origin).
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+centredCloud (const std::vector<Eigen::Vector3d>& points, pcl::search::KdTree<pcl::PointXYZ>& tree)
+{
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (const auto& p : points)
+    mean += p;
+  mean /= static_cast<double> (points.size ());
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  cloud->resize (points.size ());
+  for (std::size_t i = 0; i < points.size (); ++i)
+  {
+    const Eigen::Vector3d q = points[i] - mean;
+    (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
+  }
+  tree.setInputCloud (cloud);
+  return cloud;
+}
+
+} // namespace
+
 std::size_t
 findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& flags)
 {
@@ -117,19 +141,8 @@ findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& fla
   flags.assign (n, 0);
   if (n < 50)
     return 0;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-  for (const auto& p : points)
-    mean += p;
-  mean /= static_cast<double> (n);
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  cloud->resize (n);
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    const Eigen::Vector3d q = points[i] - mean;
-    (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
-  }
   pcl::search::KdTree<pcl::PointXYZ> tree (false);
-  tree.setInputCloud (cloud);
+  const auto cloud = centredCloud (points, tree);
 
   // Distance to the k-th neighbour (the query point itself comes first).
   std::vector<float> kth (n, 0.0f);
@@ -202,23 +215,15 @@ findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vecto
   flags.assign (n, 0);
   if (n < 50 || normals.size () != n)
     return 0;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-  for (const auto& p : points)
-    mean += p;
-  mean /= static_cast<double> (n);
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  cloud->resize (n);
+  pcl::search::KdTree<pcl::PointXYZ> tree (false);
+  const auto cloud = centredCloud (points, tree);
   std::vector<Eigen::Vector3d> unit (n, Eigen::Vector3d::Zero ());
   for (std::size_t i = 0; i < n; ++i)
   {
-    const Eigen::Vector3d q = points[i] - mean;
-    (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
     const double len = normals[i].norm ();
     if (len > 1e-12 && std::isfinite (len))
       unit[i] = normals[i] / len;
   }
-  pcl::search::KdTree<pcl::PointXYZ> tree (false);
-  tree.setInputCloud (cloud);
   std::atomic<std::size_t> count{0}, parallel{0}, opposite{0};
   tbb::parallel_for (tbb::blocked_range<std::size_t> (0, n, 1024), [&] (const tbb::blocked_range<std::size_t>& r) {
     pcl::Indices idx;
