@@ -68,24 +68,34 @@ expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
   EXPECT_LT (e.mean, kMeanErrorCells * cell) << shape.name;
 }
 
-} // namespace
-
-TEST (FindOutliers, CleanNoisyAndSparseShapesLoseNoPoint)
+/// Clean, noisy, sparse, open and thin surfaces without a single outlier: neither outlier rule
+/// may flag a sample of them.
+struct SurfaceCase
 {
-  struct Case
-  {
-    const char* what;
-    pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
-  };
-  const std::vector<Case> cases = {
+  const char* what;
+  pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
+};
+std::vector<SurfaceCase>
+surfacesWithoutOutliers ()
+{
+  return {
     {"sphere 20000", t::sphere ().sample (20000, kSeed)},
     {"torus 20000", t::torus ().sample (20000, kSeed)},
     {"genus two 20000", t::genusTwo ().sample (20000, kSeed)},
     {"sparse sphere 300", t::sphere ().sample (300, kSeed)},
     {"noisy sphere (sigma 2 % of the radius)", t::addNoise (*t::sphere ().sample (20000, kSeed), 0.02, kSeed)},
     {"sphere with two caps removed", t::sphereWithoutCaps ().sample (20000, kSeed)},
+    {"cube (creases, face normals) 20000", t::box (Eigen::Vector3d (1.0, 1.0, 1.0)).sample (20000, kSeed)},
+    {"plate 1.5 spacings thick 20000", t::box (Eigen::Vector3d (1.0, 1.0, 0.015)).sample (20000, kSeed)},
+    {"thin rod dumbbell 20000", t::dumbbell (0.05).sample (20000, kSeed)},
   };
-  for (const Case& c : cases)
+}
+
+} // namespace
+
+TEST (FindOutliers, CleanNoisyAndSparseShapesLoseNoPoint)
+{
+  for (const SurfaceCase& c : surfacesWithoutOutliers ())
   {
     std::vector<char> flags;
     EXPECT_EQ (pcl_ext::detail::findOutliers (positions (*c.cloud), flags), 0u) << c.what;
@@ -175,22 +185,7 @@ constexpr double kNearFlaggedShare = 0.9;
 
 TEST (FindNormalOutliers, SurfaceSamplesKeepTheirNormals)
 {
-  struct Case
-  {
-    const char* what;
-    pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
-  };
-  const std::vector<Case> cases = {
-    {"sphere 20000", t::sphere ().sample (20000, kSeed)},
-    {"torus 20000", t::torus ().sample (20000, kSeed)},
-    {"genus two 20000", t::genusTwo ().sample (20000, kSeed)},
-    {"sparse sphere 300", t::sphere ().sample (300, kSeed)},
-    {"noisy sphere (sigma 2 % of the radius)", t::addNoise (*t::sphere ().sample (20000, kSeed), 0.02, kSeed)},
-    {"cube (creases, face normals) 20000", t::box (Eigen::Vector3d (1.0, 1.0, 1.0)).sample (20000, kSeed)},
-    {"plate 1.5 spacings thick 20000", t::box (Eigen::Vector3d (1.0, 1.0, 0.015)).sample (20000, kSeed)},
-    {"thin rod dumbbell 20000", t::dumbbell (0.05).sample (20000, kSeed)},
-  };
-  for (const Case& c : cases)
+  for (const SurfaceCase& c : surfacesWithoutOutliers ())
   {
     std::vector<char> flags;
     EXPECT_EQ (pcl_ext::detail::findNormalOutliers (positions (*c.cloud), normalsOf (*c.cloud), flags), 0u) << c.what;
