@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <pcl_ext/surface/input_preparation.h>
 
+#include "geometry/union_find.h"
+
 #include <pcl/search/kdtree.h>
 
 #include <tbb/blocked_range.h>
@@ -161,33 +163,30 @@ findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& fla
   if (!(link > 0.0))
     return 0; // more than half the points coincide: nothing to say about outliers
 
-  // Clusters: breadth-first over the link graph.
-  std::vector<int> cluster (n, -1);
-  std::vector<std::size_t> sizes;
-  std::vector<std::size_t> queue;
-  pcl::Indices idx;
-  std::vector<float> d2;
-  for (std::size_t seed = 0; seed < n; ++seed)
+  // Clusters: the connected parts of the link graph, by union-find over the neighbour lists,
+  // which are searched in parallel a chunk at a time (the searches are the cost: 10^6 samples
+  // took 9.8 s with one breadth-first search).
+  numerics::detail::UnionFind sets (n);
+  constexpr std::size_t kChunk = 1 << 15;
+  std::vector<pcl::Indices> linked (std::min (n, kChunk));
+  for (std::size_t first = 0; first < n; first += kChunk)
   {
-    if (cluster[seed] >= 0)
-      continue;
-    const int c = static_cast<int> (sizes.size ());
-    sizes.push_back (0);
-    queue.assign (1, seed);
-    cluster[seed] = c;
-    while (!queue.empty ())
-    {
-      const std::size_t i = queue.back ();
-      queue.pop_back ();
-      ++sizes[static_cast<std::size_t> (c)];
-      tree.radiusSearch ((*cloud)[i], link, idx, d2);
-      for (const auto j : idx)
-        if (cluster[static_cast<std::size_t> (j)] < 0)
-        {
-          cluster[static_cast<std::size_t> (j)] = c;
-          queue.push_back (static_cast<std::size_t> (j));
-        }
-    }
+    const std::size_t count = std::min (kChunk, n - first);
+    tbb::parallel_for (tbb::blocked_range<std::size_t> (0, count, 256), [&] (const tbb::blocked_range<std::size_t>& r) {
+      std::vector<float> d2;
+      for (std::size_t k = r.begin (); k < r.end (); ++k)
+        tree.radiusSearch ((*cloud)[first + k], link, linked[k], d2);
+    });
+    for (std::size_t k = 0; k < count; ++k)
+      for (const auto j : linked[k])
+        sets.unite (static_cast<int> (first + k), static_cast<int> (j));
+  }
+  std::vector<std::size_t> sizes (n, 0);
+  std::vector<int> cluster (n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    cluster[i] = sets.find (static_cast<int> (i));
+    ++sizes[static_cast<std::size_t> (cluster[i])];
   }
   const std::size_t min_size =
     std::max (kOutlierMinClusterPoints, static_cast<std::size_t> (std::ceil (kOutlierMinClusterFraction * static_cast<double> (n))));
