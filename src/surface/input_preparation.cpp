@@ -11,6 +11,10 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cstdint>
+#include <unordered_map>
+#include <tuple>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <sstream>
@@ -163,23 +167,86 @@ findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& fla
   if (!(link > 0.0))
     return 0; // more than half the points coincide: nothing to say about outliers
 
-  // Clusters: the connected parts of the link graph, by union-find over the neighbour lists,
-  // which are searched in parallel a chunk at a time (the searches are the cost: 10^6 samples
-  // took 9.8 s with one breadth-first search).
+  // Clusters: the connected parts of the link graph, by union-find on a grid of cells of side
+  // link / sqrt 3: the points of one cell are all linked, and two cells at most two apart per
+  // axis are linked when any pair of their points is (searched until the first pair, skipped once
+  // the two are one set). A radius search per point cost 9.8 s on 10^6 samples.
   numerics::detail::UnionFind sets (n);
-  constexpr std::size_t kChunk = 1 << 15;
-  std::vector<pcl::Indices> linked (std::min (n, kChunk));
-  for (std::size_t first = 0; first < n; first += kChunk)
   {
-    const std::size_t count = std::min (kChunk, n - first);
-    tbb::parallel_for (tbb::blocked_range<std::size_t> (0, count, 256), [&] (const tbb::blocked_range<std::size_t>& r) {
-      std::vector<float> d2;
-      for (std::size_t k = r.begin (); k < r.end (); ++k)
-        tree.radiusSearch ((*cloud)[first + k], link, linked[k], d2);
-    });
-    for (std::size_t k = 0; k < count; ++k)
-      for (const auto j : linked[k])
-        sets.unite (static_cast<int> (first + k), static_cast<int> (j));
+    const float reach = static_cast<float> (link);
+    const float reach2 = reach * reach;
+    const double side = link / std::sqrt (3.0) * (1.0 - 1e-6);
+    using Key = std::array<long long, 3>;
+    struct KeyHash
+    {
+      std::size_t operator() (const Key& k) const
+      {
+        std::uint64_t h = 1469598103934665603ull;
+        for (const long long v : k)
+          h = (h ^ static_cast<std::uint64_t> (v)) * 1099511628211ull;
+        return static_cast<std::size_t> (h);
+      }
+    };
+    std::vector<std::pair<Key, int>> keyed (n);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const pcl::PointXYZ& q = (*cloud)[i];
+      keyed[i] = {{static_cast<long long> (std::floor (q.x / side)), static_cast<long long> (std::floor (q.y / side)),
+                   static_cast<long long> (std::floor (q.z / side))},
+                  static_cast<int> (i)};
+    }
+    std::sort (keyed.begin (), keyed.end ());
+    std::vector<std::size_t> starts; // cell c: keyed[starts[c] .. starts[c + 1])
+    std::unordered_map<Key, int, KeyHash> cell_of;
+    for (std::size_t i = 0; i < n; ++i)
+      if (i == 0 || keyed[i].first != keyed[i - 1].first)
+      {
+        cell_of.emplace (keyed[i].first, static_cast<int> (starts.size ()));
+        starts.push_back (i);
+      }
+    starts.push_back (n);
+    const std::size_t cells = starts.size () - 1;
+    for (std::size_t c = 0; c < cells; ++c)
+      for (std::size_t m = starts[c] + 1; m < starts[c + 1]; ++m)
+        sets.unite (keyed[m].second, keyed[starts[c]].second);
+    const auto linkedCells = [&] (std::size_t a, std::size_t b) {
+      for (std::size_t u = starts[a]; u < starts[a + 1]; ++u)
+      {
+        const pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t> (keyed[u].second)];
+        for (std::size_t v = starts[b]; v < starts[b + 1]; ++v)
+        {
+          const pcl::PointXYZ& q = (*cloud)[static_cast<std::size_t> (keyed[v].second)];
+          const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+          if (dx * dx + dy * dy + dz * dz <= reach2)
+            return true;
+        }
+      }
+      return false;
+    };
+    for (std::size_t c = 0; c < cells; ++c)
+    {
+      const Key& k = keyed[starts[c]].first;
+      for (int dx = -2; dx <= 2; ++dx)
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dz = -2; dz <= 2; ++dz)
+          {
+            // Each pair of cells once (the lexicographically larger offset), and only when their
+            // boxes come within the link.
+            if (std::make_tuple (dx, dy, dz) <= std::make_tuple (0, 0, 0))
+              continue;
+            const int gx = std::max (0, std::abs (dx) - 1), gy = std::max (0, std::abs (dy) - 1),
+                      gz = std::max (0, std::abs (dz) - 1);
+            if (static_cast<double> (gx * gx + gy * gy + gz * gz) * side * side > link * link)
+              continue;
+            const auto it = cell_of.find (Key {k[0] + dx, k[1] + dy, k[2] + dz});
+            if (it == cell_of.end ())
+              continue;
+            const auto other = static_cast<std::size_t> (it->second);
+            const int a = keyed[starts[c]].second, b = keyed[starts[other]].second;
+            if (sets.find (a) != sets.find (b) && linkedCells (c, other))
+              sets.unite (a, b);
+          }
+    }
   }
   std::vector<std::size_t> sizes (n, 0);
   std::vector<int> cluster (n);
