@@ -464,30 +464,24 @@ parseOptions (int argc, char** argv, Options& o)
   parser.addCustom ("-methods", list (o.methods), "a comma-separated list",
                     {"a,b", "subset of the methods of 'bench_run -list' (default all); name@R runs that method at "
                             "resolution R, labelled name@R (tvspline@48,tvspline@64: a sweep)"});
-  parser.addCustom ("-resolution", [&o] (const std::string& v) {
-    const std::vector<std::string> items = splitList (v);
-    for (const std::string& item : items)
-    {
-      long long r = 0;
-      if (!parseInteger (item, 1, 1 << 20, r))
-        return false;
-      o.resolutions.push_back (static_cast<int> (r));
-    }
-    return !items.empty ();
-  }, "positive integers, comma-separated",
+  // A comma-separated list of integers in [lo, hi] appended to target.
+  const auto intList = [] (std::vector<int>& target, long long lo, long long hi) {
+    return [&target, lo, hi] (const std::string& v) {
+      const std::vector<std::string> items = splitList (v);
+      for (const std::string& item : items)
+      {
+        long long x = 0;
+        if (!parseInteger (item, lo, hi, x))
+          return false;
+        target.push_back (static_cast<int> (x));
+      }
+      return !items.empty ();
+    };
+  };
+  parser.addCustom ("-resolution", intList (o.resolutions, 1, 1 << 20), "positive integers, comma-separated",
                     {"N[,N...]", "for the methods that follow it (levelset), default none: automatic (128 with -quick); a list "
                                  "(64,128,256,512) runs each such method at each, labelled name@N"});
-  parser.addCustom ("-seeds", [&o] (const std::string& v) {
-    const std::vector<std::string> items = splitList (v);
-    for (const std::string& item : items)
-    {
-      long long seed = 0;
-      if (!parseInteger (item, 0, 2147483647LL, seed))
-        return false;
-      o.seeds.push_back (static_cast<int> (seed));
-    }
-    return !items.empty ();
-  }, "non-negative integers, comma-separated",
+  parser.addCustom ("-seeds", intList (o.seeds, 0, 2147483647LL), "non-negative integers, comma-separated",
                     {"S[,S...]", "with -corpus: draw every input once per seed (named SHAPE-VARIANT-sS; default one draw, "
                                  "seed 1), e.g. -shapes bunny00 -variants n3k -seeds 2,3,4,5,6"});
   parser.addSwitch ("-quick", o.quick, "smoke run: 10 000 points (1 000 sparse), resolution 128, 1e5 metric samples");
