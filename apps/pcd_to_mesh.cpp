@@ -341,6 +341,12 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addIntPair ("-iterations", tv.iterations_coarse, tv.iterations_fine,
                      {"C,F", "split Bregman iterations, coarsest level and finer levels (default " +
                                  n (tv.iterations_coarse) + "," + n (tv.iterations_fine) + ")"});
+  parser.addInt ("-refine_levels", tv.refine_levels,
+                 {"N", "local refinement levels after the uniform ones, [0, 4] (default " + n (tv.refine_levels) +
+                         "; 0: uniform cells only)"});
+  parser.addDouble ("-refine_distance", tv.refine_distance,
+                    {"D", "a sample farther than D cells from the level's surface asks for a finer level around it "
+                          "(default " + n (tv.refine_distance) + ")"});
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
@@ -727,7 +733,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
     << (p.levels > 0 ? std::to_string (p.levels) : std::string ("auto")) << ", alpha "
     << (p.alpha <= 0 ? "auto (length " + formatNumber (p.alpha_length) + ")" : formatNumber (p.alpha)) << ", lambda "
     << (p.lambda < 0 ? "auto (" + formatNumber (p.lambda_ratio) + " x alpha)" : formatNumber (p.lambda))
-    << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine << "\n"
+    << ", mu " << p.mu_factor << " x lambda, iterations " << p.iterations_coarse << "," << p.iterations_fine
+    << ", refine " << p.refine_levels << " (distance " << p.refine_distance << " cells)\n"
     << "            tolerance " << p.tolerance << ", solver_tolerance " << p.solver_tolerance
     << ", solver_max_iterations " << p.solver_max_iterations << ", padding " << p.padding << ", sampling "
     << p.sampling << ", projection " << p.projection_iterations << " iterations, support_distance "
@@ -802,13 +809,16 @@ void printTVSplineLevels (const std::vector<pcl_ext::numerics::TVSplineLevelStat
     const auto& s = levels[i];
     const std::string cells = std::to_string (s.cells[0]) + "x" + std::to_string (s.cells[1]) + "x" +
                               std::to_string (s.cells[2]);
-    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (14) << cells << std::setw (9) << s.points
+    o << "  " << std::setw (5) << (s.refinement ? "r" + std::to_string (i) : std::to_string (i)) << std::setw (5) << s.resolution << std::setw (14) << cells << std::setw (9) << s.points
       << std::fixed << std::setprecision (2) << std::setw (8) << s.active_fraction << std::setw (9)
       << (std::to_string (s.stored_coefficients / 1000) + "k") << std::scientific << std::setprecision (3) << std::setw (11) << s.alpha << std::setw (11) << s.lambda
       << std::setw (12) << s.iterations << std::setw (11) << (s.converged ? "yes" : "no")
       << std::setw (9) << s.solver_iterations << std::setw (14) << s.max_solver_residual
       << std::setw (13) << s.last_change << std::setw (12) << s.components << std::setw (13)
-      << s.unsupported_components << std::fixed << std::setw (9) << s.seconds << std::defaultfloat << "\n";
+      << s.unsupported_components << std::fixed << std::setw (9) << s.seconds << std::defaultfloat;
+    if (s.refinement)
+      o << "  (refined around " << s.refine_samples << " samples)";
+    o << "\n";
   }
   std::cout << o.str () << std::flush;
 }

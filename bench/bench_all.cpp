@@ -591,6 +591,9 @@ runNotes (const Run& run)
     notes += std::string (notes.empty () ? "" : ", ") + "res " + format ("%.0f", value ("resolution"));
     if (run.report.count ("resolution_feature_cells") && value ("resolution_feature_cells") > 0)
       notes += " (feature " + format ("%.1f", value ("resolution_feature_cells")) + " cells)";
+    if (run.report.count ("refined_samples") && run.report.count ("refined_active"))
+      notes += ", refined around " + format ("%.0f", value ("refined_samples")) + " samples (" +
+               format ("%.1f", 100.0 * value ("refined_active")) + " % of the cells)";
   }
   // The class's memory estimate beside what the run added to the process (peak - before), MB.
   if (run.report.count ("memory_estimate_mb") && run.report.count ("memory_before_mb") && value ("memory_estimate_mb") > 0 &&

@@ -144,6 +144,8 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
   pcl::TVSpline<pcl::PointNormal> tvs;
   if (options.resolution > 0)
     tvs.setResolution (options.resolution);
+  if (options.refine_levels >= 0)
+    tvs.setRefineLevels (options.refine_levels);
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::NormalOrientationResult orientation;
   // pcd_to_mesh's rule (pcl_ext::chooseNormalSource): given, re-oriented when some are invalid, or
@@ -192,6 +194,13 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"memory_before_mb", before / 1e6},
                    {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
                    {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
+  for (const auto& level : r.levels)
+    if (level.refinement)
+    {
+      report.values.push_back ({"refined_samples", static_cast<double> (level.refine_samples)});
+      report.values.push_back ({"refined_active", level.active_fraction});
+      break;
+    }
   if (source != pcl_ext::NormalSource::input)
   {
     report.values.push_back ({"phase_normals_seconds", orientation.field_seconds + orientation.estimation_seconds +
@@ -205,12 +214,23 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
         : source == pcl_ext::NormalSource::orient ? "input normals, invalid ones estimated, all re-oriented by a LevelSetPDE field at 128"
                                                   : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
     << ", resolution " << (tvs.getResolution () > 0 ? std::to_string (tvs.getResolution ()) : "automatic (max " + std::to_string (tvs.getMaxResolution ()) + ")") << ", levels " << tvs.getLevels ()
+    << ", refine levels " << tvs.getRefineLevels () << " (distance " << tvs.getRefineDistance () << " cells)"
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())
     s << " (finest alpha " << r.levels.back ().alpha << ", lambda " << r.levels.back ().lambda << ")";
   report.settings = s.str ();
 }
 #endif
+
+// The local refinement, beside the default (which has none): the same run with one refinement level.
+void
+runTVSplineRefine (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                   pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions refine = options;
+  refine.refine_levels = 1;
+  runTVSpline (input, has_normals, refine, output, report);
+}
 
 } // namespace
 
@@ -225,6 +245,9 @@ methods ()
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",
      runTVSpline},
+    {"tvspline_refine", false, false,
+     "pcl::TVSpline<pcl::PointNormal> as tvspline, with one local refinement level (setRefineLevels (1))",
+     runTVSplineRefine},
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},

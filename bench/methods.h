@@ -23,6 +23,7 @@ struct MethodOptions
   int depth = -1;      ///< octree depth (poisson)
   int winding_steps = -1; ///< levelset: max_steps_coarse_winding (-1: the class default; a sweep)
   int winding_coarse = -1; ///< levelset: > 0 sets winding_finest = false (the runner-up of that default)
+  int refine_levels = -1; ///< tvspline: local refinement levels (-1: the class default)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */

@@ -60,10 +60,13 @@ public:
   /// Solves on the blocks \a s covers (one block of the whole box when s.block_active is empty);
   /// the other coefficients stored in \a s stay fixed. Every point must lie in a covered cell, and
   /// \a s must store the coefficients of every covered block (chooseActiveBlocks, subdivideInto).
+  /// \a data_count > 0: the data terms are divided by it instead of by the number of points (a
+  /// refinement level fits the samples of its cells only, weighted as in a fit of all of them).
   Level (const SplineLevel& s, const std::vector<Eigen::Vector3d>& points,
          const std::vector<Eigen::Vector3d>& normals, const TVSplineParameters& p, double alpha,
-         double lambda)
-    : s_ (s), p_ (p), n_ (points.size ()), alpha_ (alpha)
+         double lambda, double data_count = 0.0)
+    : s_ (s), p_ (p), n_ (points.size ()),
+      norm_ (data_count > 0.0 ? data_count : static_cast<double> (points.size ())), alpha_ (alpha)
   {
     // (h^3 / 8) / |Omega| with Omega the whole box, active or not: energies compare across levels.
     w_hat_ = 1.0 / (8.0 * static_cast<double> (s.cells[0]) * s.cells[1] * s.cells[2]);
@@ -103,8 +106,8 @@ public:
       (void) values;
       const Eigen::Vector3d& nrm = normals[i];
       forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
-        data_rhs_[idx] += 2.0 * alpha_ / n_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
-        diag_[idx] += 2.0 / n_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
+        data_rhs_[idx] += 2.0 * alpha_ / norm_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
+        diag_[idx] += 2.0 / norm_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
       });
     });
     buildBlocks ();
@@ -194,7 +197,7 @@ public:
         sum += f * f + alpha_ * (g - (*normals_)[i]).squaredNorm ();
       }
       return sum;
-    }) / static_cast<double> (n_);
+    }) / norm_;
   }
 
 private:
@@ -364,7 +367,7 @@ private:
       rowsOf (st, rows);
       Eigen::Vector3d g;
       const double f = evalPoint (st, rows, x, g);
-      scatterPoint (st, rows, 2.0 / n_ * f, 2.0 * alpha_ / n_ * g, y);
+      scatterPoint (st, rows, 2.0 / norm_ * f, 2.0 * alpha_ / norm_ * g, y);
     });
   }
 
@@ -497,6 +500,7 @@ private:
   const SplineLevel& s_;
   const TVSplineParameters& p_;
   std::size_t n_;
+  double norm_; ///< the data terms' divisor (N)
   double alpha_;
   const std::vector<Eigen::Vector3d>* normals_ = nullptr;
   double w_hat_ = 0.0, lambda_ = 0.0, mu_ = 0.0, beta_ = 0.0;

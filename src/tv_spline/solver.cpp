@@ -43,6 +43,24 @@ constexpr double kTVSplineBaseBytes = 13e6;
 constexpr double kTVSplineBytesPerPoint = 42.0;
 constexpr double kTVSplineBytesPerCoefficient = 106.0;
 constexpr double kTVSplineBytesPerSurfaceCell = 5430.0;
+/// A refinement level's additions (checked once its blocks are chosen): per stored coefficient
+/// (its value, the solver's vectors and lists), per active cell (the split Bregman variables of 8
+/// Gauss points) and per surface cell of the mesh grid (the sampled zero set and the mesh).
+constexpr double kRefineBytesPerCoefficient = 106.0;
+constexpr double kRefineBytesPerCell = 400.0;
+constexpr double kRefineBytesPerMeshCell = 1500.0;
+constexpr int kRefineMargin = 3;
+/// A sample asks for refinement only when it is off f = 0 by more than this many noise sigmas, and
+/// when none of its kRefineCreaseNeighbours nearest samples has a normal line more than acos
+/// kRefineCreaseCos (45 degrees) from its own.
+constexpr double kRefineNoiseSigmas = 3.0;
+/// ... and when at least this many of those neighbours ask too.
+constexpr int kRefineAgreeing = 3;
+/// ... or when grad f is more than acos kRefineNormalCos from its normal (a part thinner than the
+/// cells: its two sides' samples cannot both be matched).
+constexpr double kRefineNormalCos = 0.9;
+constexpr int kRefineCreaseNeighbours = 8;
+constexpr double kRefineCreaseCos = 0.7;
 /// The automatic levels' coarsest level has at most this many cells (levelsFor).
 constexpr int kAutoCoarsestCells = 32;
 
@@ -144,6 +162,11 @@ validate (const TVSplineParameters& p)
     return Status::failure ("padding must be in [0, 1]");
   if (p.sampling < 1 || p.sampling > 8)
     return Status::failure ("sampling must be in [1, 8]");
+  if (p.refine_levels < 0 || p.refine_levels > 4)
+    return Status::failure ("refine levels must be in [0, 4]");
+  if (!(p.refine_distance > 0.0 && std::isfinite (p.refine_distance)) ||
+      !(p.refine_min_fraction >= 0.0 && p.refine_min_fraction < 1.0))
+    return Status::failure ("refine distance must be > 0 and the refine fraction in [0, 1)");
   if (p.active_margin > 64)
     return Status::failure ("active margin must be <= 64 cells (< 0: whole box)");
   if (p.projection_iterations < 0)
@@ -157,10 +180,11 @@ validate (const TVSplineParameters& p)
 
 namespace {
 
-/** solveTVSpline at a given resolution (p.resolution > 0); \a spacing: nearestSpacing of the points (the caller has it). */
+/** solveTVSpline at a given resolution (p.resolution > 0); \a spacing: nearestSpacing of the points (the caller has
+  * it), \a estimate: estimateTVSplineBytes (a refinement level must fit beside it). */
 Status
 solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                   double spacing, const TVSplineParameters& p, TVSplineResult& result,
+                   const NeighborSearch& search, double spacing, double sigma, double estimate, const TVSplineParameters& p, TVSplineResult& result,
                    const ProgressCallback& progress)
 {
   openvdb::initialize ();
@@ -210,6 +234,38 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
 
   const std::vector<Eigen::Vector3d>* fit_normals = &normals;
   std::vector<Eigen::Vector3d> reversed;
+  // A fixed pseudo-random subset of max_points_per_cell samples per surface cell of side h (false:
+  // every sample; the subset would be under 64).
+  auto levelSubset = [&] (double h, const std::vector<Eigen::Vector3d>& nrm, std::vector<Eigen::Vector3d>& sub_points,
+                          std::vector<Eigen::Vector3d>& sub_normals) {
+    sub_points.clear ();
+    sub_normals.clear ();
+    if (!(p.max_points_per_cell > 0.0 && spacing > 0.0))
+      return false;
+    const double keep = 4.0 * p.max_points_per_cell * (spacing / h) * (spacing / h);
+    if (keep >= 1.0)
+      return false;
+    const auto threshold = static_cast<std::uint64_t> (keep * 18446744073709551615.0);
+    for (std::size_t i = 0; i < points.size (); ++i)
+      if (mixBits (i) < threshold)
+      {
+        sub_points.push_back (points[i]);
+        sub_normals.push_back (nrm[i]);
+      }
+    return sub_points.size () >= 64;
+  };
+  // Components and unsupported ones of level l's zero set, sampled once per cell (counts only).
+  auto diagnose = [&] (int l, const std::vector<Eigen::Vector3d>& fitted, TVSplineLevelStatistics& stats) {
+    const double h = hierarchy.levels[l].h;
+    IndexedMesh coarse_mesh;
+    openvdb::FloatGrid::Ptr g = detail::sampleZeroSet (hierarchy, l, h, 3.0 * h);
+    meshNarrowBand (*g, coarse_mesh);
+    std::vector<int> label;
+    std::vector<char> unsupported;
+    stats.components = countUnsupported (coarse_mesh, fitted, p.support_distance * h, p.min_support_points,
+                                         p.min_support_fraction, label, unsupported);
+    stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
+  };
   double done = 0.0, total = 0.0;
   for (int l = 0; l < levels; ++l)
     total += std::pow (8.0, l);
@@ -242,24 +298,10 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     const std::vector<Eigen::Vector3d>* level_points = &points;
     const std::vector<Eigen::Vector3d>* level_normals = fit_normals;
     std::vector<Eigen::Vector3d> subset_points, subset_normals;
-    if (p.max_points_per_cell > 0.0 && spacing > 0.0)
+    if (levelSubset (spline.h, *fit_normals, subset_points, subset_normals))
     {
-      const double keep = 4.0 * p.max_points_per_cell * (spacing / spline.h) * (spacing / spline.h);
-      if (keep < 1.0)
-      {
-        const auto threshold = static_cast<std::uint64_t> (keep * 18446744073709551615.0);
-        for (std::size_t i = 0; i < points.size (); ++i)
-          if (mixBits (i) < threshold)
-          {
-            subset_points.push_back (points[i]);
-            subset_normals.push_back ((*fit_normals)[i]);
-          }
-        if (subset_points.size () >= 64)
-        {
-          level_points = &subset_points;
-          level_normals = &subset_normals;
-        }
-      }
+      level_points = &subset_points;
+      level_normals = &subset_normals;
     }
     stats.points = level_points->size ();
     Level level (spline, *level_points, *level_normals, p, stats.alpha, stats.lambda);
@@ -291,38 +333,142 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     // Sheets at the coarser levels: the level's zero set sampled once per cell (cheap next to the
     // solve), components counted, nothing removed. The finest level gets the final mesh's counts.
     if (l + 1 < levels && p.level_diagnostics)
+      diagnose (l, *level_points, stats);
+    result.levels.push_back (stats);
+  }
+
+  // Local refinement: a finer level around the samples the finest one leaves off its f = 0.
+  const double h_uniform = hierarchy.levels.back ().h;
+  const std::size_t limit = memoryLimit (p.max_memory);
+  for (int r = 0; r < p.refine_levels; ++r)
+  {
+    const int below_index = static_cast<int> (hierarchy.levels.size ()) - 1;
+    const SplineLevel& below = hierarchy.levels.back ();
+    // Off f = 0 by more than refine_distance cells and than the noise, and not on a crease (a
+    // spline has none at any cell size: finer cells there only grow spikes; fandisk-clean).
+    const double off = std::max (p.refine_distance * below.h, kRefineNoiseSigmas * sigma);
+    std::vector<char> asks (points.size (), 0);
+    detail::parallelFor (static_cast<long> (points.size ()), [&] (long i) {
+      Eigen::Vector3d g;
+      const double f = hierarchy.evaluate (points[i], &g);
+      const double gn = g.norm ();
+      if (std::abs (f) <= off * gn && g.dot ((*fit_normals)[i]) >= kRefineNormalCos * gn)
+        return;
+      thread_local std::vector<int> idx;
+      thread_local std::vector<double> sqd;
+      search.knn (points[i], kRefineCreaseNeighbours, idx, sqd);
+      for (int j : idx)
+        if (std::abs ((*fit_normals)[j].dot ((*fit_normals)[i])) < kRefineCreaseCos)
+          return; // (nearly opposite normals: the other side of a thin part, which does ask)
+      asks[i] = 1;
+    }, 256);
+    // Kept when enough of its nearest samples ask too: detail the cells miss is a patch of the
+    // surface, noise scatters single samples (bunny00-noise: 5 % asked, spread over 14 % of the
+    // cells at 128, and its solve took 9 times the uniform levels').
+    std::vector<char> kept (points.size (), 0);
+    detail::parallelFor (static_cast<long> (points.size ()), [&] (long i) {
+      if (!asks[i])
+        return;
+      thread_local std::vector<int> idx;
+      thread_local std::vector<double> sqd;
+      search.knn (points[i], kRefineCreaseNeighbours, idx, sqd);
+      int with = 0;
+      for (int j : idx)
+        with += j != i && asks[j];
+      kept[i] = with >= kRefineAgreeing;
+    }, 256);
+    std::vector<Eigen::Vector3d> asking;
+    for (std::size_t i = 0; i < points.size (); ++i)
+      if (kept[i])
+        asking.push_back (points[i]);
+    const double need = std::max<double> (p.refine_min_points, p.refine_min_fraction * points.size ());
+    if (static_cast<double> (asking.size ()) < need)
+      break;
+    const auto t_level = Clock::now ();
+    SplineLevel fine;
+    fine.reset (below.origin, 0.5 * below.h, {2 * below.cells[0], 2 * below.cells[1], 2 * below.cells[2]});
+    const std::size_t active_blocks = detail::chooseActiveBlocks (below, fine, asking, kRefineMargin);
+    // What it adds (doc/ARCHITECTURE.md "Memory"): the level's stored coefficients and solver
+    // vectors, the split Bregman variables of its cells, and the mesh at half the voxel on the
+    // whole surface (3 times more surface voxels than before).
+    const double cells_active = static_cast<double> (active_blocks) * SplineLevel::kBlock * SplineLevel::kBlock * SplineLevel::kBlock;
+    const double surface_cells = 4.0 * static_cast<double> (points.size ()) * std::pow (spacing / below.h, 2.0);
+    const double bytes = kRefineBytesPerCoefficient * static_cast<double> (fine.coef.size ()) +
+                         kRefineBytesPerCell * cells_active + kRefineBytesPerMeshCell * 3.0 * surface_cells;
+    if (limit > 0 && bytes + estimate > static_cast<double> (limit))
     {
-      IndexedMesh coarse_mesh;
-      openvdb::FloatGrid::Ptr g = detail::sampleZeroSet (hierarchy, l, spline.h, 3.0 * spline.h);
-      meshNarrowBand (*g, coarse_mesh);
-      std::vector<int> label;
-      std::vector<char> unsupported;
-      stats.components = countUnsupported (coarse_mesh, *level_points, p.support_distance * spline.h, p.min_support_points,
-                                           p.min_support_fraction, label, unsupported);
-      stats.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
+      result.refinement_skipped_bytes = bytes;
+      break;
     }
+    if (!detail::subdivideInto (below, fine))
+      return Status::failure ("internal error: a TVSpline refinement level reaches coefficients its coarser level does not store");
+    if (p.level_diagnostics && r == 0)
+      diagnose (below_index, points, result.levels.back ());
+    hierarchy.levels.push_back (std::move (fine));
+    SplineLevel& spline = hierarchy.levels.back ();
+    TVSplineLevelStatistics stats;
+    stats.refinement = true;
+    stats.refine_samples = asking.size ();
+    stats.resolution = result.levels.back ().resolution * 2;
+    stats.cells = spline.cells;
+    stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
+    stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
+    // The level's samples in the cells it covers; the data terms weighted as in a fit of them all.
+    std::vector<Eigen::Vector3d> subset_points, subset_normals, level_points, level_normals;
+    const bool subset = levelSubset (spline.h, *fit_normals, subset_points, subset_normals);
+    const std::vector<Eigen::Vector3d>& from_points = subset ? subset_points : points;
+    const std::vector<Eigen::Vector3d>& from_normals = subset ? subset_normals : *fit_normals;
+    for (std::size_t i = 0; i < from_points.size (); ++i)
+    {
+      int c[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        double t;
+        c[a] = detail::locate (from_points[i][a], spline.origin[a], spline.h, spline.cells[a], t);
+      }
+      if (spline.coversCell (c[0], c[1], c[2]))
+      {
+        level_points.push_back (from_points[i]);
+        level_normals.push_back (from_normals[i]);
+      }
+    }
+    stats.points = level_points.size ();
+    Level level (spline, level_points, level_normals, p, stats.alpha, stats.lambda,
+                 static_cast<double> (from_points.size ()));
+    stats.active_fraction = level.activeFraction ();
+    stats.stored_coefficients = spline.coef.size ();
+    if (p.iterations_fine > 0 && !level_points.empty ())
+    {
+      Status s = level.solve (spline.coef, p.iterations_fine, stats, [&] (double f) {
+        return report (0.9, "refine " + std::to_string (stats.resolution) + " (" + std::to_string (static_cast<int> (100 * f)) + "%)");
+      });
+      if (!s.ok)
+        return s;
+    }
+    stats.seconds = secondsSince (t_level);
     result.levels.push_back (stats);
   }
   const SplineLevel& spline = hierarchy.levels.back ();
+  const int top = static_cast<int> (hierarchy.levels.size ()) - 1;
   result.solve_seconds = secondsSince (t_solve);
 
   if (!report (0.9, "mesh"))
     return Status::failure ("cancelled");
   const auto t_mesh = Clock::now ();
   const double voxel = spline.h / p.sampling;
-  openvdb::FloatGrid::Ptr grid = detail::sampleZeroSet (hierarchy, levels - 1, voxel, 3.0 * voxel);
+  openvdb::FloatGrid::Ptr grid = detail::sampleZeroSet (hierarchy, top, voxel, 3.0 * voxel);
   meshNarrowBand (*grid, result.mesh);
   if (result.mesh.empty ())
     return Status::failure ("f has no zero level set inside the box");
 
-  // Bubbles under two spline cells across are below what the spline resolves (noise leaves a few
-  // next to the surface).
-  result.small_components = removeSmallComponents (result.mesh, 2.0 * spline.h);
+  // Bubbles under two spline cells (of the uniform finest level) across are below what the spline
+  // resolves (noise leaves a few next to the surface).
+  result.small_components = removeSmallComponents (result.mesh, 2.0 * h_uniform);
   // Spurious sheets and outlier bubbles: components too few input points support.
   {
     std::vector<int> label;
     std::vector<char> unsupported;
-    const std::size_t n = countUnsupported (result.mesh, points, p.support_distance * spline.h, p.min_support_points,
+    const std::size_t n = countUnsupported (result.mesh, points, p.support_distance * h_uniform, p.min_support_points,
                                             p.min_support_fraction, label, unsupported);
     result.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
     if (p.remove_unsupported && result.unsupported_components < n)
@@ -409,7 +555,8 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     return Status::failure (memoryRefusal (estimate, p.resolution, limit, p.max_memory > 0, fit,
                                            fit > 0 ? estimateTVSplineBytes (points.size (), spacing, hi - lo, q) : 0.0));
   }
-  const Status s = solveAtResolution (points, normals, spacing, p, result, progress);
+  const double sigma = p.refine_levels > 0 ? (choice.resolution > 0 ? choice.sigma : estimateNoise (points, search).sigma) : 0.0;
+  const Status s = solveAtResolution (points, normals, search, spacing, sigma, estimate, p, result, progress);
   result.resolution_choice = choice;
   result.resolution = p.resolution;
   result.estimated_bytes = estimate;

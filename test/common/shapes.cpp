@@ -290,6 +290,33 @@ box (const Eigen::Vector3d& half)
   return s;
 }
 
+Shape
+sphereWithFin (double radius, const Eigen::Vector3d& fin_half)
+{
+  const Shape ball = sphere (radius);
+  const Shape fin = box (fin_half);
+  Shape s;
+  s.name = "sphere with fin";
+  s.sdf = [ball, fin] (const Eigen::Vector3d& x) { return std::min (ball.sdf (x), fin.sdf (x)); };
+  s.sample = [ball, fin, radius, fin_half] (int n, std::uint32_t seed) {
+    // Each part drawn in proportion to its whole area, then its samples inside the other dropped.
+    const double a_ball = 4.0 * kPi * radius * radius;
+    const double a_fin = 8.0 * (fin_half.x () * fin_half.y () + fin_half.y () * fin_half.z () + fin_half.x () * fin_half.z ());
+    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_fin)));
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    const auto on_ball = ball.sample (n_ball, seed); // held: a range-for over *sample () dangles
+    const auto on_fin = fin.sample (n - n_ball, seed + 1);
+    for (const auto& p : *on_ball)
+      if (fin.sdf (p.getVector3fMap ().cast<double> ()) > 0.0)
+        cloud->push_back (p);
+    for (const auto& p : *on_fin)
+      if (ball.sdf (p.getVector3fMap ().cast<double> ()) > 0.0)
+        cloud->push_back (p);
+    return cloud;
+  };
+  return s;
+}
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud)
 {

@@ -42,6 +42,10 @@ Shape sphereWithoutCaps (double cut = 0.92);
   * face normals (genus 0); a small half extent makes a thin plate. */
 Shape box (const Eigen::Vector3d& half);
 
+/** A sphere of \a radius at the origin joined by a box of half extents \a fin_half centred there
+  * (a thin one: a fin through the sphere, sticking out of it; genus 0, volume not set). */
+Shape sphereWithFin (double radius, const Eigen::Vector3d& fin_half);
+
 /** The cloud moved by \a offset (normals kept). */
 pcl::PointCloud<pcl::PointNormal>::Ptr translated (const pcl::PointCloud<pcl::PointNormal>& cloud,
                                                    const Eigen::Vector3d& offset);

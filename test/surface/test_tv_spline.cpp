@@ -2,6 +2,7 @@
 #include "shapes.h"
 
 #include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/grid/implicit_field.h>
 #include <pcl_ext/tv_spline/solver.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 #include <pcl_ext/surface/tv_spline.h>
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -562,4 +564,95 @@ TEST (TVSpline, MissingNormalsAndBadInputAreRejected)
     p.z = 0.0f;
   tvs.reconstruct (mesh);
   EXPECT_TRUE (mesh.polygons.empty ());
+}
+
+// ---- local refinement -------------------------------------------------------------------------
+
+namespace {
+
+/// A fin kFinCells uniform cells thick through a sphere, at kFinResolution cells.
+constexpr int kFinResolution = 32;
+constexpr double kFinCells = 0.6;
+/// Samples farther than this (cells) from f = 0 ask for the finer level: below the default, so that
+/// the refinement covers the fin's faces, not only its rim.
+constexpr double kFinRefineDistance = 0.02;
+/// A memory limit this many times the uniform levels' estimate: the refinement does not fit.
+constexpr double kUniformOnlyLimit = 1.01;
+/// The refined level covers at most this share of the box's cells.
+constexpr double kRefinedFraction = 0.2;
+/// Mean distance of the samples to the mesh with refinement over that without (at most; measured
+/// 0.37).
+constexpr double kRefinedMeanRatio = 0.6;
+
+/// Mean distance of \a samples to \a mesh (world units; the mesh's distance field on voxels of
+/// side \a voxel).
+double
+meanDistance (const IndexedMesh& mesh, const pcl::PointCloud<pcl::PointNormal>& samples, double voxel)
+{
+  const pcl_ext::numerics::ImplicitField d = pcl_ext::numerics::ImplicitField::fromMesh (
+    mesh, openvdb::math::Transform::createLinearTransform (voxel), 4.0f, pcl_ext::numerics::Frame {});
+  double sum = 0.0;
+  for (const auto& p : samples)
+    sum += std::abs (d.signedDistance (p.getVector3fMap ().cast<double> ()));
+  return sum / static_cast<double> (samples.size ());
+}
+
+} // namespace
+
+// The refined level is solved around the samples that ask for it only (here a refine distance
+// below the default, so that the fin asks), and f stays one spline
+// sampled on one grid: the mesh is closed and manifold across the refinement boundary.
+TEST (TVSpline, RefinementAroundAThinFinIsLocalCloserToTheSamplesAndWatertight)
+{
+  // Sphere of radius 0.5, fin 1.8 x 1.8 wide: the box's longest side is 1.8.
+  const double h = 1.8 / kFinResolution;
+  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinCells * h));
+  const auto cloud = shape.sample (40000, kSeed);
+
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (kFinResolution);
+  tvs.setRefineLevels (0);
+  const IndexedMesh uniform = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (uniform), 0);
+  for (const auto& level : tvs.getLevelStatistics ())
+    EXPECT_FALSE (level.refinement);
+
+  tvs.setRefineLevels (1);
+  tvs.setRefineDistance (kFinRefineDistance);
+  const IndexedMesh refined = run (cloud, tvs);
+  // Watertight, manifold, one outward component. (Not the genus: the refined fit of this fin has
+  // one handle, chi 0 — doc/TV_SPLINE.md "Local refinement" says why that keeps it off by default.)
+  const MeshTopology topo = analyzeMesh (refined);
+  EXPECT_TRUE (topo.closed ());
+  EXPECT_TRUE (topo.manifold ());
+  EXPECT_EQ (topo.inconsistent_edges, 0u);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_GT (topo.signed_volume, 0.0);
+  RecordProperty ("refined_euler", std::to_string (topo.euler));
+  const auto& levels = tvs.getLevelStatistics ();
+  ASSERT_FALSE (levels.empty ());
+  ASSERT_TRUE (levels.back ().refinement) << "the fin's samples ask for a finer level";
+  EXPECT_EQ (levels.back ().resolution, 2 * kFinResolution);
+  EXPECT_GT (levels.back ().refine_samples, 0u);
+  EXPECT_LT (levels.back ().active_fraction, kRefinedFraction) << "refined around the samples that asked only";
+  const double mean_uniform = meanDistance (uniform, *cloud, h / 8.0);
+  const double mean_refined = meanDistance (refined, *cloud, h / 8.0);
+  EXPECT_LE (mean_refined, kRefinedMeanRatio * mean_uniform);
+  RecordProperty ("mean_distance_uniform", std::to_string (mean_uniform));
+  RecordProperty ("mean_distance_refined", std::to_string (mean_refined));
+  std::printf ("refined around %zu samples (%.1f %% of the cells); mean distance of the samples %.3g -> %.3g cells\n",
+               levels.back ().refine_samples, 100.0 * levels.back ().active_fraction, mean_uniform / h, mean_refined / h);
+
+  // A limit the uniform levels fit under but the refinement does not: skipped, said, still a mesh.
+  const double estimate = tvs.getLastResult ().estimated_bytes;
+  ASSERT_GT (estimate, 0.0);
+  tvs.setMaxMemory (static_cast<std::size_t> (estimate * kUniformOnlyLimit));
+  const IndexedMesh limited = run (cloud, tvs);
+  expectClosedManifold (analyzeMesh (limited), 0);
+  EXPECT_FALSE (tvs.getLevelStatistics ().back ().refinement);
+  EXPECT_GT (tvs.getLastResult ().refinement_skipped_bytes, 0.0);
+  bool said = false;
+  for (const std::string& w : tvs.getLastWarnings ())
+    said = said || w.find ("refinement was skipped") != std::string::npos;
+  EXPECT_TRUE (said) << "the skipped refinement is a warning";
 }

@@ -71,6 +71,14 @@ public:
     * most 32 cells; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
+  /** \brief Local refinement after the uniform levels: up to \a n levels of cells half as large,
+    * solved only around the samples the level below leaves farther than getRefineDistance () of its
+    * cells from the surface (TVSplineParameters::refine_levels). Default 0 (uniform levels only). */
+  void setRefineLevels (int n) { params_.refine_levels = n; }
+  int getRefineLevels () const { return params_.refine_levels; }
+  /** \brief The distance (in cells of the level below) from which a sample asks for refinement. Default 0.1. */
+  void setRefineDistance (double cells) { params_.refine_distance = cells; }
+  double getRefineDistance () const { return params_.refine_distance; }
   /** \brief Weight of the normal term; <= 0 automatic (see Parameters). Default -1. */
   void setAlpha (double a) { params_.alpha = a; }
   double getAlpha () const { return params_.alpha; }

@@ -167,6 +167,25 @@ struct TVSplineParameters
     * largest cost. Default 128 (the 50 000-sample corpus inputs have at most about 90 per cell
     * at their coarsest level, so their fits are unchanged); 0: every sample at every level. */
   double max_points_per_cell = 128.0;
+  /** Local refinement, after the uniform levels (resolution): up to refine_levels more levels,
+    * each with cells half the size of the one below, stored and solved only around the samples
+    * that ask for it, within 3 cells of them. A sample asks when the level below leaves it
+    * farther than max(refine_distance cells, 3 noise sigmas) from f = 0 (|f| / |grad f|) or with
+    * grad f more than 25 degrees from its normal, when no normal line among its 8 nearest samples
+    * is more than 45 degrees from its own (not on a crease: a spline has none at any cell size,
+    * finer cells there grow spikes; fandisk-clean), and when at least 3 of those 8 ask too (noise
+    * scatters single samples). The level fits the samples of its cells, weighted as in a fit of
+    * all of them (its data terms divided by the level's whole sample count). f stays one C2
+    * spline (the refined level's coefficients that reach uncovered cells keep their subdivided
+    * values) and the mesh samples it at the finest voxel on one grid, so no crack opens at a
+    * refinement boundary. A level is built only when at least max(refine_min_points,
+    * refine_min_fraction x N) samples ask, and skipped (with a warning) when its memory, known once
+    * its blocks are, exceeds the limit. Defaults 0 (off), 0.1, 16, 0.001: on the corpus it fixed
+    * no input's topology and broke some (doc/TUNING.md "TVSpline local refinement"). */
+  int refine_levels = 0;
+  double refine_distance = 0.1;
+  std::size_t refine_min_points = 16;
+  double refine_min_fraction = 0.001;
   /** Split Bregman penalty mu, in multiples of lambda. Default 10. */
   double mu_factor = 10.0;
   /** Split Bregman iterations at the coarsest level / at each finer level. Default 30 / 5. The
@@ -243,6 +262,10 @@ struct TVSplineLevelStatistics
     * sub-resolution bubbles and before that of the unsupported components. */
   std::size_t components = 0, unsupported_components = 0;
   std::size_t removed_components = 0; ///< unsupported components removed (finest level only)
+  /** A local refinement level (refine_levels): the samples that asked for it (farther than
+    * refine_distance cells of the level below from its f = 0). */
+  bool refinement = false;
+  std::size_t refine_samples = 0;
   double seconds = 0.0;
 };
 
@@ -275,6 +298,9 @@ struct TVSplineResult
   bool normals_inward = false;
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  /** A refinement level that asked for more than the memory limit and was not built: its
+    * estimate in bytes (0: none skipped). The result is the coarser levels' f. */
+  double refinement_skipped_bytes = 0.0;
   bool cancelled = false;
 };
 
