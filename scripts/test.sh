@@ -2,10 +2,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # The whole test suite, in three stages (2 build jobs):
 #   1. Release build in BUILD_DIR (default build/) and every ctest test (unit, CLI, fault sweep,
-#      viewer, consumer), two at a time;
+#      viewer, consumer, headless), two at a time;
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/ (no viewer, no bench) and
-#      the same tests but the viewer and consumer ones, plus the headless one (this build has no
-#      viewer): any report fails the test;
+#      the same tests but the viewer, consumer and headless ones: any report fails the test;
 #   3. libFuzzer on every reader (scripts/fuzz.sh, FUZZ_SECONDS per reader, default 30, two readers
 #      at a time): its regressions first, then fuzzing from the seeds; any finding fails.
 # usage: scripts/test.sh [BUILD_DIR]
@@ -35,7 +34,7 @@ if [[ " $stages " == *" 2 "* ]]; then
   # (test/CMakeLists.txt gives each test 1500 s here: the heaviest take minutes under ASan.)
   ASAN_OPTIONS=detect_leaks=0:alloc_dealloc_mismatch=0:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j2 -E '^(consumer|view\.)'
+    ctest --test-dir build-asan --output-on-failure -j2 -E '^(consumer|headless|view\.)'
 fi
 
 if [[ " $stages " == *" 3 "* ]]; then

@@ -71,11 +71,8 @@ if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
 endif()
 add_test(NAME consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(consumer PROPERTIES TIMEOUT 900)
-# The build without the viewer (PCL_EXT_WITH_VIEWER=OFF): registered in such a build only (the
-# sanitizer stage of scripts/test.sh is one), and it checks that build's own pcd_to_mesh; a third
-# tree built just for it cost a full library build in every CI run.
-if(TARGET pcd_to_mesh AND NOT PCL_EXT_WITH_VIEWER)
-  add_test(NAME headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/headless/run_headless_test.sh
-                                 $<TARGET_FILE:pcd_to_mesh>)
-  set_tests_properties(headless PROPERTIES TIMEOUT 600)
-endif()
+# The build without the viewer (PCL_EXT_WITH_VIEWER=OFF) in a temporary tree: pcd_to_mesh only.
+# (Not the sanitizer stage's own viewer-less build: its tools keep every library PCL's link line
+# names, X11 and VTK rendering among them, so the check would not hold there.)
+add_test(NAME headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/headless/run_headless_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(headless PROPERTIES TIMEOUT 1500)

@@ -1,21 +1,27 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# The build without the viewer (-DPCL_EXT_WITH_VIEWER=OFF): checks that its pcd_to_mesh links no
-# X11 and no VTK OpenGL rendering, that no mesh_viewer was built beside it, that it reconstructs a
-# sphere, and that it refuses -screenshot / -view in one line without writing.
-# usage: test/headless/run_headless_test.sh PCD_TO_MESH
+# The build without the viewer (-DPCL_EXT_WITH_VIEWER=OFF): configures the source tree into a
+# temporary directory, builds pcd_to_mesh alone, and checks that it links no X11 and no VTK OpenGL
+# rendering, reconstructs a sphere, and refuses -screenshot / -view in one line without writing.
+# usage: test/headless/run_headless_test.sh SOURCE_DIR
 set -euo pipefail
 
-if [[ $# -ne 1 || ! -x $1 ]]; then
-  echo "usage: $0 PCD_TO_MESH (built with -DPCL_EXT_WITH_VIEWER=OFF)" >&2
+if [[ $# -ne 1 || ! -f $1/CMakeLists.txt ]]; then
+  echo "usage: $0 SOURCE_DIR" >&2
   exit 2
 fi
-tool=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+src=$(cd "$1" && pwd)
 work=$(mktemp -d "${TMPDIR:-/tmp}/pcl_ext_headless.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL [headless]: $*" >&2; exit 1; }
 
-[[ ! -e $(dirname "$tool")/mesh_viewer ]] || fail "mesh_viewer built without the viewer"
+cmake -S "$src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DPCL_EXT_WITH_VIEWER=OFF \
+  -DPCL_EXT_BUILD_TESTS=OFF -DPCL_EXT_BUILD_BENCH=OFF >"$work/configure.log" ||
+  { cat "$work/configure.log"; fail "configure"; }
+cmake --build "$work/build" -j2 --target pcd_to_mesh >"$work/build.log" ||
+  { tail -40 "$work/build.log"; fail "build"; }
+tool=$work/build/apps/pcd_to_mesh
+[[ ! -e $work/build/apps/mesh_viewer ]] || fail "mesh_viewer built without the viewer"
 if ldd "$tool" | grep -E 'libX11|libvtkRenderingOpenGL2|libpcl_visualization'; then
   fail "pcd_to_mesh links X11 or VTK OpenGL rendering"
 fi
