@@ -180,8 +180,8 @@ struct TVSplineParameters
     * values) and the mesh samples it at the finest voxel on one grid, so no crack opens at a
     * refinement boundary. A level is built only when at least max(refine_min_points,
     * refine_min_fraction x N) samples ask, and skipped (with a warning) when its memory, known once
-    * its blocks are, exceeds the limit. Defaults 0 (off), 0.1, 16, 0.001: on the corpus it fixed
-    * no input's topology and broke some (doc/TUNING.md "TVSpline local refinement"). */
+    * its blocks are, exceeds the limit. Defaults 0 (off), 0.1, 16, 0.001: on the corpus it made
+    * 2 inputs correct and 3 wrong, 78 of 96 against 79 (doc/TUNING.md "refine_levels"). */
   int refine_levels = 0;
   double refine_distance = 0.1;
   std::size_t refine_min_points = 16;
