@@ -56,7 +56,9 @@ if(TARGET pcd_to_mesh AND TARGET sample_mesh)
   # Hostile files, lying headers, bad arguments, signals, full disk, concurrent writers: one row each.
   add_test(NAME faults.sweep
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/fault_sweep.sh $<TARGET_FILE:pcd_to_mesh> $<TARGET_FILE:sample_mesh>)
-  set_tests_properties(faults.sweep PROPERTIES TIMEOUT 1800)
+  # COST: started first under ctest -j2 on a clean tree (no timing history; ctest otherwise runs
+  # in declaration order and the longest test, last, ran alone: 765 s under ASan).
+  set_tests_properties(faults.sweep PROPERTIES TIMEOUT 1800 COST 1000)
 endif()
 # Viewer tests: pcd_to_mesh -screenshot / -view and mesh_viewer, rendered under xvfb-run.
 if(TARGET pcd_to_mesh AND TARGET mesh_viewer AND TARGET png_stats)
@@ -75,4 +77,4 @@ set_tests_properties(consumer PROPERTIES TIMEOUT 900)
 # (Not the sanitizer stage's own viewer-less build: its tools keep every library PCL's link line
 # names, X11 and VTK rendering among them, so the check would not hold there.)
 add_test(NAME headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/headless/run_headless_test.sh ${PROJECT_SOURCE_DIR})
-set_tests_properties(headless PROPERTIES TIMEOUT 1500)
+set_tests_properties(headless PROPERTIES TIMEOUT 1500 COST 900)
