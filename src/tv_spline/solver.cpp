@@ -347,16 +347,27 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     // Off f = 0 by more than refine_distance cells and than the noise, and not on a crease (a
     // spline has none at any cell size: finer cells there only grow spikes; fandisk-clean).
     const double off = std::max (p.refine_distance * below.h, kRefineNoiseSigmas * sigma);
-    std::vector<char> asks (points.size (), 0);
+    std::vector<char> off_surface (points.size (), 0);
     detail::parallelFor (static_cast<long> (points.size ()), [&] (long i) {
       Eigen::Vector3d g;
       const double f = hierarchy.evaluate (points[i], &g);
       const double gn = g.norm ();
-      if (std::abs (f) <= off * gn && g.dot ((*fit_normals)[i]) >= kRefineNormalCos * gn)
-        return;
+      off_surface[i] = !(std::abs (f) <= off * gn && g.dot ((*fit_normals)[i]) >= kRefineNormalCos * gn);
+    }, 1024);
+    std::vector<int> candidates;
+    for (std::size_t i = 0; i < points.size (); ++i)
+      if (off_surface[i])
+        candidates.push_back (static_cast<int> (i));
+    // The candidates' nearest samples, searched once for both rules below (-1: fewer found).
+    const int k = kRefineCreaseNeighbours;
+    std::vector<int> near (candidates.size () * k, -1);
+    std::vector<char> asks (points.size (), 0);
+    detail::parallelFor (static_cast<long> (candidates.size ()), [&] (long c) {
+      const int i = candidates[c];
       thread_local std::vector<int> idx;
       thread_local std::vector<double> sqd;
-      search.knn (points[i], kRefineCreaseNeighbours, idx, sqd);
+      search.knn (points[i], k, idx, sqd);
+      std::copy_n (idx.begin (), std::min<std::size_t> (idx.size (), k), near.begin () + c * k);
       for (int j : idx)
         if (std::abs ((*fit_normals)[j].dot ((*fit_normals)[i])) < kRefineCreaseCos)
           return; // (nearly opposite normals: the other side of a thin part, which does ask)
@@ -366,15 +377,16 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     // surface, noise scatters single samples (bunny00-noise: 5 % asked, spread over 14 % of the
     // cells at 128, and its solve took 9 times the uniform levels').
     std::vector<char> kept (points.size (), 0);
-    detail::parallelFor (static_cast<long> (points.size ()), [&] (long i) {
+    detail::parallelFor (static_cast<long> (candidates.size ()), [&] (long c) {
+      const int i = candidates[c];
       if (!asks[i])
         return;
-      thread_local std::vector<int> idx;
-      thread_local std::vector<double> sqd;
-      search.knn (points[i], kRefineCreaseNeighbours, idx, sqd);
       int with = 0;
-      for (int j : idx)
-        with += j != i && asks[j];
+      for (int q = 0; q < k; ++q)
+      {
+        const int j = near[c * k + q];
+        with += j >= 0 && j != i && asks[j];
+      }
       kept[i] = with >= kRefineAgreeing;
     }, 256);
     std::vector<Eigen::Vector3d> asking;
