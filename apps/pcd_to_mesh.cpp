@@ -347,6 +347,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addDouble ("-refine_distance", tv.refine_distance,
                     {"D", "a sample farther than D cells from the level's surface asks for a finer level around it "
                           "(default " + n (tv.refine_distance) + ")"});
+  parser.addInt ("-sampling", tv.sampling,
+                 {"S", "mesh voxels per spline cell of the finest level, [1, 8] (default " + n (tv.sampling) + ")"});
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");

@@ -29,6 +29,8 @@ constexpr double kPlaneVoxels = 3.0;
 constexpr int kPlaneVoters = 8;
 /// Within the shell, a voxel behind this many of its nearest samples' planes is inside.
 constexpr int kShellVoters = 2;
+/// Beyond the shell, planes split with at least this many voters on each side do not decide.
+constexpr int kMixedVotes = 2;
 
 } // namespace
 
@@ -194,13 +196,23 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
           }
           const double d = std::sqrt (best) / h;
           // Near the samples: behind most of the nearest samples' planes (robust to a flipped
-          // normal); within the shell also where the planes disagree (a part thinner than the
-          // voxel, its two sides among the nearest samples), so that thin parts are not lost
-          // between voxel centres. Farther: |w| >= 1/2.
+          // normal) where they agree; within the shell also where the planes disagree (a part
+          // thinner than the voxel, its two sides among the nearest samples), so that thin parts
+          // are not lost between voxel centres. Farther, or split beyond the shell: |w| >= 1/2.
           const bool in_shell = d <= shell;
+          const bool mixed = behind >= kMixedVotes && voting - behind >= kMixedVotes;
           bool inside;
-          if (d <= kPlaneVoxels)
+          if (d <= kPlaneVoxels && (in_shell || !mixed))
             inside = 2 * behind > voting || (in_shell && behind >= kShellVoters);
+          else if (d <= kPlaneVoxels)
+          {
+            // Beyond the shell with the planes split (at least kMixedVotes on each side): the
+            // mouth of a narrow slot, where the lips' planes outvote the walls' and closed it
+            // over a cavity, a concave crease, a thin tip. The nearest planes are not the
+            // surface there; w, which sees all of it, decides.
+            ++blk.evaluations;
+            inside = std::abs (winding.evaluate (x)) >= 0.5;
+          }
           else
           {
             const double w = std::abs (winding.evaluate (x));

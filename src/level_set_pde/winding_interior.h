@@ -30,7 +30,8 @@ struct WindingInterior
 /** \brief The interior of oriented samples on the voxels of \a xform (voxel centres at integer
   * index coordinates, linear transform of voxel size h): every voxel within \a shell voxels of a
   * sample, the voxels within 3 voxels of a sample behind the tangent planes of most of their 8
-  * nearest samples (\a normals: unit, outward), and the other voxels where |w| >= 1/2.
+  * nearest samples (\a normals: unit, outward) when those planes agree (at most one voter on one
+  * side), and the other voxels - farther, or where the planes split - where |w| >= 1/2.
   *
   * Cells of an octree over the samples' box (padded by \a pad voxels) are visited coarse to fine,
   * level by level in parallel: a cell farther from every sample than its radius plus shell + 1

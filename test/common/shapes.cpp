@@ -317,6 +317,41 @@ sphereWithFin (double radius, const Eigen::Vector3d& fin_half)
   return s;
 }
 
+Shape
+sphereWithSlot (double radius, double gap)
+{
+  const Shape ball = sphere (radius);
+  const Eigen::Vector3d half (0.6 * radius, 1.2 * radius, 0.5 * gap), centre (0.6 * radius, 0.0, 0.0);
+  const Shape slab = box (half);
+  Shape s;
+  s.name = "sphere with slot";
+  s.sdf = [ball, slab, centre] (const Eigen::Vector3d& x) { return std::max (ball.sdf (x), -slab.sdf (x - centre)); };
+  s.sample = [ball, slab, centre, radius, half] (int n, std::uint32_t seed) {
+    // Each part drawn in proportion to its whole area; the ball's samples in the slab and the
+    // slab's outside the ball dropped, the slab's normals turned to face into the slot.
+    const double a_ball = 4.0 * kPi * radius * radius;
+    const double a_slab = 8.0 * (half.x () * half.y () + half.y () * half.z () + half.x () * half.z ());
+    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_slab)));
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    const auto on_ball = ball.sample (n_ball, seed); // held: a range-for over *sample () dangles
+    const auto on_slab = slab.sample (n - n_ball, seed + 1);
+    for (const auto& p : *on_ball)
+      if (slab.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
+        cloud->push_back (p);
+    for (auto p : *on_slab)
+    {
+      p.getVector3fMap () += centre.cast<float> ();
+      if (ball.sdf (p.getVector3fMap ().cast<double> ()) < 0.0)
+      {
+        p.getNormalVector3fMap () *= -1.f;
+        cloud->push_back (p);
+      }
+    }
+    return cloud;
+  };
+  return s;
+}
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud)
 {

@@ -46,6 +46,11 @@ Shape box (const Eigen::Vector3d& half);
   * (a thin one: a fin through the sphere, sticking out of it; genus 0, volume not set). */
 Shape sphereWithFin (double radius, const Eigen::Vector3d& fin_half);
 
+/** A sphere of \a radius at the origin with a slot \a gap wide cut into it: the slab |z| < gap / 2,
+  * 0 < x removed up to the centre (a mouth: a narrow opening between two lips that meet inside;
+  * genus 0, volume not set). */
+Shape sphereWithSlot (double radius, double gap);
+
 /** The cloud moved by \a offset (normals kept). */
 pcl::PointCloud<pcl::PointNormal>::Ptr translated (const pcl::PointCloud<pcl::PointNormal>& cloud,
                                                    const Eigen::Vector3d& offset);

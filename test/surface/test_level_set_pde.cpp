@@ -242,6 +242,39 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   EXPECT_LT (flow_topo.signed_volume, shape.volume - kCapVolumeMissed * caps);
 }
 
+TEST (LevelSetPDE, ANarrowSlotIsOpenOrFilledNeverClosedOverACavity)
+{
+  // A slot cut into a sphere up to its centre (a mouth). At its opening the nearest samples are
+  // the lips' and the slot walls': their tangent planes split on which side a voxel is, and where
+  // the lips' outvote the walls' the start closed the slot at its mouth, enclosing its inside as a
+  // cavity (measured before the winding number decided split votes: 2 initial components at
+  // 1.5 - 2.5 voxels, 16 000 samples). A slot kWideVoxels wide stays open (its volume is out of
+  // the solid); one kNarrowVoxels wide, below what the flow resolves, is filled whole. (Between
+  // them, at 3 voxels, the flow still bridges the walls in places: chi -6, a known limit.)
+  constexpr double kNarrowVoxels = 2.0, kWideVoxels = 4.0;
+  constexpr double kSlotVolumeShare = 0.25; ///< of the slot's volume, error of an open slot's solid
+  constexpr int kRes = 64, kSlotPoints = 16000;
+  const double pi = 3.14159265358979323846, h = 2.0 / kRes; // the unit sphere spans 2
+  for (const double voxels : {kNarrowVoxels, kWideVoxels})
+  {
+    SCOPED_TRACE ("slot " + std::to_string (voxels) + " voxels");
+    const double gap = voxels * h;
+    const t::Shape shape = t::sphereWithSlot (1.0, gap);
+    const auto cloud = shape.sample (kSlotPoints, kSeed);
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    const IndexedMesh mesh = run<pcl::PointNormal> (cloud, kRes, lsp);
+    EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
+    EXPECT_EQ (lsp.getLastResult ().initial_components, 1u) << "no cavity in the start";
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    if (voxels == kWideVoxels)
+    {
+      const double slot = 0.5 * pi * (gap - gap * gap * gap / 12.0); // {|z| < gap/2, x > 0} in the ball
+      EXPECT_NEAR (topo.signed_volume, 4.0 / 3.0 * pi - slot, kSlotVolumeShare * slot) << "the slot is open";
+    }
+  }
+}
+
 TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
 {
   // Noise of half the sample spacing: detected, smoothed by MLS, and the surface lands on the
