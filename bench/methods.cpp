@@ -222,14 +222,14 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
 }
 #endif
 
-// The local refinement, beside the default (which has none): the same run with one refinement level.
+// The runner-up of the default's local refinement: the same run with the uniform levels only.
 void
-runTVSplineRefine (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                   pcl::PolygonMesh& output, MethodReport& report)
+runTVSplineUniform (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                    pcl::PolygonMesh& output, MethodReport& report)
 {
-  MethodOptions refine = options;
-  refine.refine_levels = 1;
-  runTVSpline (input, has_normals, refine, output, report);
+  MethodOptions uniform = options;
+  uniform.refine_levels = 0;
+  runTVSpline (input, has_normals, uniform, output, report);
 }
 
 } // namespace
@@ -245,9 +245,9 @@ methods ()
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",
      runTVSpline},
-    {"tvspline_refine", false, false,
-     "pcl::TVSpline<pcl::PointNormal> as tvspline, with one local refinement level (setRefineLevels (1))",
-     runTVSplineRefine},
+    {"tvspline_uniform", false, false,
+     "pcl::TVSpline<pcl::PointNormal> as tvspline, without its local refinement level (setRefineLevels (0))",
+     runTVSplineUniform},
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},

@@ -61,6 +61,9 @@ constexpr int kRefineAgreeing = 3;
 constexpr double kRefineNormalCos = 0.9;
 constexpr int kRefineCreaseNeighbours = 8;
 constexpr double kRefineCreaseCos = 0.7;
+/// A refined level fits with the finest uniform level's alpha and this many times its lambda
+/// (doc/TUNING.md "refine_levels": 4 and 16 times the level's own weights were tried).
+constexpr double kRefineTVFactor = 4.0;
 /// The automatic levels' coarsest level has at most this many cells (levelsFor).
 constexpr int kAutoCoarsestCells = 32;
 
@@ -339,6 +342,7 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
 
   // Local refinement: a finer level around the samples the finest one leaves off its f = 0.
   const double h_uniform = hierarchy.levels.back ().h;
+  const double uniform_alpha = result.levels.back ().alpha, uniform_lambda = result.levels.back ().lambda;
   const std::size_t limit = memoryLimit (p.max_memory);
   for (int r = 0; r < p.refine_levels; ++r)
   {
@@ -423,8 +427,11 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     stats.refine_samples = asking.size ();
     stats.resolution = result.levels.back ().resolution * 2;
     stats.cells = spline.cells;
-    stats.alpha = p.alpha > 0.0 ? p.alpha : std::pow (p.alpha_length * std::max (spline.h, spacing), 2);
-    stats.lambda = p.lambda >= 0.0 ? p.lambda : p.lambda_ratio * stats.alpha;
+    // The weights of the finest uniform level, the total variation kRefineTVFactor times its:
+    // a refined level's own (alpha and lambda shrinking with h) fitted noise and thin parts with
+    // tiny handles between samples (dino-noise, dino-nonormals, triceratops-nonormals).
+    stats.alpha = uniform_alpha;
+    stats.lambda = kRefineTVFactor * uniform_lambda;
     // The level's samples in the cells it covers; the data terms weighted as in a fit of them all.
     std::vector<Eigen::Vector3d> subset_points, subset_normals, level_points, level_normals;
     const bool subset = levelSubset (spline.h, *fit_normals, subset_points, subset_normals);

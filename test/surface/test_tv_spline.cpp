@@ -581,8 +581,9 @@ constexpr double kUniformOnlyLimit = 1.01;
 /// The refined level covers at most this share of the box's cells.
 constexpr double kRefinedFraction = 0.2;
 /// Mean distance of the samples to the mesh with refinement over that without (at most; measured
-/// 0.37).
-constexpr double kRefinedMeanRatio = 0.6;
+/// 0.64 with the refined level's weights kept from the finest uniform level's, 0.37 with its own,
+/// which grew a handle there).
+constexpr double kRefinedMeanRatio = 0.75;
 
 /// Mean distance of \a samples to \a mesh (world units; the mesh's distance field on voxels of
 /// side \a voxel).
@@ -620,15 +621,10 @@ TEST (TVSpline, RefinementAroundAThinFinIsLocalCloserToTheSamplesAndWatertight)
   tvs.setRefineLevels (1);
   tvs.setRefineDistance (kFinRefineDistance);
   const IndexedMesh refined = run (cloud, tvs);
-  // Watertight, manifold, one outward component. (Not the genus: the refined fit of this fin has
-  // one handle, chi 0 — doc/TV_SPLINE.md "Local refinement" says why that keeps it off by default.)
+  // Watertight, manifold, one outward component of genus 0 across the refinement boundary. (With
+  // the refined level's own weights, alpha and lambda shrunk with its h, this fin got a handle.)
   const MeshTopology topo = analyzeMesh (refined);
-  EXPECT_TRUE (topo.closed ());
-  EXPECT_TRUE (topo.manifold ());
-  EXPECT_EQ (topo.inconsistent_edges, 0u);
-  EXPECT_EQ (topo.components, 1u);
-  EXPECT_GT (topo.signed_volume, 0.0);
-  RecordProperty ("refined_euler", std::to_string (topo.euler));
+  expectClosedManifold (topo, 0);
   const auto& levels = tvs.getLevelStatistics ();
   ASSERT_FALSE (levels.empty ());
   ASSERT_TRUE (levels.back ().refinement) << "the fin's samples ask for a finer level";

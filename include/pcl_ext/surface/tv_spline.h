@@ -73,7 +73,7 @@ public:
   int getLevels () const { return params_.levels; }
   /** \brief Local refinement after the uniform levels: up to \a n levels of cells half as large,
     * solved only around the samples the level below leaves farther than getRefineDistance () of its
-    * cells from the surface (TVSplineParameters::refine_levels). Default 0 (uniform levels only). */
+    * cells from the surface (TVSplineParameters::refine_levels). Default 1; 0: uniform levels only. */
   void setRefineLevels (int n) { params_.refine_levels = n; }
   int getRefineLevels () const { return params_.refine_levels; }
   /** \brief The distance (in cells of the level below) from which a sample asks for refinement. Default 0.1. */

@@ -175,14 +175,17 @@ struct TVSplineParameters
     * is more than 45 degrees from its own (not on a crease: a spline has none at any cell size,
     * finer cells there grow spikes; fandisk-clean), and when at least 3 of those 8 ask too (noise
     * scatters single samples). The level fits the samples of its cells, weighted as in a fit of
-    * all of them (its data terms divided by the level's whole sample count). f stays one C2
+    * all of them (its data terms divided by the level's whole sample count), with the finest
+    * uniform level's alpha and 4 times its lambda (its own, shrunk with h, fitted noise and thin
+    * parts with tiny handles between samples). f stays one C2
     * spline (the refined level's coefficients that reach uncovered cells keep their subdivided
     * values) and the mesh samples it at the finest voxel on one grid, so no crack opens at a
     * refinement boundary. A level is built only when at least max(refine_min_points,
     * refine_min_fraction x N) samples ask, and skipped (with a warning) when its memory, known once
-    * its blocks are, exceeds the limit. Defaults 0 (off), 0.1, 16, 0.001: on the corpus it made
-    * 2 inputs correct and 3 wrong, 78 of 96 against 79 (doc/TUNING.md "refine_levels"). */
-  int refine_levels = 0;
+    * its blocks are, exceeds the limit. Defaults 1, 0.1, 16, 0.001: on the corpus it refined 24
+    * of 96 inputs and made 2 of them correct, none wrong, 81 of 96 against 79 with 0 (uniform
+    * levels only; doc/TUNING.md "refine_levels"). */
+  int refine_levels = 1;
   double refine_distance = 0.1;
   std::size_t refine_min_points = 16;
   double refine_min_fraction = 0.001;
