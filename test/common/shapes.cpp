@@ -290,66 +290,62 @@ box (const Eigen::Vector3d& half)
   return s;
 }
 
-Shape
-sphereWithFin (double radius, const Eigen::Vector3d& fin_half)
-{
-  const Shape ball = sphere (radius);
-  const Shape fin = box (fin_half);
-  Shape s;
-  s.name = "sphere with fin";
-  s.sdf = [ball, fin] (const Eigen::Vector3d& x) { return std::min (ball.sdf (x), fin.sdf (x)); };
-  s.sample = [ball, fin, radius, fin_half] (int n, std::uint32_t seed) {
-    // Each part drawn in proportion to its whole area, then its samples inside the other dropped.
-    const double a_ball = 4.0 * kPi * radius * radius;
-    const double a_fin = 8.0 * (fin_half.x () * fin_half.y () + fin_half.y () * fin_half.z () + fin_half.x () * fin_half.z ());
-    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_fin)));
-    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-    const auto on_ball = ball.sample (n_ball, seed); // held: a range-for over *sample () dangles
-    const auto on_fin = fin.sample (n - n_ball, seed + 1);
-    for (const auto& p : *on_ball)
-      if (fin.sdf (p.getVector3fMap ().cast<double> ()) > 0.0)
-        cloud->push_back (p);
-    for (const auto& p : *on_fin)
-      if (ball.sdf (p.getVector3fMap ().cast<double> ()) > 0.0)
-        cloud->push_back (p);
-    return cloud;
-  };
-  return s;
-}
+namespace {
 
+/// A ball of \a radius at the origin and a box of half extents \a half centred at \a centre:
+/// their union, or with \a subtract the ball minus the box. Each part is drawn in proportion to its
+/// whole area, then the samples not on the result dropped (the box's inside the ball, for the
+/// difference, kept with their normals reversed to face out of the solid).
 Shape
-sphereWithSlot (double radius, double gap)
+ballAndBox (const std::string& name, double radius, const Eigen::Vector3d& half, const Eigen::Vector3d& centre,
+            bool subtract)
 {
   const Shape ball = sphere (radius);
-  const Eigen::Vector3d half (0.6 * radius, 1.2 * radius, 0.5 * gap), centre (0.6 * radius, 0.0, 0.0);
-  const Shape slab = box (half);
+  const Shape part = box (half);
   Shape s;
-  s.name = "sphere with slot";
-  s.sdf = [ball, slab, centre] (const Eigen::Vector3d& x) { return std::max (ball.sdf (x), -slab.sdf (x - centre)); };
-  s.sample = [ball, slab, centre, radius, half] (int n, std::uint32_t seed) {
-    // Each part drawn in proportion to its whole area; the ball's samples in the slab and the
-    // slab's outside the ball dropped, the slab's normals turned to face into the slot.
+  s.name = name;
+  s.sdf = [ball, part, centre, subtract] (const Eigen::Vector3d& x) {
+    return subtract ? std::max (ball.sdf (x), -part.sdf (x - centre)) : std::min (ball.sdf (x), part.sdf (x - centre));
+  };
+  s.sample = [ball, part, centre, radius, half, subtract] (int n, std::uint32_t seed) {
     const double a_ball = 4.0 * kPi * radius * radius;
-    const double a_slab = 8.0 * (half.x () * half.y () + half.y () * half.z () + half.x () * half.z ());
-    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_slab)));
+    const double a_box = 8.0 * (half.x () * half.y () + half.y () * half.z () + half.x () * half.z ());
+    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_box)));
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
     const auto on_ball = ball.sample (n_ball, seed); // held: a range-for over *sample () dangles
-    const auto on_slab = slab.sample (n - n_ball, seed + 1);
+    const auto on_box = part.sample (n - n_ball, seed + 1);
     for (const auto& p : *on_ball)
-      if (slab.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
+      if (part.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
         cloud->push_back (p);
-    for (auto p : *on_slab)
+    for (auto p : *on_box)
     {
       p.getVector3fMap () += centre.cast<float> ();
-      if (ball.sdf (p.getVector3fMap ().cast<double> ()) < 0.0)
+      const double in_ball = ball.sdf (p.getVector3fMap ().cast<double> ());
+      if (subtract ? in_ball < 0.0 : in_ball > 0.0)
       {
-        p.getNormalVector3fMap () *= -1.f;
+        if (subtract)
+          p.getNormalVector3fMap () *= -1.f;
         cloud->push_back (p);
       }
     }
     return cloud;
   };
   return s;
+}
+
+} // namespace
+
+Shape
+sphereWithFin (double radius, const Eigen::Vector3d& fin_half)
+{
+  return ballAndBox ("sphere with fin", radius, fin_half, Eigen::Vector3d::Zero (), false);
+}
+
+Shape
+sphereWithSlot (double radius, double gap)
+{
+  return ballAndBox ("sphere with slot", radius, Eigen::Vector3d (0.6 * radius, 1.2 * radius, 0.5 * gap),
+                    Eigen::Vector3d (0.6 * radius, 0.0, 0.0), true);
 }
 
 pcl::PointCloud<pcl::PointXYZ>::Ptr
