@@ -427,11 +427,12 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     stats.refine_samples = asking.size ();
     stats.resolution = result.levels.back ().resolution * 2;
     stats.cells = spline.cells;
-    // The weights of the finest uniform level, the total variation kRefineTVFactor times its:
-    // a refined level's own (alpha and lambda shrinking with h) fitted noise and thin parts with
-    // tiny handles between samples (dino-noise, dino-nonormals, triceratops-nonormals).
+    // The weights of the finest uniform level, the automatic total variation kRefineTVFactor
+    // times its: a refined level's own (alpha and lambda shrinking with h) fitted noise and thin
+    // parts with tiny handles between samples (dino-noise, dino-nonormals, triceratops-nonormals).
+    // Weights the user fixed do not shrink with h, so they are kept as they are.
     stats.alpha = uniform_alpha;
-    stats.lambda = kRefineTVFactor * uniform_lambda;
+    stats.lambda = p.lambda >= 0.0 ? p.lambda : kRefineTVFactor * uniform_lambda;
     // The level's samples in the cells it covers; the data terms weighted as in a fit of them all.
     std::vector<Eigen::Vector3d> subset_points, subset_normals, level_points, level_normals;
     const bool subset = levelSubset (spline.h, *fit_normals, subset_points, subset_normals);

@@ -176,8 +176,8 @@ struct TVSplineParameters
     * finer cells there grow spikes; fandisk-clean), and when at least 3 of those 8 ask too (noise
     * scatters single samples). The level fits the samples of its cells, weighted as in a fit of
     * all of them (its data terms divided by the level's whole sample count), with the finest
-    * uniform level's alpha and 4 times its lambda (its own, shrunk with h, fitted noise and thin
-    * parts with tiny handles between samples). f stays one C2
+    * uniform level's alpha and 4 times its automatic lambda (its own, shrunk with h, fitted noise
+    * and thin parts with tiny handles between samples; a fixed lambda is kept). f stays one C2
     * spline (the refined level's coefficients that reach uncovered cells keep their subdivided
     * values) and the mesh samples it at the finest voxel on one grid, so no crack opens at a
     * refinement boundary. A level is built only when at least max(refine_min_points,
