@@ -50,6 +50,8 @@ set(_pcl_ext_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
 set(BUILD_SHARED_LIBS ${_pcl_ext_shared_libs})
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# nanoflann (header-only, libnanoflann-dev): the methods' kd-tree (include/pcl_ext/geometry/point_index.h).
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common search kdtree features io surface)
 
 include(GNUInstallDirs)
@@ -73,6 +75,7 @@ pcl_ext_add_library(numerics
   src/core/types.cpp
   src/core/memory.cpp
   src/geometry/point_statistics.cpp
+  src/geometry/point_index.cpp
   src/geometry/resolution_choice.cpp
   src/geometry/mesh_topology.cpp
   src/geometry/mesh_fairing.cpp
@@ -94,6 +97,7 @@ pcl_ext_add_library(numerics
   src/tv_spline/diagnostics.cpp
 )
 target_link_libraries(pcl_ext_numerics PUBLIC Eigen3::Eigen OpenVDB::openvdb TBB::tbb)
+target_include_directories(pcl_ext_numerics PRIVATE ${NANOFLANN_INCLUDE_DIR})
 
 # ---- surface: the PCL glue, templates instantiated once here ----
 pcl_ext_add_library(surface

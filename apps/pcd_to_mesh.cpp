@@ -636,6 +636,13 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
       << std::setw (9) << (i > 0 ? std::string ("-") : s.winding_number ? std::string ("winding") : std::to_string (s.closing_radius))
       << std::setw (9) << std::fixed << std::setprecision (3) << s.seconds << std::defaultfloat << "\n";
   }
+  for (std::size_t i = 0; i < levels.size (); ++i)
+  {
+    const auto& s = levels[i];
+    o << "  level " << i << " [s]: start " << std::fixed << std::setprecision (3) << s.start_seconds << ", cache "
+      << s.cache_seconds << ", assemble " << s.assemble_seconds << ", pcg " << s.solve_seconds << ", redistance "
+      << s.redistance_seconds << std::defaultfloat << "\n";
+  }
   std::cout << o.str () << std::flush;
 }
 
@@ -692,7 +699,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   field = lsp.getImplicitField ();
   cell = lsp.getCellSize ();
   const auto& r = lsp.getLastResult ();
-  t.phases = {{"rbf", r.rbf_seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
+  t.phases = {{"rbf", r.rbf_seconds}, {"resolution", r.resolution_choice.seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
   t.resolution = lsp.getUsedResolution ();
   if (!opt.quiet)
@@ -836,7 +843,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   field = tvs.getImplicitField ();
   cell = tvs.getCellSize ();
   const auto& r = tvs.getLastResult ();
-  t.phases = {{"normals", t.normals}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
+  t.phases = {{"normals", t.normals}, {"resolution", r.resolution_choice.seconds}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
               {"projection", r.projection_seconds}};
   t.resolution = tvs.getUsedResolution ();
   if (!opt.quiet)

@@ -214,12 +214,50 @@ RbfDistance::evalPatch (const Patch& patch, const Eigen::Vector3d& x, double& f,
 {
   f = 0.0;
   grad.setZero ();
-  if (hessian)
-    hessian->setZero ();
   const double inv_delta = 1.0 / patch.delta;
   const double c = 20.0 * inv_delta * inv_delta;
   const int32_t* member = &members_[static_cast<std::size_t> (patch.first / 3)];
   const float* lambda = &weights_[patch.first];
+  if (!hessian)
+  {
+    // Value and gradient only (every query of the flow and of the projection): the three nodes
+    // of a member share p and n, so their offsets are x - p and x - p -+ eta n, and a member
+    // whose centre is farther than delta + eta from x has no node within the support.
+    const double eta = patch.eta;
+    const double reach2 = (patch.delta + eta) * (patch.delta + eta);
+    double fs = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+    for (int m = 0; m < patch.count / 3; ++m)
+    {
+      const int32_t mem = member[m];
+      const Eigen::Vector3d& p = (*points_)[mem >> 1];
+      const double d0x = x[0] - p[0], d0y = x[1] - p[1], d0z = x[2] - p[2];
+      if (d0x * d0x + d0y * d0y + d0z * d0z >= reach2)
+        continue;
+      const Eigen::Vector3d& nn = normals_[mem >> 1];
+      const double sgn = (mem & 1) ? -eta : eta;
+      const double ex = sgn * nn[0], ey = sgn * nn[1], ez = sgn * nn[2];
+      // Nodes p, p + eta n, p - eta n, in the order of the weights.
+      const double dx[3] = {d0x, d0x - ex, d0x + ex}, dy[3] = {d0y, d0y - ey, d0y + ey}, dz[3] = {d0z, d0z - ez, d0z + ez};
+      for (int j = 0; j < 3; ++j)
+      {
+        const double r = std::sqrt (dx[j] * dx[j] + dy[j] * dy[j] + dz[j] * dz[j]) * inv_delta;
+        if (r >= 1.0)
+          continue;
+        const double l = lambda[3 * m + j];
+        const double s = 1.0 - r;
+        const double s3 = s * s * s;
+        fs += l * s3 * s * (4.0 * r + 1.0);
+        const double gcoef = l * c * s3;
+        gx -= gcoef * dx[j];
+        gy -= gcoef * dy[j];
+        gz -= gcoef * dz[j];
+      }
+    }
+    f = fs;
+    grad = Eigen::Vector3d (gx, gy, gz);
+    return;
+  }
+  hessian->setZero ();
   Eigen::Vector3d node[3];
   for (int a = 0; a < patch.count; ++a)
   {

@@ -457,6 +457,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
 
     if (l == 0)
     {
+      stats.start_seconds = winding_seconds;
       stats.winding_decisive = winding_interior.decisive;
       openvdb::MaskGrid::Ptr mask;
       if (winding_interior.mask)
@@ -492,6 +493,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       result.vanished_resolution = res[l];
       return Status::failure (vanished (res[l], l == 0, rbf.meanSpacing ()));
     }
+    stats.start_seconds += secondsSince (t_level);
 
     DistanceCache cache (rbf, xform);
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
@@ -507,14 +509,20 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     std::vector<float> x, x_old;
     for (int step = 0; step < max_steps; ++step)
     {
+      auto t_phase = Clock::now ();
       if (!band)
       {
         band = std::make_unique<Band> (*u);
         cache.ensure (*u);
       }
+      stats.cache_seconds += secondsSince (t_phase);
+      t_phase = Clock::now ();
       stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
       x_old = x;
+      stats.assemble_seconds += secondsSince (t_phase);
+      t_phase = Clock::now ();
       const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+      stats.solve_seconds += secondsSince (t_phase);
       stats.solver_iterations += rep.iterations;
       stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
       stats.interface_motion = interfaceMotion (sys, x_old, x, h);
@@ -528,6 +536,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
       {
+        t_phase = Clock::now ();
         if (bw > base_bw)
           // A band widened for a large closing: the surface still travels far, re-distance exactly.
           u = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw);
@@ -538,6 +547,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
           openvdb::tools::LevelSetTracker<FloatGrid> tracker (*u);
           tracker.track ();
         }
+        stats.redistance_seconds += secondsSince (t_phase);
         if (!u || u->activeVoxelCount () == 0)
         {
           result.vanished_resolution = res[l];
@@ -555,12 +565,16 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
     if (stats.steps > 0)
     {
+      auto t_phase = Clock::now ();
       if (!band)
       {
         band = std::make_unique<Band> (*u);
         cache.ensure (*u);
       }
+      stats.cache_seconds += secondsSince (t_phase);
+      t_phase = Clock::now ();
       stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
+      stats.assemble_seconds += secondsSince (t_phase);
     }
     done += weight[l];
     final_bw = base_bw;
@@ -766,7 +780,9 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, L
     std::vector<Eigen::Vector3d> normals (points.size ());
     for (std::size_t i = 0; i < points.size (); ++i)
       normals[i] = rbf.normal (i);
+    const auto t_choice = Clock::now ();
     choice = chooseResolution (points, normals, rbf.search (), p.auto_resolution);
+    choice.seconds = secondsSince (t_choice);
     p.resolution = std::max (16, choice.resolution);
   }
   // The memory the run will add, known before the flow: refused above the limit, with the

@@ -3,6 +3,8 @@
 
 #include "geometry/union_find.h"
 
+#include <pcl_ext/geometry/point_index.h>
+
 #include <pcl/search/kdtree.h>
 
 #include <tbb/blocked_range.h>
@@ -118,10 +120,11 @@ checkGeometry (const PreparedInput& in, std::size_t min_points)
 
 namespace {
 
-/// \a points relative to their mean, in float (PCL's search), and a kd-tree on them: the outlier
-/// rules' neighbourhoods (float keeps the precision near the mean, not near the world origin).
+/// \a points relative to their mean, in float: the cluster rule's grid (float keeps the precision
+/// near the mean, not near the world origin). The neighbourhoods are queried on the double points
+/// (numerics::PointIndex).
 pcl::PointCloud<pcl::PointXYZ>::Ptr
-centredCloud (const std::vector<Eigen::Vector3d>& points, pcl::search::KdTree<pcl::PointXYZ>& tree)
+centredCloud (const std::vector<Eigen::Vector3d>& points)
 {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
   for (const auto& p : points)
@@ -134,7 +137,6 @@ centredCloud (const std::vector<Eigen::Vector3d>& points, pcl::search::KdTree<pc
     const Eigen::Vector3d q = points[i] - mean;
     (*cloud)[i] = pcl::PointXYZ (static_cast<float> (q.x ()), static_cast<float> (q.y ()), static_cast<float> (q.z ()));
   }
-  tree.setInputCloud (cloud);
   return cloud;
 }
 
@@ -147,18 +149,18 @@ findOutliers (const std::vector<Eigen::Vector3d>& points, std::vector<char>& fla
   flags.assign (n, 0);
   if (n < 50)
     return 0;
-  pcl::search::KdTree<pcl::PointXYZ> tree (false);
-  const auto cloud = centredCloud (points, tree);
+  const numerics::PointIndex tree (points);
+  const auto cloud = centredCloud (points);
 
   // Distance to the k-th neighbour (the query point itself comes first).
   std::vector<float> kth (n, 0.0f);
   tbb::parallel_for (tbb::blocked_range<std::size_t> (0, n, 1024), [&] (const tbb::blocked_range<std::size_t>& r) {
-    pcl::Indices idx;
-    std::vector<float> d2;
+    std::vector<int> idx;
+    std::vector<double> d2;
     for (std::size_t i = r.begin (); i < r.end (); ++i)
     {
-      tree.nearestKSearch ((*cloud)[i], kOutlierK + 1, idx, d2);
-      kth[i] = d2.empty () ? 0.0f : std::sqrt (d2.back ());
+      tree.knn (points[i], kOutlierK + 1, idx, d2);
+      kth[i] = d2.empty () ? 0.0f : static_cast<float> (std::sqrt (d2.back ()));
     }
   });
   std::vector<float> sorted (kth);
@@ -281,8 +283,7 @@ findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vecto
   flags.assign (n, 0);
   if (n < 50 || normals.size () != n)
     return 0;
-  pcl::search::KdTree<pcl::PointXYZ> tree (false);
-  const auto cloud = centredCloud (points, tree);
+  const numerics::PointIndex tree (points);
   std::vector<Eigen::Vector3d> unit (n, Eigen::Vector3d::Zero ());
   for (std::size_t i = 0; i < n; ++i)
   {
@@ -292,14 +293,14 @@ findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vecto
   }
   std::atomic<std::size_t> count{0}, parallel{0}, opposite{0};
   tbb::parallel_for (tbb::blocked_range<std::size_t> (0, n, 1024), [&] (const tbb::blocked_range<std::size_t>& r) {
-    pcl::Indices idx;
-    std::vector<float> d2;
+    std::vector<int> idx;
+    std::vector<double> d2;
     std::size_t local = 0, local_parallel = 0, local_opposite = 0;
     for (std::size_t i = r.begin (); i < r.end (); ++i)
     {
       if (unit[i].isZero ())
         continue;
-      tree.nearestKSearch ((*cloud)[i], kNormalOutlierK + 1, idx, d2);
+      tree.knn (points[i], kNormalOutlierK + 1, idx, d2);
       int agreeing = 0, judged = 0;
       for (const auto j : idx)
       {

@@ -3,12 +3,11 @@
 
 #include <pcl_ext/core/parallel.h>
 
-#include "surface/sample_tree.h"
+#include <pcl_ext/geometry/point_index.h>
 
 #include <pcl/common/io.h>
 #include <pcl/PCLPointField.h>
 #include <pcl/conversions.h>
-#include <pcl/kdtree/kdtree_flann.h>
 
 #include <algorithm>
 #include <cmath>
@@ -51,8 +50,7 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
   if (v.size () != nv)
     return Status::failure ("the mesh cloud has no x, y, z");
 
-  const auto tree_ptr = detail::sampleTree (samples.points);
-  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = *tree_ptr;
+  const numerics::PointIndex tree (samples.points);
 
   const bool colours = opt.colours && !samples.rgb.empty ();
   const bool intensity = opt.intensity && !samples.intensity.empty ();
@@ -61,11 +59,10 @@ addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptio
   std::vector<std::uint32_t> rgb (colours ? nv : 0);
   std::vector<float> inten (intensity ? nv : 0), distance (opt.confidence ? nv : 0), density (opt.confidence ? nv : 0);
   numerics::detail::parallelFor (static_cast<long> (nv), [&] (long i) {
-    pcl::Indices idx (k);
-    std::vector<float> d2 (k);
-    pcl::PointXYZ q;
-    q.getVector3fMap () = v[i].getVector3fMap ();
-    const int found = tree.nearestKSearch (q, k, idx, d2);
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> d2;
+    tree.knn (v[i].getVector3fMap ().cast<double> (), k, idx, d2);
+    const int found = static_cast<int> (idx.size ());
     if (found <= 0)
       return;
     if (opt.confidence)
@@ -201,18 +198,16 @@ sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<E
 {
   if (vertices.empty () || samples.empty ())
     return 0.0;
-  const auto tree_ptr = detail::sampleTree (vertices);
-  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = *tree_ptr;
+  const numerics::PointIndex tree (vertices);
   const double d2 = distance * distance;
   return numerics::detail::parallelSum<double> (static_cast<long> (samples.size ()), 1024, [&] (long b, long e) {
-           pcl::Indices idx (1);
-           std::vector<float> dist (1);
+           std::vector<int> idx;
+           std::vector<double> dist;
            double near = 0.0;
            for (long i = b; i < e; ++i)
            {
-             pcl::PointXYZ q;
-             q.getVector3fMap () = samples[static_cast<std::size_t> (i)].cast<float> ();
-             near += tree.nearestKSearch (q, 1, idx, dist) == 1 && dist[0] <= d2;
+             tree.knn (samples[static_cast<std::size_t> (i)], 1, idx, dist);
+             near += dist.size () == 1 && dist[0] <= d2;
            }
            return near;
          }) /

@@ -545,7 +545,9 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
   ResolutionChoice choice;
   if (p.resolution == 0)
   {
+    const auto t_choice = Clock::now ();
     choice = chooseResolution (points, normals, search, p.auto_resolution);
+    choice.seconds = secondsSince (t_choice);
     p.resolution = choice.resolution;
   }
   // The memory the fit will add, known before it starts (its arrays cover the whole box).

@@ -554,7 +554,7 @@ case_tvspline_no_normals() {
   grep -q '^normals:    estimated for 3000 points (3000 by PCA), oriented: .* 0 unresolved' out.txt ||
     { cat out.txt; fail "no normal estimation line with counts"; }
   grep -q '^  progress: normals' err.txt || fail "no progress of the normal estimation"
-  grep -q '^time \[s\]:   load [0-9.]*, normals [0-9.]*, solve' out.txt || fail "no normals time"
+  grep -q '^time \[s\]:   load [0-9.]*, normals [0-9.]*, resolution [0-9.]*, solve' out.txt || fail "no normals time"
   expect_closed_obj sphere.obj 0.01
   # The shipped cloud (PCD without normal fields), and -normal_k.
   expect_success bunny.ply "$data_dir/bunny_sample.pcd" bunny.ply -method tvspline -resolution 32 -normal_k 12

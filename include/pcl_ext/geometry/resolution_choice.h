@@ -62,6 +62,7 @@ struct ResolutionChoice
   /** Which bound decided: "spacing", "feature", "density cap", "sample count", "max_resolution",
     * "min_resolution". */
   std::string limited_by;
+  double seconds = 0.0;         ///< wall time of the choice (set by the caller that times it)
   /** One line for summaries and warnings ("304 (automatic, limited by feature): samples 1.68 cells
     * apart, ..."): the resolution, spacing, feature and noise in its cells, the bound that decided. */
   std::string describe () const;

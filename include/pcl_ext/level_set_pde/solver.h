@@ -171,6 +171,12 @@ struct LevelStatistics
   double winding_decisive = 0.0; ///< first level only: share of the volume away from the data with |w| < 1/4 or > 3/4
   double band_width = 0.0;       ///< narrow-band half width used, voxels
   double seconds = 0.0;          ///< wall time of the level
+  /** Wall time of its phases (seconds, summed over the steps): the start (first level: winding
+    * number or tagging, the initial level set and its components; finer levels: the rebuild from
+    * the coarser one), the distance cache (RBF distance and curvature on new band voxels), the
+    * assembly of the linear system, its PCG solve, and the re-distancing. */
+  double start_seconds = 0.0, cache_seconds = 0.0, assemble_seconds = 0.0, solve_seconds = 0.0,
+         redistance_seconds = 0.0;
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
 };
 

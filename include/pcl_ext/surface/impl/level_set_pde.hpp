@@ -3,6 +3,7 @@
 
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/geometry/point_index.h>
 #include <pcl_ext/surface/pcl_search_adapter.h>
 #include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/level_set_pde.h>
@@ -72,8 +73,9 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     return false;
   }
   pcl_ext::detail::reportInputWarnings (getClassName (), in, indices_->size (), last_warnings_);
-  pcl_ext::detail::buildFiniteTree<PointT> (tree_, input_, in);
-  pcl_ext::detail::PclNeighborSearch<PointT> search (*tree_, in);
+  // The methods' neighbour queries: a kd-tree on the prepared points (point_index.h); the search
+  // method (setSearchMethod) serves the MLS smoothing below.
+  const pcl_ext::numerics::PointIndex search (in.points);
   if (!in.normals.empty ())
   {
     // Normals of random signs would make the winding number decide inside and outside at random
@@ -100,6 +102,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
 
   // Noise of the order of the spacing: the interpolating RBF would follow it (the surface settles
   // on the noise's outer layer), so the points are first projected by PCL's MLS.
+  pcl_ext::detail::buildFiniteTree<PointT> (tree_, input_, in);
   pcl::MovingLeastSquares<PointT, pcl::PointNormal> mls;
   mls.setInputCloud (input_);
   mls.setIndices (std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ()));
@@ -142,9 +145,7 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     fail ("after smoothing: " + s.message);
     return false;
   }
-  pcl::search::KdTree<pcl::PointNormal> smooth_tree (false);
-  smooth_tree.setInputCloud (smooth);
-  pcl_ext::detail::PclNeighborSearch<pcl::PointNormal> smooth_search (smooth_tree, sin);
+  const pcl_ext::numerics::PointIndex smooth_search (sin.points);
   const bool ok = solve (sin, smooth_search, t0, mesh, frame, oriented_normals);
   result_.outliers_removed = in.outliers;
   return ok;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/geometry/point_index.h>
 #include <pcl_ext/surface/pcl_search_adapter.h>
 #include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/pcl_mesh.h>
@@ -77,8 +78,8 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
           "orient them first, as pcd_to_mesh does)");
     return false;
   }
-  pcl_ext::detail::buildFiniteTree<PointNT> (tree_, input_, in);
-  pcl_ext::detail::PclNeighborSearch<PointNT> search (*tree_, in);
+  // The neighbour queries: a kd-tree on the prepared points (point_index.h).
+  const pcl_ext::numerics::PointIndex search (in.points);
   // Random signs would fit a field of random sign (issue 11: chi -1796): refused, with the way out.
   std::string orientation;
   const double disagreement = pcl_ext::detail::checkInputOrientation (getClassName (), in, search, last_warnings_, orientation);
