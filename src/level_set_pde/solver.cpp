@@ -129,6 +129,9 @@ private:
 struct Band
 {
   std::vector<Coord> coords;
+  /// First row of each leaf node (8^3 voxels) of the band, and the row count at the end: the rows
+  /// are in tree order, one leaf after another.
+  std::vector<long> leaf_first;
   Int32Grid::Ptr index;
 
   explicit Band (const FloatGrid& u)
@@ -141,8 +144,12 @@ struct Band
     for (auto it = index->tree ().beginValueOn (); it; ++it)
     {
       it.setValue (id++);
-      coords.push_back (it.getCoord ());
+      const Coord c = it.getCoord ();
+      if (coords.empty () || (c & ~7) != (coords.back () & ~7))
+        leaf_first.push_back (static_cast<long> (coords.size ()));
+      coords.push_back (c);
     }
+    leaf_first.push_back (static_cast<long> (coords.size ()));
   }
 };
 
@@ -166,63 +173,82 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   x0.resize (n);
   const double h2 = s.h * s.h;
   const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
-  return detail::parallelSum<double> (n, 2048, [&] (long begin, long end) {
+  const long leaves = static_cast<long> (band.leaf_first.size ()) - 1;
+  // Leaf by leaf: u and g on the leaf and a one-voxel margin are read once into dense blocks of
+  // 10^3 (the 27-point neighbourhoods of its voxels then come from there, not from 54 tree
+  // lookups per voxel).
+  constexpr int kPad = 10;
+  return detail::parallelSum<double> (leaves, 4, [&] (long leaf_begin, long leaf_end) {
     double energy = 0.0;
     auto uacc = u.getConstAccessor ();
     auto dacc = cache.field ().getConstAccessor ();
     auto iacc = band.index->getConstAccessor ();
     double uu[27], gg[27];
+    std::vector<double> ub (kPad * kPad * kPad), gb (kPad * kPad * kPad);
     CoVolumeStencil st;
-    for (long r = begin; r < end; ++r)
+    for (long leaf = leaf_begin; leaf < leaf_end; ++leaf)
     {
-      const Coord& p = band.coords[r];
-      for (int k = -1, m = 0; k <= 1; ++k)
-        for (int j = -1; j <= 1; ++j)
-          for (int i = -1; i <= 1; ++i, ++m)
+      const Coord origin = (band.coords[band.leaf_first[leaf]] & ~7).offsetBy (-1, -1, -1);
+      for (int k = 0, m = 0; k < kPad; ++k)
+        for (int j = 0; j < kPad; ++j)
+          for (int i = 0; i < kPad; ++i, ++m)
           {
-            const Coord c = p.offsetBy (i, j, k);
-            uu[m] = uacc.getValue (c);
+            const Coord c = origin.offsetBy (i, j, k);
+            ub[m] = uacc.getValue (c);
             const float d = dacc.getValue (c)[0];
-            gg[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
+            gb[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
           }
-      computeStencil (uu, s.h, s.eps, st);
-      double gc[8];
-      for (int c = 0; c < 8; ++c)
-        gc[c] = cornerValue (gg, c);
-      double diag = 0.0, rhs = 0.0;
-      for (int z = 0; z < 6; ++z)
+      for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
       {
-        const int qi = 13 + kFaceOffsets[z][0] + 3 * kFaceOffsets[z][1] + 9 * kFaceOffsets[z][2];
-        double a = 0.0, e = 0.0;
-        for (int l = 0; l < 4; ++l)
+        const Coord& p = band.coords[r];
+        const int base = (p[0] - origin[0]) + kPad * ((p[1] - origin[1]) + kPad * (p[2] - origin[2]));
+        for (int k = -1, m = 0; k <= 1; ++k)
+          for (int j = -1; j <= 1; ++j)
+            for (int i = -1; i <= 1; ++i, ++m)
+            {
+              const int at = base + i + kPad * (j + kPad * k);
+              uu[m] = ub[at];
+              gg[m] = gb[at];
+            }
+        computeStencil (uu, s.h, s.eps, st);
+        double gc[8];
+        for (int c = 0; c < 8; ++c)
+          gc[c] = cornerValue (gg, c);
+        double diag = 0.0, rhs = 0.0;
+        for (int z = 0; z < 6; ++z)
         {
-          int c0, c1;
-          faceCorners (z, l, c0, c1);
-          const double gT = 0.25 * (gg[13] + gg[qi] + gc[c0] + gc[c1]);
-          a += gT / st.grad_eps[z][l];
-          e += gT * st.grad_eps[z][l];
+          const int qi = 13 + kFaceOffsets[z][0] + 3 * kFaceOffsets[z][1] + 9 * kFaceOffsets[z][2];
+          double a = 0.0, e = 0.0;
+          for (int l = 0; l < 4; ++l)
+          {
+            int c0, c1;
+            faceCorners (z, l, c0, c1);
+            const double gT = 0.25 * (gg[13] + gg[qi] + gc[c0] + gc[c1]);
+            a += gT / st.grad_eps[z][l];
+            e += gT * st.grad_eps[z][l];
+          }
+          a *= 0.25 * s.tau;
+          const int32_t q = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+          // Each face once: the + faces of every band voxel, and - faces towards Dirichlet voxels.
+          if ((z % 2) == 1 || q < 0)
+            energy += e * tet_volume;
+          diag += a;
+          if (q >= 0)
+          {
+            sys.off[6 * r + z] = static_cast<float> (a);
+            sys.nbr[6 * r + z] = q;
+          }
+          else
+            rhs += a * uu[qi];
         }
-        a *= 0.25 * s.tau;
-        const int32_t q = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
-        // Each face once: the + faces of every band voxel, and - faces towards Dirichlet voxels.
-        if ((z % 2) == 1 || q < 0)
-          energy += e * tet_volume;
-        diag += a;
-        if (q >= 0)
-        {
-          sys.off[6 * r + z] = static_cast<float> (a);
-          sys.nbr[6 * r + z] = q;
-        }
-        else
-          rhs += a * uu[qi];
+        const double mh2 = st.m * h2;
+        sys.diag[r] = static_cast<float> (diag + mh2);
+        rhs += mh2 * uu[13];
+        if (s.compensate)
+          rhs -= s.tau * h2 * gg[13] * dacc.getValue (p)[1];
+        sys.rhs[r] = static_cast<float> (rhs);
+        x0[r] = static_cast<float> (uu[13]);
       }
-      const double mh2 = st.m * h2;
-      sys.diag[r] = static_cast<float> (diag + mh2);
-      rhs += mh2 * uu[13];
-      if (s.compensate)
-        rhs -= s.tau * h2 * gg[13] * dacc.getValue (p)[1];
-      sys.rhs[r] = static_cast<float> (rhs);
-      x0[r] = static_cast<float> (uu[13]);
     }
     return energy;
   });
