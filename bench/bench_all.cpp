@@ -442,7 +442,7 @@ parseOptions (int argc, char** argv, Options& o)
                             "names SHAPE-VARIANT"});
   parser.addSwitch ("-corpus", o.corpus,
                     "the validation corpus: every shape x every variant (clean, noise, holes, sparse, outliers, "
-                    "nonormals); default methods levelset,tvspline,poisson,spr; adds per-method topology/accuracy "
+                    "nonormals); default methods levelset,tvspline,poisson,spr,spr_omp (spr_omp when the peer is built); adds per-method topology/accuracy "
                     "tables against Screened Poisson");
   parser.addCustom ("-shapes", list (o.shapes), "a comma-separated list",
                     {"a,b", "subset of the corpus shapes (" + corpusShapeList () + ")"});
@@ -901,7 +901,12 @@ main (int argc, char** argv)
     all_methods.push_back (spr);
   }
   if (opt.methods.empty () && opt.corpus)
+  {
     opt.methods = {"levelset", "tvspline", "poisson", "spr"};
+    // Screened Poisson in both modes (issue 22: the ratio that counts is on both cores).
+    if (std::any_of (all_methods.begin (), all_methods.end (), [] (const MethodInfo& m) { return m.name == "spr_omp"; }))
+      opt.methods.push_back ("spr_omp");
+  }
   // "name@R" in -methods: that method at resolution R (passed as -resolution), labelled name@R;
   // a sweep of a method that does not follow -resolution (tvspline@32,tvspline@64).
   std::vector<std::pair<std::string, int>> pinned;
