@@ -4,11 +4,10 @@
 #include <pcl_ext/core/parallel.h>
 
 #include "geometry/union_find.h"
-#include "surface/sample_tree.h"
+#include <pcl_ext/geometry/point_index.h>
 
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
-#include <pcl/kdtree/kdtree_flann.h>
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +20,6 @@ namespace pcl_ext {
 
 namespace {
 
-using detail::sampleTree;
 using numerics::detail::UnionFind;
 
 
@@ -71,14 +69,13 @@ defaultTrimDistance (const std::vector<Eigen::Vector3d>& samples)
 {
   if (samples.size () < 2)
     return 0.0;
-  const auto tree = sampleTree (samples);
+  const numerics::PointIndex tree (samples);
   std::vector<double> nn (samples.size ());
   numerics::detail::parallelFor (static_cast<long> (samples.size ()), [&] (long i) {
-    pcl::Indices idx (2);
-    std::vector<float> d2 (2);
-    pcl::PointXYZ q;
-    q.getVector3fMap () = samples[i].cast<float> ();
-    nn[i] = tree->nearestKSearch (q, 2, idx, d2) == 2 ? std::sqrt (static_cast<double> (d2[1])) : 0.0;
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> d2;
+    tree.knn (samples[i], 2, idx, d2);
+    nn[i] = d2.size () == 2 ? std::sqrt (d2[1]) : 0.0;
   });
   // Repeated points are no spacing.
   nn.erase (std::remove_if (nn.begin (), nn.end (), [] (double d) { return !(d > 0.0); }), nn.end ());
@@ -124,12 +121,13 @@ trimMesh (const std::vector<Eigen::Vector3d>& samples, const TrimOptions& opt, p
   pcl::fromPCLPointCloud2 (cloud, v);
 
   // Distance of every vertex to the data.
-  const auto tree = sampleTree (samples);
+  const numerics::PointIndex tree (samples);
   std::vector<double> f (nv);
   numerics::detail::parallelFor (static_cast<long> (nv), [&] (long i) {
-    pcl::Indices idx (1);
-    std::vector<float> d2 (1);
-    f[i] = tree->nearestKSearch (v[i], 1, idx, d2) == 1 ? std::sqrt (static_cast<double> (d2[0])) : 0.0;
+    thread_local std::vector<int> idx;
+    thread_local std::vector<double> d2;
+    tree.knn (v[i].getVector3fMap ().cast<double> (), 1, idx, d2);
+    f[i] = d2.size () == 1 ? std::sqrt (d2[0]) : 0.0;
   });
 
   // Regions beyond the distance (vertices linked by the mesh's edges), their largest distance.
@@ -154,14 +152,15 @@ trimMesh (const std::vector<Eigen::Vector3d>& samples, const TrimOptions& opt, p
   std::map<int, bool> region_forced;
   if (!opt.remove.empty ())
   {
-    const auto remove_tree = sampleTree (opt.remove);
+    const numerics::PointIndex remove_tree (opt.remove);
     std::vector<char> near_removed (nv, 0);
     numerics::detail::parallelFor (static_cast<long> (nv), [&] (long i) {
       if (!(f[i] > D))
         return;
-      pcl::Indices idx (1);
-      std::vector<float> d2 (1);
-      near_removed[i] = remove_tree->nearestKSearch (v[i], 1, idx, d2) == 1 && std::sqrt (static_cast<double> (d2[0])) < f[i];
+      thread_local std::vector<int> idx;
+      thread_local std::vector<double> d2;
+      remove_tree.knn (v[i].getVector3fMap ().cast<double> (), 1, idx, d2);
+      near_removed[i] = d2.size () == 1 && std::sqrt (d2[0]) < f[i];
     });
     for (std::size_t i = 0; i < nv; ++i)
       if (near_removed[i])
