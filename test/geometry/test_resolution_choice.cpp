@@ -6,9 +6,8 @@
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/geometry/resolution_choice.h>
 #include <pcl_ext/surface/input_preparation.h>
-#include <pcl_ext/surface/pcl_search_adapter.h>
+#include <pcl_ext/geometry/point_index.h>
 
-#include <pcl/search/kdtree.h>
 
 #include <gtest/gtest.h>
 
@@ -30,8 +29,7 @@ struct Prepared
 {
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::detail::PreparedInput input;
-  pcl::search::KdTree<pcl::PointNormal>::Ptr tree;
-  std::unique_ptr<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> search;
+  std::unique_ptr<pcl_ext::numerics::PointIndex> search;
 
   explicit Prepared (pcl::PointCloud<pcl::PointNormal>::Ptr c) : cloud (std::move (c))
   {
@@ -39,9 +37,7 @@ struct Prepared
     for (std::size_t i = 0; i < all.size (); ++i)
       all[i] = static_cast<pcl::index_t> (i);
     pcl_ext::detail::prepareInput (*cloud, all, true, input);
-    tree.reset (new pcl::search::KdTree<pcl::PointNormal> (false));
-    tree->setInputCloud (cloud);
-    search = std::make_unique<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> (*tree, input);
+    search = std::make_unique<pcl_ext::numerics::PointIndex> (input.points);
   }
   ResolutionChoice choose (const ResolutionRule& rule, bool normals = true) const
   {

@@ -3,9 +3,8 @@
 
 #include <pcl_ext/level_set_pde/rbf_distance.h>
 #include <pcl_ext/surface/input_preparation.h>
-#include <pcl_ext/surface/pcl_search_adapter.h>
+#include <pcl_ext/geometry/point_index.h>
 
-#include <pcl/search/kdtree.h>
 
 #include <gtest/gtest.h>
 
@@ -40,8 +39,7 @@ struct Fixture
 {
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::detail::PreparedInput input;
-  pcl::search::KdTree<pcl::PointNormal>::Ptr tree;
-  std::unique_ptr<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> search;
+  std::unique_ptr<pcl_ext::numerics::PointIndex> search;
   RbfDistance rbf;
   Status status;
 
@@ -52,9 +50,7 @@ struct Fixture
     for (std::size_t i = 0; i < all.size (); ++i)
       all[i] = static_cast<pcl::index_t> (i);
     pcl_ext::detail::prepareInput (*cloud, all, normals, input);
-    tree.reset (new pcl::search::KdTree<pcl::PointNormal> (false));
-    tree->setInputCloud (cloud);
-    search = std::make_unique<pcl_ext::detail::PclNeighborSearch<pcl::PointNormal>> (*tree, input);
+    search = std::make_unique<pcl_ext::numerics::PointIndex> (input.points);
     status = rbf.build (input.points, input.normals, *search, params ());
   }
   static RbfDistanceParameters params () { return RbfDistanceParameters{}; }
