@@ -110,10 +110,17 @@ pcl_ext_add_library(surface
   src/surface/height_field.cpp
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
+  src/surface/mls_smoothing.cpp
 )
 target_include_directories(pcl_ext_surface SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
+# PCL's NormalEstimationOMP and MovingLeastSquares are compiled here from PCL's own template
+# implementations (normal_orientation.cpp, mls_smoothing.cpp) instead of being loaded from
+# libpcl_features and libpcl_surface: those two libraries (and what they load: filters,
+# sample_consensus, VTK, qhull) put about 32 MB of resident pages into every process before any
+# work (doc/ARCHITECTURE.md, "Memory").
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(pcl_ext_surface PUBLIC pcl_ext_numerics pcl_common pcl_search pcl_kdtree
-                                      pcl_features pcl_surface)
+                                      PRIVATE OpenMP::OpenMP_CXX)
 
 # ---- io: clouds and meshes from and to files by extension, atomic writes (PCL io) ----
 pcl_ext_add_library(io

@@ -19,9 +19,20 @@ target_include_directories(pcl_ext_bench_report PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_compile_options(pcl_ext_bench_report PRIVATE ${PCL_EXT_WARNINGS})
 
 # ---- bench_run: one reconstruction per process (methods.cpp holds the table of methods) ----
+# PCL's own reconstructors (pcl::Poisson, pcl::MarchingCubesHoppe) are a module bench_run opens only
+# when one of them runs: libpcl_surface loads VTK and qhull (about 20 MB resident), which the other
+# methods' processes must not carry in their measured peak memory.
+add_library(pcl_ext_bench_pcl_peers MODULE pcl_peers.cpp)
+target_include_directories(pcl_ext_bench_pcl_peers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(pcl_ext_bench_pcl_peers PRIVATE pcl_common pcl_search pcl_kdtree pcl_surface)
+target_compile_options(pcl_ext_bench_pcl_peers PRIVATE ${PCL_EXT_WARNINGS})
 add_executable(bench_run bench_run.cpp methods.cpp)
 target_include_directories(bench_run SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(bench_run PRIVATE pcl_ext_io pcl_ext_cli pcl_common pcl_io pcl_search pcl_kdtree pcl_surface)
+target_link_libraries(bench_run PRIVATE pcl_ext_io pcl_ext_cli pcl_common pcl_io ${CMAKE_DL_LIBS})
+target_compile_definitions(bench_run PRIVATE
+  PCL_EXT_BENCH_PEERS_MODULE="$<TARGET_FILE:pcl_ext_bench_pcl_peers>"
+  PCL_EXT_BENCH_PEERS_MODULE_NAME="$<TARGET_FILE_NAME:pcl_ext_bench_pcl_peers>")
+add_dependencies(bench_run pcl_ext_bench_pcl_peers)
 if(TARGET pcl_ext_surface)
   target_link_libraries(bench_run PRIVATE pcl_ext_surface)
   target_compile_definitions(bench_run PRIVATE PCL_EXT_BENCH_HAVE_LEVELSET)

@@ -7,8 +7,6 @@
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/surface/marching_cubes_hoppe.h>
-#include <pcl/surface/poisson.h>
 
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
 #include <pcl_ext/surface/level_set_pde.h>
@@ -17,6 +15,9 @@
 #endif
 
 #include <sstream>
+
+#include <dlfcn.h>
+#include <unistd.h>
 
 namespace pcl_ext {
 namespace bench {
@@ -32,42 +33,61 @@ convert (const pcl::PCLPointCloud2& input)
   return cloud;
 }
 
-// Poisson (Kazhdan et al. 2006) as shipped with PCL 1.13: every parameter at PCL's default except
-// the depth (8 = a 256^3 finest octree level, the resolution LevelSetPDE uses by default).
+// PCL's own reconstructors (pcl::Poisson, pcl::MarchingCubesHoppe) live in libpcl_surface, which
+// loads VTK and qhull: about 20 MB of resident library pages that every bench_run process would
+// carry, ours included. They are built into a module (pcl_peers.cpp) that bench_run opens only
+// when one of them runs, so each method's peak memory holds only the libraries it uses.
+using PeerEntry = void (*) (const pcl::PCLPointCloud2&, const MethodOptions&, pcl::PolygonMesh&, MethodReport&);
+
+void
+runPeer (const char* symbol, const pcl::PCLPointCloud2& input, const MethodOptions& options,
+         pcl::PolygonMesh& output, MethodReport& report)
+{
+  // Beside this executable first (a copied bench_run with its module), then where the build put it.
+  std::vector<std::string> candidates;
+  char self[4096];
+  const ssize_t n = ::readlink ("/proc/self/exe", self, sizeof (self) - 1);
+  if (n > 0)
+  {
+    std::string dir (self, static_cast<std::size_t> (n));
+    dir = dir.substr (0, dir.find_last_of ('/') + 1);
+    candidates.push_back (dir + PCL_EXT_BENCH_PEERS_MODULE_NAME);
+  }
+  candidates.push_back (PCL_EXT_BENCH_PEERS_MODULE);
+  std::string why;
+  for (const std::string& path : candidates)
+  {
+    void* module = ::dlopen (path.c_str (), RTLD_NOW | RTLD_LOCAL);
+    if (!module)
+    {
+      const char* e = ::dlerror ();
+      why += (why.empty () ? "" : "; ") + std::string (e ? e : path.c_str ());
+      continue;
+    }
+    auto entry = reinterpret_cast<PeerEntry> (::dlsym (module, symbol));
+    if (!entry)
+    {
+      report.error = std::string ("module ") + path + " has no " + symbol;
+      return;
+    }
+    entry (input, options, output, report); // the module stays loaded until the process exits
+    return;
+  }
+  report.error = "cannot open the PCL peers module: " + why;
+}
+
 void
 runPoisson (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options,
             pcl::PolygonMesh& output, MethodReport& report)
 {
-  pcl::Poisson<pcl::PointNormal> poisson;
-  poisson.setDepth (options.depth > 0 ? options.depth : 8);
-  poisson.setInputCloud (convert<pcl::PointNormal> (input));
-  poisson.reconstruct (output);
-  std::ostringstream s;
-  s << "depth " << poisson.getDepth () << ", PCL defaults otherwise (min depth "
-    << poisson.getMinDepth () << ", point weight " << poisson.getPointWeight () << ", samples/node "
-    << poisson.getSamplesPerNode () << ", manifold " << poisson.getManifold () << ", threads "
-    << poisson.getThreads () << ")";
-  report.settings = s.str ();
+  runPeer ("pcl_ext_bench_poisson", input, options, output, report);
 }
 
-// Hoppe et al. 1992 signed distance to the tangent plane of the nearest sample, polygonised by
-// PCL's marching cubes on a 128^3 grid over the bounding box (PCL's defaults: iso 0, grid not
-// extended, no distance cut-off).
 void
 runHoppe (const pcl::PCLPointCloud2& input, bool, const MethodOptions& options,
           pcl::PolygonMesh& output, MethodReport& report)
 {
-  const int r = options.resolution > 0 ? options.resolution : 128;
-  pcl::MarchingCubesHoppe<pcl::PointNormal> hoppe;
-  hoppe.setGridResolution (r, r, r);
-  hoppe.setIsoLevel (0.0f);
-  // No setSearchMethod: reconstruct() builds a KdTree itself (a tree given here would be rebuilt).
-  hoppe.setInputCloud (convert<pcl::PointNormal> (input));
-  hoppe.reconstruct (output);
-  std::ostringstream s;
-  s << "grid " << r << "^3 over the bounding box, iso 0, extend " << hoppe.getPercentageExtendGrid ()
-    << ", dist_ignore " << hoppe.getDistanceIgnore ();
-  report.settings = s.str ();
+  runPeer ("pcl_ext_bench_hoppe", input, options, output, report);
 }
 
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET

@@ -4,7 +4,11 @@
 #include <pcl_ext/surface/level_set_pde.h>
 
 #include <pcl/common/point_tests.h>
+// PCL's implementation compiled here (not loaded from libpcl_features: CMakeLists.txt says why).
 #include <pcl/features/normal_3d_omp.h>
+#include <pcl/features/impl/feature.hpp>
+#include <pcl/features/impl/normal_3d.hpp>
+#include <pcl/features/impl/normal_3d_omp.hpp>
 #include <pcl/search/kdtree.h>
 
 #include <algorithm>

@@ -4,7 +4,7 @@
 /** \file input_preparation.h
   * \brief The input of both PCL classes as the numerics want it: finite points in the unit frame,
   * outliers dropped, degenerate geometry rejected (private to the library: namespace detail).
-  * The neighbour search on the user's tree: pcl_search_adapter.h; the reporting and the output
+  * The neighbour queries: numerics::PointIndex (geometry/point_index.h); the reporting and the output
   * conversions of both classes: reconstruction_common.h. */
 
 #include <pcl_ext/core/types.h>

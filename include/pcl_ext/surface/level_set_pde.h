@@ -44,7 +44,6 @@ public:
 
   using SurfaceReconstruction<PointT>::input_;
   using SurfaceReconstruction<PointT>::indices_;
-  using SurfaceReconstruction<PointT>::tree_;
 
   LevelSetPDE ();
   ~LevelSetPDE () override = default;

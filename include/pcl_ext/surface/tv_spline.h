@@ -44,7 +44,6 @@ public:
 
   using SurfaceReconstruction<PointNT>::input_;
   using SurfaceReconstruction<PointNT>::indices_;
-  using SurfaceReconstruction<PointNT>::tree_;
 
   TVSpline ();
   ~TVSpline () override = default;

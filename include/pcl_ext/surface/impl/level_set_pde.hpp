@@ -4,16 +4,15 @@
 #include <pcl_ext/geometry/point_statistics.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/geometry/point_index.h>
-#include <pcl_ext/surface/pcl_search_adapter.h>
 #include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/surface/mls_smoothing.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/search/kdtree.h>
-#include <pcl/surface/mls.h>
 
 #include <cmath>
 #include <iomanip>
@@ -73,8 +72,8 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     return false;
   }
   pcl_ext::detail::reportInputWarnings (getClassName (), in, indices_->size (), last_warnings_);
-  // The methods' neighbour queries: a kd-tree on the prepared points (point_index.h); the search
-  // method (setSearchMethod) serves the MLS smoothing below.
+  // The methods' neighbour queries: a kd-tree on the prepared points (point_index.h); a tree given
+  // with setSearchMethod is not used (PCL's interface; the MLS smoothing builds its own).
   const pcl_ext::numerics::PointIndex search (in.points);
   if (!in.normals.empty ())
   {
@@ -102,16 +101,19 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
 
   // Noise of the order of the spacing: the interpolating RBF would follow it (the surface settles
   // on the noise's outer layer), so the points are first projected by PCL's MLS.
-  pcl_ext::detail::buildFiniteTree<PointT> (tree_, input_, in);
-  pcl::MovingLeastSquares<PointT, pcl::PointNormal> mls;
-  mls.setInputCloud (input_);
-  mls.setIndices (std::make_shared<pcl::Indices> (in.original.begin (), in.original.end ()));
-  mls.setSearchMethod (tree_);
-  mls.setComputeNormals (true);
-  mls.setPolynomialOrder (2);
-  mls.setSearchRadius (params_.smoothing_radius * std::max (noise.spacing, 3.0 * noise.sigma) * in.frame.scale);
+  // (on the coordinates alone: one MLS instantiation serves every point type; mls_smoothing.h)
+  auto xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  xyz->resize (input_->size ());
+  xyz->width = input_->width;
+  xyz->height = input_->height;
+  for (std::size_t i = 0; i < input_->size (); ++i)
+    (*xyz)[i] = pcl::PointXYZ ((*input_)[i].x, (*input_)[i].y, (*input_)[i].z);
   auto smooth = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-  mls.process (*smooth);
+  pcl::Indices corresponding;
+  pcl_ext::detail::smoothByMLS (xyz, pcl::Indices (in.original.begin (), in.original.end ()),
+                                params_.smoothing_radius * std::max (noise.spacing, 3.0 * noise.sigma) * in.frame.scale,
+                                *smooth, corresponding);
+  xyz.reset ();
   pcl_ext::detail::PreparedInput sin;
   pcl::Indices all (smooth->size ());
   for (std::size_t i = 0; i < all.size (); ++i)
@@ -120,15 +122,14 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   // MLS normals are PCA normals of either sign: orient each by the input normal of its point.
   std::vector<Eigen::Vector3d> oriented_normals;
   {
-    const pcl::PointIndicesPtr corresponding = mls.getCorrespondingIndices ();
     std::vector<Eigen::Vector3d> oriented;
-    if (!in.normals.empty () && corresponding && corresponding->indices.size () == smooth->size () &&
+    if (!in.normals.empty () && corresponding.size () == smooth->size () &&
         sin.points.size () == smooth->size ())
     {
       oriented = sin.normals;
       for (std::size_t i = 0; i < oriented.size (); ++i)
       {
-        const int c = in.compact[corresponding->indices[i]];
+        const int c = in.compact[corresponding[i]];
         if (c < 0 || in.normals[c].squaredNorm () == 0.0)
         {
           oriented.clear ();

@@ -3,7 +3,6 @@
 
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/geometry/point_index.h>
-#include <pcl_ext/surface/pcl_search_adapter.h>
 #include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 #include <pcl_ext/surface/tv_spline.h>
