@@ -113,11 +113,14 @@ inline double
 rowProduct (const BandSystem& A, const std::vector<float>& x, long r)
 {
   double s = static_cast<double> (A.diag[r]) * x[r];
-  for (int z = 0; z < 6; ++z)
+  const int32_t* nb = &A.nbr[6 * r];
+  for (int a = 0; a < 3; ++a)
   {
-    const int32_t q = A.nbr[6 * r + z];
-    if (q >= 0)
-      s -= A.off[6 * r + z] * x[q];
+    // Face 2a (-) is the + face of the neighbour below; face 2a + 1 (+) is row r's own.
+    if (const int32_t q = nb[2 * a]; q >= 0)
+      s -= A.off[3 * q + a] * x[q];
+    if (const int32_t q = nb[2 * a + 1]; q >= 0)
+      s -= A.off[3 * r + a] * x[q];
   }
   return s;
 }

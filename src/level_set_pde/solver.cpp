@@ -125,18 +125,20 @@ private:
   Vec2SGrid::Ptr dk_;
 };
 
-/// The unknowns of one step: the active voxels of u, numbered in tree order.
+/// The unknowns of one step: the active voxels of u, numbered in tree order, and their face
+/// neighbours (rows, or -1 outside the band) into \a nbr, found once per band: the steps between
+/// two re-distancings share them, and the index grid that found them is not kept (it would be one
+/// more full-leaf tree at the memory peak).
 struct Band
 {
   std::vector<Coord> coords;
   /// First row of each leaf node (8^3 voxels) of the band, and the row count at the end: the rows
   /// are in tree order, one leaf after another.
   std::vector<long> leaf_first;
-  Int32Grid::Ptr index;
 
-  explicit Band (const FloatGrid& u)
+  Band (const FloatGrid& u, std::vector<int32_t>& nbr)
   {
-    index = Int32Grid::create (-1);
+    Int32Grid::Ptr index = Int32Grid::create (-1);
     index->tree ().topologyUnion (u.tree ());
     index->tree ().voxelizeActiveTiles ();
     coords.reserve (index->activeVoxelCount ());
@@ -150,6 +152,14 @@ struct Band
       coords.push_back (c);
     }
     leaf_first.push_back (static_cast<long> (coords.size ()));
+    const long n = static_cast<long> (coords.size ());
+    nbr.assign (6 * n, -1);
+    detail::parallelChunks (n, 4096, [&] (long begin, long end) {
+      auto iacc = index->getConstAccessor ();
+      for (long r = begin; r < end; ++r)
+        for (int z = 0; z < 6; ++z)
+          nbr[6 * r + z] = iacc.getValue (coords[r].offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+    });
   }
 };
 
@@ -168,8 +178,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   const long n = static_cast<long> (band.coords.size ());
   sys.diag.assign (n, 0.f);
   sys.rhs.assign (n, 0.f);
-  sys.off.assign (6 * n, 0.f);
-  sys.nbr.assign (6 * n, -1);
+  sys.off.assign (3 * n, 0.f);
   x0.resize (n);
   const double h2 = s.h * s.h;
   const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
@@ -182,7 +191,6 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
     double energy = 0.0;
     auto uacc = u.getConstAccessor ();
     auto dacc = cache.field ().getConstAccessor ();
-    auto iacc = band.index->getConstAccessor ();
     double uu[27], gg[27];
     std::vector<double> ub (kPad * kPad * kPad), gb (kPad * kPad * kPad);
     CoVolumeStencil st;
@@ -228,15 +236,16 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
             e += gT * st.grad_eps[z][l];
           }
           a *= 0.25 * s.tau;
-          const int32_t q = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+          const int32_t q = sys.nbr[6 * r + z];
           // Each face once: the + faces of every band voxel, and - faces towards Dirichlet voxels.
           if ((z % 2) == 1 || q < 0)
             energy += e * tet_volume;
           diag += a;
           if (q >= 0)
           {
-            sys.off[6 * r + z] = static_cast<float> (a);
-            sys.nbr[6 * r + z] = q;
+            // The + faces only: the matrix is symmetric, a - face is its neighbour's + face.
+            if ((z % 2) == 1)
+              sys.off[3 * r + z / 2] = static_cast<float> (a);
           }
           else
             rhs += a * uu[qi];
@@ -255,28 +264,31 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
 }
 
 /// RMS motion of the zero level set in one step, in voxels: the distance to the surface
-/// u / |grad u| before and after, at band voxels within one voxel of it. (Our convergence measure:
+/// u / |grad u| before (\a before, not yet updated) and after, at band voxels within one voxel of it. (Our convergence measure:
 /// the flow keeps compressing the level sets around the data and re-distancing resets them, so the
 /// plain ||u^n - u^{n-1}|| / ||u^{n-1}|| over the band never settles even when the surface has.)
 double
-interfaceMotion (const BandSystem& sys, const std::vector<float>& before, const std::vector<float>& after,
+interfaceMotion (const BandSystem& sys, const Band& band, const FloatGrid& before, const std::vector<float>& after,
                  double h)
 {
   double sum = 0.0;
   std::size_t count = 0;
-  auto distance = [&] (const std::vector<float>& u, std::size_t r) {
+  auto bacc = before.getConstAccessor ();
+  auto u_before = [&] (int32_t q) { return bacc.getValue (band.coords[q]); };
+  auto u_after = [&] (int32_t q) { return after[q]; };
+  auto distance = [&] (const auto& u, std::size_t r) {
     const int32_t* nb = &sys.nbr[6 * r];
-    const Eigen::Vector3d g (u[nb[1]] - u[nb[0]], u[nb[3]] - u[nb[2]], u[nb[5]] - u[nb[4]]);
-    return u[r] / std::max (0.5 * g.norm () / h, 0.1);
+    const Eigen::Vector3d g (u (nb[1]) - u (nb[0]), u (nb[3]) - u (nb[2]), u (nb[5]) - u (nb[4]));
+    return u (static_cast<int32_t> (r)) / std::max (0.5 * g.norm () / h, 0.1);
   };
-  for (std::size_t r = 0; r < before.size (); ++r)
+  for (std::size_t r = 0; r < after.size (); ++r)
   {
-    if (std::abs (before[r]) >= h)
+    if (std::abs (u_before (static_cast<int32_t> (r))) >= h)
       continue;
     const int32_t* nb = &sys.nbr[6 * r];
     if (std::min ({nb[0], nb[1], nb[2], nb[3], nb[4], nb[5]}) < 0)
       continue;
-    const double d = distance (after, r) - distance (before, r);
+    const double d = distance (u_after, r) - distance (u_before, r);
     sum += d * d;
     ++count;
   }
@@ -532,26 +544,25 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
                                                   : p.max_steps_coarse;
     std::unique_ptr<Band> band;
     BandSystem sys;
-    std::vector<float> x, x_old;
+    std::vector<float> x;
     for (int step = 0; step < max_steps; ++step)
     {
       auto t_phase = Clock::now ();
       if (!band)
       {
-        band = std::make_unique<Band> (*u);
+        band = std::make_unique<Band> (*u, sys.nbr);
         cache.ensure (*u);
       }
       stats.cache_seconds += secondsSince (t_phase);
       t_phase = Clock::now ();
       stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
-      x_old = x;
       stats.assemble_seconds += secondsSince (t_phase);
       t_phase = Clock::now ();
       const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
       stats.solve_seconds += secondsSince (t_phase);
       stats.solver_iterations += rep.iterations;
       stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
-      stats.interface_motion = interfaceMotion (sys, x_old, x, h);
+      stats.interface_motion = interfaceMotion (sys, *band, *u, x, h);
       {
         auto acc = u->getAccessor ();
         for (std::size_t i = 0; i < x.size (); ++i)
@@ -594,7 +605,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       auto t_phase = Clock::now ();
       if (!band)
       {
-        band = std::make_unique<Band> (*u);
+        band = std::make_unique<Band> (*u, sys.nbr);
         cache.ensure (*u);
       }
       stats.cache_seconds += secondsSince (t_phase);

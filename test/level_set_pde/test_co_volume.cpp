@@ -89,7 +89,7 @@ TEST (CoVolume, PcgSolvesBandSystemToTolerance)
   const int n = 500;
   BandSystem sys;
   sys.diag.assign (n, 0.f);
-  sys.off.assign (6 * n, 0.f);
+  sys.off.assign (3 * n, 0.f); // the + faces' weights (co_volume.h)
   sys.nbr.assign (6 * n, -1);
   sys.rhs.assign (n, 0.f);
   std::mt19937 rng (3);
@@ -98,9 +98,8 @@ TEST (CoVolume, PcgSolvesBandSystemToTolerance)
   for (int r = 0; r + 1 < n; ++r)
   {
     const float a = static_cast<float> (kMaxCouplingOverMass * U (rng));
-    sys.off[6 * r + 1] = a;
+    sys.off[3 * r + 0] = a; // the +x face of r is the -x face of r + 1
     sys.nbr[6 * r + 1] = r + 1;
-    sys.off[6 * (r + 1) + 0] = a;
     sys.nbr[6 * (r + 1) + 0] = r;
     sys.diag[r] += a;
     sys.diag[r + 1] += a;
@@ -123,4 +122,49 @@ TEST (CoVolume, PcgSolvesBandSystemToTolerance)
   }
   EXPECT_LE (std::sqrt (res / b), 1.01 * kSolverTol);
   EXPECT_NEAR (rep.relative_residual, std::sqrt (res / b), kResidualAgreement);
+}
+
+TEST (CoVolume, MultiplyUsesEachFaceWeightFromBothSides)
+{
+  // Only the + faces' weights are stored; a - face takes its neighbour's. A 3 x 2 x 1 block of
+  // rows with every face weight distinct, against the product written out face by face.
+  const int nx = 3, ny = 2, n = nx * ny;
+  auto row = [&] (int i, int j) { return i < 0 || j < 0 || i >= nx || j >= ny ? -1 : i + nx * j; };
+  BandSystem sys;
+  sys.diag.assign (n, 0.f);
+  sys.off.assign (3 * n, 0.f);
+  sys.nbr.assign (6 * n, -1);
+  sys.rhs.assign (n, 0.f);
+  std::vector<float> x (n);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+    {
+      const int r = row (i, j);
+      sys.diag[r] = 10.f + r;
+      sys.off[3 * r + 0] = row (i + 1, j) >= 0 ? 1.f + 0.1f * r : 0.f;
+      sys.off[3 * r + 1] = row (i, j + 1) >= 0 ? 2.f + 0.1f * r : 0.f;
+      sys.nbr[6 * r + 0] = row (i - 1, j);
+      sys.nbr[6 * r + 1] = row (i + 1, j);
+      sys.nbr[6 * r + 2] = row (i, j - 1);
+      sys.nbr[6 * r + 3] = row (i, j + 1);
+      x[r] = 0.5f + 0.25f * r;
+    }
+  std::vector<float> y;
+  sys.multiply (x, y);
+  ASSERT_EQ (y.size (), static_cast<std::size_t> (n));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+    {
+      const int r = row (i, j);
+      double expected = sys.diag[r] * x[r];
+      if (const int q = row (i + 1, j); q >= 0)
+        expected -= sys.off[3 * r + 0] * x[q];
+      if (const int q = row (i - 1, j); q >= 0)
+        expected -= sys.off[3 * q + 0] * x[q];
+      if (const int q = row (i, j + 1); q >= 0)
+        expected -= sys.off[3 * r + 1] * x[q];
+      if (const int q = row (i, j - 1); q >= 0)
+        expected -= sys.off[3 * q + 1] * x[q];
+      EXPECT_NEAR (y[r], expected, 1e-5) << "row " << r;
+    }
 }

@@ -47,9 +47,11 @@ double cornerValue (const double u[27], int c);
 
 /** \brief Symmetric 7-point system A x = b on an index set (the narrow band).
   *
-  * Row r: diag[r] x_r - sum_z off[6 r + z] x_{nbr[6 r + z]} = rhs[r]; nbr < 0 marks a Dirichlet
-  * neighbour whose contribution is already in rhs. off >= 0, so A is an M-matrix when diagonally
-  * dominant.
+  * Row r: diag[r] x_r - sum_z w(r, z) x_{nbr[6 r + z]} = rhs[r] over the faces z of
+  * kFaceOffsets; nbr < 0 marks a Dirichlet neighbour whose contribution is already in rhs. Only
+  * the + faces' weights are stored (A is symmetric): w(r, 2a + 1) = off[3 r + a] and
+  * w(r, 2a) = off[3 q + a] with q = nbr[6 r + 2a], 12 bytes a row less at the memory peak.
+  * off >= 0, so A is an M-matrix when diagonally dominant.
   */
 struct BandSystem
 {
