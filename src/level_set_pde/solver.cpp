@@ -71,29 +71,24 @@ public:
     mask.tree ().topologyUnion (u.tree ());
     openvdb::tools::dilateActiveValues (mask.tree (), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                         openvdb::tools::IGNORE_TILES);
-    std::vector<Coord> todo;
-    {
-      auto acc = dk_->getConstAccessor ();
-      for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
-        if (acc.getValue (it.getCoord ())[0] < 0.f)
-          todo.push_back (it.getCoord ());
-    }
     const double h = xform_->voxelSize ()[0];
     auto acc = dk_->getAccessor ();
-    // In chunks (tree order keeps them compact in space) so the temporaries stay small.
-    constexpr long kChunk = 1 << 16;
+    // In chunks of the mask's voxels (tree order keeps them compact in space), evaluated as they
+    // are collected: neither the list of voxels to evaluate nor the temporaries grow with the band.
+    constexpr std::size_t kChunk = 1 << 16;
+    std::vector<Coord> todo;
+    todo.reserve (kChunk);
     std::vector<Eigen::Vector3d> x, grad;
     std::vector<RbfSample> samples;
-    for (long first = 0; first < static_cast<long> (todo.size ()); first += kChunk)
-    {
-      const long n = std::min<long> (kChunk, static_cast<long> (todo.size ()) - first);
+    auto evaluate = [&] () {
+      const long n = static_cast<long> (todo.size ());
       x.resize (n);
       grad.resize (n);
       detail::parallelChunks (n, 1024, [&] (long begin, long end) {
         auto uacc = u.getConstAccessor ();
         for (long i = begin; i < end; ++i)
         {
-          const Coord& c = todo[first + i];
+          const Coord& c = todo[i];
           x[i] = centre (*xform_, c);
           // grad u by central differences orients the curvature outward (u < 0 inside).
           grad[i] = Eigen::Vector3d (
@@ -111,9 +106,19 @@ public:
         const float kappa = (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
                                 ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
                                 : 0.f;
-        acc.setValue (todo[first + i], openvdb::Vec2s (static_cast<float> (std::min (smp.distance, 1e6 * h)), kappa));
+        acc.setValue (todo[i], openvdb::Vec2s (static_cast<float> (std::min (smp.distance, 1e6 * h)), kappa));
       }
-    }
+      todo.clear ();
+    };
+    for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
+      if (acc.getValue (it.getCoord ())[0] < 0.f)
+      {
+        todo.push_back (it.getCoord ());
+        if (todo.size () == kChunk)
+          evaluate ();
+      }
+    if (!todo.empty ())
+      evaluate ();
   }
 
   /// (d, kappa) per voxel; d < 0 where not evaluated.
