@@ -133,38 +133,55 @@ private:
 /// The unknowns of one step: the active voxels of u, numbered in tree order, and their face
 /// neighbours (rows, or -1 outside the band) into \a nbr, found once per band: the steps between
 /// two re-distancings share them, and the index grid that found them is not kept (it would be one
-/// more full-leaf tree at the memory peak).
+/// more full-leaf tree at the memory peak). A row's voxel is its leaf's origin and a 9-bit offset
+/// in the leaf (2 bytes a row instead of a 12-byte coordinate).
 struct Band
 {
-  std::vector<Coord> coords;
   /// First row of each leaf node (8^3 voxels) of the band, and the row count at the end: the rows
   /// are in tree order, one leaf after another.
   std::vector<long> leaf_first;
+  std::vector<Coord> leaf_origin;  ///< per leaf, its first voxel (coordinates & ~7)
+  std::vector<uint16_t> offset;    ///< per row, (x & 7) << 6 | (y & 7) << 3 | (z & 7)
 
   Band (const FloatGrid& u, std::vector<int32_t>& nbr)
   {
     Int32Grid::Ptr index = Int32Grid::create (-1);
     index->tree ().topologyUnion (u.tree ());
     index->tree ().voxelizeActiveTiles ();
-    coords.reserve (index->activeVoxelCount ());
+    offset.reserve (index->activeVoxelCount ());
     int32_t id = 0;
     for (auto it = index->tree ().beginValueOn (); it; ++it)
     {
       it.setValue (id++);
       const Coord c = it.getCoord ();
-      if (coords.empty () || (c & ~7) != (coords.back () & ~7))
-        leaf_first.push_back (static_cast<long> (coords.size ()));
-      coords.push_back (c);
+      if (leaf_origin.empty () || (c & ~7) != leaf_origin.back ())
+      {
+        leaf_first.push_back (static_cast<long> (offset.size ()));
+        leaf_origin.push_back (c & ~7);
+      }
+      offset.push_back (static_cast<uint16_t> (((c[0] & 7) << 6) | ((c[1] & 7) << 3) | (c[2] & 7)));
     }
-    leaf_first.push_back (static_cast<long> (coords.size ()));
-    const long n = static_cast<long> (coords.size ());
-    nbr.assign (6 * n, -1);
-    detail::parallelChunks (n, 4096, [&] (long begin, long end) {
+    leaf_first.push_back (static_cast<long> (offset.size ()));
+    nbr.assign (6 * offset.size (), -1);
+    detail::parallelChunks (leaves (), 16, [&] (long leaf_begin, long leaf_end) {
       auto iacc = index->getConstAccessor ();
-      for (long r = begin; r < end; ++r)
-        for (int z = 0; z < 6; ++z)
-          nbr[6 * r + z] = iacc.getValue (coords[r].offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+      for (long leaf = leaf_begin; leaf < leaf_end; ++leaf)
+        for (long r = leaf_first[leaf]; r < leaf_first[leaf + 1]; ++r)
+        {
+          const Coord p = coord (leaf, r);
+          for (int z = 0; z < 6; ++z)
+            nbr[6 * r + z] = iacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]));
+        }
     });
+  }
+
+  long size () const { return static_cast<long> (offset.size ()); }
+  long leaves () const { return static_cast<long> (leaf_origin.size ()); }
+  /// The voxel of row \a r of leaf \a leaf.
+  Coord coord (long leaf, long r) const
+  {
+    const int o = offset[r];
+    return leaf_origin[leaf].offsetBy (o >> 6, (o >> 3) & 7, o & 7);
   }
 };
 
@@ -180,14 +197,14 @@ double
 assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& s,
           BandSystem& sys, std::vector<float>& x0)
 {
-  const long n = static_cast<long> (band.coords.size ());
+  const long n = band.size ();
   sys.diag.assign (n, 0.f);
   sys.rhs.assign (n, 0.f);
   sys.off.assign (3 * n, 0.f);
   x0.resize (n);
   const double h2 = s.h * s.h;
   const double tet_volume = s.h * h2 / 12.0; // octahedron over a face (h^3/3) cut into 4
-  const long leaves = static_cast<long> (band.leaf_first.size ()) - 1;
+  const long leaves = band.leaves ();
   // Leaf by leaf: u and g on the leaf and a one-voxel margin are read once into dense blocks of
   // 10^3 (the 27-point neighbourhoods of its voxels then come from there, not from 54 tree
   // lookups per voxel).
@@ -201,7 +218,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
     CoVolumeStencil st;
     for (long leaf = leaf_begin; leaf < leaf_end; ++leaf)
     {
-      const Coord origin = (band.coords[band.leaf_first[leaf]] & ~7).offsetBy (-1, -1, -1);
+      const Coord origin = band.leaf_origin[leaf].offsetBy (-1, -1, -1);
       for (int k = 0, m = 0; k < kPad; ++k)
         for (int j = 0; j < kPad; ++j)
           for (int i = 0; i < kPad; ++i, ++m)
@@ -213,7 +230,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
           }
       for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
       {
-        const Coord& p = band.coords[r];
+        const Coord p = band.coord (leaf, r);
         const int base = (p[0] - origin[0]) + kPad * ((p[1] - origin[1]) + kPad * (p[2] - origin[2]));
         for (int k = -1, m = 0; k <= 1; ++k)
           for (int j = -1; j <= 1; ++j)
@@ -279,24 +296,25 @@ interfaceMotion (const BandSystem& sys, const Band& band, const FloatGrid& befor
   double sum = 0.0;
   std::size_t count = 0;
   auto bacc = before.getConstAccessor ();
-  auto u_before = [&] (int32_t q) { return bacc.getValue (band.coords[q]); };
-  auto u_after = [&] (int32_t q) { return after[q]; };
-  auto distance = [&] (const auto& u, std::size_t r) {
-    const int32_t* nb = &sys.nbr[6 * r];
-    const Eigen::Vector3d g (u (nb[1]) - u (nb[0]), u (nb[3]) - u (nb[2]), u (nb[5]) - u (nb[4]));
-    return u (static_cast<int32_t> (r)) / std::max (0.5 * g.norm () / h, 0.1);
-  };
-  for (std::size_t r = 0; r < after.size (); ++r)
-  {
-    if (std::abs (u_before (static_cast<int32_t> (r))) >= h)
-      continue;
-    const int32_t* nb = &sys.nbr[6 * r];
-    if (std::min ({nb[0], nb[1], nb[2], nb[3], nb[4], nb[5]}) < 0)
-      continue;
-    const double d = distance (u_after, r) - distance (u_before, r);
-    sum += d * d;
-    ++count;
-  }
+  auto distance = [h] (double u, const Eigen::Vector3d& g) { return u / std::max (0.5 * g.norm () / h, 0.1); };
+  for (long leaf = 0; leaf < band.leaves (); ++leaf)
+    for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
+    {
+      const Coord p = band.coord (leaf, r);
+      const float b = bacc.getValue (p);
+      if (std::abs (b) >= h)
+        continue;
+      const int32_t* nb = &sys.nbr[6 * r];
+      if (std::min ({nb[0], nb[1], nb[2], nb[3], nb[4], nb[5]}) < 0)
+        continue;
+      // Before: u at the face neighbours p +- e (rows nb); after: the solution at those rows.
+      auto ub = [&] (int z) { return bacc.getValue (p.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2])); };
+      const Eigen::Vector3d gb (ub (1) - ub (0), ub (3) - ub (2), ub (5) - ub (4));
+      const Eigen::Vector3d ga (after[nb[1]] - after[nb[0]], after[nb[3]] - after[nb[2]], after[nb[5]] - after[nb[4]]);
+      const double d = distance (after[r], ga) - distance (b, gb);
+      sum += d * d;
+      ++count;
+    }
   return count > 0 ? std::sqrt (sum / count) / h : 0.0;
 }
 
@@ -570,8 +588,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       stats.interface_motion = interfaceMotion (sys, *band, *u, x, h);
       {
         auto acc = u->getAccessor ();
-        for (std::size_t i = 0; i < x.size (); ++i)
-          acc.setValueOnly (band->coords[i], static_cast<float> (x[i]));
+        for (long leaf = 0; leaf < band->leaves (); ++leaf)
+          for (long r = band->leaf_first[leaf]; r < band->leaf_first[leaf + 1]; ++r)
+            acc.setValueOnly (band->coord (leaf, r), x[r]);
       }
       stats.steps = step + 1;
       stats.band_width = bw;
