@@ -24,13 +24,35 @@ if(PCL_EXT_WITH_VIEWER)
   add_library(pcl_ext_view STATIC mesh_view.cpp x_display.cpp view_common.cpp)
   target_link_libraries(pcl_ext_view PRIVATE pcl_visualization ${PCL_EXT_VTK_MODULES} X11::X11)
   vtk_module_autoinit(TARGETS pcl_ext_view MODULES ${PCL_EXT_VTK_MODULES})
+  # The same viewer as a module for pcd_to_mesh, opened only for -view / -screenshot
+  # (view_loader.cpp): a run that does not draw does not load the rendering stack (about 12 MB).
+  add_library(pcl_ext_view_module MODULE view_module.cpp mesh_view.cpp x_display.cpp view_common.cpp)
+  target_link_libraries(pcl_ext_view_module PRIVATE pcl_visualization ${PCL_EXT_VTK_MODULES} X11::X11
+                        pcl_common pcl_io pcl_ext_io pcl_kdtree)
+  vtk_module_autoinit(TARGETS pcl_ext_view_module MODULES ${PCL_EXT_VTK_MODULES})
+  target_include_directories(pcl_ext_view_module SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_options(pcl_ext_view_module PRIVATE ${PCL_EXT_WARNINGS})
+  install(TARGETS pcl_ext_view_module LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/pcl_ext)
+  add_library(pcl_ext_view_lazy STATIC view_loader.cpp view_common.cpp)
+  target_compile_definitions(pcl_ext_view_lazy PRIVATE
+    PCL_EXT_VIEW_MODULE_NAME="$<TARGET_FILE_NAME:pcl_ext_view_module>"
+    PCL_EXT_VIEW_MODULE_INSTALLED="../${CMAKE_INSTALL_LIBDIR}/pcl_ext/$<TARGET_FILE_NAME:pcl_ext_view_module>"
+    PCL_EXT_VIEW_MODULE_BUILT="$<TARGET_FILE:pcl_ext_view_module>")
+  target_link_libraries(pcl_ext_view_lazy PRIVATE ${CMAKE_DL_LIBS})
+  add_dependencies(pcl_ext_view_lazy pcl_ext_view_module)
+  set(PCL_EXT_CLI_VIEW pcl_ext_view_lazy)
 else()
   add_library(pcl_ext_view STATIC view_headless.cpp view_common.cpp)
+  set(PCL_EXT_CLI_VIEW pcl_ext_view)
 endif()
-target_include_directories(pcl_ext_view PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(pcl_ext_view SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-target_link_libraries(pcl_ext_view PUBLIC pcl_common pcl_io PRIVATE pcl_ext_io pcl_kdtree)
-target_compile_options(pcl_ext_view PRIVATE ${PCL_EXT_WARNINGS})
+set(PCL_EXT_VIEW_LIBS pcl_ext_view ${PCL_EXT_CLI_VIEW})
+list(REMOVE_DUPLICATES PCL_EXT_VIEW_LIBS)
+foreach(view_lib ${PCL_EXT_VIEW_LIBS})
+  target_include_directories(${view_lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${view_lib} SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+  target_link_libraries(${view_lib} PUBLIC pcl_common pcl_io PRIVATE pcl_ext_io pcl_kdtree)
+  target_compile_options(${view_lib} PRIVATE ${PCL_EXT_WARNINGS})
+endforeach()
 
 if(PCL_EXT_WITH_VIEWER)
   add_executable(mesh_viewer mesh_viewer.cpp)
@@ -47,7 +69,7 @@ endif()
 
 # ---- pcd_to_mesh: the reconstruction CLI ----
 add_executable(pcd_to_mesh pcd_to_mesh.cpp)
-target_link_libraries(pcd_to_mesh PRIVATE pcl_ext::surface pcl_ext_io pcl_ext_cli pcl_ext_view)
+target_link_libraries(pcd_to_mesh PRIVATE pcl_ext::surface pcl_ext_io pcl_ext_cli ${PCL_EXT_CLI_VIEW})
 target_compile_options(pcd_to_mesh PRIVATE ${PCL_EXT_WARNINGS})
 # The demo input (no arguments) is found in the source tree, or relative to the executable.
 target_compile_definitions(pcd_to_mesh PRIVATE

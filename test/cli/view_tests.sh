@@ -74,6 +74,11 @@ case_screenshot() {
   expect_png dist.png 1200 600 0.01 0.6 0.05 0.8 0.02
   [[ -s sphere_tv.obj ]] || fail "no mesh written"
   cmp -s shot.png dist.png && fail "the two screenshots are identical"
+  # The rendering stack is a module opened for -view / -screenshot only (apps/view_loader.cpp):
+  # pcd_to_mesh itself must not load it, or every run that does not draw pays its memory.
+  if ldd "$pcd_to_mesh" | grep -E 'libpcl_visualization|libvtkRenderingOpenGL2|libX11\.'; then
+    fail "pcd_to_mesh links the rendering libraries itself (they belong to the viewer module)"
+  fi
   echo "ok: pcd_to_mesh -screenshot"
 }
 
