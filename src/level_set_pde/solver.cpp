@@ -19,6 +19,7 @@
 #include "grid/level_grid.h"
 #include "level_set_pde/winding_interior.h"
 
+#include <openvdb/math/Half.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -28,6 +29,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <queue>
 
 namespace pcl_ext {
@@ -36,13 +38,15 @@ namespace numerics {
 namespace {
 
 /// estimateLevelSetPDEBytes: what a first run adds whatever its size (thread pools, OpenVDB's
-/// tables, allocator arenas), bytes per sample and per cell of the finest surface. Least squares
-/// over the 20 first LevelSetPDE runs of the corpus (50 000 and 4 000 points, 104 - 512 cells) and
-/// three spheres (5 000 - 80 000 points): within 15 % on 19 of the 23, the worst +30 %
-/// (fandisk-nonormals); doc/ARCHITECTURE.md, "Memory".
-constexpr double kLevelSetBaseBytes = 30e6;
-constexpr double kLevelSetBytesPerPoint = 460.0;
-constexpr double kLevelSetBytesPerSurfaceCell = 680.0;
+/// tables, allocator arenas), bytes per sample and per cell of the finest surface. Relative least
+/// squares (the per-sample cost fixed at 300 B: the corpus' sample counts are too alike to fit it)
+/// over 28 LevelSetPDE runs of the corpus (bunny00, elephant, hand, homer clean / noise / holes /
+/// no normals; bunny00, elephant, fandisk, hand, dino, homer sparse / outliers: 4 000 - 51 000
+/// points, 72 - 456 cells) and the three spheres of the tests: within 15 % on 28 of the 31, the
+/// worst +18 % (fandisk-outliers) and -17 %; doc/ARCHITECTURE.md, "Memory".
+constexpr double kLevelSetBaseBytes = 23e6;
+constexpr double kLevelSetBytesPerPoint = 300.0;
+constexpr double kLevelSetBytesPerSurfaceCell = 620.0;
 
 
 using openvdb::Coord;
@@ -51,18 +55,30 @@ using openvdb::Int32Grid;
 using Clock = std::chrono::steady_clock;
 using detail::centre;
 using detail::kBatchBlockVoxels;
-/// (not one of OpenVDB's predefined grid types, and never written to a file)
-using Vec2SGrid = openvdb::Grid<openvdb::tree::Tree4<openvdb::Vec2s, 5, 4, 3>::Type>;
-
-
 /// Lazily evaluated RBF distance d and oriented curvature kappa on the voxels of one level, in one
-/// grid of (d, kappa) pairs (one tree instead of two: they always share their topology).
+/// grid of (d, kappa) pairs (one tree instead of two: they always share their topology), each
+/// pair as two half floats in 32 bits, d in voxels and kappa in 1 / voxels: 4 bytes a voxel
+/// instead of 8 in the flow's memory peak. The flow uses d only clamped to
+/// [min_weight, max_hole_fill] voxels (1e-3 ... 8) and kappa within +-1 / voxel, where a half's
+/// relative rounding is below 5e-4.
 class DistanceCache
 {
 public:
   DistanceCache (const RbfDistance& rbf, openvdb::math::Transform::Ptr xform)
-    : rbf_ (rbf), xform_ (std::move (xform)), dk_ (Vec2SGrid::create (openvdb::Vec2s (-1.f, 0.f)))
+    : rbf_ (rbf), xform_ (std::move (xform)), dk_ (Int32Grid::create (pack (-1.f, 0.f)))
   {}
+
+  /// d (voxels; < 0: not evaluated) and kappa (1 / voxels) packed into one grid value.
+  static int32_t pack (float d_voxels, float kappa_voxels)
+  {
+    const uint32_t bits = static_cast<uint32_t> (openvdb::math::half (d_voxels).bits ()) |
+                          (static_cast<uint32_t> (openvdb::math::half (kappa_voxels).bits ()) << 16);
+    int32_t v;
+    std::memcpy (&v, &bits, sizeof (v));
+    return v;
+  }
+  static float distanceVoxels (int32_t v) { return unpackHalf (static_cast<uint16_t> (static_cast<uint32_t> (v) & 0xffffu)); }
+  static float curvatureVoxels (int32_t v) { return unpackHalf (static_cast<uint16_t> (static_cast<uint32_t> (v) >> 16)); }
 
   /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
   void ensure (const FloatGrid& u)
@@ -106,12 +122,13 @@ public:
         const float kappa = (smp.supported && grad[i].squaredNorm () > 1e-12 * h * h)
                                 ? static_cast<float> (std::clamp (smp.curvature, -1.0 / h, 1.0 / h))
                                 : 0.f;
-        acc.setValue (todo[i], openvdb::Vec2s (static_cast<float> (std::min (smp.distance, 1e6 * h)), kappa));
+        // d beyond 1000 voxels only ever reads as "far" (the weight is capped at max_hole_fill).
+        acc.setValue (todo[i], pack (static_cast<float> (std::min (smp.distance / h, 1000.0)), static_cast<float> (kappa * h)));
       }
       todo.clear ();
     };
     for (auto it = mask.tree ().cbeginValueOn (); it; ++it)
-      if (acc.getValue (it.getCoord ())[0] < 0.f)
+      if (distanceVoxels (acc.getValue (it.getCoord ())) < 0.f)
       {
         todo.push_back (it.getCoord ());
         if (todo.size () == kChunk)
@@ -121,13 +138,20 @@ public:
       evaluate ();
   }
 
-  /// (d, kappa) per voxel; d < 0 where not evaluated.
-  const Vec2SGrid& field () const { return *dk_; }
+  /// (d, kappa) per voxel, packed (distanceVoxels, curvatureVoxels); d < 0 where not evaluated.
+  const Int32Grid& field () const { return *dk_; }
 
 private:
+  static float unpackHalf (uint16_t bits)
+  {
+    openvdb::math::half x;
+    x.setBits (bits);
+    return static_cast<float> (x);
+  }
+
   const RbfDistance& rbf_;
   openvdb::math::Transform::Ptr xform_;
-  Vec2SGrid::Ptr dk_;
+  Int32Grid::Ptr dk_;
 };
 
 /// The unknowns of one step: the active voxels of u, numbered in tree order, and their face
@@ -225,8 +249,8 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
           {
             const Coord c = origin.offsetBy (i, j, k);
             ub[m] = uacc.getValue (c);
-            const float d = dacc.getValue (c)[0];
-            gb[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d), s.g_min, s.g_max);
+            const float d = DistanceCache::distanceVoxels (dacc.getValue (c));
+            gb[m] = d < 0.f ? s.g_max : std::clamp (static_cast<double> (d) * s.h, s.g_min, s.g_max);
           }
       for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
       {
@@ -276,7 +300,7 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
         sys.diag[r] = static_cast<float> (diag + mh2);
         rhs += mh2 * uu[13];
         if (s.compensate)
-          rhs -= s.tau * h2 * gg[13] * dacc.getValue (p)[1];
+          rhs -= s.tau * h2 * gg[13] * DistanceCache::curvatureVoxels (dacc.getValue (p)) / s.h;
         sys.rhs[r] = static_cast<float> (rhs);
         x0[r] = static_cast<float> (uu[13]);
       }
