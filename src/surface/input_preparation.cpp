@@ -47,6 +47,54 @@ dropFlagged (const std::vector<char>& flags, std::vector<Eigen::Vector3d>& world
   original.resize (kept);
 }
 
+void
+spatialOrder (PreparedInput& in)
+{
+  const std::size_t n = in.points.size ();
+  if (n < 2)
+    return;
+  // 21 bits a coordinate: the unit frame's box (a bit beyond [-0.5, 0.5]) on a 2^21 lattice.
+  auto spread = [] (std::uint64_t v) {
+    v &= 0x1fffffu;
+    v = (v | v << 32) & 0x1f00000000ffffull;
+    v = (v | v << 16) & 0x1f0000ff0000ffull;
+    v = (v | v << 8) & 0x100f00f00f00f00full;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+  };
+  Eigen::Vector3d lo = in.points.front (), hi = lo;
+  for (const Eigen::Vector3d& p : in.points)
+  {
+    lo = lo.cwiseMin (p);
+    hi = hi.cwiseMax (p);
+  }
+  const double scale = 2097151.0 / std::max ((hi - lo).maxCoeff (), 1e-300);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> key (n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3d q = (in.points[i] - lo) * scale;
+    key[i] = {spread (static_cast<std::uint64_t> (q[0])) | spread (static_cast<std::uint64_t> (q[1])) << 1 |
+                  spread (static_cast<std::uint64_t> (q[2])) << 2,
+              static_cast<std::uint32_t> (i)};
+  }
+  std::sort (key.begin (), key.end ());
+  std::vector<Eigen::Vector3d> points (n), normals (in.normals.empty () ? 0 : n);
+  std::vector<int> original (n);
+  for (std::size_t j = 0; j < n; ++j)
+  {
+    const std::size_t i = key[j].second;
+    points[j] = in.points[i];
+    if (!normals.empty ())
+      normals[j] = in.normals[i];
+    original[j] = in.original[i];
+    in.compact[in.original[i]] = static_cast<int> (j);
+  }
+  in.points.swap (points);
+  in.normals.swap (normals);
+  in.original.swap (original);
+}
+
 std::size_t
 dropDuplicates (std::vector<Eigen::Vector3d>& world, std::vector<int>& original, std::vector<int>& compact)
 {

@@ -192,7 +192,9 @@ TEST (ResolutionChoice, KeepsToItsBounds)
   ResolutionChoice c = dense.choose (rule);
   EXPECT_EQ (c.resolution, 64);
   EXPECT_EQ (c.limited_by, "max_resolution");
-  const Prepared sparse (t::sphere ().sample (200, 3));
+  // 120 samples: their spacing asks for about 19 cells, well below the minimum (200 asked for 24
+  // or 25 depending on which samples the spacing's every-7th-point mean saw).
+  const Prepared sparse (t::sphere ().sample (120, 3));
   rule.max_resolution = 512;
   c = sparse.choose (rule);
   EXPECT_EQ (c.resolution, rule.min_resolution);
