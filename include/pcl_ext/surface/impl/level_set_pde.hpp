@@ -129,7 +129,8 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
       oriented = sin.normals;
       for (std::size_t i = 0; i < oriented.size (); ++i)
       {
-        const int c = in.compact[corresponding[i]];
+        // sin is in its own (Morton) order: sin.original[i] is the smoothed point it holds.
+        const int c = in.compact[corresponding[sin.original[i]]];
         if (c < 0 || in.normals[c].squaredNorm () == 0.0)
         {
           oriented.clear ();
