@@ -24,15 +24,6 @@ namespace bench {
 
 namespace {
 
-template <typename PointT>
-typename pcl::PointCloud<PointT>::Ptr
-convert (const pcl::PCLPointCloud2& input)
-{
-  typename pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
-  pcl::fromPCLPointCloud2 (input, *cloud);
-  return cloud;
-}
-
 // PCL's own reconstructors (pcl::Poisson, pcl::MarchingCubesHoppe) live in libpcl_surface, which
 // loads VTK and qhull: about 20 MB of resident library pages that every bench_run process would
 // carry, ours included. They are built into a module (pcl_peers.cpp) that bench_run opens only

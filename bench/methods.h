@@ -7,6 +7,8 @@
   */
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
 #include <pcl/PolygonMesh.h>
 
 #include <string>
@@ -47,6 +49,16 @@ struct Method
   void (*run) (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
                pcl::PolygonMesh& output, MethodReport& report);
 };
+
+/** \brief The input as a typed PCL cloud (the run functions of methods.cpp and pcl_peers.cpp). */
+template <typename PointT>
+typename pcl::PointCloud<PointT>::Ptr
+convert (const pcl::PCLPointCloud2& input)
+{
+  typename pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
+  pcl::fromPCLPointCloud2 (input, *cloud);
+  return cloud;
+}
 
 /** \brief All methods built into this bench_run, in table order. */
 const std::vector<Method>& methods ();

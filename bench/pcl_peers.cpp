@@ -12,21 +12,9 @@
 
 #include <sstream>
 
+using pcl_ext::bench::convert;
 using pcl_ext::bench::MethodOptions;
 using pcl_ext::bench::MethodReport;
-
-namespace {
-
-template <typename PointT>
-typename pcl::PointCloud<PointT>::Ptr
-convert (const pcl::PCLPointCloud2& input)
-{
-  typename pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
-  pcl::fromPCLPointCloud2 (input, *cloud);
-  return cloud;
-}
-
-} // namespace
 
 // Poisson (Kazhdan et al. 2006) as shipped with PCL 1.13: every parameter at PCL's default except
 // the depth (8 = a 256^3 finest octree level, the resolution LevelSetPDE uses by default).
