@@ -52,6 +52,8 @@ validate (const ResolutionRule& r)
     return Status::failure ("resolution rule: the multiple must be in [1, 64]");
   if (!(r.count_reference >= 0.0) || !std::isfinite (r.count_reference))
     return Status::failure ("resolution rule: the count reference must be >= 0 (0: none)");
+  if (r.sparse_min_resolution != 0 && (r.sparse_min_resolution < 8 || r.sparse_min_resolution > 1024))
+    return Status::failure ("resolution rule: the sparse minimum must be 0 (none) or in [8, 1024]");
   return Status::success ();
 }
 
@@ -185,7 +187,17 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   int res = roundUp (r, rule.multiple);
   if (res > cap && res - rule.multiple >= min_resolution)
     res -= rule.multiple; // the rounding must not cross the cap
-  if (res < min_resolution)
+  // A sparse input (the count bound below the minimum, sparse_min_resolution > 0): the minimum is
+  // that bound, not less than sparse_min_resolution.
+  int floor = min_resolution;
+  if (rule.sparse_min_resolution > 0 && count_cap < min_resolution)
+    floor = std::min (min_resolution, std::max (rule.sparse_min_resolution, roundUp (count_cap, rule.multiple)));
+  if (floor < min_resolution && res < min_resolution)
+  {
+    res = std::max (res, floor);
+    c.limited_by = "sparse minimum";
+  }
+  else if (res < min_resolution)
   {
     res = min_resolution;
     // A maximum below the minimum is the bound that decided.

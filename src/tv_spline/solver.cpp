@@ -144,7 +144,10 @@ validate (const TVSplineParameters& p)
     return s;
   if (p.auto_resolution.max_resolution > 1024)
     return Status::failure ("the automatic resolution's maximum must be at most 1024");
-  const int finest = p.resolution != 0 ? p.resolution : p.auto_resolution.min_resolution;
+  const int finest = p.resolution != 0 ? p.resolution
+                     : p.auto_resolution.sparse_min_resolution > 0
+                       ? std::min (p.auto_resolution.min_resolution, p.auto_resolution.sparse_min_resolution)
+                       : p.auto_resolution.min_resolution;
   if ((finest >> (levelsFor (p, finest) - 1)) < 4)
     return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
   if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))

@@ -43,6 +43,11 @@ struct ResolutionRule
     * count_reference samples keeps that resolution there, whatever the shape's size in its box,
     * and denser inputs get finer cells. 0 (default): no such bound. */
   double count_reference = 0.0;
+  /** > 0 (with count_reference): below count_reference samples the minimum falls with the count
+    * bound, min_resolution * sqrt(N / count_reference), down to this many cells: a sparse input
+    * gets cells that fit its samples instead of the minimum validated on denser ones. 0 (default):
+    * min_resolution holds whatever the count. */
+  int sparse_min_resolution = 0;
 };
 
 /** \brief What chooseResolution decided, and from what (unit-frame lengths). */
@@ -60,7 +65,8 @@ struct ResolutionChoice
   int cap_resolution = 0;       ///< min(max_cells_per_spacing / spacing, max_resolution, count cap)
   int count_resolution = 0;     ///< min_resolution * sqrt(N / count_reference) (0: no count_reference)
   /** Which bound decided: "spacing", "feature", "density cap", "sample count", "max_resolution",
-    * "min_resolution". */
+    * "min_resolution", "sparse minimum" (the count bound below min_resolution, at least
+    * sparse_min_resolution). */
   std::string limited_by;
   double seconds = 0.0;         ///< wall time of the choice (set by the caller that times it)
   /** One line for summaries and warnings ("304 (automatic, limited by feature): samples 1.68 cells
