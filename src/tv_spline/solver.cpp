@@ -66,6 +66,8 @@ constexpr double kRefineCreaseCos = 0.7;
 constexpr double kRefineTVFactor = 4.0;
 /// The automatic levels' coarsest level has at most this many cells (levelsFor).
 constexpr int kAutoCoarsestCells = 32;
+/// ... and, below 64 finest cells, at least this many (2 levels at 32 - 56 instead of 3).
+constexpr int kAutoMinCoarsestCells = 16;
 
 
 using Clock = std::chrono::steady_clock;
@@ -597,6 +599,11 @@ levelsFor (const TVSplineParameters& p, int resolution)
   int levels = 3;
   while ((resolution >> (levels - 1)) > kAutoCoarsestCells && levels < 8)
     ++levels;
+  // A coarse finest level (a sparse input's 32 - 56) keeps its coarsest at 16 cells or more: at 8
+  // the whole-box solve grows sheets far from the samples that the finer levels, near the data
+  // only, cannot remove (the corpus' sparse anchor at 32: a blob 16 % of the diagonal away).
+  while (levels > 1 && (resolution >> (levels - 1)) < kAutoMinCoarsestCells)
+    --levels;
   return levels;
 }
 

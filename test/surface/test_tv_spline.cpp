@@ -171,9 +171,44 @@ TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
     EXPECT_LT (err.max, kMaxErrorCells * h);
     EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
     EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
-    ASSERT_EQ (tvs.getLevelStatistics ().size (), 3u);
+    // The automatic levels keep the coarsest at 16 cells or more: one level at 16, two at 32.
+    ASSERT_EQ (tvs.getLevelStatistics ().size (), res == 16 ? 1u : 2u);
     EXPECT_EQ (tvs.getLevelStatistics ().back ().resolution, res);
   }
+}
+
+TEST (TVSpline, AutomaticLevelsKeepTheCoarsestBetween16And32Cells)
+{
+  const pcl_ext::numerics::TVSplineParameters p;
+  struct Case { int resolution, levels; };
+  for (const Case k : {Case {16, 1}, Case {24, 1}, Case {32, 2}, Case {56, 2}, Case {64, 3}, Case {128, 3},
+                       Case {256, 4}, Case {288, 5}, Case {512, 5}})
+  {
+    EXPECT_EQ (pcl_ext::numerics::levelsFor (p, k.resolution), k.levels) << k.resolution << " cells";
+  }
+  pcl_ext::numerics::TVSplineParameters given;
+  given.levels = 3;
+  EXPECT_EQ (pcl_ext::numerics::levelsFor (given, 32), 3) << "given levels are kept";
+}
+
+TEST (TVSpline, SparseSamplesGetCoarseCellsAndStayClosed)
+{
+  // 3 000 samples of a sphere: the automatic rule's count bound (64 sqrt(3000 / 50000) = 16) lowers
+  // the minimum to its sparse floor of 32, solved in two levels; the surface is closed, genus 0,
+  // within the cell-scaled bounds.
+  const t::Shape shape = t::sphere ();
+  const auto cloud = shape.sample (3000, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  const IndexedMesh mesh = run (cloud, tvs);
+  ASSERT_EQ (tvs.getUsedResolution (), 32) << tvs.getLastResult ().resolution_choice.describe ();
+  EXPECT_EQ (tvs.getLastResult ().resolution_choice.limited_by, "sparse minimum");
+  EXPECT_EQ (tvs.getLevelStatistics ().size (), 2u);
+  const MeshTopology topo = analyzeMesh (mesh);
+  expectClosedManifold (topo, 0);
+  const t::SurfaceError err = t::surfaceError (mesh, shape);
+  const double h = cell (*cloud, 32);
+  EXPECT_LT (err.mean, kMeanErrorCells * h);
+  EXPECT_LT (err.max, kMaxErrorCells * h);
 }
 
 TEST (TVSpline, GenusTwoErrorShrinksAsTheResolutionDoubles)
@@ -323,6 +358,9 @@ TEST (TVSpline, RemovedCapIsClosedNearlyFlat)
   const auto cloud = shape.sample (kPoints, kSeed);
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setResolution (32);
+  // Three levels (8 / 16 / 32), the hierarchy this bound was set on; the automatic two at 32
+  // (16 / 32) leave the patch 0.73 cells above the cut (doc/TUNING.md "levels").
+  tvs.setLevels (3);
   const IndexedMesh mesh = run (cloud, tvs);
   expectClosedManifold (analyzeMesh (mesh), 0);
   const double h = cell (*cloud, 32);
@@ -612,6 +650,7 @@ TEST (TVSpline, RefinementAroundAThinFinIsLocalCloserToTheSamplesAndWatertight)
 
   pcl::TVSpline<pcl::PointNormal> tvs;
   tvs.setResolution (kFinResolution);
+  tvs.setLevels (3); // the uniform hierarchy these bounds were set on (8 / 16 / 32)
   tvs.setRefineLevels (0);
   const IndexedMesh uniform = run (cloud, tvs);
   expectClosedManifold (analyzeMesh (uniform), 0);

@@ -67,7 +67,7 @@ public:
     * says why, when it was automatic. */
   int getUsedResolution () const { return result_.resolution; }
   /** \brief Levels of the subdivision hierarchy. Default 0: automatic (at least 3, the coarsest at
-    * most 32 cells; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
+    * most 32 cells, 2 below 64 finest cells; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
   /** \brief Local refinement after the uniform levels: up to \a n levels of cells half as large,

@@ -141,7 +141,11 @@ struct TVSplineParameters
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 0:
     * automatic, levelsFor (resolution): the fewest levels, at least 3, whose coarsest level has at
     * most 32 cells (3 up to 128, then one more per doubling), so that the level solved on the
-    * whole box stays small; range [1, 8] when given; the coarsest must keep at least 4 cells. */
+    * whole box stays small, and 2 where 3 would leave the coarsest fewer than 16 cells (a sparse
+    * input's 32 - 56: at 8 cells the whole-box solve grew a blob 16 % of the diagonal away from the
+    * corpus' sparse anchor, Chamfer 8.4 per mille against 1.2 with 2 levels; the sparse variant 11
+    * of 16 correct with 2 levels, 12 with 3 but that blob); range [1, 8] when given; the coarsest
+    * must keep at least 4 cells. */
   int levels = 0;
   /** Weight alpha of the normal term (1/N) sum |grad f(p_i) - n_i|^2; <= 0 automatic, per level:
     * (alpha_length * max(h, s))^2 with h the level's cell and s the mean distance between nearest
