@@ -93,7 +93,8 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   double count_cap = std::numeric_limits<double>::infinity ();
   if (rule.count_reference > 0.0)
   {
-    count_cap = min_resolution * std::sqrt (static_cast<double> (n) / rule.count_reference);
+    // From the rule's own minimum: a user's lower maximum bounds the result, not this law.
+    count_cap = rule.min_resolution * std::sqrt (static_cast<double> (n) / rule.count_reference);
     c.count_resolution = static_cast<int> (std::floor (count_cap));
     cap = std::min (cap, count_cap);
   }
