@@ -10,6 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <random>
+
 #include <cmath>
 #include <limits>
 
@@ -293,6 +296,52 @@ TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
   const double ea = t::surfaceError (a, shape).mean, eb = t::surfaceError (b, shape).mean;
   EXPECT_LT (ea, kNoisyMeanErrorSigma * kNoiseSigma);
   EXPECT_LT (ea, 0.5 * eb) << "smoothing must at least halve the error";
+}
+
+TEST (InputPreparation, ResampledNormalsAreOrientedByTheirSourcePoints)
+{
+  // LevelSetPDE's MLS path: the smoothed cloud's PCA normals (either sign) take the side of the
+  // given normal of the input point each came from. Both prepared sets are in their own Morton
+  // order, so the pairing must go through the prepared point's resampled index and that point's
+  // source (pairing by position in the arrays instead broke the corpus' noise variant, 4 of 16).
+  // Here the input is shuffled, the "resampled" cloud is it reversed with every normal inward.
+  const auto cloud = t::sphere ().sample (2000, kSeed);
+  std::mt19937 rng (kSeed + 3);
+  std::shuffle (cloud->points.begin (), cloud->points.end (), rng);
+  pcl::Indices all (cloud->size ());
+  for (std::size_t i = 0; i < all.size (); ++i)
+    all[i] = static_cast<pcl::index_t> (i);
+  pcl_ext::detail::PreparedInput in;
+  pcl_ext::detail::prepareInput (*cloud, all, true, in);
+  ASSERT_EQ (in.points.size (), cloud->size ());
+
+  pcl::PointCloud<pcl::PointNormal> resampled;
+  pcl::Indices corresponding;
+  for (std::size_t k = cloud->size (); k-- > 0;)
+  {
+    pcl::PointNormal p = (*cloud)[k];
+    p.normal_x = -p.normal_x;
+    p.normal_y = -p.normal_y;
+    p.normal_z = -p.normal_z;
+    resampled.push_back (p);
+    corresponding.push_back (static_cast<pcl::index_t> (k));
+  }
+  pcl_ext::detail::PreparedInput sin;
+  pcl_ext::detail::prepareInput (resampled, all, true, sin);
+  ASSERT_EQ (sin.points.size (), resampled.size ());
+
+  const std::vector<Eigen::Vector3d> oriented = pcl_ext::detail::orientBySource (sin, in, corresponding);
+  ASSERT_EQ (oriented.size (), sin.points.size ());
+  std::size_t outward = 0;
+  for (std::size_t i = 0; i < oriented.size (); ++i)
+    outward += oriented[i].dot (sin.frame.toWorld (sin.points[i])) > 0.0; // the sphere is at the origin
+  EXPECT_EQ (outward, oriented.size ()) << "every resampled normal takes its source's side";
+
+  pcl::Indices short_map (corresponding.begin (), corresponding.end () - 1);
+  EXPECT_TRUE (pcl_ext::detail::orientBySource (sin, in, short_map).empty ()) << "a point without a source";
+  pcl_ext::detail::PreparedInput no_normals = in;
+  no_normals.normals.clear ();
+  EXPECT_TRUE (pcl_ext::detail::orientBySource (sin, no_normals, corresponding).empty ()) << "no given normals";
 }
 
 TEST (LevelSetPDE, CleanInputIsNotSmoothed)

@@ -121,27 +121,8 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   pcl_ext::detail::prepareInput (*smooth, all, true, sin);
   // MLS normals are PCA normals of either sign: orient each by the input normal of its point.
   std::vector<Eigen::Vector3d> oriented_normals;
-  {
-    std::vector<Eigen::Vector3d> oriented;
-    if (!in.normals.empty () && corresponding.size () == smooth->size () &&
-        sin.points.size () == smooth->size ())
-    {
-      oriented = sin.normals;
-      for (std::size_t i = 0; i < oriented.size (); ++i)
-      {
-        // sin is in its own (Morton) order: sin.original[i] is the smoothed point it holds.
-        const int c = in.compact[corresponding[sin.original[i]]];
-        if (c < 0 || in.normals[c].squaredNorm () == 0.0)
-        {
-          oriented.clear ();
-          break;
-        }
-        if (oriented[i].dot (in.normals[c]) < 0.0)
-          oriented[i] = -oriented[i];
-      }
-    }
-    oriented_normals.swap (oriented);
-  }
+  if (corresponding.size () == smooth->size () && sin.points.size () == smooth->size ())
+    oriented_normals = pcl_ext::detail::orientBySource (sin, in, corresponding);
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin, 10); !s.ok)
   {
     fail ("after smoothing: " + s.message);
