@@ -25,8 +25,24 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 namespace pcl_ext {
 namespace tools {
+
+/** The directory of the running executable with a trailing '/' (Linux: /proc/self/exe), or empty
+  * when it cannot be read: where the tools look for their modules and the demo data. */
+inline std::string
+executableDirectory ()
+{
+  char self[4096];
+  const ssize_t n = ::readlink ("/proc/self/exe", self, sizeof (self) - 1);
+  if (n <= 0)
+    return {};
+  const std::string path (self, static_cast<std::size_t> (n));
+  return path.substr (0, path.find_last_of ('/') + 1);
+}
+
 
 /** \brief The file name of \a argv0 (the help's usage lines must not grow with the install path). */
 inline std::string programName (const char* argv0)

@@ -177,10 +177,10 @@ std::string findDemoInput ()
 {
   std::vector<fs::path> candidates = {fs::path (PCL_EXT_SOURCE_DIR) / "data" / kDemoInput};
   std::error_code ec;
-  const fs::path exe = fs::read_symlink ("/proc/self/exe", ec);
-  if (!ec)
+  const std::string exe_dir = pcl_ext::tools::executableDirectory ();
+  if (!exe_dir.empty ())
   {
-    const fs::path dir = exe.parent_path ();
+    const fs::path dir (exe_dir);
     candidates.push_back (dir / ".." / ".." / "data" / kDemoInput);
     candidates.push_back (dir / ".." / PCL_EXT_INSTALL_DATADIR / kDemoInput);
   }

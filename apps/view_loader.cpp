@@ -7,6 +7,7 @@
 // Where the module is looked for: beside the executable (the build tree), then
 // <exe>/../<libdir>/pcl_ext/ (an installed copy), then where the build put it.
 
+#include "cli_args.h"
 #include "mesh_view.h"
 
 #include <dlfcn.h>
@@ -28,22 +29,11 @@ struct Module
   std::string error; ///< non-empty: the module could not be used
 };
 
-std::string
-executableDirectory ()
-{
-  char self[4096];
-  const ssize_t n = ::readlink ("/proc/self/exe", self, sizeof (self) - 1);
-  if (n <= 0)
-    return {};
-  const std::string path (self, static_cast<std::size_t> (n));
-  return path.substr (0, path.find_last_of ('/') + 1);
-}
-
 Module
 load ()
 {
   Module m;
-  const std::string dir = executableDirectory ();
+  const std::string dir = pcl_ext::tools::executableDirectory ();
   std::vector<std::string> candidates;
   if (!dir.empty ())
   {

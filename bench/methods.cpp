@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "methods.h"
 
+#include "cli_args.h"
+
 #include <pcl_ext/core/memory.h>
 
 #include <pcl/common/io.h>
@@ -36,14 +38,9 @@ runPeer (const char* symbol, const pcl::PCLPointCloud2& input, const MethodOptio
 {
   // Beside this executable first (a copied bench_run with its module), then where the build put it.
   std::vector<std::string> candidates;
-  char self[4096];
-  const ssize_t n = ::readlink ("/proc/self/exe", self, sizeof (self) - 1);
-  if (n > 0)
-  {
-    std::string dir (self, static_cast<std::size_t> (n));
-    dir = dir.substr (0, dir.find_last_of ('/') + 1);
+  const std::string dir = pcl_ext::tools::executableDirectory ();
+  if (!dir.empty ())
     candidates.push_back (dir + PCL_EXT_BENCH_PEERS_MODULE_NAME);
-  }
   candidates.push_back (PCL_EXT_BENCH_PEERS_MODULE);
   std::string why;
   for (const std::string& path : candidates)
