@@ -134,9 +134,11 @@ struct TVSplineParameters
     * 10^6 samples get about 280 (the corpus bunny at 288: Chamfer 0.008 ‰ against Screened
     * Poisson depth 10's 0.009 ‰, 0.059 ‰ at 64; bench/results/scaling.md). Below 50 000 samples
     * the minimum falls with that bound down to 32 (sparse_min_resolution): the corpus' 4 000-point
-    * inputs at 64 grow handles between samples several cells apart (8 of 16 correct), at 48 8, at
-    * 40 10, at 32 12 (bench_all -corpus -variants sparse -methods
-    * tvspline@32,tvspline@40,tvspline@48,tvspline; doc/ARCHITECTURE.md "Resolution"). */
+    * inputs at 64 grow handles between samples several cells apart (8 of 16 correct at ab65a5f),
+    * at 48 8, at 40 10, at 32 12 (bench_all -corpus -variants sparse -methods
+    * tvspline@32,tvspline@40,tvspline@48: bench/results/corpus_tvspline_sparse_32_48.md; 11 at 32
+    * with the two levels of levelsFor, corpus_tvspline_sparse_2levels.md; doc/ARCHITECTURE.md
+    * "Resolution"). */
   ResolutionRule auto_resolution {0.21, 0.21, 2.0, 64, 512, 8, 50000.0, 32};
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 0:
     * automatic, levelsFor (resolution): the fewest levels, at least 3, whose coarsest level has at
