@@ -227,7 +227,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
                         "(default: what the system has available)"});
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) +
-                        ", tvspline automatic: at least 3, the coarsest at most 32 cells; 2 below 64)"});
+                        ", tvspline automatic: at least 3, the coarsest at most 32 cells; 2 at 32-63, 1 below)"});
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
   parser.addSwitch ("-no_projection", no_projection,
                     "no final projection of the vertices onto the surface (default " + onOff (p.project_vertices) +

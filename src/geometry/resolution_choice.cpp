@@ -185,18 +185,24 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
                    : rule.max_cells_per_spacing / c.spacing <= rule.max_resolution ? "density cap"
                                                                                     : "max_resolution";
   }
-  int res = roundUp (r, rule.multiple);
-  if (res > cap && res - rule.multiple >= min_resolution)
-    res -= rule.multiple; // the rounding must not cross the cap
   // A sparse input (the count bound below the minimum, sparse_min_resolution > 0): the minimum is
-  // that bound, not less than sparse_min_resolution.
-  int floor = min_resolution;
+  // that bound rounded down to the multiple (not above the bound, as for the cap), not less than
+  // sparse_min_resolution.
+  int lowest = min_resolution;
   if (rule.sparse_min_resolution > 0 && count_cap < min_resolution)
-    floor = std::min (min_resolution, std::max (rule.sparse_min_resolution, roundUp (count_cap, rule.multiple)));
-  if (floor < min_resolution && res < min_resolution)
   {
-    res = std::max (res, floor);
-    c.limited_by = "sparse minimum";
+    const int m = std::max (1, rule.multiple);
+    const int bound = static_cast<int> (std::floor (count_cap / m)) * m;
+    lowest = std::min (min_resolution, std::max (rule.sparse_min_resolution, bound));
+  }
+  int res = roundUp (r, rule.multiple);
+  if (res > cap && res - rule.multiple >= lowest)
+    res -= rule.multiple; // the rounding must not cross the cap
+  if (res < min_resolution && lowest < min_resolution)
+  {
+    res = std::max (res, lowest);
+    if (res == lowest)
+      c.limited_by = "sparse minimum"; // else the density, a feature or the count bound decided
   }
   else if (res < min_resolution)
   {

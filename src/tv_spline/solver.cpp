@@ -146,10 +146,9 @@ validate (const TVSplineParameters& p)
     return s;
   if (p.auto_resolution.max_resolution > 1024)
     return Status::failure ("the automatic resolution's maximum must be at most 1024");
-  const int finest = p.resolution != 0 ? p.resolution
-                     : p.auto_resolution.sparse_min_resolution > 0
-                       ? std::min (p.auto_resolution.min_resolution, p.auto_resolution.sparse_min_resolution)
-                       : p.auto_resolution.min_resolution;
+  // (An automatic resolution below min_resolution, the sparse minimum, is raised to what given
+  // levels need: solveTVSpline.)
+  const int finest = p.resolution != 0 ? p.resolution : p.auto_resolution.min_resolution;
   if ((finest >> (levelsFor (p, finest) - 1)) < 4)
     return Status::failure ("the coarsest level needs at least 4 cells (fewer levels or a higher resolution)");
   if (!std::isfinite (p.alpha) || !(p.alpha_length > 0.0 && std::isfinite (p.alpha_length)))
@@ -554,6 +553,9 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
     choice = chooseResolution (points, normals, search, p.auto_resolution);
     choice.seconds = secondsSince (t_choice);
     p.resolution = choice.resolution;
+    // Given levels need a coarsest of at least 4 cells: the sparse minimum gives way to them.
+    if (p.levels > 0)
+      p.resolution = std::max (p.resolution, 4 << (p.levels - 1));
   }
   // The memory the fit will add, known before it starts (its arrays cover the whole box).
   Eigen::Vector3d lo = points.front (), hi = lo;

@@ -140,8 +140,8 @@ case_automatic_resolution() {
   grep -q '^memory: .* estimated for the run' out.txt || fail "no memory estimate line"
   expect_success low.ply "$data_dir/bunny_sample.pcd" low.ply -max_resolution 64
   grep -q '^resolution: 64 (automatic, limited by max_resolution)' out.txt || { cat out.txt >&2; fail "-max_resolution 64 not kept"; }
-  expect_success tv.ply "$data_dir/bunny_sample.pcd" tv.ply -method tvspline -max_resolution 48
-  grep -q '^resolution: 48 (automatic, limited by max_resolution)' out.txt || { cat out.txt >&2; fail "tvspline -max_resolution 48 not kept"; }
+  expect_success tv.ply "$data_dir/bunny_sample.pcd" tv.ply -method tvspline -max_resolution 32
+  grep -q '^resolution: 32 (automatic, limited by max_resolution)' out.txt || { cat out.txt >&2; fail "tvspline -max_resolution 32 not kept"; }
   expect_error none.ply "$data_dir/bunny_sample.pcd" none.ply -max_memory 5 -quiet
   grep -q 'more than the 5 MB allowed (max_memory)' err.txt || fail "the refusal does not give the estimate and the limit"
   expect_error none.ply "$data_dir/bunny_sample.pcd" none.ply -max_memory 0 -quiet

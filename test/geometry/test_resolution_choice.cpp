@@ -129,8 +129,9 @@ TEST (ResolutionChoice, BelowTheReferenceCountTheMinimumFallsToTheSparseMinimum)
   rule.count_reference = 32000.0;
   rule.sparse_min_resolution = 32;
   struct Case { int n; int expected; };
-  // 64 sqrt(n / 32000): 2000 -> 16 (below 32: 32), 8000 -> 32, 18000 -> 48, 32000 -> 64.
-  for (const Case k : {Case {2000, 32}, Case {8000, 32}, Case {18000, 48}, Case {32000, 64}})
+  // 64 sqrt(n / 32000): 2000 -> 16 (below 32: 32), 8000 -> 32, 14000 -> 42.3 (rounded down: 40),
+  // 18000 -> 48, 32000 -> 64.
+  for (const Case k : {Case {2000, 32}, Case {8000, 32}, Case {14000, 40}, Case {18000, 48}, Case {32000, 64}})
   {
     const Prepared p (t::sphere ().sample (k.n, 3));
     const ResolutionChoice c = p.choose (rule);
@@ -143,6 +144,20 @@ TEST (ResolutionChoice, BelowTheReferenceCountTheMinimumFallsToTheSparseMinimum)
     ResolutionRule plain = rule;
     plain.sparse_min_resolution = 0;
     EXPECT_EQ (p.choose (plain).resolution, std::max (k.expected, rule.min_resolution)) << k.n << ": no sparse minimum";
+  }
+  // A user's maximum below the minimum: the count bound still comes from the rule's minimum (64),
+  // and the result stays at or below the maximum: 14 000 samples get 40 with a maximum of 48.
+  {
+    ResolutionRule low = rule;
+    low.max_resolution = 48;
+    const Prepared p (t::sphere ().sample (14000, 3));
+    const ResolutionChoice c = p.choose (low);
+    EXPECT_EQ (c.resolution, 40) << c.describe ();
+    EXPECT_EQ (c.limited_by, "sparse minimum") << c.describe ();
+    low.max_resolution = 32;
+    const ResolutionChoice d = p.choose (low);
+    EXPECT_EQ (d.resolution, 32) << d.describe ();
+    EXPECT_EQ (d.limited_by, "max_resolution") << d.describe ();
   }
   rule.sparse_min_resolution = 4;
   EXPECT_FALSE (validate (rule).ok) << "a sparse minimum below 8 cells";

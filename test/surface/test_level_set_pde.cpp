@@ -304,10 +304,12 @@ TEST (InputPreparation, ResampledNormalsAreOrientedByTheirSourcePoints)
   // given normal of the input point each came from. Both prepared sets are in their own Morton
   // order, so the pairing must go through the prepared point's resampled index and that point's
   // source (pairing by position in the arrays instead broke the corpus' noise variant, 4 of 16).
-  // Here the input is shuffled, the "resampled" cloud is it reversed with every normal inward.
+  // Here the input is shuffled, the "resampled" cloud is it reversed, each point moved by up to a
+  // quarter of the spacing (so the two Morton orders differ) and every normal inward.
   const auto cloud = t::sphere ().sample (2000, kSeed);
   std::mt19937 rng (kSeed + 3);
   std::shuffle (cloud->points.begin (), cloud->points.end (), rng);
+  std::uniform_real_distribution<float> jitter (-0.02f, 0.02f); // the spacing is about 0.08
   pcl::Indices all (cloud->size ());
   for (std::size_t i = 0; i < all.size (); ++i)
     all[i] = static_cast<pcl::index_t> (i);
@@ -320,6 +322,9 @@ TEST (InputPreparation, ResampledNormalsAreOrientedByTheirSourcePoints)
   for (std::size_t k = cloud->size (); k-- > 0;)
   {
     pcl::PointNormal p = (*cloud)[k];
+    p.x += jitter (rng);
+    p.y += jitter (rng);
+    p.z += jitter (rng);
     p.normal_x = -p.normal_x;
     p.normal_y = -p.normal_y;
     p.normal_z = -p.normal_z;

@@ -41,7 +41,8 @@ struct ResolutionRule
   /** > 0: never more than min_resolution * sqrt(N / count_reference) cells for N samples (the
     * spacing of a surface of fixed size): a method validated at min_resolution on inputs of
     * count_reference samples keeps that resolution there, whatever the shape's size in its box,
-    * and denser inputs get finer cells. 0 (default): no such bound. */
+    * and denser inputs get finer cells (fewer samples: see sparse_min_resolution). 0 (default): no
+    * such bound. */
   double count_reference = 0.0;
   /** > 0 (with count_reference): below count_reference samples the minimum falls with the count
     * bound, min_resolution * sqrt(N / count_reference), down to this many cells: a sparse input
@@ -77,7 +78,8 @@ struct ResolutionChoice
 /** \brief Choose the finest resolution for \a points (unit frame) under \a rule.
   *
   * resolution = clamp(max(density, feature), min_resolution, min(cap, max_resolution)), rounded
-  * up to rule.multiple, with density = cells_per_spacing / spacing, cap = max_cells_per_spacing /
+  * up to rule.multiple (but not across the cap), with min_resolution lowered for a sparse input
+  * (rule.sparse_min_resolution) and density = cells_per_spacing / spacing, cap = max_cells_per_spacing /
   * spacing, feature = feature_cells / f. f is the thinnest feature seen by at least
   * max(10, 0.2 %) of up to 20 000 evenly spread samples: a sample sees one when another sample
   * lies within 45 degrees of its normal line on a facing sheet (normal lines within 45 degrees:

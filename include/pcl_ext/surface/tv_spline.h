@@ -56,7 +56,8 @@ public:
   /** \brief Spline cells along the longest side of the bounding box at the finest level, range
     * [8, 1024]; 0 (the default): chosen from the samples' spacing and count
     * (pcl_ext::numerics::chooseResolution, TVSplineParameters::auto_resolution), within
-    * [min(64, getMaxResolution ()), getMaxResolution ()]. The cells used are getUsedResolution ().
+    * [min(64, getMaxResolution ()), getMaxResolution ()], the minimum lowered for fewer than
+    * 50 000 samples down to 32 (TVSplineParameters::auto_resolution). The cells used are getUsedResolution ().
     * The finer levels are stored near the data only, so memory follows the surface. */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
@@ -67,7 +68,7 @@ public:
     * says why, when it was automatic. */
   int getUsedResolution () const { return result_.resolution; }
   /** \brief Levels of the subdivision hierarchy. Default 0: automatic (at least 3, the coarsest at
-    * most 32 cells, 2 below 64 finest cells; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
+    * most 32 cells, 2 at 32 - 63 finest cells, 1 below; pcl_ext::numerics::levelsFor); range [1, 8] when given (coarsest >= 4 cells). */
   void setLevels (int n) { params_.levels = n; }
   int getLevels () const { return params_.levels; }
   /** \brief Local refinement after the uniform levels: up to \a n levels of cells half as large,

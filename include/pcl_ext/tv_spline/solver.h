@@ -124,8 +124,9 @@ struct TVSplineParameters
     * voxels), within [64, 512], and no finer for thin parts (the cap equals the density): finer
     * spline cells make TVSpline's topology worse, not better (the corpus with thin parts asking for
     * up to 0.35 cells per spacing: 59 of 96 correct, outliers 3 of 16, against 72 and 9 at 64;
-    * bench/results/corpus_auto_b3bb1f2.md), and below 64 the 4 000-point inputs lose topology (6
-    * of 16 correct with 40 - 88 chosen per input, against 8 at 64 and at 48). And at most
+    * bench/results/corpus_auto_b3bb1f2.md); an earlier solver lost the 4 000-point inputs' topology
+    * below 64 (6 of 16 correct with 40 - 88 chosen per input, 8 at 64), today's gains at 32 (below).
+    * And at most
     * 64 sqrt(N / 50 000) for N samples (count_reference): with the density alone, within [64, 512],
     * the compact corpus shapes got 72 - 104 and the corpus fell to 67 of 96 correct from 72 (dino
     * and triceratops grow a handle between close parts at 88 - 104;
@@ -143,7 +144,8 @@ struct TVSplineParameters
   /** Levels of the hierarchy: the coarsest has resolution / 2^(levels-1) cells. Default 0:
     * automatic, levelsFor (resolution): the fewest levels, at least 3, whose coarsest level has at
     * most 32 cells (3 up to 128, then one more per doubling), so that the level solved on the
-    * whole box stays small, and 2 where 3 would leave the coarsest fewer than 16 cells (a sparse
+    * whole box stays small, and fewer (2 at 32 - 63 finest cells, 1 below) where 3 would leave the
+    * coarsest fewer than 16 cells (a sparse
     * input's 32 - 56: at 8 cells the whole-box solve grew a blob 16 % of the diagonal away from the
     * corpus' sparse anchor, Chamfer 8.4 per mille against 1.2 with 2 levels; the sparse variant 11
     * of 16 correct with 2 levels, 12 with 3 but that blob); range [1, 8] when given; the coarsest

@@ -107,7 +107,7 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
       const int first = result_.resolution;
       pcl_ext::numerics::TVSplineParameters params = params_;
       const bool going = pcl_ext::detail::retryAtCoarserCells (
-        getClassName (), first, [&params] (int r) { return (r >> (pcl_ext::numerics::levelsFor (params, r) - 1)) >= 4; }, [&] (int r) {
+        getClassName (), first, [&params] (int r) { return r >= 8 && (r >> (pcl_ext::numerics::levelsFor (params, r) - 1)) >= 4; }, [&] (int r) {
           params.resolution = r;
           pcl_ext::numerics::TVSplineResult alt;
           const pcl_ext::numerics::Status t = pcl_ext::numerics::solveTVSpline (in.points, in.normals, search, params, alt, progress_);
