@@ -182,6 +182,7 @@ struct Options
   int spr_depth = 8;                        // its --depth (10 for the 10^6-point scaling inputs)
   int winding_steps = -1;                   // levelset: passed as -winding_steps (a sweep), -1 = default
   bool winding_coarse = false;              // levelset: passed as -winding_coarse 1 (a sweep)
+  int tv_fine_iterations = -1;              // tvspline*: passed as -tv_fine_iterations (a sweep), -1 = default
   std::string readme;                       // -readme FILE: the summary written between its markers
 };
 
@@ -461,6 +462,9 @@ parseOptions (int argc, char** argv, Options& o)
   parser.addSwitch ("-winding_coarse", o.winding_coarse,
                     "levelset: the winding number on the coarsest level, then every level (winding_finest = "
                     "false: the runner-up of that default)");
+  parser.addIntInRange ("-tv_fine_iterations", o.tv_fine_iterations, 1, 1000, "an integer in [1, 1000]",
+                        {"I", "tvspline, tvspline_uniform: split Bregman iterations of every finer level (a sweep "
+                              "of the default iterations_fine; rows keep the method's name)"});
   parser.addCustom ("-methods", list (o.methods), "a comma-separated list",
                     {"a,b", "subset of the methods of 'bench_run -list' (default all); name@R runs that method at "
                             "resolution R, labelled name@R (tvspline@48,tvspline@64: a sweep)"});
@@ -583,7 +587,15 @@ runNotes (const Run& run)
     notes += std::string (notes.empty () ? "" : ", ") +
              (value ("winding_number") > 0 ? "winding" : "closing " + format ("%.0f", value ("closing_radius")));
   if (run.report.count ("initial_components") && value ("initial_components") > 0)
+  {
     notes += ", initial surface " + format ("%.0f", value ("initial_components")) + " component(s)";
+    if (run.report.count ("initial_euler"))
+      notes += " chi " + format ("%.0f", value ("initial_euler"));
+  }
+  if (run.report.count ("simple_retry") && value ("simple_retry") > 0)
+    notes += ", simple-erosion retry";
+  if (run.report.count ("kept_voxels") && value ("kept_voxels") > 0)
+    notes += ", kept " + format ("%.0f", value ("kept_voxels")) + " voxels";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
   if (run.report.count ("resolution") && value ("resolution") > 0)
@@ -1076,6 +1088,8 @@ main (int argc, char** argv)
         args.insert (args.end (), {"-winding_steps", std::to_string (opt.winding_steps)});
       if (m.name == "levelset" && opt.winding_coarse)
         args.insert (args.end (), {"-winding_coarse", "1"});
+      if (m.name.rfind ("tvspline", 0) == 0 && opt.tv_fine_iterations > 0)
+        args.insert (args.end (), {"-tv_fine_iterations", std::to_string (opt.tv_fine_iterations)});
       std::fprintf (stderr, "[run]   %-10s %-12s ... ", in->name.c_str (), m.label.c_str ());
       run.child = runChild (args, run.log_path, opt.timeout);
       run.report = readReport (run.log_path);

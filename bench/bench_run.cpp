@@ -68,6 +68,8 @@ run (int argc, char** argv)
   parser.addIntInRange ("-winding_coarse", options.winding_coarse, 1, 1 << 20, "a positive integer",
                         {"1", "levelset: winding number on the coarsest level, then every level (winding_finest = "
                               "false; sweeps)"});
+  parser.addIntInRange ("-tv_fine_iterations", options.tv_fine_iterations, 1, 1 << 20, "a positive integer",
+                        {"I", "tvspline: split Bregman iterations of every finer level (sweeps)"});
   parser.addSwitch ("-list", list,
                     "print the methods: name, needs_normals (0/1), follows_resolution (0/1), description");
   std::vector<std::string> positionals;

@@ -93,6 +93,13 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     p.max_steps_coarse_winding = options.winding_steps;
     ls.setParameters (p);
   }
+  if (options.simple_erosion >= 0)
+  {
+    auto p = ls.getParameters ();
+    p.simple_erosion = options.simple_erosion == 1;
+    p.simple_erosion_retry = false;
+    ls.setParameters (p);
+  }
   if (options.winding_coarse > 0)
   {
     auto p = ls.getParameters ();
@@ -113,7 +120,9 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_fairing_seconds", r.fairing_seconds},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"initial_components", static_cast<double> (r.initial_components)},
+                   {"initial_euler", static_cast<double> (r.initial_euler)},
                    {"coarse_retry", r.coarse_retry ? 1.0 : 0.0},
+                   {"simple_retry", r.simple_retry ? 1.0 : 0.0},
                    {"resolution", static_cast<double> (ls.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},
                    {"memory_before_mb", before / 1e6},
@@ -123,11 +132,18 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   {
     report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});
     report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
+    std::size_t kept = 0;
+    for (const auto& level : r.levels)
+      kept += level.kept_voxels;
+    report.values.push_back ({"kept_voxels", static_cast<double> (kept)});
   }
   std::ostringstream s;
   s << "resolution " << (ls.getResolution () > 0 ? std::to_string (ls.getResolution ()) : "automatic (max " + std::to_string (ls.getMaxResolution ()) + ")") << ", levels " << ls.getLevels () << ", winding number on the "
     << (ls.getParameters ().winding_finest ? "finest" : "coarsest") << " level, winding steps "
-    << ls.getParameters ().max_steps_coarse_winding << ", "
+    << ls.getParameters ().max_steps_coarse_winding << ", erosion "
+    << (ls.getParameters ().simple_erosion ? "through simple points only"
+        : ls.getParameters ().simple_erosion_retry ? "free, through simple points only after a split" : "free")
+    << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
   report.settings = s.str ();
 }
@@ -142,6 +158,28 @@ runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     runLevelSetTyped<pcl::PointXYZ> (input, options, output, report);
 }
 
+// The runner-up of the default simple_erosion_retry: the flow erodes through any voxel, also after a
+// split.
+void
+runLevelSetFreeErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                        pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions free = options;
+  free.simple_erosion = 0;
+  runLevelSet (input, has_normals, free, output, report);
+}
+
+// simple_erosion always on the winding-number level (bench/results/corpus_simple_erosion.md's
+// levelset rows).
+void
+runLevelSetSimpleErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                          pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions simple = options;
+  simple.simple_erosion = 1;
+  runLevelSet (input, has_normals, simple, output, report);
+}
+
 // TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
 // normals, or, without normals, what pcd_to_mesh does: PCL normals oriented by a coarse
 // LevelSetPDE field (pcl_ext::estimateOrientedNormals), timed as part of the run.
@@ -154,6 +192,8 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     tvs.setResolution (options.resolution);
   if (options.refine_levels >= 0)
     tvs.setRefineLevels (options.refine_levels);
+  if (options.tv_fine_iterations > 0)
+    tvs.setIterations (tvs.getIterationsCoarse (), options.tv_fine_iterations);
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::NormalOrientationResult orientation;
   // pcd_to_mesh's rule (pcl_ext::chooseNormalSource): given, re-oriented when some are invalid, or
@@ -223,6 +263,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                                                   : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
     << ", resolution " << (tvs.getResolution () > 0 ? std::to_string (tvs.getResolution ()) : "automatic (max " + std::to_string (tvs.getMaxResolution ()) + ")") << ", levels " << tvs.getLevels ()
     << ", refine levels " << tvs.getRefineLevels () << " (distance " << tvs.getRefineDistance () << " cells)"
+    << ", iterations " << tvs.getIterationsCoarse () << "," << tvs.getIterationsFine ()
     << ", alpha/lambda automatic per level, class defaults otherwise";
   if (!r.levels.empty ())
     s << " (finest alpha " << r.levels.back ().alpha << ", lambda " << r.levels.back ().lambda << ")";
@@ -249,6 +290,13 @@ methods ()
 #ifdef PCL_EXT_BENCH_HAVE_LEVELSET
     {"levelset", false, true, "pcl::LevelSetPDE (PointNormal, or PointXYZ without normals), automatic resolution",
      runLevelSet},
+    {"levelset_free_erosion", false, true,
+     "pcl::LevelSetPDE as levelset, the flow eroding through any voxel, also after a split (simple_erosion_retry false)",
+     runLevelSetFreeErosion},
+    {"levelset_simple_erosion", false, true,
+     "pcl::LevelSetPDE as levelset, eroding through simple points only on the winding-number level, always "
+     "(simple_erosion true)",
+     runLevelSetSimpleErosion},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",

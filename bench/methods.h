@@ -26,6 +26,10 @@ struct MethodOptions
   int winding_steps = -1; ///< levelset: max_steps_coarse_winding (-1: the class default; a sweep)
   int winding_coarse = -1; ///< levelset: > 0 sets winding_finest = false (the runner-up of that default)
   int refine_levels = -1; ///< tvspline: local refinement levels (-1: the class default)
+  /** levelset: 0 lets the flow erode through any voxel, even after a split (no simple_erosion_retry:
+    * the runner-up of that default); 1 erodes through simple points only, always (simple_erosion). */
+  int simple_erosion = -1;
+  int tv_fine_iterations = -1; ///< tvspline: split Bregman iterations of every finer level (-1: the class default; a sweep)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */

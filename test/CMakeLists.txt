@@ -24,6 +24,8 @@ function(pcl_ext_add_test room name)
 endfunction()
 
 pcl_ext_add_test(level_set_pde test_co_volume pcl_ext_numerics GTest::gtest_main)
+pcl_ext_add_test(level_set_pde test_digital_topology pcl_ext_numerics GTest::gtest_main)
+target_include_directories(test_digital_topology PRIVATE ${PROJECT_SOURCE_DIR}/src) # a private header
 pcl_ext_add_test(geometry test_mesh_topology pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(geometry test_mesh_metrics pcl_ext_numerics GTest::gtest_main)
 pcl_ext_add_test(geometry test_point_index pcl_ext_numerics GTest::gtest_main)

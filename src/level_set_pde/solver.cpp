@@ -16,6 +16,7 @@
 
 #include <pcl_ext/core/parallel.h>
 #include "level_set_pde/closing_interior.h"
+#include "level_set_pde/digital_topology.h"
 #include "grid/level_grid.h"
 #include "level_set_pde/winding_interior.h"
 
@@ -309,6 +310,57 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   });
 }
 
+/// A voxel whose erosion the simple-point test refused stays inside at most this deep (voxels).
+constexpr double kKeptInsideVoxels = 0.25;
+
+/// Write the step's solution \a x into \a u. With \a simple_erosion, a voxel the step moves from
+/// inside (u < 0) to outside does so only where it is a simple point of the inside once every
+/// other update is in (in tree order, one after another, so that each is tested on the set the
+/// earlier ones left): the flow may grow the inside freely (close handles, merge parts) but not
+/// erode through it (split a thin part, punch a hole in a thin wall, cut a handle). The refused
+/// ones keep u = max(u, -\a keep). Counts the erosions tested and accepted (\a eroded) and
+/// refused (\a kept).
+void
+update (FloatGrid& u, const Band& band, const std::vector<float>& x, bool simple_erosion, float keep,
+        std::size_t& eroded, std::size_t& kept)
+{
+  auto acc = u.getAccessor ();
+  std::vector<std::pair<Coord, float>> erode;
+  for (long leaf = 0; leaf < band.leaves (); ++leaf)
+    for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
+    {
+      const Coord c = band.coord (leaf, r);
+      if (simple_erosion && x[r] >= 0.f && acc.getValue (c) < 0.f)
+        erode.emplace_back (c, x[r]);
+      else
+        acc.setValueOnly (c, x[r]);
+    }
+  // Simple with either pairing of connectivities (the inside 26- and the outside 6-connected, and
+  // the reverse): marching cubes meshes voxels that touch only at an edge or a corner as joined or
+  // apart depending on the values, so an erosion must change the topology under neither.
+  detail::Neighbourhood inside, outside;
+  for (const auto& [c, value] : erode)
+  {
+    for (int k = 0, m = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i, ++m)
+        {
+          inside[m] = acc.getValue (c.offsetBy (i - 1, j - 1, k - 1)) < 0.f;
+          outside[m] = !inside[m];
+        }
+    if (detail::isSimplePoint (inside) && detail::isSimplePoint (outside))
+    {
+      acc.setValueOnly (c, value);
+      ++eroded;
+    }
+    else
+    {
+      acc.setValueOnly (c, std::max (acc.getValue (c), -keep));
+      ++kept;
+    }
+  }
+}
+
 /// RMS motion of the zero level set in one step, in voxels: the distance to the surface
 /// u / |grad u| before (\a before, not yet updated) and after, at band voxels within one voxel of it. (Our convergence measure:
 /// the flow keeps compressing the level sets around the data and re-distancing resets them, so the
@@ -465,8 +517,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   result.cancelled = false;
   result.removed_components = 0;
   result.initial_components = 0;
+  result.initial_euler = 0;
   result.components = 0;
   result.coarse_retry = false;
+  result.simple_retry = false;
   result.faired_vertices = 0;
   result.fairing_seconds = 0.0;
   if (Status s = validate (p); !s.ok)
@@ -569,6 +623,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         removeSmallComponents (initial, kInitialPartVoxels * h);
         std::vector<int> label;
         result.initial_components = labelComponents (initial, label);
+        result.initial_euler = analyzeMesh (initial).euler;
       }
     }
     else
@@ -610,12 +665,11 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       stats.solver_iterations += rep.iterations;
       stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
       stats.interface_motion = interfaceMotion (sys, *band, *u, x, h);
-      {
-        auto acc = u->getAccessor ();
-        for (long leaf = 0; leaf < band->leaves (); ++leaf)
-          for (long r = band->leaf_first[leaf]; r < band->leaf_first[leaf + 1]; ++r)
-            acc.setValueOnly (band->coord (leaf, r), x[r]);
-      }
+      // The winding number's start already holds the shape's thin parts and handles near the data:
+      // that level's flow may not erode through them. (A closing's start lies up to R voxels
+      // out and the flow must travel through everything to the data.)
+      update (*u, *band, x, p.simple_erosion && l == 0 && stats.winding_number, static_cast<float> (kKeptInsideVoxels * h),
+              stats.eroded_voxels, stats.kept_voxels);
       stats.steps = step + 1;
       stats.band_width = bw;
       stats.band_voxels = x.size ();
@@ -686,6 +740,33 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   {
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);
+  }
+  // The flow from the winding number split the surface: a thin part of the start pinched off (the
+  // rotor's drum wall). Run that level again eroding through simple points only, and keep it if
+  // it has fewer components. (Only on a split: with every run so, the spurious bridges of a start
+  // stay too.)
+  if (p.simple_erosion_retry && !p.simple_erosion && !result.levels.empty () && result.levels.front ().winding_number &&
+      result.components > result.initial_components)
+  {
+    LevelSetPDEParameters simple = p;
+    simple.simple_erosion = true;
+    LevelSetPDEResult alt;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.05 * f, "simple erosion: " + phase); };
+    const Status s = solveLevels (rbf, simple, alt, tail, oriented_normals);
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      return Status::failure ("cancelled");
+    }
+    if (s.ok && alt.components < result.components)
+    {
+      alt.flow_seconds += result.flow_seconds; // the time of both runs
+      alt.simple_retry = true;
+      result = std::move (alt);
+      return s;
+    }
   }
   // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
   // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)

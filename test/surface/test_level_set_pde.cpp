@@ -278,6 +278,39 @@ TEST (LevelSetPDE, ANarrowSlotIsOpenOrFilledNeverClosedOverACavity)
   }
 }
 
+TEST (LevelSetPDE, ErosionThroughSimplePointsKeepsAThinFinAndTheSurfaceOnTheData)
+{
+  // A sphere with a fin kFinVoxels thick through it (its start, from the winding number, has
+  // a few voxel-size tunnels the free flow removes). Eroding through simple points only, the
+  // flow still reaches the data where it may (the mean distance of the vertices to the shape
+  // stays within kFinMeanErrorVoxels), erosions are accepted (a test that refused every voxel
+  // would freeze the start: 0 accepted), some refused (one that accepted every voxel would refuse none), and
+  // the fin stays one closed piece of genus 0. The default flow, which erodes freely unless it split
+  // the surface, does not split this fin: its simple-erosion retry is not run.
+  constexpr double kFinVoxels = 0.8, kFinMeanErrorVoxels = 0.25;
+  constexpr int kRes = 64, kFinPoints = 40000;
+  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
+  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const auto cloud = shape.sample (kFinPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> simple, free;
+  auto p = simple.getParameters ();
+  p.simple_erosion = true;
+  simple.setParameters (p);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, kRes, simple);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, kRes, free);
+  ASSERT_FALSE (a.empty ()) << simple.getLastError ();
+  ASSERT_FALSE (b.empty ()) << free.getLastError ();
+  EXPECT_TRUE (simple.getLevelStatistics ().front ().winding_number);
+  const auto& first = simple.getLevelStatistics ().front ();
+  EXPECT_GT (first.kept_voxels, 0u);
+  EXPECT_GT (first.eroded_voxels, 0u);
+  expectClosedManifold (analyzeMesh (a), 0);
+  EXPECT_LT (t::surfaceError (a, shape).mean, kFinMeanErrorVoxels * h);
+  EXPECT_EQ (free.getLevelStatistics ().front ().kept_voxels, 0u);
+  EXPECT_FALSE (free.getLastResult ().simple_retry);
+  expectClosedManifold (analyzeMesh (b), 0);
+}
+
 TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
 {
   // Noise of half the sample spacing: detected, smoothed by MLS, and the surface lands on the

@@ -464,19 +464,34 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
   EXPECT_EQ (topo.euler, 4); // two spheres
 }
 
-TEST (LevelSetPDE, ASplitByTheFlowIsReported)
+TEST (LevelSetPDE, ASplitByTheFlowIsReportedOrUndoneByErodingThroughSimplePoints)
 {
   // Two balls joined by a rod a voxel across at 72: the initial surface holds the rod (the shell
-  // around its samples), and the flow pinches it off - into pieces or away. The class cannot keep
-  // it whole there, so it must say so: the result counts the initial surface's components (1) and
-  // the final mesh's, and the caller sees the difference.
+  // around its samples), and the free flow pinches it off - into pieces or away. Without the
+  // retry (simple_erosion_retry false) the class must say so: the result counts the initial
+  // surface's components (1) and the final mesh's, and the caller sees the difference. With it
+  // (the default), the level runs again eroding through simple points only, which cannot split the
+  // start: one closed surface of genus 0, the retry reported.
   const auto cloud = t::dumbbell (0.02).sample (20000, kSeed);
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    auto p = lsp.getParameters ();
+    p.simple_erosion_retry = false;
+    lsp.setParameters (p);
+    const IndexedMesh m = reconstructAt (lsp, cloud, 72);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    const auto topo = analyzeMesh (m);
+    const auto& r = lsp.getLastResult ();
+    EXPECT_EQ (r.initial_components, 1u);
+    EXPECT_EQ (r.components, topo.components);
+    EXPECT_FALSE (r.simple_retry);
+    EXPECT_GT (topo.components, 1u) << "the case no longer splits: pick a thinner tube to keep testing the report";
+  }
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
   const IndexedMesh m = reconstructAt (lsp, cloud, 72);
   ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
   const auto topo = analyzeMesh (m);
-  const auto& r = lsp.getLastResult ();
-  EXPECT_EQ (r.initial_components, 1u);
-  EXPECT_EQ (r.components, topo.components);
-  EXPECT_GT (topo.components, 1u) << "the case no longer splits: pick a thinner tube to keep testing the report";
+  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  EXPECT_EQ (lsp.getLastResult ().components, 1u);
+  t::expectClosedManifold (topo, 0);
 }

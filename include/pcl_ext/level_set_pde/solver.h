@@ -101,6 +101,20 @@ struct LevelSetPDEParameters
     * initial surface) the coarse start below is run too and the result with fewer components kept (coarse_retry in
     * the result); false, on the coarsest level's, then every level. Default true. */
   bool winding_finest = true;
+  /** On the level the winding number started (its start holds the thin parts and handles near
+    * the data), the flow may erode the inside only through simple points: a voxel leaves the
+    * inside only where that changes no component, cavity or tunnel count (Bertrand and Malandain
+    * 1994) with either pairing of 6- and 26-connectivity, so the flow cannot split a thin part,
+    * punch a hole in a thin wall or cut a bridge of the start, while it still grows the inside
+    * freely (fills the start's tunnels, merges its parts). Not on the closing start, which lies
+    * far from the data. Default false: always on, it also keeps the spurious bridges a start has
+    * (a sphere with a fin 1 - 1.2 voxels thick at 48 cells: a handle; doc/TUNING.md). */
+  bool simple_erosion = false;
+  /** When the flow from the winding number split the surface (more components than its start),
+    * run that level again with simple_erosion and keep the result if it has fewer components
+    * (before the coarse retry below; simple_retry in the result). Default true: the thin drum
+    * wall of the corpus' rotor (doc/TUNING.md). */
+  bool simple_erosion_retry = true;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -170,6 +184,9 @@ struct LevelStatistics
   bool winding_number = false;   ///< first level only: inside/outside decided by the winding number
   double winding_decisive = 0.0; ///< first level only: share of the volume away from the data with |w| < 1/4 or > 3/4
   double band_width = 0.0;       ///< narrow-band half width used, voxels
+  /** With simple_erosion: the erosions (inside to outside) the simple-point test accepted and
+    * refused, summed over the steps. */
+  std::size_t eroded_voxels = 0, kept_voxels = 0;
   double seconds = 0.0;          ///< wall time of the level
   /** Wall time of its phases (seconds, summed over the steps): the start (first level: winding
     * number or tagging, the initial level set and its components; finer levels: the rebuild from
@@ -214,6 +231,11 @@ struct LevelSetPDEResult
     * the final mesh. More at the end means the flow split the surface: parts thinner than about
     * two voxels pinched off (the PCL class warns; raise the resolution). */
   std::size_t initial_components = 0, components = 0;
+  /** Euler characteristic of the initial surface (as counted for initial_components): with the
+    * final mesh's, it tells whether a wrong genus came from the start or from the flow. */
+  long initial_euler = 0;
+  /** The flow split the surface and the run with simple_erosion (simple_erosion_retry) was kept. */
+  bool simple_retry = false;
   /** The winding number's finest-level start split the surface (components > initial), so the
     * coarse start (winding_finest = false) was run too and kept, having fewer components; the
     * statistics are then those of that run. */
