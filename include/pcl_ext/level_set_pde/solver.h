@@ -26,10 +26,11 @@ struct LevelSetPDEParameters
     * asks for more (with 1.3 the corpus took 2.31 times Screened Poisson's time against 1.28 at a
     * fixed 256, for 72 correct against 70: bench/results/corpus_auto_b3bb1f2.md), the thinnest
     * part or gap 6 cells across (two spheres fuse across a gap up to 3.9 cells wide and stay apart
-    * at 4.1; a gap that narrows to a point reads 1.2 - 1.4 times its width), within [32, 512]
-    * (512: a 10^6-point scan in less time and memory than Screened Poisson depth 10, issue 21).
+    * at 4.1; a gap that narrows to a point reads 1.2 - 1.4 times its width), within [32, 640]
+    * (640: 10^6 samples of the corpus elephant and hand more accurate than Screened Poisson depth
+    * 10 in less time and memory, bench/results/n1m_levelset_640.md; at 512 they were not).
     * Its max_resolution is the upper bound a user sets (setMaxResolution, -max_resolution). */
-  ResolutionRule auto_resolution {0.85, 1.0, 6.0, 32, 512, 8};
+  ResolutionRule auto_resolution {0.85, 1.0, 6.0, 32, 640, 8};
   /** Number of coarse-to-fine levels (resolution * level_ratio^(levels-1) at the coarsest). Default 2, [1, 6].
     * (Our choice: a start at n/8 loses thin parts and closes handles; doc/TUNING.md.) */
   int levels = 2;

@@ -59,7 +59,7 @@ public:
     * [min(32, getMaxResolution ()), getMaxResolution ()]. The cells used are getUsedResolution (). */
   void setResolution (int n) { params_.resolution = n; }
   int getResolution () const { return params_.resolution; }
-  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 512, [16, 1024]. */
+  /** \brief Upper bound of the automatic resolution (setResolution (0)). Default 640, [16, 1024]. */
   void setMaxResolution (int n) { params_.auto_resolution.max_resolution = n; }
   int getMaxResolution () const { return params_.auto_resolution.max_resolution; }
   /** \brief The finest resolution of the last run (0 before one, and after a failure unless it was
