@@ -741,60 +741,58 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);
   }
+  // A rerun with other parameters after a split, kept if it has fewer components: returns true
+  // when it was kept or cancelled (*status then says which), false to go on with this result.
+  auto retry = [&] (const LevelSetPDEParameters& q, bool LevelSetPDEResult::*flag, double share,
+                    const std::string& label, bool whole, Status& status) {
+    LevelSetPDEResult alt;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress, share, label] (double f, const std::string& phase) {
+        return progress (0.9 + share * f, label + phase);
+      };
+    const Status s = whole ? solveLevelSetPDE (rbf, q, alt, tail, oriented_normals)
+                           : solveLevels (rbf, q, alt, tail, oriented_normals);
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      status = Status::failure ("cancelled");
+      return true;
+    }
+    if (!s.ok || alt.components >= result.components)
+      return false;
+    alt.flow_seconds += result.flow_seconds; // the time of both runs
+    alt.*flag = true;
+    result = std::move (alt);
+    status = s;
+    return true;
+  };
+  const bool split = !result.levels.empty () && result.levels.front ().winding_number &&
+                     result.components > result.initial_components;
   // The flow from the winding number split the surface: a thin part of the start pinched off (the
   // rotor's drum wall). Run that level again eroding through simple points only, and keep it if
   // it has fewer components. (Only on a split: with every run so, the spurious bridges of a start
   // stay too.)
-  if (p.simple_erosion_retry && !p.simple_erosion && !result.levels.empty () && result.levels.front ().winding_number &&
-      result.components > result.initial_components)
+  if (split && p.simple_erosion_retry && !p.simple_erosion)
   {
     LevelSetPDEParameters simple = p;
     simple.simple_erosion = true;
-    LevelSetPDEResult alt;
-    ProgressCallback tail;
-    if (progress)
-      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.05 * f, "simple erosion: " + phase); };
-    const Status s = solveLevels (rbf, simple, alt, tail, oriented_normals);
-    if (alt.cancelled)
-    {
-      result.cancelled = true;
-      return Status::failure ("cancelled");
-    }
-    if (s.ok && alt.components < result.components)
-    {
-      alt.flow_seconds += result.flow_seconds; // the time of both runs
-      alt.simple_retry = true;
-      result = std::move (alt);
-      return s;
-    }
+    Status status;
+    if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, status))
+      return status;
   }
   // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
   // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)
   // the coarse start - a coarser level first, whose surface is thicker - keeps parts whole more
   // often: run it and keep whichever result has fewer components. (Only on a split: separate
   // parts a few voxels apart - the initial surface has them already - the coarse start fuses.)
-  if (p.winding_finest && !result.levels.empty () && result.levels.front ().winding_number &&
-      levelResolutions (p).size () > 1 && result.components > result.initial_components)
+  if (split && p.winding_finest && levelResolutions (p).size () > 1)
   {
     LevelSetPDEParameters coarse = p;
     coarse.winding_finest = false;
-    LevelSetPDEResult alt;
-    ProgressCallback tail;
-    if (progress)
-      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.09 * f, "retry: " + phase); };
-    const Status s = solveLevelSetPDE (rbf, coarse, alt, tail, oriented_normals);
-    if (alt.cancelled)
-    {
-      result.cancelled = true;
-      return Status::failure ("cancelled");
-    }
-    if (s.ok && alt.components < result.components)
-    {
-      alt.flow_seconds += result.flow_seconds; // the time of both starts
-      alt.coarse_retry = true;
-      result = std::move (alt);
-      return s;
-    }
+    Status status;
+    if (retry (coarse, &LevelSetPDEResult::coarse_retry, 0.09, "retry: ", true, status))
+      return status;
   }
 
   if (p.project_vertices && p.projection_iterations > 0)
