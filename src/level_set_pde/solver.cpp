@@ -741,10 +741,18 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);
   }
-  // A rerun with other parameters after a split, kept if it has fewer components: returns true
-  // when it was kept or cancelled (*status then says which), false to go on with this result.
+  // Handles of a mesh of c components: the sum of their genera, c - chi / 2.
+  auto handles = [] (const IndexedMesh& mesh, std::size_t components) {
+    return static_cast<long> (components) - analyzeMesh (mesh).euler / 2;
+  };
+  const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
+  const long start_handles = static_cast<long> (result.initial_components) - result.initial_euler / 2;
+  const long flow_handles = winding ? handles (result.mesh, result.components) : 0;
+  // A rerun with other parameters after a split, kept if it has fewer components (with
+  // \a by_handles also if it has as many and fewer handles): returns true when it was kept or
+  // cancelled (*status then says which), false to go on with this result.
   auto retry = [&] (const LevelSetPDEParameters& q, bool LevelSetPDEResult::*flag, double share,
-                    const std::string& label, bool whole, Status& status) {
+                    const std::string& label, bool whole, bool by_handles, Status& status) {
     LevelSetPDEResult alt;
     ProgressCallback tail;
     if (progress)
@@ -759,7 +767,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       status = Status::failure ("cancelled");
       return true;
     }
-    if (!s.ok || alt.components >= result.components)
+    if (!s.ok || alt.components > result.components)
+      return false;
+    if (alt.components == result.components && (!by_handles || handles (alt.mesh, alt.components) >= flow_handles))
       return false;
     alt.flow_seconds += result.flow_seconds; // the time of both runs
     alt.*flag = true;
@@ -767,18 +777,20 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     status = s;
     return true;
   };
-  const bool split = !result.levels.empty () && result.levels.front ().winding_number &&
-                     result.components > result.initial_components;
-  // The flow from the winding number split the surface: a thin part of the start pinched off (the
-  // rotor's drum wall). Run that level again eroding through simple points only, and keep it if
-  // it has fewer components. (Only on a split: with every run so, the spurious bridges of a start
-  // stay too.)
-  if (split && p.simple_erosion_retry && !p.simple_erosion)
+  const bool split = winding && result.components > result.initial_components;
+  // Free erosion of the winding number's start may cut handles (that is how the start's spurious
+  // bridges go), but a flow that split the surface (a thin part pinched off: the rotor's drum
+  // wall) or, with no fewer parts, left it more handles than its start had (a hole punched
+  // through a thin wall: the coupling's) broke what the start held. Run that level again eroding
+  // through simple points only, and keep it if it has fewer components, or as many and fewer
+  // handles. (Only then: with every run so, the spurious bridges of a start stay too.)
+  const bool tunnelled = winding && result.components <= result.initial_components && flow_handles > start_handles;
+  if ((split || tunnelled) && p.simple_erosion_retry && !p.simple_erosion)
   {
     LevelSetPDEParameters simple = p;
     simple.simple_erosion = true;
     Status status;
-    if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, status))
+    if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, true, status))
       return status;
   }
   // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
@@ -791,7 +803,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     LevelSetPDEParameters coarse = p;
     coarse.winding_finest = false;
     Status status;
-    if (retry (coarse, &LevelSetPDEResult::coarse_retry, 0.09, "retry: ", true, status))
+    if (retry (coarse, &LevelSetPDEResult::coarse_retry, 0.09, "retry: ", true, false, status))
       return status;
   }
 

@@ -111,10 +111,12 @@ struct LevelSetPDEParameters
     * far from the data. Default false: always on, it also keeps the spurious bridges a start has
     * (a sphere with a fin 1 - 1.2 voxels thick at 48 cells: a handle; doc/TUNING.md). */
   bool simple_erosion = false;
-  /** When the flow from the winding number split the surface (more components than its start),
-    * run that level again with simple_erosion and keep the result if it has fewer components
-    * (before the coarse retry below; simple_retry in the result). Default true: the thin drum
-    * wall of the corpus' rotor (doc/TUNING.md). */
+  /** When the free flow from the winding number split the surface (more components than its
+    * start) or, with no more components, left it more handles than its start had (sum of genera,
+    * components - chi / 2), run that level again with simple_erosion and keep the result if it
+    * has fewer components, or as many and fewer handles (before the coarse retry below;
+    * simple_retry in the result). Default true: the thin drum wall of the corpus' rotor, the holes
+    * punched in the coupling's thin walls (doc/TUNING.md). */
   bool simple_erosion_retry = true;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
@@ -235,7 +237,8 @@ struct LevelSetPDEResult
   /** Euler characteristic of the initial surface (as counted for initial_components): with the
     * final mesh's, it tells whether a wrong genus came from the start or from the flow. */
   long initial_euler = 0;
-  /** The flow split the surface and the run with simple_erosion (simple_erosion_retry) was kept. */
+  /** The flow split the surface or added handles to it, and the run with simple_erosion
+    * (simple_erosion_retry) was kept. */
   bool simple_retry = false;
   /** The winding number's finest-level start split the surface (components > initial), so the
     * coarse start (winding_finest = false) was run too and kept, having fewer components; the
