@@ -348,6 +348,41 @@ sphereWithSlot (double radius, double gap)
                     Eigen::Vector3d (0.6 * radius, 0.0, 0.0), true);
 }
 
+Shape
+cup (double floor)
+{
+  const Shape outer = box (Eigen::Vector3d (0.6, 0.6, 0.6));
+  const Shape well = box (Eigen::Vector3d (0.3, 0.3, 0.6));
+  const Eigen::Vector3d centre (0.0, 0.0, floor); // the well's bottom at z = floor - 0.6
+  Shape s;
+  s.name = "cup";
+  s.volume = 1.728 - 0.36 * (1.2 - floor);
+  s.sdf = [outer, well, centre] (const Eigen::Vector3d& x) { return std::max (outer.sdf (x), -well.sdf (x - centre)); };
+  // The outer box's samples outside the well, the well's inside the outer box with their normals
+  // reversed (out of the solid), in proportion to the areas of the two boxes.
+  s.sample = [outer, well, centre] (int n, std::uint32_t seed) {
+    const double a_outer = 8.0 * 3.0 * 0.36, a_well = 8.0 * (0.09 + 0.18 + 0.18);
+    const int n_outer = static_cast<int> (std::lround (n * a_outer / (a_outer + a_well)));
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    const auto on_outer = outer.sample (n_outer, seed);
+    const auto on_well = well.sample (n - n_outer, seed + 1);
+    for (const auto& p : *on_outer)
+      if (well.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
+        cloud->push_back (p);
+    for (auto p : *on_well)
+    {
+      p.getVector3fMap () += centre.cast<float> ();
+      if (outer.sdf (p.getVector3fMap ().cast<double> ()) < 0.0)
+      {
+        p.getNormalVector3fMap () *= -1.f;
+        cloud->push_back (p);
+      }
+    }
+    return cloud;
+  };
+  return s;
+}
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 dropNormals (const pcl::PointCloud<pcl::PointNormal>& cloud)
 {

@@ -51,6 +51,11 @@ Shape sphereWithFin (double radius, const Eigen::Vector3d& fin_half);
   * genus 0, volume not set). */
 Shape sphereWithSlot (double radius, double gap);
 
+/** A cup: the box of half extents (0.6, 0.6, 0.6) with the box of half extents (0.3, 0.3, 0.6)
+  * removed from the top down to \a floor above the outer box's bottom (a well with a floor
+  * \a floor thick under thick walls; genus 0, volume 1.728 - 0.36 (1.2 - floor)). */
+Shape cup (double floor);
+
 /** The cloud moved by \a offset (normals kept). */
 pcl::PointCloud<pcl::PointNormal>::Ptr translated (const pcl::PointCloud<pcl::PointNormal>& cloud,
                                                    const Eigen::Vector3d& offset);

@@ -464,6 +464,41 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
   EXPECT_EQ (topo.euler, 4); // two spheres
 }
 
+TEST (LevelSetPDE, AHolePunchedByTheFlowIsUndoneByErodingThroughSimplePoints)
+{
+  // A cup whose well has a floor kFloorVoxels thick at 48 cells: the winding number's start holds
+  // the floor (one component, genus 0), and the free flow punches it (a handle, chi 0 or less;
+  // without the retry the result must show it). With the retry (the default) the level runs
+  // again eroding through simple points only, which cannot open a tunnel: one closed genus-0
+  // surface holding the cup's volume, the retry reported.
+  constexpr double kFloorVoxels = 1.1, kVolumeRelTol = 0.03;
+  constexpr int kRes = 48, kCupPoints = 30000;
+  const t::Shape shape = t::cup (kFloorVoxels * 1.2 / kRes); // the cup spans 1.2
+  const auto cloud = shape.sample (kCupPoints, kSeed);
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    auto p = lsp.getParameters ();
+    p.simple_erosion_retry = false;
+    lsp.setParameters (p);
+    const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    const auto topo = analyzeMesh (m);
+    const auto& r = lsp.getLastResult ();
+    EXPECT_EQ (r.initial_components, 1u);
+    EXPECT_EQ (r.initial_euler, 2);
+    EXPECT_EQ (topo.components, 1u);
+    EXPECT_LT (topo.euler, 2) << "the floor is no longer punched: pick a thinner one to keep testing the retry";
+    EXPECT_FALSE (r.simple_retry);
+  }
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  t::expectClosedManifold (topo, 0);
+  EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+}
+
 TEST (LevelSetPDE, ASplitByTheFlowIsReportedOrUndoneByErodingThroughSimplePoints)
 {
   // Two balls joined by a rod a voxel across at 72: the initial surface holds the rod (the shell
