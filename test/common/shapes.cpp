@@ -292,36 +292,34 @@ box (const Eigen::Vector3d& half)
 
 namespace {
 
-/// A ball of \a radius at the origin and a box of half extents \a half centred at \a centre:
-/// their union, or with \a subtract the ball minus the box. Each part is drawn in proportion to its
-/// whole area, then the samples not on the result dropped (the box's inside the ball, for the
-/// difference, kept with their normals reversed to face out of the solid).
+/// A solid \a body (its whole surface area \a body_area) and a box of half extents \a half
+/// centred at \a centre: their union, or with \a subtract the body minus the box. Each part is
+/// drawn in proportion to its whole area, then the samples not on the result dropped (the box's
+/// inside the body, for the difference, kept with their normals reversed to face out of the solid).
 Shape
-ballAndBox (const std::string& name, double radius, const Eigen::Vector3d& half, const Eigen::Vector3d& centre,
-            bool subtract)
+solidAndBox (const std::string& name, const Shape& body, double body_area, const Eigen::Vector3d& half,
+             const Eigen::Vector3d& centre, bool subtract)
 {
-  const Shape ball = sphere (radius);
   const Shape part = box (half);
   Shape s;
   s.name = name;
-  s.sdf = [ball, part, centre, subtract] (const Eigen::Vector3d& x) {
-    return subtract ? std::max (ball.sdf (x), -part.sdf (x - centre)) : std::min (ball.sdf (x), part.sdf (x - centre));
+  s.sdf = [body, part, centre, subtract] (const Eigen::Vector3d& x) {
+    return subtract ? std::max (body.sdf (x), -part.sdf (x - centre)) : std::min (body.sdf (x), part.sdf (x - centre));
   };
-  s.sample = [ball, part, centre, radius, half, subtract] (int n, std::uint32_t seed) {
-    const double a_ball = 4.0 * kPi * radius * radius;
+  s.sample = [body, part, centre, body_area, half, subtract] (int n, std::uint32_t seed) {
     const double a_box = 8.0 * (half.x () * half.y () + half.y () * half.z () + half.x () * half.z ());
-    const int n_ball = static_cast<int> (std::lround (n * a_ball / (a_ball + a_box)));
+    const int n_body = static_cast<int> (std::lround (n * body_area / (body_area + a_box)));
     auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-    const auto on_ball = ball.sample (n_ball, seed); // held: a range-for over *sample () dangles
-    const auto on_box = part.sample (n - n_ball, seed + 1);
-    for (const auto& p : *on_ball)
+    const auto on_body = body.sample (n_body, seed); // held: a range-for over *sample () dangles
+    const auto on_box = part.sample (n - n_body, seed + 1);
+    for (const auto& p : *on_body)
       if (part.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
         cloud->push_back (p);
     for (auto p : *on_box)
     {
       p.getVector3fMap () += centre.cast<float> ();
-      const double in_ball = ball.sdf (p.getVector3fMap ().cast<double> ());
-      if (subtract ? in_ball < 0.0 : in_ball > 0.0)
+      const double in_body = body.sdf (p.getVector3fMap ().cast<double> ());
+      if (subtract ? in_body < 0.0 : in_body > 0.0)
       {
         if (subtract)
           p.getNormalVector3fMap () *= -1.f;
@@ -331,6 +329,14 @@ ballAndBox (const std::string& name, double radius, const Eigen::Vector3d& half,
     return cloud;
   };
   return s;
+}
+
+/// A ball of \a radius at the origin and a box (solidAndBox).
+Shape
+ballAndBox (const std::string& name, double radius, const Eigen::Vector3d& half, const Eigen::Vector3d& centre,
+            bool subtract)
+{
+  return solidAndBox (name, sphere (radius), 4.0 * kPi * radius * radius, half, centre, subtract);
 }
 
 } // namespace
@@ -351,35 +357,10 @@ sphereWithSlot (double radius, double gap)
 Shape
 cup (double floor)
 {
-  const Shape outer = box (Eigen::Vector3d (0.6, 0.6, 0.6));
-  const Shape well = box (Eigen::Vector3d (0.3, 0.3, 0.6));
-  const Eigen::Vector3d centre (0.0, 0.0, floor); // the well's bottom at z = floor - 0.6
-  Shape s;
-  s.name = "cup";
+  // The well's bottom at z = floor - 0.6; the outer box's surface area 6 x 1.2 x 1.2.
+  Shape s = solidAndBox ("cup", box (Eigen::Vector3d (0.6, 0.6, 0.6)), 8.64, Eigen::Vector3d (0.3, 0.3, 0.6),
+                         Eigen::Vector3d (0.0, 0.0, floor), true);
   s.volume = 1.728 - 0.36 * (1.2 - floor);
-  s.sdf = [outer, well, centre] (const Eigen::Vector3d& x) { return std::max (outer.sdf (x), -well.sdf (x - centre)); };
-  // The outer box's samples outside the well, the well's inside the outer box with their normals
-  // reversed (out of the solid), in proportion to the areas of the two boxes.
-  s.sample = [outer, well, centre] (int n, std::uint32_t seed) {
-    const double a_outer = 8.0 * 3.0 * 0.36, a_well = 8.0 * (0.09 + 0.18 + 0.18);
-    const int n_outer = static_cast<int> (std::lround (n * a_outer / (a_outer + a_well)));
-    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-    const auto on_outer = outer.sample (n_outer, seed);
-    const auto on_well = well.sample (n - n_outer, seed + 1);
-    for (const auto& p : *on_outer)
-      if (well.sdf (p.getVector3fMap ().cast<double> () - centre) > 0.0)
-        cloud->push_back (p);
-    for (auto p : *on_well)
-    {
-      p.getVector3fMap () += centre.cast<float> ();
-      if (outer.sdf (p.getVector3fMap ().cast<double> ()) < 0.0)
-      {
-        p.getNormalVector3fMap () *= -1.f;
-        cloud->push_back (p);
-      }
-    }
-    return cloud;
-  };
   return s;
 }
 
