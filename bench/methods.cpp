@@ -158,26 +158,17 @@ runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     runLevelSetTyped<pcl::PointXYZ> (input, options, output, report);
 }
 
-// The runner-up of the default simple_erosion_retry: the flow erodes through any voxel, also after a
-// split.
+// levelset with MethodOptions::simple_erosion = kSimple: 0 the flow erodes through any voxel, also
+// after a split (the runner-up of the default simple_erosion_retry); 1 through simple points only
+// on the winding-number level, always (bench/results/corpus_simple_erosion.md's levelset rows).
+template <int kSimple>
 void
-runLevelSetFreeErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                        pcl::PolygonMesh& output, MethodReport& report)
+runLevelSetErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                    pcl::PolygonMesh& output, MethodReport& report)
 {
-  MethodOptions free = options;
-  free.simple_erosion = 0;
-  runLevelSet (input, has_normals, free, output, report);
-}
-
-// simple_erosion always on the winding-number level (bench/results/corpus_simple_erosion.md's
-// levelset rows).
-void
-runLevelSetSimpleErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                          pcl::PolygonMesh& output, MethodReport& report)
-{
-  MethodOptions simple = options;
-  simple.simple_erosion = 1;
-  runLevelSet (input, has_normals, simple, output, report);
+  MethodOptions erosion = options;
+  erosion.simple_erosion = kSimple;
+  runLevelSet (input, has_normals, erosion, output, report);
 }
 
 // TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
@@ -292,11 +283,11 @@ methods ()
      runLevelSet},
     {"levelset_free_erosion", false, true,
      "pcl::LevelSetPDE as levelset, the flow eroding through any voxel, also after a split (simple_erosion_retry false)",
-     runLevelSetFreeErosion},
+     runLevelSetErosion<0>},
     {"levelset_simple_erosion", false, true,
      "pcl::LevelSetPDE as levelset, eroding through simple points only on the winding-number level, always "
      "(simple_erosion true)",
-     runLevelSetSimpleErosion},
+     runLevelSetErosion<1>},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",

@@ -746,8 +746,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     return static_cast<long> (components) - analyzeMesh (mesh).euler / 2;
   };
   const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
+  const bool may_retry_simple = winding && p.simple_erosion_retry && !p.simple_erosion;
   const long start_handles = static_cast<long> (result.initial_components) - result.initial_euler / 2;
-  const long flow_handles = winding ? handles (result.mesh, result.components) : 0;
+  // (One more pass over the mesh, only where the retry below may run.)
+  const long flow_handles = may_retry_simple ? handles (result.mesh, result.components) : 0;
   // A rerun with other parameters after a split, kept if it has fewer components (with
   // \a by_handles also if it has as many and fewer handles): returns true when it was kept or
   // cancelled (*status then says which), false to go on with this result.
@@ -784,8 +786,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   // through a thin wall: the coupling's) broke what the start held. Run that level again eroding
   // through simple points only, and keep it if it has fewer components, or as many and fewer
   // handles. (Only then: with every run so, the spurious bridges of a start stay too.)
-  const bool tunnelled = winding && result.components <= result.initial_components && flow_handles > start_handles;
-  if ((split || tunnelled) && p.simple_erosion_retry && !p.simple_erosion)
+  const bool tunnelled = may_retry_simple && result.components <= result.initial_components && flow_handles > start_handles;
+  if ((split || tunnelled) && may_retry_simple)
   {
     LevelSetPDEParameters simple = p;
     simple.simple_erosion = true;
