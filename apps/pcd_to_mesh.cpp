@@ -348,7 +348,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
                     {"D", "a sample farther than D cells from the level's surface asks for a finer level around it "
                           "(default " + n (tv.refine_distance) + ")"});
   parser.addInt ("-sampling", tv.sampling,
-                 {"S", "mesh voxels per spline cell of the finest level, [1, 8] (default " + n (tv.sampling) + ")"});
+                 {"S", "mesh voxels per spline cell of the finest uniform level, [1, 8] (default " + n (tv.sampling) + ")"});
+  parser.addInt ("-data_projection", tv.data_projection,
+                 {"M", "move the vertices onto the samples' own surface: -1 when they are not noisy (noise / spacing <= " +
+                         n (tv.data_projection_noise) + "), 0 never, 1 always (default " + n (tv.data_projection) + ")"});
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
@@ -748,7 +751,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
     << ", refine " << p.refine_levels << " (distance " << p.refine_distance << " cells)\n"
     << "            tolerance " << p.tolerance << ", solver_tolerance " << p.solver_tolerance
     << ", solver_max_iterations " << p.solver_max_iterations << ", padding " << p.padding << ", sampling "
-    << p.sampling << ", projection " << p.projection_iterations << " iterations, support_distance "
+    << p.sampling << ", projection " << p.projection_iterations << " iterations, data projection "
+    << (p.data_projection < 0 ? "auto" : p.data_projection > 0 ? "on" : "off") << ", support_distance "
     << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept") << "\n";
   if (source != NormalSource::input)
     o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
@@ -846,7 +850,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
   cell = tvs.getCellSize ();
   const auto& r = tvs.getLastResult ();
   t.phases = {{"normals", t.normals}, {"resolution", r.resolution_choice.seconds}, {"solve", r.solve_seconds}, {"mesh", r.mesh_seconds},
-              {"projection", r.projection_seconds}};
+              {"projection", r.projection_seconds}, {"data projection", r.data_projection_seconds}};
   t.resolution = tvs.getUsedResolution ();
   if (!opt.quiet)
   {
@@ -859,6 +863,11 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
       << " %) of the points within " << opt.tv.support_distance << " cells nearest to them), " << r.removed_components << " of them removed"
       << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
       << " small bubbles removed\n";
+    o << "data projection: " << r.data_projected_vertices << " vertices moved onto the samples' surface";
+    if (opt.tv.data_projection < 0)
+      o << " (noise / spacing " << formatNumber (r.noise_ratio)
+        << (r.noise_ratio <= opt.tv.data_projection_noise ? " <= " : " > ") << formatNumber (opt.tv.data_projection_noise) << ")";
+    o << "\n";
     std::cout << o.str () << std::flush;
   }
   return mesh;

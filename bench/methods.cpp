@@ -185,6 +185,14 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     tvs.setRefineLevels (options.refine_levels);
   if (options.tv_fine_iterations > 0)
     tvs.setIterations (tvs.getIterationsCoarse (), options.tv_fine_iterations);
+  if (options.tv_data_projection != -2)
+    tvs.setDataProjection (options.tv_data_projection);
+  if (options.tv_sampling > 0)
+  {
+    auto q = tvs.getParameters ();
+    q.sampling = options.tv_sampling;
+    tvs.setParameters (q);
+  }
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud;
   pcl_ext::NormalOrientationResult orientation;
   // pcd_to_mesh's rule (pcl_ext::chooseNormalSource): given, re-oriented when some are invalid, or
@@ -225,6 +233,9 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
   report.values = {{"phase_solve_seconds", r.solve_seconds},
                    {"phase_mesh_seconds", r.mesh_seconds},
                    {"phase_projection_seconds", r.projection_seconds},
+                   {"phase_data_projection_seconds", r.data_projection_seconds},
+                   {"data_projected_vertices", static_cast<double> (r.data_projected_vertices)},
+                   {"noise_ratio", r.noise_ratio},
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
@@ -272,6 +283,25 @@ runTVSplineUniform (const pcl::PCLPointCloud2& input, bool has_normals, const Me
   runTVSpline (input, has_normals, uniform, output, report);
 }
 
+template <int kSampling> void
+runTVSplineSampling (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                     pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions forced = options;
+  forced.tv_sampling = kSampling;
+  runTVSpline (input, has_normals, forced, output, report);
+}
+
+// TVSpline with its data projection forced (1: always, 0: never).
+template <int kMode> void
+runTVSplineDataProjection (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                           pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions forced = options;
+  forced.tv_data_projection = kMode;
+  runTVSpline (input, has_normals, forced, output, report);
+}
+
 } // namespace
 
 const std::vector<Method>&
@@ -295,6 +325,17 @@ methods ()
     {"tvspline_uniform", false, false,
      "pcl::TVSpline<pcl::PointNormal> as tvspline, without its local refinement level (setRefineLevels (0))",
      runTVSplineUniform},
+    {"tvspline_data_projection", false, false,
+     "pcl::TVSpline<pcl::PointNormal> as tvspline, the vertices always moved onto the samples' surface "
+     "(setDataProjection (1), also on noisy samples)",
+     runTVSplineDataProjection<1>},
+    {"tvspline_spline_only", false, false,
+     "pcl::TVSpline<pcl::PointNormal> as tvspline, the vertices left on the spline's zero set (setDataProjection (0))",
+     runTVSplineDataProjection<0>},
+    {"tvspline_sampling4", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 4 mesh voxels per spline cell",
+     runTVSplineSampling<4>},
+    {"tvspline_sampling3", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 3 mesh voxels per spline cell",
+     runTVSplineSampling<3>},
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},

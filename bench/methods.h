@@ -30,6 +30,8 @@ struct MethodOptions
     * the runner-up of that default); 1 erodes through simple points only, always (simple_erosion). */
   int simple_erosion = -1;
   int tv_fine_iterations = -1; ///< tvspline: split Bregman iterations of every finer level (-1: the class default; a sweep)
+  int tv_sampling = 0; ///< tvspline: mesh voxels per spline cell (0: the class default)
+  int tv_data_projection = -2; ///< tvspline: setDataProjection (-1, 0, 1; -2: the class default)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */

@@ -50,6 +50,15 @@ constexpr double kRefineBytesPerCoefficient = 106.0;
 constexpr double kRefineBytesPerCell = 400.0;
 constexpr double kRefineBytesPerMeshCell = 1500.0;
 constexpr int kRefineMargin = 3;
+/// The mesh grid's surface voxels per finest uniform surface cell, in units of the 4 of sampling 2
+/// (kRefineBytesPerMeshCell is per such unit).
+double meshCellsPerSurfaceCell (const TVSplineParameters& p) { return 0.25 * p.sampling * p.sampling; }
+/// Up to sampling 3 (2.25 units) the mesh stays under the solve's peak: the sphere tests' peaks
+/// (test_automatic_resolution: 50 000, 150 000, 300 000 points) at 3 are those at 2 (+1 MB at 50 000).
+constexpr double kMeshCellsUnderSolvePeak = 2.25;
+/// The data projection moves a vertex only when a sample lies within this many spacings of it
+/// (farther: a filled hole, where the spline's surface is the only one).
+constexpr double kDataProjectionSupport = 2.0;
 /// A sample asks for refinement only when it is off f = 0 by more than this many noise sigmas, and
 /// when none of its kRefineCreaseNeighbours nearest samples has a normal line more than acos
 /// kRefineCreaseCos (45 degrees) from its own.
@@ -178,6 +187,8 @@ validate (const TVSplineParameters& p)
     return Status::failure ("active margin must be <= 64 cells (< 0: whole box)");
   if (p.projection_iterations < 0)
     return Status::failure ("projection iterations must be >= 0");
+  if (p.data_projection < -1 || p.data_projection > 1 || !(p.data_projection_noise >= 0.0))
+    return Status::failure ("data projection must be -1 (automatic), 0 or 1, its noise bound >= 0");
   if (!(p.support_distance > 0.0))
     return Status::failure ("support distance must be > 0");
   if (!(p.min_support_fraction >= 0.0 && p.min_support_fraction < 0.5))
@@ -191,8 +202,8 @@ namespace {
   * it), \a estimate: estimateTVSplineBytes (a refinement level must fit beside it). */
 Status
 solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                   const NeighborSearch& search, double spacing, double sigma, double estimate, const TVSplineParameters& p, TVSplineResult& result,
-                   const ProgressCallback& progress)
+                   const NeighborSearch& search, double spacing, double sigma, bool data_projection, double estimate,
+                   const TVSplineParameters& p, TVSplineResult& result, const ProgressCallback& progress)
 {
   openvdb::initialize ();
   result = TVSplineResult ();
@@ -414,7 +425,8 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     const double cells_active = static_cast<double> (active_blocks) * SplineLevel::kBlock * SplineLevel::kBlock * SplineLevel::kBlock;
     const double surface_cells = 4.0 * static_cast<double> (points.size ()) * std::pow (spacing / below.h, 2.0);
     const double bytes = kRefineBytesPerCoefficient * static_cast<double> (fine.coef.size ()) +
-                         kRefineBytesPerCell * cells_active + kRefineBytesPerMeshCell * 3.0 * surface_cells;
+                         kRefineBytesPerCell * cells_active +
+                         kRefineBytesPerMeshCell * std::max (0.0, 4.0 - std::max (1.0, meshCellsPerSurfaceCell (p))) * surface_cells;
     if (limit > 0 && bytes + estimate > static_cast<double> (limit))
     {
       result.refinement_skipped_bytes = bytes;
@@ -479,7 +491,8 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
   if (!report (0.9, "mesh"))
     return Status::failure ("cancelled");
   const auto t_mesh = Clock::now ();
-  const double voxel = spline.h / p.sampling;
+  // sampling voxels per cell of the uniform finest level; a refined level's cells get at least 2.
+  const double voxel = p.sampling == 1 ? spline.h : std::min (h_uniform / p.sampling, 0.5 * spline.h);
   openvdb::FloatGrid::Ptr grid = detail::sampleZeroSet (hierarchy, top, voxel, 3.0 * voxel);
   meshNarrowBand (*grid, result.mesh);
   if (result.mesh.empty ())
@@ -526,6 +539,19 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
                        });
                      });
     result.projection_seconds = secondsSince (t_proj);
+  }
+  if (data_projection)
+  {
+    const auto t_data = Clock::now ();
+    std::vector<Eigen::Vector3d> reference (result.mesh.vertices.size ());
+    detail::parallelFor (static_cast<long> (reference.size ()), [&] (long i) {
+      hierarchy.evaluate (result.mesh.vertices[i], &reference[i]);
+    });
+    SampleProjectionParameters q;
+    q.support = std::max (kDataProjectionSupport * spacing, voxel);
+    q.limit = voxel;
+    result.data_projected_vertices = projectOntoSamples (result.mesh.vertices, reference, points, normals, search, q);
+    result.data_projection_seconds = secondsSince (t_data);
   }
   result.field = ImplicitField (grid, Frame {});
   result.spline = std::move (hierarchy);
@@ -585,7 +611,13 @@ solveTVSpline (const std::vector<Eigen::Vector3d>& points, const std::vector<Eig
                                            fit > 0 ? estimateTVSplineBytes (points.size (), spacing, hi - lo, q) : 0.0));
   }
   const double sigma = p.refine_levels > 0 ? (choice.resolution > 0 ? choice.sigma : estimateNoise (points, search).sigma) : 0.0;
-  const Status s = solveAtResolution (points, normals, search, spacing, sigma, estimate, p, result, progress);
+  // The samples' own surface is followed only where they are not noisy (LevelSetPDE's MLS test).
+  double noise_ratio = 0.0;
+  if (p.data_projection < 0)
+    noise_ratio = estimateNoise (points, search).ratio ();
+  const bool data_projection = p.data_projection > 0 || (p.data_projection < 0 && noise_ratio <= p.data_projection_noise);
+  const Status s = solveAtResolution (points, normals, search, spacing, sigma, data_projection, estimate, p, result, progress);
+  result.noise_ratio = noise_ratio;
   result.resolution_choice = choice;
   result.resolution = p.resolution;
   result.estimated_bytes = estimate;
@@ -628,7 +660,9 @@ estimateTVSplineBytes (std::size_t points, double spacing, const Eigen::Vector3d
   const double cells = spacing * p.resolution;
   const double surface_cells = 4.0 * static_cast<double> (points) * cells * cells;
   return kTVSplineBaseBytes + kTVSplineBytesPerPoint * static_cast<double> (points) +
-         kTVSplineBytesPerCoefficient * coefficients + kTVSplineBytesPerSurfaceCell * surface_cells;
+         kTVSplineBytesPerCoefficient * coefficients +
+         (kTVSplineBytesPerSurfaceCell +
+          kRefineBytesPerMeshCell * std::max (0.0, meshCellsPerSurfaceCell (p) - kMeshCellsUnderSolvePeak)) * surface_cells;
 }
 
 } // namespace numerics

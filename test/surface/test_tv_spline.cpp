@@ -28,6 +28,8 @@ constexpr double kFiniteDifference = 1e-6; ///< central differences with step 1e
 constexpr double kMeanErrorCells = 0.05;   ///< mean |sdf| of the vertices, smooth shapes
 constexpr double kMaxErrorCells = 0.5;     ///< max |sdf| of the vertices, smooth shapes
 constexpr double kShrinkRatio = 0.7;       ///< mean error at 2n over that at n (at most), genus 2
+constexpr double kProjectionGain = 0.5;    ///< mean error projected onto clean samples over the spline's (at most)
+constexpr double kNoiseCells = 0.1;        ///< noise sigma of the noisy genus-2 samples, in cells at 16
 constexpr double kVolumeRelTol = 0.02;     ///< |V - V_analytic| / V_analytic
 constexpr double kCapBulgeCells = 0.5;     ///< how far a patch over a removed cap may leave its plane
 /// Split Bregman minimises the energy only in the limit: E(c_k) is not monotone in theory, and with
@@ -222,6 +224,7 @@ TEST (TVSpline, GenusTwoErrorShrinksAsTheResolutionDoubles)
     pcl::TVSpline<pcl::PointNormal> tvs;
     tvs.setResolution (res);
     tvs.setLevels (2);
+    tvs.setDataProjection (0); // the spline's own zero set: the data projection's error is the samples'
     const IndexedMesh mesh = run (cloud, tvs);
     expectClosedManifold (analyzeMesh (mesh), shape.genus);
     const t::SurfaceError err = t::surfaceError (mesh, shape);
@@ -229,6 +232,46 @@ TEST (TVSpline, GenusTwoErrorShrinksAsTheResolutionDoubles)
     EXPECT_LT (err.mean, kMeanErrorCells * cell (*cloud, res));
     previous = err.mean;
   }
+}
+
+// On clean samples the vertices move from the spline's zero set onto the samples' own surface,
+// closer to the truth; on noisy samples they stay on the spline, which averages the noise.
+TEST (TVSpline, VerticesMoveOntoCleanSamplesNotOntoNoisyOnes)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto clean = shape.sample (2 * kPoints, kSeed);
+  const int res = 16;
+  auto error = [&] (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, int mode, std::size_t* moved,
+                    double* ratio) {
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (res);
+    tvs.setDataProjection (mode);
+    const IndexedMesh mesh = run (cloud, tvs);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    *moved = tvs.getLastResult ().data_projected_vertices;
+    *ratio = tvs.getLastResult ().noise_ratio;
+    return t::surfaceError (mesh, shape).mean;
+  };
+  std::size_t moved = 0;
+  double ratio = 0.0;
+  const double spline = error (clean, 0, &moved, &ratio);
+  EXPECT_EQ (moved, 0u);
+  const double projected = error (clean, -1, &moved, &ratio);
+  EXPECT_GT (moved, 0u);
+  EXPECT_LE (ratio, pcl_ext::numerics::TVSplineParameters ().data_projection_noise);
+  std::printf ("genus 2 at %d: mean error %.3g cells on the spline, %.3g projected (noise ratio %.3f)\n", res,
+               spline / cell (*clean, res), projected / cell (*clean, res), ratio);
+  EXPECT_LT (projected, kProjectionGain * spline);
+
+  const auto noisy = t::addNoise (*clean, kNoiseCells * cell (*clean, res), kSeed);
+  const double noisy_auto = error (noisy, -1, &moved, &ratio);
+  EXPECT_EQ (moved, 0u) << "noise ratio " << ratio;
+  EXPECT_GT (ratio, pcl_ext::numerics::TVSplineParameters ().data_projection_noise);
+  const double noisy_forced = error (noisy, 1, &moved, &ratio);
+  EXPECT_GT (moved, 0u);
+  std::printf ("noisy: mean error %.3g cells left on the spline, %.3g projected\n", noisy_auto / cell (*clean, res),
+               noisy_forced / cell (*clean, res));
+  EXPECT_LT (noisy_auto, noisy_forced) << "on noisy samples the projection would follow the noise";
 }
 
 TEST (TVSpline, FineLevelsSolveOnlyNearTheData)

@@ -6,6 +6,8 @@
   * Newton-type steps (LevelSetPDE: the RBF patches' projection step; TVSpline: f / |grad f|^2
   * along grad f). PCL-free. */
 
+#include <pcl_ext/core/types.h>
+
 #include <Eigen/Core>
 
 #include <functional>
@@ -37,6 +39,39 @@ using ProjectionStep = std::function<void (const std::vector<Eigen::Vector3d>& v
   * \a overshoot at distance \a limit (same units as the vertices). */
 void projectVertices (std::vector<Eigen::Vector3d>& vertices, int iterations, double limit,
                       ProjectionOvershoot overshoot, const ProjectionStep& step);
+
+/** \brief Settings of projectOntoSamples. */
+struct SampleProjectionParameters
+{
+  /** Nearest samples that define the local surface at a vertex. Default 8. */
+  int neighbors = 8;
+  /** Support radius of the weights (1 - d^2 / r^2)^4, as a multiple of the distance to the
+    * farthest of those samples. Default 1 (the farthest has weight 0). */
+  double width = 1.0;
+  /** A vertex whose nearest sample is farther than this (unit frame) has no data there (a filled
+    * hole) and stays. */
+  double support = 0.0;
+  /** A vertex ends at most this far from where it started (unit frame): clamped. */
+  double limit = 0.0;
+  /** Steps. Default 2. */
+  int iterations = 2;
+};
+
+/** \brief Moves mesh vertices onto the implicit moving-least-squares surface of oriented samples:
+  * the zero set of f(x) = sum_i w_i n_i . (x - p_i) / sum_i w_i over the nearest samples, Gaussian
+  * weights w_i (Kolluri, "Provably good moving least squares", SODA 2005; Adamson and Alexa,
+  * "Approximating and intersecting surfaces from points", SGP 2003). Each step is x <- x - f(x) m
+  * with m the normalised weighted mean normal. The samples' normals are taken on the side of
+  * \a reference[i] (the surface's normal at the vertex), so their global orientation does not
+  * matter. Vertices without a sample within \a params.support stay; a vertex's total move is
+  * clamped at \a params.limit.
+  * \param[in,out] vertices #V mesh vertices (unit frame)
+  * \param[in] reference  #V directions orienting the samples' normals at each vertex
+  * \param[in] points, normals the samples and their unit normals; \a search queries \a points
+  * \return the number of vertices moved */
+std::size_t projectOntoSamples (std::vector<Eigen::Vector3d>& vertices, const std::vector<Eigen::Vector3d>& reference,
+                                const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                                const NeighborSearch& search, const SampleProjectionParameters& params);
 
 } // namespace numerics
 } // namespace pcl_ext

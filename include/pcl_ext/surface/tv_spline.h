@@ -92,6 +92,11 @@ public:
   void setIterations (int coarse, int fine) { params_.iterations_coarse = coarse; params_.iterations_fine = fine; }
   int getIterationsCoarse () const { return params_.iterations_coarse; }
   int getIterationsFine () const { return params_.iterations_fine; }
+  /** \brief Move the mesh vertices onto the samples' own surface after the spline's
+    * (TVSplineParameters::data_projection): -1 (default) when the samples are not noisy, 0 never,
+    * 1 always. */
+  void setDataProjection (int mode) { params_.data_projection = mode; }
+  int getDataProjection () const { return params_.data_projection; }
   /** \brief Remove mesh components no input point supports (spurious sheets). Default true. */
   void setRemoveUnsupportedComponents (bool on) { params_.remove_unsupported = on; }
   bool getRemoveUnsupportedComponents () const { return params_.remove_unsupported; }

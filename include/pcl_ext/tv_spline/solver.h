@@ -217,10 +217,19 @@ struct TVSplineParameters
   /** Padding of the spline box around the data, in unit-frame lengths; at least 2 coarsest cells
     * are used. Default 0.1. */
   double padding = 0.1;
-  /** Mesh sampling: voxels per spline cell of the finest level. Default 2, range [1, 8]. */
-  int sampling = 2;
+  /** Mesh sampling: voxels per spline cell of the finest uniform level (a refined level's cells
+    * get at least 2, except with 1: one voxel per finest cell). Default 3, range [1, 8]. */
+  int sampling = 3;
   /** Newton iterations moving the mesh vertices onto f = 0. Default 2, >= 0. */
   int projection_iterations = 2;
+  /** Then move the vertices onto the samples' own surface (projectOntoSamples: the implicit
+    * moving-least-squares surface of the oriented samples, 12 neighbours), at most one mesh voxel,
+    * where a sample lies within two spacings: the spline's cells and its total variation round
+    * what the samples show. -1 (default): when the samples are not noisy (noise sigma / spacing
+    * at most data_projection_noise: noisy samples would be followed, the spline averages them);
+    * 0 never; 1 always. */
+  int data_projection = -1;
+  double data_projection_noise = 0.15;
   /** Support of a mesh component: the input points within this distance of the mesh (in finest
     * spline cells) whose nearest vertex is on it. Default 2. */
   double support_distance = 2.0;
@@ -312,6 +321,10 @@ struct TVSplineResult
     * problem is odd in the normals), so mesh and field are the outward ones. */
   bool normals_inward = false;
   double solve_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  /** The vertices moved onto the samples' surface (TVSplineParameters::data_projection), the
+    * noise ratio that decided it (sigma / spacing; 0 when not estimated) and its time. */
+  std::size_t data_projected_vertices = 0;
+  double noise_ratio = 0.0, data_projection_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
   /** A refinement level that asked for more than the memory limit and was not built: its
     * estimate in bytes (0: none skipped). The result is the coarser levels' f. */
