@@ -231,7 +231,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
   parser.addSwitch ("-no_projection", no_projection,
                     "no final projection of the vertices onto the surface (default " + onOff (p.project_vertices) +
-                        "; tvspline: " + n (tv.projection_iterations) + " Newton iterations -> 0)");
+                        "; tvspline: " + n (tv.projection_iterations) + " Newton iterations -> 0, no data projection)");
   parser.addSwitch ("-keep_outliers", keep_outliers,
                     "keep every point (default: isolated points and clusters under " +
                         n (pcl_ext::detail::kOutlierMinClusterFraction * 100.0) + " % of the points, linked at " +
@@ -426,7 +426,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
     if (parser.given ("-levels"))
       tv.levels = levels;
     if (no_projection)
+    {
       tv.projection_iterations = 0;
+      tv.data_projection = 0;
+    }
     if (keep_sheets)
       tv.remove_unsupported = false;
     if (keep_outliers)

@@ -332,10 +332,9 @@ methods ()
     {"tvspline_spline_only", false, false,
      "pcl::TVSpline<pcl::PointNormal> as tvspline, the vertices left on the spline's zero set (setDataProjection (0))",
      runTVSplineDataProjection<0>},
-    {"tvspline_sampling4", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 4 mesh voxels per spline cell",
+    {"tvspline_sampling4", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 4 mesh voxels per uniform spline cell (default 3)",
      runTVSplineSampling<4>},
-    {"tvspline_sampling3", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 3 mesh voxels per spline cell",
-     runTVSplineSampling<3>},
+
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
     {"hoppe", true, false, "pcl::MarchingCubesHoppe<pcl::PointNormal>, grid 128^3", runHoppe},
