@@ -706,7 +706,8 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
   cell = lsp.getCellSize ();
   const auto& r = lsp.getLastResult ();
   t.phases = {{"rbf", r.rbf_seconds}, {"resolution", r.resolution_choice.seconds}, {"flow", r.flow_seconds}, {"mesh", r.mesh_seconds},
-              {"projection", r.projection_seconds}, {"fairing", r.fairing_seconds}};
+              {"projection", r.projection_seconds}, {"data projection", r.data_projection_seconds},
+              {"fairing", r.fairing_seconds}};
   t.resolution = lsp.getUsedResolution ();
   if (!opt.quiet)
   {

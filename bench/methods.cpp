@@ -117,6 +117,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"phase_flow_seconds", r.flow_seconds},
                    {"phase_mesh_seconds", r.mesh_seconds},
                    {"phase_projection_seconds", r.projection_seconds},
+                   {"phase_data_projection_seconds", r.data_projection_seconds},
+                   {"data_projected_vertices", static_cast<double> (r.data_projected_vertices)},
                    {"phase_fairing_seconds", r.fairing_seconds},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"initial_components", static_cast<double> (r.initial_components)},

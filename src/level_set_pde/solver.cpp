@@ -48,6 +48,9 @@ namespace {
 constexpr double kLevelSetBaseBytes = 23e6;
 constexpr double kLevelSetBytesPerPoint = 300.0;
 constexpr double kLevelSetBytesPerSurfaceCell = 620.0;
+/// The data projection moves a vertex only when a sample lies within this many spacings of it
+/// (farther: a filled hole, left to the fairing).
+constexpr double kDataProjectionSupport = 2.0;
 
 
 using openvdb::Coord;
@@ -495,6 +498,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("smoothed regularization must be >= 0");
   if (p.projection_iterations < 0 || !(p.max_projection >= 0.0))
     return Status::failure ("projection settings must be >= 0");
+  if (p.data_projection < -1 || p.data_projection > 1)
+    return Status::failure ("data projection must be -1 (automatic), 0 or 1");
   if (!(p.fairing_distance >= 1.0 && p.fairing_distance <= 100.0))
     return Status::failure ("fairing distance must be in [1, 100]");
   return Status::success ();
@@ -830,6 +835,31 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
                        });
                      });
     result.projection_seconds = secondsSince (t_proj);
+  }
+  if (p.project_vertices && p.data_projection != 0)
+  {
+    // The samples' own surface (doc/LEVEL_SET_PDE.md section 6): the samples' normals taken on
+    // the side of the mesh's (area-weighted) vertex normals.
+    const auto t_data = Clock::now ();
+    const std::vector<Eigen::Vector3d>& v = result.mesh.vertices;
+    std::vector<Eigen::Vector3d> reference (v.size (), Eigen::Vector3d::Zero ());
+    for (const auto& t : result.mesh.triangles)
+    {
+      const Eigen::Vector3d a = v[t[1]] - v[t[0]], b = v[t[2]] - v[t[0]];
+      const Eigen::Vector3d n (a.y () * b.z () - a.z () * b.y (), a.z () * b.x () - a.x () * b.z (),
+                               a.x () * b.y () - a.y () * b.x ());
+      for (int c = 0; c < 3; ++c)
+        reference[t[c]] += n;
+    }
+    std::vector<Eigen::Vector3d> normals (rbf.points ().size ());
+    for (std::size_t i = 0; i < normals.size (); ++i)
+      normals[i] = rbf.normal (i);
+    const double h = 1.0 / res.back ();
+    SampleProjectionParameters q;
+    q.support = std::max (kDataProjectionSupport * nearestSpacing (rbf.points (), rbf.search ()), h);
+    q.limit = h;
+    result.data_projected_vertices = projectOntoSamples (result.mesh.vertices, reference, rbf.points (), normals, rbf.search (), q);
+    result.data_projection_seconds = secondsSince (t_data);
   }
   if (p.fair_unsupported)
   {

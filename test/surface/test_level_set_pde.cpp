@@ -40,6 +40,8 @@ constexpr double kNoiseSigma = 0.03;        ///< noise of the noisy sphere (radi
 constexpr double kNoisyMeanErrorSigma = 0.5; ///< mean |sdf| after smoothing, in units of the noise
 constexpr double kSparseVolumeRelTol = 0.1; ///< 150 samples of a sphere: a coarse polyhedron-like shape
 constexpr int kSparsePoints = 150;          ///< sparse enough that the surface falls through at 128
+constexpr double kDataProjectionGain = 0.8; ///< mean error projected onto clean samples over the RBF's (at most)
+constexpr double kDataNoiseVoxels = 0.5;    ///< noise sigma of the noisy genus-2 samples, voxels at 48
 constexpr int kPoints = 4000;
 constexpr std::uint32_t kSeed = 7;
 
@@ -108,6 +110,34 @@ TYPED_TEST (LevelSetPDETyped, SphereIsClosedAndOnTheSurface)
 }
 
 // ---- analytic shapes --------------------------------------------------------------------------
+
+// On clean samples the vertices go from the RBF patches' zero set onto the samples' algebraic
+// point set surface, closer to the truth; on input smoothed for noise they stay.
+TEST (LevelSetPDE, VerticesMoveOntoCleanSamplesNotOntoSmoothedOnes)
+{
+  const t::Shape shape = t::genusTwo ();
+  const auto clean = shape.sample (kPoints, kSeed);
+  const int res = 48;
+  auto error = [&] (const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, int mode, std::size_t* moved) {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    lsp.setDataProjection (mode);
+    const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
+    expectClosedManifold (analyzeMesh (mesh), shape.genus);
+    *moved = lsp.getLastResult ().data_projected_vertices;
+    return t::surfaceError (mesh, shape).mean;
+  };
+  std::size_t moved = 0;
+  const double rbf = error (clean, 0, &moved);
+  EXPECT_EQ (moved, 0u);
+  const double projected = error (clean, -1, &moved);
+  EXPECT_GT (moved, 0u);
+  std::printf ("genus 2 at %d: mean error %.3g voxels on the RBF zero set, %.3g projected\n", res,
+               rbf / voxel (*clean, res), projected / voxel (*clean, res));
+  EXPECT_LT (projected, kDataProjectionGain * rbf);
+  const auto noisy = t::addNoise (*clean, kDataNoiseVoxels * voxel (*clean, res), kSeed);
+  error (noisy, -1, &moved);
+  EXPECT_EQ (moved, 0u) << "the noisy input is smoothed by MLS and left on the RBF surface";
+}
 
 TEST (LevelSetPDE, SphereErrorShrinksWithResolution)
 {

@@ -135,6 +135,13 @@ struct LevelSetPDEParameters
   int projection_iterations = 2;
   /** Farthest a vertex may move in the projection, in finest voxels. Default 1.5. */
   double max_projection = 1.5;
+  /** After that projection (and only with project_vertices), move the vertices onto the samples'
+    * algebraic point set surface (projectOntoSamples: 8 neighbours), at most one finest voxel,
+    * where a sample lies within two spacings. -1 (default): on when the input has normals and
+    * the PCL class did not smooth it for noise (with PCA normals, or on the MLS points, the RBF's
+    * zero set was closer on the corpus: doc/TUNING.md); 0 never; 1 always. The numerics treat -1
+    * as on. */
+  int data_projection = -1;
   /** Fair the surface where it has no data (holes, gaps of sparse samples): the vertices farther
     * than fairing_distance from every input point are placed by bi-harmonic fairing
     * (fairVertices) with the rest fixed, so the patches continue the surface's tangent plane
@@ -229,6 +236,9 @@ struct LevelSetPDEResult
   IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
   std::vector<LevelStatistics> levels;
   double rbf_seconds = 0.0, flow_seconds = 0.0, mesh_seconds = 0.0, projection_seconds = 0.0;
+  /** Vertices the data projection moved (LevelSetPDEParameters::data_projection) and its time. */
+  std::size_t data_projected_vertices = 0;
+  double data_projection_seconds = 0.0;
   std::size_t removed_components = 0; ///< bubbles under two finest voxels across, dropped from the mesh
   /** Components of the initial surface (first level, after the inside/outside tagging) and of
     * the final mesh. More at the end means the flow split the surface: parts thinner than about

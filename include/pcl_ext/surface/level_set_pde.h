@@ -138,6 +138,11 @@ public:
   double getSmoothedRegularization () const { return params_.smoothed_regularization; }
   void setProjectVertices (bool on) { params_.project_vertices = on; }
   bool getProjectVertices () const { return params_.project_vertices; }
+  /** \brief Then move the vertices onto the samples' own surface (LevelSetPDEParameters::
+    * data_projection): -1 (default) when the input has normals and was not smoothed for noise,
+    * 0 never, 1 always. */
+  void setDataProjection (int mode) { params_.data_projection = mode; }
+  int getDataProjection () const { return params_.data_projection; }
   /** \brief Fair the surface far from the data (holes) bi-harmonically. Default true. */
   void setFairUnsupported (bool on) { params_.fair_unsupported = on; }
   bool getFairUnsupported () const { return params_.fair_unsupported; }

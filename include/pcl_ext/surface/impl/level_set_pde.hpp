@@ -166,6 +166,10 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
+  // The data projection fits the samples' normals too: with PCA normals (none given) it did worse
+  // than the RBF's zero set on the corpus, and smoothed input's surface is the MLS points'.
+  if (params.data_projection < 0)
+    params.data_projection = (smoothed_ || in.normals.empty ()) ? 0 : 1;
   if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, flow_progress, oriented_normals);
       !s.ok)
   {
