@@ -57,14 +57,14 @@ struct SampleProjectionParameters
   int iterations = 2;
 };
 
-/** \brief Moves mesh vertices onto the implicit moving-least-squares surface of oriented samples:
-  * the zero set of f(x) = sum_i w_i n_i . (x - p_i) / sum_i w_i over the nearest samples, Gaussian
-  * weights w_i (Kolluri, "Provably good moving least squares", SODA 2005; Adamson and Alexa,
-  * "Approximating and intersecting surfaces from points", SGP 2003). Each step is x <- x - f(x) m
-  * with m the normalised weighted mean normal. The samples' normals are taken on the side of
-  * \a reference[i] (the surface's normal at the vertex), so their global orientation does not
-  * matter. Vertices without a sample within \a params.support stay; a vertex's total move is
-  * clamped at \a params.limit.
+/** \brief Moves mesh vertices onto the algebraic point set surface of oriented samples
+  * (Guennebaud and Gross, "Algebraic point set surfaces", SIGGRAPH 2007): at each step the sphere
+  * (or plane) s(y) = u0 + u . y + u4 |y|^2 fitted in closed form to the nearest samples' positions
+  * and normals with weights (1 - d^2 / r^2)^4, and the vertex moved to its nearest point on it.
+  * The fit is exact on spheres (an implicit MLS surface's offset grows with its kernel:
+  * doc/TUNING.md). The samples' normals are taken on the side of \a reference[i] (the surface's
+  * normal at the vertex), so their global orientation does not matter. Vertices without a sample
+  * within \a params.support stay; a vertex's total move is clamped at \a params.limit.
   * \param[in,out] vertices #V mesh vertices (unit frame)
   * \param[in] reference  #V directions orienting the samples' normals at each vertex
   * \param[in] points, normals the samples and their unit normals; \a search queries \a points

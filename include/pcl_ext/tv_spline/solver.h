@@ -222,8 +222,8 @@ struct TVSplineParameters
   int sampling = 3;
   /** Newton iterations moving the mesh vertices onto f = 0. Default 2, >= 0. */
   int projection_iterations = 2;
-  /** Then move the vertices onto the samples' own surface (projectOntoSamples: the implicit
-    * moving-least-squares surface of the oriented samples, 12 neighbours), at most one mesh voxel,
+  /** Then move the vertices onto the samples' own surface (projectOntoSamples: the algebraic
+    * point set surface of the 8 nearest samples and their normals), at most one mesh voxel,
     * where a sample lies within two spacings: the spline's cells and its total variation round
     * what the samples show. -1 (default): when the samples are not noisy (noise sigma / spacing
     * at most data_projection_noise: noisy samples would be followed, the spline averages them);
