@@ -10,6 +10,8 @@
 
 #include "geometry/union_find.h"
 
+#include <tbb/parallel_sort.h>
+
 namespace pcl_ext {
 namespace numerics {
 
@@ -34,15 +36,44 @@ labelComponents (const IndexedMesh& mesh, std::vector<int>& label)
     uf.unite (t[0], t[1]);
     uf.unite (t[1], t[2]);
   }
-  std::unordered_map<int, int> root_to_label;
+  // Labels by first appearance of each root (a vector per vertex, not a hash map per triangle).
+  std::vector<int> root_label (mesh.vertices.size (), -1);
+  int count = 0;
   label.assign (mesh.triangles.size (), -1);
   for (std::size_t i = 0; i < mesh.triangles.size (); ++i)
   {
-    const int r = uf.find (mesh.triangles[i][0]);
-    auto it = root_to_label.emplace (r, static_cast<int> (root_to_label.size ())).first;
-    label[i] = it->second;
+    int& l = root_label[uf.find (mesh.triangles[i][0])];
+    if (l < 0)
+      l = count++;
+    label[i] = l;
   }
-  return root_to_label.size ();
+  return static_cast<std::size_t> (count);
+}
+
+long
+eulerCharacteristic (const IndexedMesh& mesh)
+{
+  // Each undirected edge once, as (min, max) in 64 bits: sorted, the distinct keys are E.
+  std::vector<std::uint64_t> keys;
+  keys.reserve (3 * mesh.triangles.size ());
+  std::vector<char> used (mesh.vertices.size (), 0);
+  long faces = 0;
+  for (const auto& t : mesh.triangles)
+  {
+    if (degenerate (t))
+      continue;
+    ++faces;
+    for (int k = 0; k < 3; ++k)
+    {
+      const int a = t[k], b = t[(k + 1) % 3];
+      used[a] = 1;
+      keys.push_back ((static_cast<std::uint64_t> (std::min (a, b)) << 32) | static_cast<std::uint32_t> (std::max (a, b)));
+    }
+  }
+  tbb::parallel_sort (keys.begin (), keys.end ());
+  const long edges = static_cast<long> (std::unique (keys.begin (), keys.end ()) - keys.begin ());
+  const long vertices = static_cast<long> (std::count (used.begin (), used.end (), 1));
+  return vertices - edges + faces;
 }
 
 MeshTopology

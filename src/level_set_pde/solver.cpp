@@ -628,7 +628,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         removeSmallComponents (initial, kInitialPartVoxels * h);
         std::vector<int> label;
         result.initial_components = labelComponents (initial, label);
-        result.initial_euler = analyzeMesh (initial).euler;
+        result.initial_euler = eulerCharacteristic (initial);
       }
     }
     else
@@ -748,7 +748,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   }
   // Handles of a mesh of c components: the sum of their genera, c - chi / 2.
   auto handles = [] (const IndexedMesh& mesh, std::size_t components) {
-    return static_cast<long> (components) - analyzeMesh (mesh).euler / 2;
+    return static_cast<long> (components) - eulerCharacteristic (mesh) / 2;
   };
   const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
   const bool may_retry_simple = winding && p.simple_erosion_retry && !p.simple_erosion;

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 using namespace pcl_ext::numerics;
 
 namespace {
@@ -103,6 +105,45 @@ TEST (MeshTopology, NonManifoldEdgeAndVertex)
   const MeshTopology t = analyzeMesh (pinch);
   EXPECT_EQ (t.non_manifold_vertices, 1u);
   EXPECT_EQ (t.non_manifold_edges, 0u);
+}
+
+TEST (MeshTopology, EulerCharacteristicAgreesWithTheFullAnalysis)
+{
+  // Closed, open (one face gone: chi 1), two parts (4), a degenerate triangle and an unused vertex
+  // (ignored), a torus of 4 x 4 quads (0), and a height field with a boundary (a disc: 1).
+  std::vector<std::pair<IndexedMesh, long>> cases;
+  cases.emplace_back (tetrahedron (), 2);
+  IndexedMesh open = tetrahedron ();
+  open.triangles.pop_back ();
+  cases.emplace_back (open, 1);
+  IndexedMesh two = tetrahedron ();
+  for (const auto& t : tetrahedron ().triangles)
+    two.triangles.emplace_back (t + Eigen::Vector3i::Constant (4));
+  const IndexedMesh other = tetrahedron (Eigen::Vector3d (5, 0, 0));
+  two.vertices.insert (two.vertices.end (), other.vertices.begin (), other.vertices.end ());
+  cases.emplace_back (two, 4);
+  IndexedMesh extra = tetrahedron ();
+  extra.vertices.emplace_back (9, 9, 9);
+  extra.triangles.emplace_back (0, 0, 1);
+  cases.emplace_back (extra, 2);
+  IndexedMesh torus;
+  const int n = 4;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+    {
+      const double a = 2.0 * M_PI * i / n, b = 2.0 * M_PI * j / n;
+      torus.vertices.emplace_back ((2.0 + std::cos (b)) * std::cos (a), (2.0 + std::cos (b)) * std::sin (a), std::sin (b));
+      const int v00 = i * n + j, v10 = ((i + 1) % n) * n + j, v01 = i * n + (j + 1) % n, v11 = ((i + 1) % n) * n + (j + 1) % n;
+      torus.triangles.emplace_back (v00, v10, v11);
+      torus.triangles.emplace_back (v00, v11, v01);
+    }
+  cases.emplace_back (torus, 0);
+  cases.emplace_back (heightGrid (6, [] (double x, double y) { return x * y; }), 1);
+  for (const auto& [mesh, chi] : cases)
+  {
+    EXPECT_EQ (analyzeMesh (mesh).euler, chi);
+    EXPECT_EQ (eulerCharacteristic (mesh), chi);
+  }
 }
 
 TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)

@@ -30,6 +30,11 @@ struct MeshTopology
 /** \brief Analyse \a mesh (vertex positions only matter for volume and area). */
 MeshTopology analyzeMesh (const IndexedMesh& mesh);
 
+/** \brief chi = V - E + F of the referenced vertices, the undirected edges and the non-degenerate
+  * triangles: analyzeMesh's euler without its manifold and orientation checks (a sort of the edges
+  * instead of a hash map and per-vertex face lists; the flow's topology decisions need only chi). */
+long eulerCharacteristic (const IndexedMesh& mesh);
+
 /** \brief Per-triangle component label (0-based) through shared vertices; returns the count. */
 std::size_t labelComponents (const IndexedMesh& mesh, std::vector<int>& triangle_label);
 
