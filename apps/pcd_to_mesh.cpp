@@ -299,6 +299,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
                               n (p.tolerance) + ")"});
   parser.addDouble ("-band_width", p.band_width,
                     {"B", "narrow-band half width in voxels, coarsest level (default " + n (p.band_width) + ")"});
+  parser.addDouble ("-smoothed_band_width", p.smoothed_band_width,
+                    {"B", "coarsest band half width for input smoothed for noise (default " + n (p.smoothed_band_width) + ")"});
+  parser.addDouble ("-closing_band_width", p.closing_band_width,
+                    {"B", "coarsest band half width (at least) with the tagging start (default " + n (p.closing_band_width) + ")"});
   parser.addDouble ("-fine_band_width", p.fine_band_width,
                     {"B", "narrow-band half width in voxels, finer levels (default " + n (p.fine_band_width) + ")"});
   parser.addDouble ("-max_hole_fill", p.max_hole_fill,
@@ -614,7 +618,8 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << " (ratio " << p.level_ratio << "), epsilon " << p.epsilon << ", time_step " << p.time_step << ", max_steps " << p.max_steps_coarse
     << "," << p.max_steps_fine << " (" << p.max_steps_coarse_winding << " after the winding number, on the "
     << (p.winding_finest ? "finest" : "coarsest") << " level)" << ", tolerance " << p.tolerance << "\n"
-    << "            band_width " << p.band_width << "," << p.fine_band_width << ", max_hole_fill " << p.max_hole_fill
+    << "            band_width " << p.band_width << "," << p.fine_band_width << " (smoothed input " << p.smoothed_band_width
+    << ", tagging start " << p.closing_band_width << "), max_hole_fill " << p.max_hole_fill
     << ", closing_radius " << (p.fixed_closing_radius < 0 ? std::string ("auto") : std::to_string (p.fixed_closing_radius))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
     << ", projection " << onOff (p.project_vertices) << ", fairing " << onOff (p.fair_unsupported) << ", smoothing "
@@ -719,7 +724,9 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
               << r.removed_components << " small bubbles removed"
               << (r.simple_retry ? "; the flow split the surface or added handles, the run eroding through simple points only was kept" : "")
               << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
-              << ")\n" << std::flush;
+              << ")\n";
+    std::cout << "coverage:   " << formatNumber (100.0 * r.sample_coverage) << " % of the points within "
+              << pcl_ext::kCoverageVoxels << " voxels of the surface\n" << std::flush;
   }
   return mesh;
 }
@@ -871,7 +878,8 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
     if (opt.tv.data_projection < 0)
       o << " (noise / spacing " << formatNumber (r.noise_ratio)
         << (r.noise_ratio <= opt.tv.data_projection_noise ? " <= " : " > ") << formatNumber (opt.tv.data_projection_noise) << ")";
-    o << "\n";
+    o << "\ncoverage:   " << formatNumber (100.0 * r.sample_coverage) << " % of the points within " << pcl_ext::kCoverageVoxels
+      << " voxels of the surface\n";
     std::cout << o.str () << std::flush;
   }
   return mesh;

@@ -607,6 +607,9 @@ runNotes (const Run& run)
       notes += ", refined around " + format ("%.0f", value ("refined_samples")) + " samples (" +
                format ("%.1f", 100.0 * value ("refined_active")) + " % of the cells)";
   }
+  // Points the mesh passes by (within 3 of its voxels), when not nearly all.
+  if (run.report.count ("sample_coverage") && value ("sample_coverage") > 0 && value ("sample_coverage") < 0.995)
+    notes += ", covers " + format ("%.1f", 100.0 * value ("sample_coverage")) + " % of the points";
   // The class's memory estimate beside what the run added to the process (peak - before), MB.
   if (run.report.count ("memory_estimate_mb") && run.report.count ("memory_before_mb") && value ("memory_estimate_mb") > 0 &&
       run.child.maxrss_kb > 0)

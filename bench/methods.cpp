@@ -100,6 +100,12 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     p.simple_erosion_retry = false;
     ls.setParameters (p);
   }
+  if (options.band_width > 0.0)
+  {
+    auto p = ls.getParameters ();
+    p.band_width = options.band_width;
+    ls.setParameters (p);
+  }
   if (options.winding_coarse > 0)
   {
     auto p = ls.getParameters ();
@@ -128,6 +134,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"resolution", static_cast<double> (ls.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},
                    {"memory_before_mb", before / 1e6},
+                   {"sample_coverage", r.sample_coverage},
                    {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
                    {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   if (!r.levels.empty ())
@@ -171,6 +178,18 @@ runLevelSetErosion (const pcl::PCLPointCloud2& input, bool has_normals, const Me
   MethodOptions erosion = options;
   erosion.simple_erosion = kSimple;
   runLevelSet (input, has_normals, erosion, output, report);
+}
+
+// levelset with the first level's band half width kBand voxels (the default's runner-up in the
+// sweep of doc/TUNING.md "band_width").
+template <int kBand>
+void
+runLevelSetBand (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
+                 pcl::PolygonMesh& output, MethodReport& report)
+{
+  MethodOptions band = options;
+  band.band_width = kBand;
+  runLevelSet (input, has_normals, band, output, report);
 }
 
 // TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
@@ -244,6 +263,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"resolution", static_cast<double> (tvs.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},
                    {"memory_before_mb", before / 1e6},
+                   {"sample_coverage", r.sample_coverage},
                    {"resolution_spacing_cells", r.resolution_choice.spacing * r.resolution_choice.resolution},
                    {"resolution_feature_cells", r.resolution_choice.feature * r.resolution_choice.resolution}};
   for (const auto& level : r.levels)
@@ -320,6 +340,9 @@ methods ()
      "pcl::LevelSetPDE as levelset, eroding through simple points only on the winding-number level, always "
      "(simple_erosion true)",
      runLevelSetErosion<1>},
+    {"levelset_band2", false, true,
+     "pcl::LevelSetPDE as levelset, the first level's band 2 voxels wide each side (band_width 2; default 3)",
+     runLevelSetBand<2>},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",

@@ -476,7 +476,9 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("solver tolerance must be in [1e-6, 1e-1] (the solver works in float)");
   if (p.solver_max_iterations < 1)
     return Status::failure ("solver iterations must be >= 1");
-  if (!(p.band_width >= 2.0 && p.band_width <= 8.0 && p.fine_band_width >= 2.0 && p.fine_band_width <= 8.0))
+  if (!(p.band_width >= 2.0 && p.band_width <= 8.0 && p.fine_band_width >= 2.0 && p.fine_band_width <= 8.0 &&
+        p.smoothed_band_width >= 2.0 && p.smoothed_band_width <= 8.0 && p.closing_band_width >= 2.0 &&
+        p.closing_band_width <= 8.0))
     return Status::failure ("band width must be in [2, 8] voxels");
   if (p.redistance_interval < 1)
     return Status::failure ("redistance interval must be >= 1");
@@ -593,8 +595,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     const double h = 1.0 / res[l];
     auto xform = openvdb::math::Transform::createLinearTransform (h);
     const std::string phase = "flow " + std::to_string (res[l]);
-    // This level's band half width; the coarsest may widen it below for a large closing.
-    const float base_bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
+    // This level's band half width; the coarsest's depends on its start (below) and may widen
+    // for a large closing.
+    float base_bw = static_cast<float> (l == 0 ? p.band_width : p.fine_band_width);
     float bw = base_bw;
     if (!report (done / wsum * 0.9, phase))
       return Status::failure ("cancelled");
@@ -614,9 +617,15 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         mask = detail::tagInterior (rbf, p, xform, stats.closing_radius);
       if (mask->activeVoxelCount () == 0)
         return Status::failure ("the tagging initialisation found no interior");
-      // The closing leaves the initial surface up to R voxels from the data (over the holes and
-      // the concavities it bridged); a wider band lets it travel that far in the same steps.
-      bw = static_cast<float> (std::clamp (p.closing_band_factor * stats.closing_radius, p.band_width, 8.0));
+      // The winding number's start lies within a few voxels of the data: band_width. The
+      // closing leaves the initial surface up to R voxels from the data (over the holes and the
+      // concavities it bridged): at least closing_band_width, wider with R, so that it travels
+      // that far in the same steps.
+      if (!stats.winding_number)
+      {
+        base_bw = static_cast<float> (p.closing_band_width);
+        bw = static_cast<float> (std::clamp (p.closing_band_factor * stats.closing_radius, p.closing_band_width, 8.0));
+      }
       u = openvdb::tools::topologyToLevelSet (*mask, static_cast<int> (std::ceil (bw)), 0, 0, 0);
       if (u && u->activeVoxelCount () > 0)
       {

@@ -5,6 +5,7 @@
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/input_preparation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
+#include <pcl_ext/surface/vertex_attributes.h>
 
 #include <pcl/common/io.h>
 
@@ -350,6 +351,8 @@ TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
   const int res = 32;
   pcl::LevelSetPDE<pcl::PointNormal> smooth, raw;
   raw.setSmoothing (0);
+  // The same band as the smoothed run's (smoothed_band_width), so that only the smoothing differs.
+  raw.setBandWidth (raw.getParameters ().smoothed_band_width);
   const IndexedMesh a = run<pcl::PointNormal> (cloud, res, smooth);
   const IndexedMesh b = run<pcl::PointNormal> (cloud, res, raw);
   EXPECT_TRUE (smooth.getLastSmoothed ());
@@ -788,4 +791,49 @@ TEST (LevelSetPDE, NonFiniteAndDuplicatePointsAreSkippedNotFatal)
   EXPECT_EQ (lsp.getLastWarnings ()[1].rfind (std::to_string (repeats) + " of " + std::to_string (given), 0), 0u)
     << lsp.getLastWarnings ()[1];
   EXPECT_NE (lsp.getLastWarnings ()[1].find ("repeat"), std::string::npos) << lsp.getLastWarnings ()[1];
+}
+
+TEST (LevelSetPDE, ASurfaceThatLeavesPartOfTheDataOffItSaysSo)
+{
+  // A sphere alone: the surface passes by nearly every sample, no warning. The same sphere beside
+  // an open disc of samples, without normals (a quarter as many points: a sheet that encloses no
+  // volume, which the closing's flow shrinks away): the mesh is the sphere only, and the class
+  // says that a share of the data is off it, with the share (about the sphere's samples' share).
+  // (With the disc's normals the winding number's start holds a thin slab around it.)
+  constexpr double kGoodCoverage = 0.99;   ///< a closed smooth shape at a resolution its samples support
+  constexpr double kCoverageSlack = 0.05;  ///< the disc's share may be held partly (its rim next to nothing)
+  constexpr int kRes = 48, kSpherePoints = 8000, kDiscPoints = 2000;
+  const auto sphere = t::sphere (0.5).sample (kSpherePoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> alone;
+  ASSERT_FALSE (run<pcl::PointNormal> (sphere, kRes, alone).empty ()) << alone.getLastError ();
+  EXPECT_GE (alone.getLastResult ().sample_coverage, kGoodCoverage);
+  for (const std::string& w : alone.getLastWarnings ())
+    EXPECT_EQ (w.find ("part of the data"), std::string::npos) << w;
+
+  auto both = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>> (*sphere);
+  std::mt19937 rng (kSeed);
+  const double to_unit = 1.0 / static_cast<double> (std::mt19937::max ());
+  for (int i = 0; i < kDiscPoints; ++i)
+  {
+    // Area-uniform on a disc of radius 0.35 in the plane x = 1.2, normals along +x.
+    const double r = 0.35 * std::sqrt (rng () * to_unit), a = 2.0 * M_PI * rng () * to_unit;
+    pcl::PointNormal p;
+    p.x = 1.2f;
+    p.y = static_cast<float> (r * std::cos (a));
+    p.z = static_cast<float> (r * std::sin (a));
+    p.normal_x = 1.f;
+    p.normal_y = p.normal_z = 0.f;
+    both->push_back (p);
+  }
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  const IndexedMesh m = run<pcl::PointXYZ> (t::dropNormals (*both), kRes, lsp);
+  ASSERT_FALSE (m.empty ()) << lsp.getLastError ();
+  const double coverage = lsp.getLastResult ().sample_coverage;
+  const double sphere_share = static_cast<double> (kSpherePoints) / (kSpherePoints + kDiscPoints);
+  EXPECT_LT (coverage, pcl_ext::kIncompleteCoverage);
+  EXPECT_LT (coverage, sphere_share + kCoverageSlack);
+  bool warned = false;
+  for (const std::string& w : lsp.getLastWarnings ())
+    warned = warned || w.find ("part of the data is not on it") != std::string::npos;
+  EXPECT_TRUE (warned);
 }

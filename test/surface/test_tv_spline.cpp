@@ -27,6 +27,7 @@ constexpr double kExact = 1e-12;            ///< round-off of a few dozen produc
 constexpr double kFiniteDifference = 1e-6; ///< central differences with step 1e-5 on a cubic
 constexpr double kMeanErrorCells = 0.05;   ///< mean |sdf| of the vertices, smooth shapes
 constexpr double kMaxErrorCells = 0.5;     ///< max |sdf| of the vertices, smooth shapes
+constexpr double kFullCoverage = 0.999;     ///< share of the samples within 3 mesh voxels of a smooth closed shape
 constexpr double kShrinkRatio = 0.7;       ///< mean error at 2n over that at n (at most), genus 2
 constexpr double kProjectionGain = 0.5;    ///< mean error projected onto clean samples over the spline's (at most)
 constexpr double kNoiseCells = 0.1;        ///< noise sigma of the noisy genus-2 samples, in cells at 16
@@ -173,6 +174,8 @@ TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
     EXPECT_LT (err.max, kMaxErrorCells * h);
     EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
     EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
+    // Every sample within 3 mesh voxels of the surface (kIncompleteCoverage would warn below 0.96).
+    EXPECT_GE (tvs.getLastResult ().sample_coverage, kFullCoverage);
     // The automatic levels keep the coarsest at 16 cells or more: one level at 16, two at 32.
     ASSERT_EQ (tvs.getLevelStatistics ().size (), res == 16 ? 1u : 2u);
     EXPECT_EQ (tvs.getLevelStatistics ().back ().resolution, res);

@@ -63,9 +63,21 @@ struct LevelSetPDEParameters
   double solver_tolerance = 1e-4;
   /** Maximum PCG iterations per step. Default 200. */
   int solver_max_iterations = 200;
-  /** Narrow-band half width in voxels at the coarsest level (unknowns: |u| < band_width h).
-    * Default 3, range [2, 8]. */
-  double band_width = 3.0;
+  /** Narrow-band half width in voxels at the coarsest level when it starts from the winding
+    * number (unknowns: |u| < band_width h). Default 2, range [2, 8]: that start lies within a few
+    * voxels of where the flow ends, and the narrower band lands nearer the data, in less time
+    * (doc/TUNING.md "band_width"; 3 before). Input the PCL class smoothed for noise uses
+    * smoothed_band_width instead; the tagging (closing) start, closing_band_width. */
+  double band_width = 2.0;
+  /** band_width for input smoothed because it is noisy (see smoothing). Default 3, range [2, 8]:
+    * there the narrower band kept two spurious handles of a start (doc/TUNING.md). Applied by
+    * the PCL class, which does the smoothing. */
+  double smoothed_band_width = 3.0;
+  /** The coarsest band with the tagging (closing) start, at least; closing_band_factor widens it
+    * with the closing radius. Default 3, range [2, 8]: that start lies up to R voxels out and the
+    * flow travels (with 2, 150 samples of a sphere lost the surface and a torus without normals
+    * ended off the data). */
+  double closing_band_width = 3.0;
   /** Narrow-band half width at the finer levels, voxels. Default 2, range [2, 8]. (Narrower than
     * the coarsest: faster and more accurate where the surface no longer travels; doc/TUNING.md.) */
   double fine_band_width = 2.0;
@@ -257,6 +269,9 @@ struct LevelSetPDEResult
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  /** Share of the (prepared) input points within kCoverageVoxels voxels of a mesh vertex (set by
+    * the PCL class; under kIncompleteCoverage it warns that part of the data is off the surface). */
+  double sample_coverage = 0.0;
   /** The resolution at which the surface vanished during the flow (0: it did not). When that
     * was a finer level, the run was repeated with the finest level that had held it as the
     * finest (\a clamped_resolution; the PCL class warns "resolution clamped"): cells much

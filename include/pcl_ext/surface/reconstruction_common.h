@@ -191,7 +191,11 @@ emitPointsAndPolygons (const Run& run, pcl::PointCloud<PointT>& points, std::vec
   * unit-frame \a mesh passes within kCoverageVoxels voxels of \a voxel of enough of the prepared
   * points, else the error message. */
 inline std::string
-collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel);
+collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel, double* coverage = nullptr);
+
+/** \brief The warning of both classes for a surface that passes by only \a coverage (under
+  * kIncompleteCoverage) of the points within kCoverageVoxels voxels: "" at or above it. */
+inline std::string incompleteWarning (double coverage);
 
 /** \brief With an automatic resolution, a collapsed surface (collapseProblem) is reconstructed
   * again at half and at a quarter of the cells before the error is reported (issue 21: a surface
@@ -240,9 +244,11 @@ retryAtCoarserCells (const std::string& class_name, int first, const Allowed& al
 }
 
 inline std::string
-collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel)
+collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel, double* coverage_out)
 {
   const double coverage = sampleCoverage (in.points, mesh.vertices, kCoverageVoxels * voxel);
+  if (coverage_out)
+    *coverage_out = coverage;
   if (coverage >= kMinCoverage)
     return "";
   std::ostringstream o;
@@ -250,6 +256,19 @@ collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, dou
   o << "the surface collapsed: it passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage
     << " % of the points (an open surface such as a terrain, a facade or a single sheet encloses no volume; "
        "close it first, e.g. pcd_to_mesh -height_field for an airborne scan, then trim)";
+  return o.str ();
+}
+
+inline std::string
+incompleteWarning (double coverage)
+{
+  if (!(coverage < kIncompleteCoverage))
+    return "";
+  std::ostringstream o;
+  o.precision (3);
+  o << "the surface passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage
+    << " % of the points: part of the data is not on it (a part thinner than the cells pinched off, "
+       "handles the samples show were filled, a part was lost between sparse samples, or stray points)";
   return o.str ();
 }
 

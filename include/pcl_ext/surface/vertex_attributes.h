@@ -99,5 +99,11 @@ double sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::v
   * within 3 voxels. Chosen by reasoning, not tuned on the corpus. */
 constexpr double kCoverageVoxels = 3.0;
 constexpr double kMinCoverage = 0.25;
+/** \brief A surface that is not collapsed but passes within kCoverageVoxels voxels of its mesh
+  * (LevelSetPDE's finest cell, TVSpline's mesh voxel) of fewer than kIncompleteCoverage of its
+  * input points leaves part of the data off it (a thin part pinched off, handles the samples show
+  * filled, a part lost between sparse samples): the classes keep the mesh and warn, with the share
+  * (getLastResult ().sample_coverage). Chosen on the corpus (doc/TUNING.md "kIncompleteCoverage"). */
+constexpr double kIncompleteCoverage = 0.96;
 
 } // namespace pcl_ext

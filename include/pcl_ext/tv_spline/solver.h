@@ -326,6 +326,9 @@ struct TVSplineResult
   std::size_t data_projected_vertices = 0;
   double noise_ratio = 0.0, data_projection_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)
+  /** Share of the (prepared) input points within kCoverageVoxels voxels of a mesh vertex (set by
+    * the PCL class; under kIncompleteCoverage it warns that part of the data is off the surface). */
+  double sample_coverage = 0.0;
   /** A refinement level that asked for more than the memory limit and was not built: its
     * estimate in bytes (0: none skipped). The result is the coarser levels' f. */
   double refinement_skipped_bytes = 0.0;

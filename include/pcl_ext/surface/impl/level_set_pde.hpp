@@ -166,6 +166,8 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
+  if (smoothed_)
+    params.band_width = params_.smoothed_band_width;
   // The data projection fits the samples' normals too: with PCA normals (none given) it did worse
   // than the RBF's zero set on the corpus, and smoothed input's surface is the MLS points'.
   if (params.data_projection < 0)
@@ -177,7 +179,8 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
     return false;
   }
   result_.rbf_seconds = rbf_seconds;
-  if (std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / result_.resolution);
+  double coverage = 0.0;
+  if (std::string collapsed = pcl_ext::detail::collapseProblem (in, result_.mesh, 1.0 / result_.resolution, &coverage);
       !collapsed.empty ())
   {
     // An automatic resolution tries what the message would advise: coarser cells (a surface that
@@ -197,7 +200,7 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
           result_.cancelled = true;
           return RetryOutcome::cancelled;
         }
-        if (!t.ok || !pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution).empty ())
+        if (!t.ok || !pcl_ext::detail::collapseProblem (in, alt.mesh, 1.0 / alt.resolution, &coverage).empty ())
           return RetryOutcome::failed;
         alt.resolution_choice = choice;
         alt.rbf_seconds = rbf_seconds;
@@ -229,9 +232,21 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
           pcl_ext::numerics::vanishedCause (rbf.meanSpacing (), result_.vanished_resolution) + ")");
   }
   if (result_.components > result_.initial_components && result_.initial_components > 0)
+  {
+    // At the samples' density cap finer cells do not hold a thinner part (the flow pulls the
+    // surface through between the samples, doc/ARCHITECTURE.md "Resolution"): the advice is then
+    // the data's, not a resolution.
+    const bool capped = params_.resolution == 0 && result_.resolution_choice.limited_by == "density cap";
     warn ("the flow split the surface into " + std::to_string (result_.components) + " components (the initial "
           "surface had " + std::to_string (result_.initial_components) + "): parts thinner than about two voxels "
-          "pinched off; raise the resolution (now " + std::to_string (result_.resolution) + ")");
+          "pinched off; " +
+          (capped ? "the resolution (" + std::to_string (result_.resolution) +
+                      ") is already the finest the samples' spacing supports, so denser samples would hold them"
+                  : "raise the resolution (now " + std::to_string (result_.resolution) + ")"));
+  }
+  result_.sample_coverage = coverage;
+  if (const std::string incomplete = pcl_ext::detail::incompleteWarning (coverage); !incomplete.empty ())
+    warn (incomplete);
   result_.field.setFrame (in.frame);
   mesh = result_.mesh;
   frame = in.frame;

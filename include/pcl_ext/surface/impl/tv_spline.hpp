@@ -138,6 +138,12 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
     warn ("the local refinement was skipped: it needed about " +
           std::to_string (static_cast<long long> (std::ceil (result_.refinement_skipped_bytes / 1e6))) +
           " MB more than the memory limit allows; the surface is the uniform levels' fit");
+  // The share of the points the mesh passes by, at its own voxel (the collapse test above is at
+  // 3 spline cells, several mesh voxels).
+  result_.sample_coverage = pcl_ext::sampleCoverage (
+    in.points, result_.mesh.vertices, pcl_ext::kCoverageVoxels / (static_cast<double> (result_.resolution) * params_.sampling));
+  if (const std::string incomplete = pcl_ext::detail::incompleteWarning (result_.sample_coverage); !incomplete.empty ())
+    warn (incomplete);
   result_.field.setFrame (in.frame);
   result_.outliers_removed = in.outliers;
   mesh = result_.mesh;
