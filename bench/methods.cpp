@@ -180,8 +180,9 @@ runLevelSetErosion (const pcl::PCLPointCloud2& input, bool has_normals, const Me
   runLevelSet (input, has_normals, erosion, output, report);
 }
 
-// levelset with the first level's band half width kBand voxels (the default's runner-up in the
-// sweep of doc/TUNING.md "band_width").
+// levelset with the winding number's start in a band kBand voxels wide each side (the default's
+// runner-up in doc/TUNING.md "band_width"; bench/results/corpus_levelset_band2.md was made when this
+// method set 2 on every start, the default 3 then).
 template <int kBand>
 void
 runLevelSetBand (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
@@ -340,9 +341,10 @@ methods ()
      "pcl::LevelSetPDE as levelset, eroding through simple points only on the winding-number level, always "
      "(simple_erosion true)",
      runLevelSetErosion<1>},
-    {"levelset_band2", false, true,
-     "pcl::LevelSetPDE as levelset, the first level's band 2 voxels wide each side (band_width 2; default 3)",
-     runLevelSetBand<2>},
+    {"levelset_band3", false, true,
+     "pcl::LevelSetPDE as levelset, the winding number's start in a band 3 voxels wide each side (band_width 3, "
+     "the default before 2c8a03a; default 2)",
+     runLevelSetBand<3>},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",

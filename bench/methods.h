@@ -32,7 +32,7 @@ struct MethodOptions
   int tv_fine_iterations = -1; ///< tvspline: split Bregman iterations of every finer level (-1: the class default; a sweep)
   int tv_sampling = 0; ///< tvspline: mesh voxels per spline cell (0: the class default)
   int tv_data_projection = -2; ///< tvspline: setDataProjection (-1, 0, 1; -2: the class default)
-  double band_width = 0.0; ///< levelset: band_width, the first level's band half width in voxels (0: the class default; a sweep)
+  double band_width = 0.0; ///< levelset: band_width, the winding start's band half width in voxels (0: the class default; a sweep)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */
