@@ -174,7 +174,7 @@ TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
     EXPECT_LT (err.max, kMaxErrorCells * h);
     EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
     EXPECT_EQ (tvs.getLastResult ().unsupported_components, 0u);
-    // Every sample within 3 mesh voxels of the surface (kIncompleteCoverage would warn below 0.96).
+    // Every sample within 3 mesh voxels of the surface (kIncompleteCoverage would warn below 0.95).
     EXPECT_GE (tvs.getLastResult ().sample_coverage, kFullCoverage);
     // The automatic levels keep the coarsest at 16 cells or more: one level at 16, two at 32.
     ASSERT_EQ (tvs.getLevelStatistics ().size (), res == 16 ? 1u : 2u);

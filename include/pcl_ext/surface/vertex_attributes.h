@@ -104,6 +104,6 @@ constexpr double kMinCoverage = 0.25;
   * input points leaves part of the data off it (a thin part pinched off, handles the samples show
   * filled, a part lost between sparse samples): the classes keep the mesh and warn, with the share
   * (getLastResult ().sample_coverage). Chosen on the corpus (doc/TUNING.md "kIncompleteCoverage"). */
-constexpr double kIncompleteCoverage = 0.96;
+constexpr double kIncompleteCoverage = 0.95;
 
 } // namespace pcl_ext
