@@ -313,6 +313,9 @@ assemble (const FloatGrid& u, const Band& band, const DistanceCache& cache, cons
   });
 }
 
+/// The RBF projection stops for a vertex whose Newton step was shorter than this (voxels).
+constexpr double kConvergedStepVoxels = 0.05;
+
 /// A voxel whose erosion the simple-point test refused stays inside at most this deep (voxels).
 constexpr double kKeptInsideVoxels = 0.25;
 
@@ -830,17 +833,38 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     const auto t_proj = Clock::now ();
     const double h = 1.0 / res.back ();
     std::vector<RbfSample> samples;
+    std::vector<Eigen::Vector3d> at;
+    std::vector<long> which;
+    // A vertex whose last Newton step was under kConvergedStepVoxels is done: the next step would
+    // be of the order of its square (times the curvature, in voxels), below a thousandth of a voxel.
+    std::vector<char> converged (result.mesh.vertices.size (), 0);
     // Vertices without data support (holes) stay where the flow put them; large jumps mean the
     // Newton iteration left the patch: clamped.
     projectVertices (result.mesh.vertices, p.projection_iterations, p.max_projection * h,
                      ProjectionOvershoot::clamp_and_stop,
                      [&] (const std::vector<Eigen::Vector3d>& v, std::vector<char>& active, std::vector<Eigen::Vector3d>& step) {
-                       rbf.evaluateBatch (v, {}, false, kBatchBlockVoxels * h, samples);
-                       detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
-                         if (!active[i] || !samples[i].supported)
+                       at.clear ();
+                       which.clear ();
+                       for (std::size_t i = 0; i < v.size (); ++i)
+                       {
+                         if (converged[i])
+                           active[i] = 0;
+                         if (active[i])
+                         {
+                           which.push_back (static_cast<long> (i));
+                           at.push_back (v[i]);
+                         }
+                       }
+                       rbf.evaluateBatch (at, {}, false, kBatchBlockVoxels * h, samples);
+                       detail::parallelFor (static_cast<long> (which.size ()), [&] (long j) {
+                         const long i = which[j];
+                         if (!samples[j].supported)
                            active[i] = 0;
                          else
-                           step[i] = samples[i].projection_step;
+                         {
+                           step[i] = samples[j].projection_step;
+                           converged[i] = step[i].norm () < kConvergedStepVoxels * h;
+                         }
                        });
                      });
     result.projection_seconds = secondsSince (t_proj);
