@@ -167,32 +167,6 @@ runLevelSet (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     runLevelSetTyped<pcl::PointXYZ> (input, options, output, report);
 }
 
-// levelset with MethodOptions::simple_erosion = kSimple: 0 the flow erodes through any voxel, also
-// after a split (the runner-up of the default simple_erosion_retry); 1 through simple points only
-// on the winding-number level, always (bench/results/corpus_simple_erosion.md's levelset rows).
-template <int kSimple>
-void
-runLevelSetErosion (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                    pcl::PolygonMesh& output, MethodReport& report)
-{
-  MethodOptions erosion = options;
-  erosion.simple_erosion = kSimple;
-  runLevelSet (input, has_normals, erosion, output, report);
-}
-
-// levelset with the winding number's start in a band kBand voxels wide each side (the default's
-// runner-up in doc/TUNING.md "band_width"; bench/results/corpus_levelset_band2.md was made when this
-// method set 2 on every start, the default 3 then).
-template <int kBand>
-void
-runLevelSetBand (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                 pcl::PolygonMesh& output, MethodReport& report)
-{
-  MethodOptions band = options;
-  band.band_width = kBand;
-  runLevelSet (input, has_normals, band, output, report);
-}
-
 // TVSpline at the defaults of pcd_to_mesh -method tvspline (the class defaults): the input's own
 // normals, or, without normals, what pcd_to_mesh does: PCL normals oriented by a coarse
 // LevelSetPDE field (pcl_ext::estimateOrientedNormals), timed as part of the run.
@@ -296,33 +270,18 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
 }
 #endif
 
-// The runner-up of the default's local refinement: the same run with the uniform levels only.
+// A method's variant: \a Run with one MethodOptions field (\a Field) set to \a kValue (the
+// runners-up of the defaults in doc/TUNING.md: erosion, band width, refinement, sampling, data
+// projection).
+template <auto Field, auto kValue,
+          void (*Run) (const pcl::PCLPointCloud2&, bool, const MethodOptions&, pcl::PolygonMesh&, MethodReport&)>
 void
-runTVSplineUniform (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                    pcl::PolygonMesh& output, MethodReport& report)
+runWith (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options, pcl::PolygonMesh& output,
+         MethodReport& report)
 {
-  MethodOptions uniform = options;
-  uniform.refine_levels = 0;
-  runTVSpline (input, has_normals, uniform, output, report);
-}
-
-template <int kSampling> void
-runTVSplineSampling (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                     pcl::PolygonMesh& output, MethodReport& report)
-{
-  MethodOptions forced = options;
-  forced.tv_sampling = kSampling;
-  runTVSpline (input, has_normals, forced, output, report);
-}
-
-// TVSpline with its data projection forced (1: always, 0: never).
-template <int kMode> void
-runTVSplineDataProjection (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOptions& options,
-                           pcl::PolygonMesh& output, MethodReport& report)
-{
-  MethodOptions forced = options;
-  forced.tv_data_projection = kMode;
-  runTVSpline (input, has_normals, forced, output, report);
+  MethodOptions variant = options;
+  variant.*Field = kValue;
+  Run (input, has_normals, variant, output, report);
 }
 
 } // namespace
@@ -336,31 +295,31 @@ methods ()
      runLevelSet},
     {"levelset_free_erosion", false, true,
      "pcl::LevelSetPDE as levelset, the flow eroding through any voxel, also after a split (simple_erosion_retry false)",
-     runLevelSetErosion<0>},
+     runWith<&MethodOptions::simple_erosion, 0, runLevelSet>},
     {"levelset_simple_erosion", false, true,
      "pcl::LevelSetPDE as levelset, eroding through simple points only on the winding-number level, always "
      "(simple_erosion true)",
-     runLevelSetErosion<1>},
+     runWith<&MethodOptions::simple_erosion, 1, runLevelSet>},
     {"levelset_band3", false, true,
      "pcl::LevelSetPDE as levelset, the winding number's start in a band 3 voxels wide each side (band_width 3, "
      "the default before 2c8a03a; default 2)",
-     runLevelSetBand<3>},
+     runWith<&MethodOptions::band_width, 3, runLevelSet>},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",
      runTVSpline},
     {"tvspline_uniform", false, false,
      "pcl::TVSpline<pcl::PointNormal> as tvspline, without its local refinement level (setRefineLevels (0))",
-     runTVSplineUniform},
+     runWith<&MethodOptions::refine_levels, 0, runTVSpline>},
     {"tvspline_data_projection", false, false,
      "pcl::TVSpline<pcl::PointNormal> as tvspline, the vertices always moved onto the samples' surface "
      "(setDataProjection (1), also on noisy samples)",
-     runTVSplineDataProjection<1>},
+     runWith<&MethodOptions::tv_data_projection, 1, runTVSpline>},
     {"tvspline_spline_only", false, false,
      "pcl::TVSpline<pcl::PointNormal> as tvspline, the vertices left on the spline's zero set (setDataProjection (0))",
-     runTVSplineDataProjection<0>},
+     runWith<&MethodOptions::tv_data_projection, 0, runTVSpline>},
     {"tvspline_sampling4", false, false, "pcl::TVSpline<pcl::PointNormal> as tvspline, 4 mesh voxels per uniform spline cell (default 3)",
-     runTVSplineSampling<4>},
+     runWith<&MethodOptions::tv_sampling, 4, runTVSpline>},
 
 #endif
     {"poisson", true, false, "pcl::Poisson<pcl::PointNormal>, depth 8", runPoisson},
