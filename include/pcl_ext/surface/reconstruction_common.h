@@ -243,6 +243,16 @@ retryAtCoarserCells (const std::string& class_name, int first, const Allowed& al
   return true;
 }
 
+/// "passes within 3 voxels of only X % of the points" (both coverage messages).
+inline std::string
+coveragePhrase (double coverage)
+{
+  std::ostringstream o;
+  o.precision (3);
+  o << "passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage << " % of the points";
+  return o.str ();
+}
+
 inline std::string
 collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, double voxel, double* coverage_out)
 {
@@ -251,12 +261,9 @@ collapseProblem (const PreparedInput& in, const numerics::IndexedMesh& mesh, dou
     *coverage_out = coverage;
   if (coverage >= kMinCoverage)
     return "";
-  std::ostringstream o;
-  o.precision (3);
-  o << "the surface collapsed: it passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage
-    << " % of the points (an open surface such as a terrain, a facade or a single sheet encloses no volume; "
-       "close it first, e.g. pcd_to_mesh -height_field for an airborne scan, then trim)";
-  return o.str ();
+  return "the surface collapsed: it " + coveragePhrase (coverage) +
+         " (an open surface such as a terrain, a facade or a single sheet encloses no volume; "
+         "close it first, e.g. pcd_to_mesh -height_field for an airborne scan, then trim)";
 }
 
 inline std::string
@@ -264,12 +271,9 @@ incompleteWarning (double coverage)
 {
   if (!(coverage < kIncompleteCoverage))
     return "";
-  std::ostringstream o;
-  o.precision (3);
-  o << "the surface passes within " << kCoverageVoxels << " voxels of only " << 100.0 * coverage
-    << " % of the points: part of the data is not on it (a part thinner than the cells pinched off, "
-       "handles the samples show were filled, a part was lost between sparse samples, or stray points)";
-  return o.str ();
+  return "the surface " + coveragePhrase (coverage) +
+         ": part of the data is not on it (a part thinner than the cells pinched off, handles the samples show "
+         "were filled, a part was lost between sparse samples, or stray points)";
 }
 
 /** \brief What both classes do to their PolygonMesh after the reconstruction: the vertex
