@@ -152,6 +152,14 @@ std::string formatNumber (double v)
   return o.str ();
 }
 
+/** The summary's coverage line (pcl_ext::sampleCoverage: each point averaged with its nearest). */
+std::string coverageLine (double coverage)
+{
+  return "coverage:   " + formatNumber (100.0 * coverage) + " % of the points (each averaged with its " +
+         std::to_string (pcl_ext::kCoverageNeighbours - 1) + " nearest) within " + formatNumber (pcl_ext::kCoverageVoxels) +
+         " voxels of the surface\n";
+}
+
 /** -h: the usage, then the flag table of \a parser (every accepted flag, with its default). */
 void printHelp (const std::string& name, const pcl_ext::tools::ArgParser& parser)
 {
@@ -725,8 +733,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
               << (r.simple_retry ? "; the flow split the surface or added handles, the run eroding through simple points only was kept" : "")
               << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
               << ")\n";
-    std::cout << "coverage:   " << formatNumber (100.0 * r.sample_coverage) << " % of the points within "
-              << pcl_ext::kCoverageVoxels << " voxels of the surface\n" << std::flush;
+    std::cout << coverageLine (r.sample_coverage) << std::flush;
   }
   return mesh;
 }
@@ -878,8 +885,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
     if (opt.tv.data_projection < 0)
       o << " (noise / spacing " << formatNumber (r.noise_ratio)
         << (r.noise_ratio <= opt.tv.data_projection_noise ? " <= " : " > ") << formatNumber (opt.tv.data_projection_noise) << ")";
-    o << "\ncoverage:   " << formatNumber (100.0 * r.sample_coverage) << " % of the points within " << pcl_ext::kCoverageVoxels
-      << " voxels of the surface\n";
+    o << "\n" << coverageLine (r.sample_coverage);
     std::cout << o.str () << std::flush;
   }
   return mesh;

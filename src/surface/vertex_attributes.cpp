@@ -199,14 +199,24 @@ sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<E
   if (vertices.empty () || samples.empty ())
     return 0.0;
   const numerics::PointIndex tree (vertices);
+  const numerics::PointIndex near_samples (samples);
   const double d2 = distance * distance;
+  const int k = static_cast<int> (std::min<std::size_t> (kCoverageNeighbours, samples.size ()));
   return numerics::detail::parallelSum<double> (static_cast<long> (samples.size ()), 1024, [&] (long b, long e) {
            std::vector<int> idx;
            std::vector<double> dist;
            double near = 0.0;
            for (long i = b; i < e; ++i)
            {
-             tree.knn (samples[static_cast<std::size_t> (i)], 1, idx, dist);
+             near_samples.knn (samples[static_cast<std::size_t> (i)], k, idx, dist);
+             Eigen::Vector3d centroid = Eigen::Vector3d::Zero ();
+             for (int j : idx)
+               centroid += samples[static_cast<std::size_t> (j)];
+             if (!idx.empty ())
+               centroid /= static_cast<double> (idx.size ());
+             else
+               centroid = samples[static_cast<std::size_t> (i)];
+             tree.knn (centroid, 1, idx, dist);
              near += dist.size () == 1 && dist[0] <= d2;
            }
            return near;

@@ -182,6 +182,34 @@ TEST (TVSpline, SphereIsClosedWithinBoundsThatScaleWithTheCell)
   }
 }
 
+TEST (TVSpline, NoiseAcrossTheSurfaceIsNotDataOffIt)
+{
+  // A unit sphere with Gaussian noise of 5 % of its radius along random directions (about 3 %
+  // across it; the 20 000-point noisy sphere of ../shared/data has 4 %), at the automatic
+  // resolution: the surface lies near the sphere, and the coverage, which averages each sample
+  // with its nearest ones, sees the data on it and does not warn (point by point 93 % of the
+  // samples lie within 3 mesh voxels, under kIncompleteCoverage: noise, not a lost part).
+  constexpr double kNoiseRadii = 0.05;
+  constexpr double kNoisyCoverage = 0.97;  ///< at least, with kCoverageNeighbours averaged
+  constexpr double kNoisyMeanError = 0.01; ///< radii: the mean |r - 1| of the vertices (noise 0.05)
+  constexpr int kNoisyPoints = 20000;
+  const t::Shape shape = t::sphere (1.0);
+  const auto cloud = t::addNoise (*shape.sample (kNoisyPoints, kSeed), kNoiseRadii, kSeed);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  const IndexedMesh mesh = run (cloud, tvs);
+  ASSERT_FALSE (mesh.empty ()) << tvs.getLastError ();
+  // Closed and in one piece; not its genus: at this noise the fit can keep a small handle (chi 0
+  // at 0.05 and 0.06, 2 at 0.055 with this seed), which is not what this test is about.
+  const MeshTopology topo = analyzeMesh (mesh);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (topo.non_manifold_edges, 0u);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_LT (t::surfaceError (mesh, shape).mean, kNoisyMeanError);
+  EXPECT_GE (tvs.getLastResult ().sample_coverage, kNoisyCoverage);
+  for (const std::string& w : tvs.getLastWarnings ())
+    EXPECT_EQ (w.find ("part of the data"), std::string::npos) << w;
+}
+
 TEST (TVSpline, AutomaticLevelsKeepTheCoarsestBetween16And32Cells)
 {
   const pcl_ext::numerics::TVSplineParameters p;
