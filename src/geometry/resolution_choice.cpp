@@ -95,6 +95,10 @@ chooseResolution (const std::vector<Eigen::Vector3d>& points, const std::vector<
   {
     // From the rule's own minimum: a user's lower maximum bounds the result, not this law.
     count_cap = rule.min_resolution * std::sqrt (static_cast<double> (n) / rule.count_reference);
+    // To the nearest multiple: a bound a hair below one (a 50 000-point input that lost 2 points as
+    // outliers: 63.99) must not cost a whole step of cells (56 instead of 64).
+    const int m = std::max (1, rule.multiple);
+    count_cap = std::max (1.0, std::round (count_cap / m)) * m;
     c.count_resolution = static_cast<int> (std::floor (count_cap));
     cap = std::min (cap, count_cap);
   }

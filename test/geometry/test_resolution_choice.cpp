@@ -123,21 +123,23 @@ TEST (ResolutionChoice, TheSampleCountBoundsTheCellsWhenAsked)
 TEST (ResolutionChoice, BelowTheReferenceCountTheMinimumFallsToTheSparseMinimum)
 {
   // TVSpline's form: min_resolution holds at the reference count; with sparse_min_resolution,
-  // fewer samples get the count bound, min_resolution * sqrt(N / reference) rounded up to the
-  // multiple, but never fewer cells than sparse_min_resolution; without it, min_resolution.
+  // fewer samples get the count bound, min_resolution * sqrt(N / reference) rounded to the
+  // nearest multiple, but never fewer cells than sparse_min_resolution; without it, min_resolution.
   ResolutionRule rule {1.6, 2.5, 4.0, 64, 1024, 8};
   rule.count_reference = 32000.0;
   rule.sparse_min_resolution = 32;
   struct Case { int n; int expected; };
-  // 64 sqrt(n / 32000): 2000 -> 16 (below 32: 32), 8000 -> 32, 14000 -> 42.3 (rounded down: 40),
-  // 18000 -> 48, 32000 -> 64.
-  for (const Case k : {Case {2000, 32}, Case {8000, 32}, Case {14000, 40}, Case {18000, 48}, Case {32000, 64}})
+  // 64 sqrt(n / 32000), to the nearest multiple of 8: 2000 -> 16 (below 32: 32), 8000 -> 32,
+  // 14000 -> 42.3 (40), 18000 -> 48, 29000 -> 60.9 (64), 31990 -> 63.99 (64: a few points short
+  // of the reference do not cost a step), 32000 -> 64.
+  for (const Case k : {Case {2000, 32}, Case {8000, 32}, Case {14000, 40}, Case {18000, 48}, Case {29000, 64},
+                       Case {31990, 64}, Case {32000, 64}})
   {
     const Prepared p (t::sphere ().sample (k.n, 3));
     const ResolutionChoice c = p.choose (rule);
     ASSERT_GT (c.density_resolution, rule.min_resolution * std::sqrt (k.n / rule.count_reference)) << c.describe ();
     EXPECT_EQ (c.resolution, k.expected) << k.n << " samples: " << c.describe ();
-    if (k.n < rule.count_reference)
+    if (k.expected < rule.min_resolution)
     {
       EXPECT_EQ (c.limited_by, "sparse minimum") << c.describe ();
     }

@@ -39,10 +39,11 @@ struct ResolutionRule
   /** The result is rounded up to a multiple of this. */
   int multiple = 8;
   /** > 0: never more than min_resolution * sqrt(N / count_reference) cells for N samples (the
-    * spacing of a surface of fixed size): a method validated at min_resolution on inputs of
-    * count_reference samples keeps that resolution there, whatever the shape's size in its box,
-    * and denser inputs get finer cells (fewer samples: see sparse_min_resolution). 0 (default): no
-    * such bound. */
+    * spacing of a surface of fixed size), that bound rounded to the nearest multiple (a few
+    * samples short of the reference, 63.99, keep 64 instead of dropping a step to 56): a method
+    * validated at min_resolution on inputs of count_reference samples keeps that resolution there,
+    * whatever the shape's size in its box, and denser inputs get finer cells (fewer samples: see
+    * sparse_min_resolution). 0 (default): no such bound. */
   double count_reference = 0.0;
   /** > 0 (with count_reference): below count_reference samples the minimum falls with the count
     * bound, min_resolution * sqrt(N / count_reference), down to this many cells: a sparse input
@@ -64,7 +65,7 @@ struct ResolutionChoice
   int density_resolution = 0;   ///< cells_per_spacing / spacing
   int feature_resolution = 0;   ///< feature_cells / feature (0: no feature asked)
   int cap_resolution = 0;       ///< min(max_cells_per_spacing / spacing, max_resolution, count cap)
-  int count_resolution = 0;     ///< min_resolution * sqrt(N / count_reference) (0: no count_reference)
+  int count_resolution = 0;     ///< min_resolution * sqrt(N / count_reference), to the nearest multiple (0: no count_reference)
   /** Which bound decided: "spacing", "feature", "density cap", "sample count", "max_resolution",
     * "min_resolution", "sparse minimum" (the count bound below min_resolution, at least
     * sparse_min_resolution). */

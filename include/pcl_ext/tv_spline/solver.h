@@ -130,7 +130,10 @@ struct TVSplineParameters
     * 64 sqrt(N / 50 000) for N samples (count_reference): with the density alone, within [64, 512],
     * the compact corpus shapes got 72 - 104 and the corpus fell to 67 of 96 correct from 72 (dino
     * and triceratops grow a handle between close parts at 88 - 104;
-    * bench/results/corpus_tvspline_density_512.md), so the 50 000-sample inputs keep the 64 they were validated at, and
+    * bench/results/corpus_tvspline_density_512.md), so the 50 000-sample inputs keep the 64 they were validated at
+    * (the bound rounded to the nearest multiple of 8: rounded down, the 36 corpus inputs a few
+    * points short of 50 000 got 56, dino-clean with a handle; 85 of 96 correct against 84,
+    * bench/results/corpus.md against corpus_94f7c00.md), and
     * denser scans get finer cells, which their finer levels, stored near the data only, afford:
     * 10^6 samples get about 280 (the corpus bunny at 288: Chamfer 0.008 ‰ against Screened
     * Poisson depth 10's 0.009 ‰, 0.059 ‰ at 64; bench/results/scaling.md). Below 50 000 samples
