@@ -202,12 +202,16 @@ sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<E
   const numerics::PointIndex near_samples (samples);
   const double d2 = distance * distance;
   const int k = static_cast<int> (std::min<std::size_t> (kCoverageNeighbours, samples.size ()));
-  return numerics::detail::parallelSum<double> (static_cast<long> (samples.size ()), 1024, [&] (long b, long e) {
+  // A share: every stride-th sample, at most kCoverageQueries of them (10^6 samples: 10^5 queries).
+  const long stride = std::max<long> (1, static_cast<long> (samples.size ()) / kCoverageQueries);
+  const long queries = (static_cast<long> (samples.size ()) + stride - 1) / stride;
+  return numerics::detail::parallelSum<double> (queries, 1024, [&] (long b, long e) {
            std::vector<int> idx;
            std::vector<double> dist;
            double near = 0.0;
-           for (long i = b; i < e; ++i)
+           for (long q = b; q < e; ++q)
            {
+             const long i = q * stride;
              near_samples.knn (samples[static_cast<std::size_t> (i)], k, idx, dist);
              Eigen::Vector3d centroid = Eigen::Vector3d::Zero ();
              for (int j : idx)
@@ -221,7 +225,7 @@ sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<E
            }
            return near;
          }) /
-         static_cast<double> (samples.size ());
+         static_cast<double> (queries);
 }
 
 } // namespace pcl_ext

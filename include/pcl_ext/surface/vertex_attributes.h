@@ -91,7 +91,8 @@ numerics::Status addVertexAttributes (const AttributeSamples& samples, const Ver
   * how much of the data a surface passes by. Each sample is taken as the centroid of its
   * kCoverageNeighbours nearest samples (itself included), so that noise across the surface, which
   * a reconstruction is meant to smooth away, does not count as data off it, while a part the
-  * surface lost, whose samples are off it together, does. 0 without vertices. */
+  * surface lost, whose samples are off it together, does. Measured on every stride-th sample, at
+  * most about kCoverageQueries of them. 0 without vertices. */
 double sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<Eigen::Vector3d>& vertices,
                        double distance);
 
@@ -108,6 +109,9 @@ constexpr double kCoverageVoxels = 3.0;
   * TVSpline's surface at 40 cells, which lies within 0.034 of the sphere on 98 % of its vertices,
   * and warned; averaged, 97.3 %. doc/TUNING.md "kIncompleteCoverage". */
 constexpr int kCoverageNeighbours = 8;
+/** sampleCoverage measures the share on at most about this many evenly strided samples (a share
+  * to within a few tenths of a per cent; 10^6 samples cost 10^5 queries). */
+constexpr long kCoverageQueries = 100000;
 constexpr double kMinCoverage = 0.25;
 /** \brief A surface that is not collapsed but passes within kCoverageVoxels voxels of its mesh
   * (LevelSetPDE's finest cell, TVSpline's mesh voxel) of fewer than kIncompleteCoverage of its
