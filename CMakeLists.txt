@@ -84,6 +84,7 @@ pcl_ext_add_library(numerics
   src/geometry/triangle_distance.cpp
   src/geometry/vertex_welding.cpp
   src/geometry/mesh_metrics.cpp
+  src/geometry/sample_coverage.cpp
   src/grid/implicit_field.cpp
   src/grid/field_boolean.cpp
   src/grid/vertex_projection.cpp

@@ -730,7 +730,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
     std::cout << "components: " << r.components << " (initial surface " << r.initial_components << ", chi "
               << r.initial_euler << "; "
               << r.removed_components << " small bubbles removed"
-              << (r.simple_retry ? "; the flow split the surface or added handles, the run eroding through simple points only was kept" : "")
+              << (r.simple_retry ? "; the flow split the surface, added handles or cut handles the points show, the run eroding through simple points only was kept" : "")
               << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
               << ")\n";
     std::cout << coverageLine (r.sample_coverage) << std::flush;

@@ -12,6 +12,7 @@
 #include <pcl_ext/grid/vertex_projection.h>
 #include <pcl_ext/geometry/mesh_fairing.h>
 #include <pcl_ext/geometry/mesh_topology.h>
+#include <pcl_ext/geometry/sample_coverage.h>
 #include <pcl_ext/geometry/winding_number.h>
 
 #include <pcl_ext/core/parallel.h>
@@ -31,6 +32,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <queue>
 
 namespace pcl_ext {
@@ -770,8 +772,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   // A rerun with other parameters after a split, kept if it has fewer components (with
   // \a by_handles also if it has as many and fewer handles): returns true when it was kept or
   // cancelled (*status then says which), false to go on with this result.
+  // (\a keep, when given, decides instead of the counts.)
   auto retry = [&] (const LevelSetPDEParameters& q, bool LevelSetPDEResult::*flag, double share,
-                    const std::string& label, bool whole, bool by_handles, Status& status) {
+                    const std::string& label, bool whole, bool by_handles, Status& status,
+                    const std::function<bool (const LevelSetPDEResult&)>& keep = {}) {
     LevelSetPDEResult alt;
     ProgressCallback tail;
     if (progress)
@@ -788,7 +792,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
     if (!s.ok || alt.components > result.components)
       return false;
-    if (alt.components == result.components && (!by_handles || handles (alt.mesh, alt.components) >= flow_handles))
+    if (keep ? !keep (alt)
+             : alt.components == result.components && (!by_handles || handles (alt.mesh, alt.components) >= flow_handles))
       return false;
     alt.flow_seconds += result.flow_seconds; // the time of both runs
     alt.*flag = true;
@@ -811,6 +816,27 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     Status status;
     if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, true, status))
       return status;
+  }
+  // A free flow that cut handles of its start either removed the start's spurious bridges (no
+  // data on them) or cut handles the samples show, whose samples it left off the surface: on
+  // exact data (simple_erosion_on_lost_data), run that level through simple points and keep it
+  // if it passes by kLostDataGain more of the samples.
+  else if (may_retry_simple && p.simple_erosion_on_lost_data && result.components <= result.initial_components &&
+           flow_handles < start_handles)
+  {
+    const double cover = kCoverageVoxels / res.back ();
+    const double free_coverage = sampleCoverage (rbf.points (), result.mesh.vertices, cover);
+    if (free_coverage < 1.0 - kLostDataGain)
+    {
+      LevelSetPDEParameters simple = p;
+      simple.simple_erosion = true;
+      Status status;
+      if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, true, status,
+                 [&] (const LevelSetPDEResult& alt) {
+                   return sampleCoverage (rbf.points (), alt.mesh.vertices, cover) >= free_coverage + kLostDataGain;
+                 }))
+        return status;
+    }
   }
   // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
   // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)

@@ -210,6 +210,61 @@ dumbbell (double rod)
   return s;
 }
 
+
+Shape
+dumbbellLoop (double thin_rod)
+{
+  Shape s;
+  s.name = "dumbbell_loop";
+  s.genus = 1;
+  const Eigen::Vector3d a (-1.0, 0, 0), b (1.0, 0, 0);
+  const double r = 0.5;
+  // Rods along x from -1 to 1 (their ends inside the balls): centre y, radius.
+  const double rod_y[2] = {0.2, -0.25}, rod_r[2] = {0.15, thin_rod};
+  auto rodSdf = [=] (int k, const Eigen::Vector3d& x) {
+    return std::max (std::hypot (x.y () - rod_y[k], x.z ()) - rod_r[k], std::abs (x.x ()) - 1.0);
+  };
+  s.sdf = [=] (const Eigen::Vector3d& x) {
+    return std::min ({(x - a).norm () - r, (x - b).norm () - r, rodSdf (0, x), rodSdf (1, x)});
+  };
+  s.sample = [=] (int n, std::uint32_t seed) {
+    std::mt19937 rng (seed);
+    const double sphere_area = 4.0 * kPi * r * r;
+    const double rod_area[2] = {2.0 * kPi * rod_r[0] * 2.0, 2.0 * kPi * rod_r[1] * 2.0};
+    const double total = 2.0 * sphere_area + rod_area[0] + rod_area[1];
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    while (static_cast<int> (cloud->size ()) < n)
+    {
+      const double pick = rawUniform (rng) * total;
+      Eigen::Vector3d p, nn;
+      int part;
+      if (pick < 2.0 * sphere_area)
+      {
+        part = pick < sphere_area ? 0 : 1;
+        nn = rawDirection (rng);
+        p = (part == 0 ? a : b) + r * nn;
+      }
+      else
+      {
+        const int k = pick < 2.0 * sphere_area + rod_area[0] ? 0 : 1;
+        part = 2 + k;
+        const double t = -1.0 + 2.0 * rawUniform (rng), phi = 2.0 * kPi * rawUniform (rng);
+        nn = Eigen::Vector3d (0.0, std::cos (phi), std::sin (phi));
+        p = Eigen::Vector3d (t, rod_y[k], 0.0) + rod_r[k] * nn;
+      }
+      // Keep only the union's surface: outside every other part.
+      const double others[4] = {(p - a).norm () - r, (p - b).norm () - r, rodSdf (0, p), rodSdf (1, p)};
+      bool inside = false;
+      for (int q = 0; q < 4; ++q)
+        inside = inside || (q != part && others[q] < 0.0);
+      if (!inside)
+        cloud->push_back (makePoint (p, nn));
+    }
+    return cloud;
+  };
+  return s;
+}
+
 Shape
 genusTwo ()
 {

@@ -35,6 +35,10 @@ Shape genusTwo ();            ///< two tori whose tubes overlap in one region (g
 /** Two spheres of radius 0.5 centred at (+-1, 0, 0) joined by a rod of radius \a rod along x
   * (genus 0; volume not set). */
 Shape dumbbell (double rod);
+/** Two spheres of radius 0.5 centred at (+-1, 0, 0) joined by two rods along x: one of radius
+  * 0.15 through y = 0.2, one of radius \a thin_rod through y = -0.25 (a loop: genus 1; volume not
+  * set). A thin rod a voxel or so across is a handle the data shows that a free flow cuts. */
+Shape dumbbellLoop (double thin_rod);
 /** Unit sphere whose samples with |z| > cut are removed (two holes); sdf/volume of the full sphere. */
 Shape sphereWithoutCaps (double cut = 0.92);
 

@@ -530,3 +530,41 @@ TEST (LevelSetPDE, ASplitByTheFlowIsReportedOrUndoneByErodingThroughSimplePoints
   EXPECT_EQ (lsp.getLastResult ().components, 1u);
   t::expectClosedManifold (topo, 0);
 }
+
+TEST (LevelSetPDE, AHandleTheDataShowsCutByTheFlowIsKeptByErodingThroughSimplePoints)
+{
+  // Two balls joined by a thick rod and a rod kThinRodVoxels across at kRes cells (a loop, genus
+  // 1): the winding number's start holds both rods, and the free flow cuts the thin one - one
+  // component, no handle, the thin rod's samples off the surface (coverage under
+  // 1 - kLostDataGain). A cut that loses data is what simple_erosion_on_lost_data undoes: with it
+  // (the default) the level runs again eroding through simple points only, which keeps the loop,
+  // passes by the thin rod's samples, and is kept.
+  // (Cut at 72 and 96 cells, 0.8 - 1.3 voxels, 6 000 - 20 000 points: free coverage 98.0 - 99.2 %.)
+  constexpr double kThinRodVoxels = 1.0, kCoverageTol = 1e-3;
+  constexpr int kRes = 72, kPoints = 6000;
+  const double span = 3.0; // the balls' extent along x
+  const auto cloud = t::dumbbellLoop (0.5 * kThinRodVoxels * span / kRes).sample (kPoints, kSeed);
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    auto p = lsp.getParameters ();
+    p.simple_erosion_on_lost_data = false;
+    lsp.setParameters (p);
+    const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    const auto topo = analyzeMesh (m);
+    const auto& r = lsp.getLastResult ();
+    EXPECT_EQ (r.initial_components, 1u);
+    EXPECT_EQ (r.initial_euler, 0) << "the start no longer holds the loop";
+    EXPECT_EQ (topo.components, 1u);
+    EXPECT_EQ (topo.euler, 2) << "the free flow no longer cuts the thin rod: pick a thinner one to keep testing the retry";
+    EXPECT_LT (r.sample_coverage, 1.0 - pcl_ext::numerics::kLostDataGain);
+    EXPECT_FALSE (r.simple_retry);
+  }
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  const auto topo = analyzeMesh (m);
+  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  EXPECT_GE (lsp.getLastResult ().sample_coverage, 1.0 - kCoverageTol);
+  t::expectClosedManifold (topo, 1);
+}

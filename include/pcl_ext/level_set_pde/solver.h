@@ -130,6 +130,18 @@ struct LevelSetPDEParameters
     * simple_retry in the result). Default true: the thin drum wall of the corpus' rotor, the holes
     * punched in the coupling's thin walls (doc/TUNING.md). */
   bool simple_erosion_retry = true;
+  /** With simple_erosion_retry, also when the free flow from the winding number cut handles its
+    * start had (fewer handles, no more components) and its surface passes by fewer of the samples
+    * (numerics::sampleCoverage within kCoverageVoxels finest voxels) than 1 - kLostDataGain: run
+    * that level again with simple_erosion and keep it if it passes by at least kLostDataGain more
+    * of them with no more components. Cutting a start's spurious bridge loses no data; cutting a
+    * handle the samples show leaves the samples along it off the surface (the corpus' sparse
+    * elephant: 99.3 % free, 100 % through simple points, which keeps its 3 handles). Only on
+    * exact data: the PCL class sets it false on input it smoothed because it is noisy, where the
+    * bridges a start grows through the noise lie near noisy samples and cover more of them (the
+    * corpus' noisy dinosaur: 98.2 % free and right, 100.0 % through simple points with 36 spurious
+    * handles). Default true (doc/TUNING.md "simple_erosion_on_lost_data"). */
+  bool simple_erosion_on_lost_data = true;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -259,8 +271,9 @@ struct LevelSetPDEResult
   /** Euler characteristic of the initial surface (as counted for initial_components): with the
     * final mesh's, it tells whether a wrong genus came from the start or from the flow. */
   long initial_euler = 0;
-  /** The flow split the surface or added handles to it, and the run with simple_erosion
-    * (simple_erosion_retry) was kept. */
+  /** The flow split the surface, added handles to it, or cut handles and lost data
+    * (simple_erosion_on_lost_data), and the run with simple_erosion (simple_erosion_retry) was
+    * kept. */
   bool simple_retry = false;
   /** The winding number's finest-level start split the surface (components > initial), so the
     * coarse start (winding_finest = false) was run too and kept, having fewer components; the
@@ -286,6 +299,13 @@ struct LevelSetPDEResult
   bool winding_forced = false;
   bool cancelled = false;
 };
+
+/** Share of the samples (numerics::sampleCoverage) the run through simple points must pass by
+  * beyond the free flow's to be kept after the free flow cut handles
+  * (simple_erosion_on_lost_data): 2 in 1 000, ten times the share one sample of the sparse
+  * variant's 4 000 carries after its 7-neighbour averaging spreads it. On the corpus the gains
+  * were 0.70 % (elephant-sparse: its handles) and <= 0 elsewhere. */
+constexpr double kLostDataGain = 0.002;
 
 /** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
   * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see doc/LEVEL_SET_PDE.md. */

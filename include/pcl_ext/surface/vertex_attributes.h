@@ -17,6 +17,7 @@
   */
 
 #include <pcl_ext/core/types.h>
+#include <pcl_ext/geometry/sample_coverage.h>
 
 #include <pcl/PolygonMesh.h>
 #include <pcl/common/point_tests.h>
@@ -87,14 +88,12 @@ void appendSamples (const AttributeSamples& from, AttributeSamples& to);
 numerics::Status addVertexAttributes (const AttributeSamples& samples, const VertexAttributeOptions& opt,
                                       pcl::PolygonMesh& mesh);
 
-/** \brief Share of \a samples within \a distance of a vertex of \a vertices (the same frame):
-  * how much of the data a surface passes by. Each sample is taken as the centroid of its
-  * kCoverageNeighbours nearest samples (itself included), so that noise across the surface, which
-  * a reconstruction is meant to smooth away, does not count as data off it, while a part the
-  * surface lost, whose samples are off it together, does. Measured on every stride-th sample, at
-  * most about kCoverageQueries of them. 0 without vertices. */
-double sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::vector<Eigen::Vector3d>& vertices,
-                       double distance);
+/** sampleCoverage, kCoverageVoxels, kCoverageNeighbours and kCoverageQueries live in the
+  * PCL-free geometry/sample_coverage.h (LevelSetPDE's solver measures coverage too). */
+using numerics::sampleCoverage;
+using numerics::kCoverageVoxels;
+using numerics::kCoverageNeighbours;
+using numerics::kCoverageQueries;
 
 /** \brief A reconstruction that passes within kCoverageVoxels finest voxels of fewer than
   * kMinCoverage of its input points has collapsed (an open surface such as a terrain encloses no
@@ -102,16 +101,6 @@ double sampleCoverage (const std::vector<Eigen::Vector3d>& samples, const std::v
   * passes by nearly all of them; noise of 2.5 voxels (1 % of the diagonal at 256) leaves 77 %
   * within 3 voxels point by point (sampleCoverage averages it down). Chosen by reasoning, not tuned
   * on the corpus. */
-constexpr double kCoverageVoxels = 3.0;
-/** Samples averaged per point by sampleCoverage (itself and its 7 nearest): Gaussian noise
-  * across the surface shrinks by sqrt(8). The 20 000-point unit sphere with noisy normals of
-  * ../shared/data (radial noise 4 % of the radius) read 88.6 % point by point within 3 voxels of
-  * TVSpline's surface at 40 cells, which lies within 0.034 of the sphere on 98 % of its vertices,
-  * and warned; averaged, 97.3 %. doc/TUNING.md "kIncompleteCoverage". */
-constexpr int kCoverageNeighbours = 8;
-/** sampleCoverage measures the share on at most about this many evenly strided samples (a share
-  * to within a few tenths of a per cent; 10^6 samples cost 10^5 queries). */
-constexpr long kCoverageQueries = 100000;
 constexpr double kMinCoverage = 0.25;
 /** \brief A surface that is not collapsed but passes within kCoverageVoxels voxels of its mesh
   * (LevelSetPDE's finest cell, TVSpline's mesh voxel) of fewer than kIncompleteCoverage of its

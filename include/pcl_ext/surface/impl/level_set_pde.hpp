@@ -167,7 +167,11 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
   if (smoothed_)
+  {
     params.band_width = params_.smoothed_band_width;
+    // Bridges a start grows through noise lie near noisy samples: coverage does not tell them.
+    params.simple_erosion_on_lost_data = false;
+  }
   // The data projection fits the samples' normals too: with PCA normals (none given) it did worse
   // than the RBF's zero set on the corpus, and smoothed input's surface is the MLS points'.
   if (params.data_projection < 0)
