@@ -216,7 +216,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   std::string method = "levelset";
   int resolution = 0, max_resolution = 0, max_memory = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
-       keep_outliers = false, winding_coarse = false;
+       keep_cavities = false, keep_outliers = false, winding_coarse = false;
   // One table: each flag is registered once, under the method it belongs to ("" = both), with
   // its help; the defaults shown are the classes' own (opt.params and opt.tv hold them here).
   const pcl_ext::NormalOrientationOptions nd;
@@ -365,6 +365,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
                  {"M", "move the vertices onto the samples' own surface: -1 when they are not noisy (noise / spacing <= " +
                          n (tv.data_projection_noise) + "), 0 never, 1 always (default " + n (tv.data_projection) + ")"});
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
+  parser.addSwitch ("-keep_cavities", keep_cavities,
+                    "keep closed cavities thinner on average than a spline cell (default: filled, a gap sealed at its rim)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
   parser.addInt ("-normal_k", opt.normals.k_neighbors,
@@ -444,6 +446,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
     }
     if (keep_sheets)
       tv.remove_unsupported = false;
+    if (keep_cavities)
+      tv.fill_thin_cavities = false;
     if (keep_outliers)
       tv.remove_outliers = false;
     if (no_normals && opt.orient_normals)
@@ -771,7 +775,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
     << ", solver_max_iterations " << p.solver_max_iterations << ", padding " << p.padding << ", sampling "
     << p.sampling << ", projection " << p.projection_iterations << " iterations, data projection "
     << (p.data_projection < 0 ? "auto" : p.data_projection > 0 ? "on" : "off") << ", support_distance "
-    << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept") << "\n";
+    << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept")
+    << ", thin cavities " << (p.fill_thin_cavities ? "filled" : "kept") << "\n";
   if (source != NormalSource::input)
     o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
       << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "
@@ -880,7 +885,7 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
       << opt.tv.min_support_points << ", " << 100.0 * opt.tv.min_support_fraction
       << " %) of the points within " << opt.tv.support_distance << " cells nearest to them), " << r.removed_components << " of them removed"
       << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
-      << " small bubbles removed\n";
+      << " small bubbles removed, " << r.thin_cavities << " thin cavities filled\n";
     o << "data projection: " << r.data_projected_vertices << " vertices moved onto the samples' surface";
     if (opt.tv.data_projection < 0)
       o << " (noise / spacing " << formatNumber (r.noise_ratio)

@@ -598,6 +598,8 @@ runNotes (const Run& run)
     notes += ", kept " + format ("%.0f", value ("kept_voxels")) + " voxels";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
+  if (run.report.count ("thin_cavities") && value ("thin_cavities") > 0)
+    notes += std::string (notes.empty () ? "" : ", ") + "cavities filled " + format ("%.0f", value ("thin_cavities"));
   if (run.report.count ("resolution") && value ("resolution") > 0)
   {
     notes += std::string (notes.empty () ? "" : ", ") + "res " + format ("%.0f", value ("resolution"));

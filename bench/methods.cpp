@@ -234,6 +234,7 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"noise_ratio", r.noise_ratio},
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)},
+                   {"thin_cavities", static_cast<double> (r.thin_cavities)},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"resolution", static_cast<double> (tvs.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},

@@ -196,26 +196,65 @@ removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label, con
   return removed;
 }
 
+namespace {
+
+/// Remove the components \a select (label, count) -> drop flags picks, when there are several.
+template <typename Select>
 std::size_t
-removeSmallComponents (IndexedMesh& mesh, double extent)
+removeSelected (IndexedMesh& mesh, const Select& select)
 {
   std::vector<int> label;
   const std::size_t n = labelComponents (mesh, label);
-  if (n <= 1)
-    return 0;
-  const double inf = std::numeric_limits<double>::infinity ();
-  std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
+  return n <= 1 ? 0 : removeComponents (mesh, label, select (label, n));
+}
+
+} // namespace
+
+std::size_t
+removeSmallComponents (IndexedMesh& mesh, double extent)
+{
+  return removeSelected (mesh, [&] (const std::vector<int>& label, std::size_t n) {
+    const double inf = std::numeric_limits<double>::infinity ();
+    std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
+    for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+      for (int c = 0; c < 3; ++c)
+      {
+        const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
+        lo[label[t]] = lo[label[t]].cwiseMin (v);
+        hi[label[t]] = hi[label[t]].cwiseMax (v);
+      }
+    std::vector<char> drop (n, 0);
+    for (std::size_t k = 0; k < n; ++k)
+      drop[k] = (hi[k] - lo[k]).maxCoeff () < extent;
+    return drop;
+  });
+}
+
+std::vector<char>
+thinCavities (const IndexedMesh& mesh, const std::vector<int>& triangle_label, std::size_t components, double thickness)
+{
+  std::vector<double> volume (components, 0.0), area (components, 0.0);
   for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-    for (int c = 0; c < 3; ++c)
-    {
-      const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
-      lo[label[t]] = lo[label[t]].cwiseMin (v);
-      hi[label[t]] = hi[label[t]].cwiseMax (v);
-    }
-  std::vector<char> drop (n, 0);
-  for (std::size_t k = 0; k < n; ++k)
-    drop[k] = (hi[k] - lo[k]).maxCoeff () < extent;
-  return removeComponents (mesh, label, drop);
+  {
+    const Eigen::Vector3d& a = mesh.vertices[mesh.triangles[t][0]];
+    const Eigen::Vector3d& b = mesh.vertices[mesh.triangles[t][1]];
+    const Eigen::Vector3d& c = mesh.vertices[mesh.triangles[t][2]];
+    volume[triangle_label[t]] += a.dot (b.cross (c)) / 6.0;
+    area[triangle_label[t]] += 0.5 * (b - a).cross (c - a).norm ();
+  }
+  // A slab of thickness t between two faces of area A: V = A t, S = 2 A (plus its rim).
+  std::vector<char> thin (components, 0);
+  for (std::size_t k = 0; k < components; ++k)
+    thin[k] = volume[k] < 0.0 && -2.0 * volume[k] < thickness * area[k];
+  return thin;
+}
+
+std::size_t
+removeThinCavities (IndexedMesh& mesh, double thickness)
+{
+  return removeSelected (mesh, [&] (const std::vector<int>& label, std::size_t n) {
+    return thinCavities (mesh, label, n, thickness);
+  });
 }
 
 double

@@ -508,10 +508,35 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     const std::size_t n = countUnsupported (result.mesh, points, p.support_distance * h_uniform, p.min_support_points,
                                             p.min_support_fraction, label, unsupported);
     result.unsupported_components = std::count (unsupported.begin (), unsupported.end (), 1);
-    if (p.remove_unsupported && result.unsupported_components < n)
-      result.removed_components = removeComponents (result.mesh, label, unsupported);
+    // A void the data supports, thinner on average than a cell, is a gap sealed at its rim (the
+    // spline does not resolve whether it is open): filled, never left as a closed cavity
+    // (LevelSetPDE's slot rule too: open or filled). Unsupported ones are sheets (above).
+    std::vector<char> drop (n, 0);
+    if (p.fill_thin_cavities)
+    {
+      const std::vector<char> thin = thinCavities (result.mesh, label, n, kThinCavityCells * h_uniform);
+      for (std::size_t k = 0; k < n; ++k)
+        if (thin[k] && !unsupported[k])
+        {
+          drop[k] = 1;
+          ++result.thin_cavities;
+        }
+      if (result.thin_cavities == n) // voids only: an inside-out mesh, not cavities in a solid
+      {
+        std::fill (drop.begin (), drop.end (), 0);
+        result.thin_cavities = 0;
+      }
+    }
+    const bool remove_sheets = p.remove_unsupported && result.unsupported_components < n;
+    if (remove_sheets)
+      for (std::size_t k = 0; k < n; ++k)
+        drop[k] = drop[k] || unsupported[k];
+    if (remove_sheets || result.thin_cavities > 0)
+      removeComponents (result.mesh, label, drop);
+    if (remove_sheets)
+      result.removed_components = result.unsupported_components;
     TVSplineLevelStatistics& finest = result.levels.back ();
-    finest.components = n;
+    finest.components = n - result.thin_cavities;
     finest.unsupported_components = result.unsupported_components;
     finest.removed_components = result.removed_components;
   }

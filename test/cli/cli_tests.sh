@@ -539,11 +539,14 @@ case_tvspline_sphere() {
                  -mu 5 -iterations 20,5 -keep_sheets -levels 2 -quiet
   [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
   expect_nonempty_ply sphere2.ply
-  run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets
-  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets: exit code $rc"; }
+  run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets \
+           -keep_cavities
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets -keep_cavities: exit code $rc"; }
   expect_nonempty_ply sphere3.ply
   grep -q 'alpha 0.004, lambda 0, ' out.txt || { cat out.txt; fail "given alpha/lambda not printed"; }
   grep -q 'unsupported components kept' out.txt || fail "-keep_sheets not printed"
+  grep -q 'thin cavities kept' out.txt || fail "-keep_cavities not printed"
+  grep -q ' 0 thin cavities filled' out.txt || { cat out.txt; fail "the filled cavities not counted"; }
 }
 
 case_tvspline_no_normals() {

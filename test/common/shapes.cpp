@@ -410,6 +410,16 @@ sphereWithSlot (double radius, double gap)
 }
 
 Shape
+sphereWithVoid (double radius, double thickness)
+{
+  Shape s = ballAndBox ("sphere with void", radius, Eigen::Vector3d (0.5 * radius, 0.5 * radius, 0.5 * thickness),
+                        Eigen::Vector3d::Zero (), true);
+  s.volume = 4.0 / 3.0 * kPi * radius * radius * radius - radius * radius * thickness;
+  s.genus = 0;
+  return s;
+}
+
+Shape
 cup (double floor)
 {
   // The well's bottom at z = floor - 0.6; the outer box's surface area 6 x 1.2 x 1.2.

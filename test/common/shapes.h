@@ -55,6 +55,11 @@ Shape sphereWithFin (double radius, const Eigen::Vector3d& fin_half);
   * genus 0, volume not set). */
 Shape sphereWithSlot (double radius, double gap);
 
+/** A sphere of \a radius at the origin with a closed flat void inside: the box of half extents
+  * (radius / 2, radius / 2, thickness / 2) at its centre removed (two closed surfaces, the void's
+  * facing into it; genus 0 each, volume set). */
+Shape sphereWithVoid (double radius, double thickness);
+
 /** A cup: the box of half extents (0.6, 0.6, 0.6) with the box of half extents (0.3, 0.3, 0.6)
   * removed from the top down to \a floor above the outer box's bottom (a well with a floor
   * \a floor thick under thick walls; genus 0, volume 1.728 - 0.36 (1.2 - floor)). */

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
+#include <utility>
 
 using namespace pcl_ext::numerics;
 
@@ -44,6 +47,35 @@ tetrahedron (const Eigen::Vector3d& offset = Eigen::Vector3d::Zero ())
   // Counter-clockwise seen from outside.
   m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
   return m;
+}
+
+/// A closed box of half extents \a half, rotated by \a rot about its centre \a c; outward
+/// (inward, around a void, with \a inward).
+IndexedMesh
+boxMesh (const Eigen::Vector3d& c, const Eigen::Vector3d& half, const Eigen::Matrix3d& rot, bool inward)
+{
+  IndexedMesh m;
+  for (int i = 0; i < 8; ++i)
+  {
+    const Eigen::Vector3d s ((i & 1) ? 1.0 : -1.0, (i & 2) ? 1.0 : -1.0, (i & 4) ? 1.0 : -1.0);
+    m.vertices.push_back (c + rot * s.cwiseProduct (half));
+  }
+  // Counter-clockwise seen from outside: faces -x, +x, -y, +y, -z, +z.
+  m.triangles = {{0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}, {0, 1, 5}, {0, 5, 4},
+                 {2, 6, 7}, {2, 7, 3}, {0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}};
+  if (inward)
+    for (Eigen::Vector3i& t : m.triangles)
+      std::swap (t[1], t[2]);
+  return m;
+}
+
+void
+append (IndexedMesh& to, const IndexedMesh& from)
+{
+  const int base = static_cast<int> (to.vertices.size ());
+  to.vertices.insert (to.vertices.end (), from.vertices.begin (), from.vertices.end ());
+  for (const Eigen::Vector3i& t : from.triangles)
+    to.triangles.push_back (t + Eigen::Vector3i::Constant (base));
 }
 
 } // namespace
@@ -165,6 +197,30 @@ TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)
   // Nothing under the threshold: unchanged.
   EXPECT_EQ (removeSmallComponents (m, 0.5), 0u);
   EXPECT_EQ (m.triangles.size (), 4u);
+}
+
+TEST (MeshTopology, ThinCavitiesAreFilledThickOnesAndThinSolidsKept)
+{
+  // A box of half extent 2 holding a flat void 0.1 thick, tilted 30 degrees (its bounding box is
+  // 1.1 thick: the test must use its own axes) and a void 0.5 thick; beside it a solid plate 0.1
+  // thick. At a thickness of 0.2 only the flat void goes, and with it its 8 vertices.
+  constexpr double kThickness = 0.2;
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd (0.5236, Eigen::Vector3d::UnitX ()).toRotationMatrix ();
+  const Eigen::Matrix3d none = Eigen::Matrix3d::Identity ();
+  IndexedMesh m = boxMesh (Eigen::Vector3d::Zero (), Eigen::Vector3d::Constant (2.0), none, false);
+  append (m, boxMesh (Eigen::Vector3d (0, 0, 1), Eigen::Vector3d (1.0, 1.0, 0.05), tilt, true));
+  append (m, boxMesh (Eigen::Vector3d (0, 0, -1), Eigen::Vector3d (0.5, 0.5, 0.25), none, true));
+  append (m, boxMesh (Eigen::Vector3d (5, 0, 0), Eigen::Vector3d (1.0, 1.0, 0.05), none, false));
+  const MeshTopology before = analyzeMesh (m);
+  ASSERT_EQ (before.components, 4u);
+  EXPECT_EQ (removeThinCavities (m, kThickness), 1u);
+  const MeshTopology after = analyzeMesh (m);
+  EXPECT_EQ (after.components, 3u);
+  EXPECT_EQ (m.vertices.size (), 24u);
+  EXPECT_TRUE (after.closed ());
+  // The void filled adds its volume (2 x 2 x 0.1) back.
+  EXPECT_NEAR (after.signed_volume - before.signed_volume, 0.4, 1e-9);
+  EXPECT_EQ (removeThinCavities (m, kThickness), 0u);
 }
 
 TEST (MeshFairing, BiharmonicFairingRestoresAQuadraticOverAHole)

@@ -765,3 +765,49 @@ TEST (TVSpline, RefinementAroundAThinFinIsLocalCloserToTheSamplesAndWatertight)
     said = said || w.find ("refinement was skipped") != std::string::npos;
   EXPECT_TRUE (said) << "the skipped refinement is a warning";
 }
+
+TEST (TVSpline, ACavityThinnerThanACellIsFilledAThickOneKept)
+{
+  // A unit sphere holding a flat void (a square of side 1 inside it) kThinCells cells thick at
+  // kRes cells: the spline closes it as a cavity (two components, with fill_thin_cavities false),
+  // but whether walls that close meet at a rim is below what it resolves - the sealed gaps of
+  // sparse scans look the same (the corpus' homer: chin over chest). Filled by default: one
+  // component of genus 0 holding the sphere's volume, reported and warned. A void kThickCells
+  // thick is resolved and kept.
+  constexpr double kThinCells = 0.7, kThickCells = 3.0, kVolumeRelTol = 0.03;
+  constexpr int kRes = 32, kPoints = 8000;
+  const double h = 2.2 / kRes; // the cell, near enough (the box is padded): the thicknesses are far from 1
+  const double ball = 4.0 / 3.0 * 3.14159265358979323846;
+  {
+    const auto cloud = t::sphereWithVoid (1.0, kThinCells * h).sample (kPoints, kSeed);
+    pcl::TVSpline<pcl::PointNormal> kept;
+    kept.setResolution (kRes);
+    kept.setFillThinCavities (false);
+    const MeshTopology cavity = analyzeMesh (run (cloud, kept));
+    EXPECT_EQ (cavity.components, 2u) << "the spline no longer closes the void: the filling is untested";
+    EXPECT_EQ (kept.getLastResult ().thin_cavities, 0u);
+    pcl::TVSpline<pcl::PointNormal> tvs;
+    tvs.setResolution (kRes);
+    const IndexedMesh mesh = run (cloud, tvs);
+    ASSERT_FALSE (mesh.empty ()) << tvs.getLastError ();
+    const MeshTopology topo = analyzeMesh (mesh);
+    expectClosedManifold (topo, 0);
+    EXPECT_EQ (tvs.getLastResult ().thin_cavities, 1u);
+    EXPECT_NEAR (topo.signed_volume, ball, kVolumeRelTol * ball);
+    bool warned = false;
+    for (const std::string& w : tvs.getLastWarnings ())
+      warned = warned || w.find ("cavity") != std::string::npos;
+    EXPECT_TRUE (warned);
+  }
+  const t::Shape thick = t::sphereWithVoid (1.0, kThickCells * h);
+  pcl::TVSpline<pcl::PointNormal> tvs;
+  tvs.setResolution (kRes);
+  const IndexedMesh mesh = run (thick.sample (kPoints, kSeed), tvs);
+  ASSERT_FALSE (mesh.empty ()) << tvs.getLastError ();
+  const MeshTopology topo = analyzeMesh (mesh);
+  EXPECT_EQ (topo.components, 2u);
+  EXPECT_EQ (topo.euler, 4);
+  EXPECT_EQ (topo.boundary_edges, 0u);
+  EXPECT_EQ (tvs.getLastResult ().thin_cavities, 0u);
+  EXPECT_NEAR (topo.signed_volume, thick.volume, kVolumeRelTol * ball);
+}

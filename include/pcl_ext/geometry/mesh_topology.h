@@ -47,6 +47,16 @@ std::size_t removeComponents (IndexedMesh& mesh, const std::vector<int>& triangl
   * and the vertices no triangle uses any more; returns the number of components removed. */
 std::size_t removeSmallComponents (IndexedMesh& mesh, double extent);
 
+/** \brief Remove the thin cavities: components of an outward-oriented closed mesh with negative
+  * signed volume V (a closed surface around a void, inside another component) whose mean
+  * thickness 2 |V| / S (S their area: exact for a flat slab, a third of the diameter for a ball)
+  * is under \a thickness. Removing one fills the void; returns the number removed. */
+std::size_t removeThinCavities (IndexedMesh& mesh, double thickness);
+/** \brief The thin cavities of removeThinCavities among the \a components labelled by
+  * labelComponents (1: thin cavity). */
+std::vector<char> thinCavities (const IndexedMesh& mesh, const std::vector<int>& triangle_label,
+                                std::size_t components, double thickness);
+
 /** \brief Length of the diagonal of the axis-aligned bounding box of the vertices that triangles
   * reference (0 without triangles): the length unit of the benchmark's metrics and of the
   * sampler's noise and hole sizes. */

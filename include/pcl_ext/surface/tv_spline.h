@@ -100,6 +100,10 @@ public:
   /** \brief Remove mesh components no input point supports (spurious sheets). Default true. */
   void setRemoveUnsupportedComponents (bool on) { params_.remove_unsupported = on; }
   bool getRemoveUnsupportedComponents () const { return params_.remove_unsupported; }
+  /** \brief Fill closed cavities thinner on average than a spline cell (TVSplineParameters::
+    * fill_thin_cavities: a gap sealed at its rim). Default true. */
+  void setFillThinCavities (bool on) { params_.fill_thin_cavities = on; }
+  bool getFillThinCavities () const { return params_.fill_thin_cavities; }
   /** \brief Drop outliers (isolated points and tiny clusters, pcl_ext::detail::findOutliers)
     * before the fit; the count is getLastResult ().outliers_removed. Default true. */
   void setRemoveOutliers (bool on) { params_.remove_outliers = on; }

@@ -112,6 +112,13 @@ struct HierarchicalBSpline
   std::size_t storedCoefficients () const;
 };
 
+/** Mean thickness (2 |volume| / area), in cells of the uniform finest level, under which a closed
+  * cavity is filled (TVSplineParameters::fill_thin_cavities): a void thinner than the cell the
+  * spline's zero set is fitted at is a gap it sealed, not one it resolves. Measured on the
+  * unit tests' sphereWithVoid (a flat void of 0.7 / 1.0 / 1.5 cells reads 0.69 - 0.71 / 0.95 -
+  * 1.00 / 1.38 - 1.43 at 32 and 48 cells); the sealed gap of the corpus reads 0.30. */
+constexpr double kThinCavityCells = 1.0;
+
 /** \brief Parameters of the TVSpline fit, in the unit frame (longest side of the data's bounding
   * box = 1). Defaults follow doc/TV_SPLINE.md section 6 where not measured otherwise. */
 struct TVSplineParameters
@@ -243,6 +250,13 @@ struct TVSplineParameters
   double min_support_fraction = 0.002;
   /** Remove the unsupported components from the mesh. Default true. */
   bool remove_unsupported = true;
+  /** Fill the closed cavities whose mean thickness (removeThinCavities: 2 |volume| / area) is
+    * under kThinCavityCells cells of the uniform finest level (TVSplineResult::thin_cavities):
+    * between walls that close the spline cannot tell an open gap from a closed void, and seals
+    * the rim of a gap (the corpus' sparse homer: the gap between chin and chest closed into a void
+    * 0.3 cells thick, 3.4 long, 43 of its 4 000 samples nearest to it). Scans see surfaces from
+    * outside; false keeps such voids (volume data with real thin cavities). Default true. */
+  bool fill_thin_cavities = true;
   /** Count components and unsupported ones at the coarser levels too (per-level statistics).
     * Default true. */
   bool level_diagnostics = true;
@@ -286,7 +300,8 @@ struct TVSplineLevelStatistics
   /** Components of this level's zero set and how many of them are unsupported (no input point
     * within support_distance cells). Coarser levels: the level's f meshed once per cell for the
     * count only (with level_diagnostics); the finest level: the final mesh, after the removal of
-    * sub-resolution bubbles and before that of the unsupported components. */
+    * sub-resolution bubbles and the filling of thin cavities, before that of the unsupported
+    * components. */
   std::size_t components = 0, unsupported_components = 0;
   std::size_t removed_components = 0; ///< unsupported components removed (finest level only)
   /** A local refinement level (refine_levels): the samples that asked for it (farther than
@@ -312,6 +327,11 @@ struct TVSplineResult
   std::size_t unsupported_components = 0; ///< components with no input point near them (sheets)
   std::size_t removed_components = 0;     ///< of those, removed from the mesh
   std::size_t small_components = 0;       ///< bubbles under two finest cells across, removed
+  /** Cavities (closed components around a void) thinner on average than kThinCavityCells cells
+    * of the uniform finest level and supported by the data (the unsupported ones are sheets),
+    * filled (fill_thin_cavities): a gap the spline sealed at its rim, not a void it resolves. The
+    * PCL class warns. */
+  std::size_t thin_cavities = 0;
   /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
     * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
     * normals (thin parts aside), ~0.5 for randomly flipped ones (orientationDisagreement).

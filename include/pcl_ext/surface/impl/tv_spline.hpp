@@ -134,6 +134,10 @@ pcl::TVSpline<PointNT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nume
   }
   if (result_.normals_inward)
     warn ("the normals point inward: the surface was fitted to the reversed normals (the mesh faces outward)");
+  if (result_.thin_cavities > 0)
+    warn ("filled " + std::to_string (result_.thin_cavities) + " closed " +
+          (result_.thin_cavities == 1 ? "cavity" : "cavities") +
+          " thinner on average than a spline cell (a gap between close walls, sealed at its rim)");
   if (result_.refinement_skipped_bytes > 0.0)
     warn ("the local refinement was skipped: it needed about " +
           std::to_string (static_cast<long long> (std::ceil (result_.refinement_skipped_bytes / 1e6))) +
