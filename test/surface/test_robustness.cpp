@@ -61,6 +61,16 @@ reconstructAt (Reconstructor& r, const CloudPtr& cloud, int resolution)
   return toIndexed (mesh);
 }
 
+/// reconstructAt with one change \a set made to \a lsp's parameters first.
+template <typename CloudPtr, typename Set> IndexedMesh
+reconstructWith (pcl::LevelSetPDE<pcl::PointNormal>& lsp, const CloudPtr& cloud, int resolution, const Set& set)
+{
+  auto p = lsp.getParameters ();
+  set (p);
+  lsp.setParameters (p);
+  return reconstructAt (lsp, cloud, resolution);
+}
+
 void
 expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
 {
@@ -432,10 +442,7 @@ TEST (LevelSetPDE, NarrowHandleHoleStaysOpen)
   for (bool finest : {true, false})
   {
     pcl::LevelSetPDE<pcl::PointNormal> lsp;
-    auto p = lsp.getParameters ();
-    p.winding_finest = finest;
-    lsp.setParameters (p);
-    const IndexedMesh m = reconstructAt (lsp, cloud, 200);
+    const IndexedMesh m = reconstructWith (lsp, cloud, 200, [&] (auto& p) { p.winding_finest = finest; });
     ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
     const auto topo = analyzeMesh (m);
     ASSERT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
@@ -477,10 +484,7 @@ TEST (LevelSetPDE, AHolePunchedByTheFlowIsUndoneByErodingThroughSimplePoints)
   const auto cloud = shape.sample (kCupPoints, kSeed);
   {
     pcl::LevelSetPDE<pcl::PointNormal> lsp;
-    auto p = lsp.getParameters ();
-    p.simple_erosion_retry = false;
-    lsp.setParameters (p);
-    const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+    const IndexedMesh m = reconstructWith (lsp, cloud, kRes, [&] (auto& p) { p.simple_erosion_retry = false; });
     ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
     const auto topo = analyzeMesh (m);
     const auto& r = lsp.getLastResult ();
@@ -510,10 +514,7 @@ TEST (LevelSetPDE, ASplitByTheFlowIsReportedOrUndoneByErodingThroughSimplePoints
   const auto cloud = t::dumbbell (0.02).sample (20000, kSeed);
   {
     pcl::LevelSetPDE<pcl::PointNormal> lsp;
-    auto p = lsp.getParameters ();
-    p.simple_erosion_retry = false;
-    lsp.setParameters (p);
-    const IndexedMesh m = reconstructAt (lsp, cloud, 72);
+    const IndexedMesh m = reconstructWith (lsp, cloud, 72, [&] (auto& p) { p.simple_erosion_retry = false; });
     ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
     const auto topo = analyzeMesh (m);
     const auto& r = lsp.getLastResult ();
@@ -546,10 +547,7 @@ TEST (LevelSetPDE, AHandleTheDataShowsCutByTheFlowIsKeptByErodingThroughSimplePo
   const auto cloud = t::dumbbellLoop (0.5 * kThinRodVoxels * span / kRes).sample (kPoints, kSeed);
   {
     pcl::LevelSetPDE<pcl::PointNormal> lsp;
-    auto p = lsp.getParameters ();
-    p.simple_erosion_on_lost_data = false;
-    lsp.setParameters (p);
-    const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+    const IndexedMesh m = reconstructWith (lsp, cloud, kRes, [&] (auto& p) { p.simple_erosion_on_lost_data = false; });
     ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
     const auto topo = analyzeMesh (m);
     const auto& r = lsp.getLastResult ();
