@@ -71,6 +71,18 @@ reconstructWith (pcl::LevelSetPDE<pcl::PointNormal>& lsp, const CloudPtr& cloud,
   return reconstructAt (lsp, cloud, resolution);
 }
 
+/// LevelSetPDE at its defaults at \a resolution, where the simple-erosion retry must have run and
+/// been kept: \a topo is the mesh's (a fatal failure when the mesh is empty).
+template <typename CloudPtr> void
+expectSimpleRetryKept (pcl::LevelSetPDE<pcl::PointNormal>& lsp, const CloudPtr& cloud, int resolution,
+                       pcl_ext::numerics::MeshTopology& topo)
+{
+  const IndexedMesh m = reconstructAt (lsp, cloud, resolution);
+  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+  topo = analyzeMesh (m);
+  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+}
+
 void
 expectOnShape (const IndexedMesh& mesh, const t::Shape& shape, double cell)
 {
@@ -495,10 +507,10 @@ TEST (LevelSetPDE, AHolePunchedByTheFlowIsUndoneByErodingThroughSimplePoints)
     EXPECT_FALSE (r.simple_retry);
   }
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
-  const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
-  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
-  const auto topo = analyzeMesh (m);
-  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  pcl_ext::numerics::MeshTopology topo;
+  expectSimpleRetryKept (lsp, cloud, kRes, topo);
+  if (HasFatalFailure ())
+    return;
   t::expectClosedManifold (topo, 0);
   EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
 }
@@ -524,10 +536,10 @@ TEST (LevelSetPDE, ASplitByTheFlowIsReportedOrUndoneByErodingThroughSimplePoints
     EXPECT_GT (topo.components, 1u) << "the case no longer splits: pick a thinner tube to keep testing the report";
   }
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
-  const IndexedMesh m = reconstructAt (lsp, cloud, 72);
-  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
-  const auto topo = analyzeMesh (m);
-  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  pcl_ext::numerics::MeshTopology topo;
+  expectSimpleRetryKept (lsp, cloud, 72, topo);
+  if (HasFatalFailure ())
+    return;
   EXPECT_EQ (lsp.getLastResult ().components, 1u);
   t::expectClosedManifold (topo, 0);
 }
@@ -559,10 +571,10 @@ TEST (LevelSetPDE, AHandleTheDataShowsCutByTheFlowIsKeptByErodingThroughSimplePo
     EXPECT_FALSE (r.simple_retry);
   }
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
-  const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
-  ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
-  const auto topo = analyzeMesh (m);
-  EXPECT_TRUE (lsp.getLastResult ().simple_retry);
+  pcl_ext::numerics::MeshTopology topo;
+  expectSimpleRetryKept (lsp, cloud, kRes, topo);
+  if (HasFatalFailure ())
+    return;
   EXPECT_GE (lsp.getLastResult ().sample_coverage, 1.0 - kCoverageTol);
   t::expectClosedManifold (topo, 1);
 }
