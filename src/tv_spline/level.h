@@ -12,8 +12,9 @@
 
 #include <algorithm>
 #include <array>
-#include <tuple>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace pcl_ext {
@@ -74,41 +75,21 @@ public:
     mu_ = p.mu_factor * lambda;
     beta_ = kBeta;
 
-    points_ = &points;
-    // Stencils are computed when used (a stored one takes 204 bytes a point); only the cells here.
-    std::vector<std::array<int, 3>> base (n_);
-    for (std::size_t i = 0; i < n_; ++i)
-      for (int a = 0; a < 3; ++a)
-      {
-        double t;
-        base[i][a] = locate (points[i][a], s.origin[a], s.h, s.cells[a], t);
-      }
-    // Slabs of 4 cells along x: points of slabs two apart never share a coefficient.
-    const int n_slabs = (s.cells[0] + 3) / 4;
-    slabs_.assign (n_slabs, {});
-    for (std::size_t i = 0; i < n_; ++i)
-      slabs_[base[i][0] / 4].push_back (static_cast<int> (i));
-    // Within a slab, points in (y, z, x) cell order: consecutive points share coefficient rows
-    // (the file order is arbitrary; measured 42 % of the fit in the data term before this).
-    for (auto& slab : slabs_)
-      std::sort (slab.begin (), slab.end (), [&] (int u, int v) {
-        const auto& a = base[u];
-        const auto& b = base[v];
-        return std::tie (a[1], a[2], a[0]) < std::tie (b[1], b[2], b[0]);
-      });
-    base.clear ();
-    base.shrink_to_fit ();
+    normals_ = &normals;
+    groupPoints (points);
 
     // Right side of the data part, 2 g = (2 alpha / N) sum D^T n, and the Jacobi diagonal.
     data_rhs_.assign (s.coef.size (), 0.0);
     diag_.assign (s.coef.size (), 0.0);
-    scatterPoints ([&] (std::size_t i, const Stencil& st, double* values) {
-      (void) values;
-      const Eigen::Vector3d& nrm = normals[i];
-      forEach (st, [&] (std::size_t idx, double b, double dx, double dy, double dz) {
-        data_rhs_[idx] += 2.0 * alpha_ / norm_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
-        diag_[idx] += 2.0 / norm_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
-      });
+    forCellsDisjoint ([&] (const DataCell& cell) {
+      for (int q = cell.first; q < cell.first + cell.count; ++q)
+      {
+        const Eigen::Vector3d& nrm = normals[order_[q]];
+        forEach (stencil (cell, q), [&] (std::size_t idx, double b, double dx, double dy, double dz) {
+          data_rhs_[idx] += 2.0 * alpha_ / norm_ * (dx * nrm.x () + dy * nrm.y () + dz * nrm.z ());
+          diag_[idx] += 2.0 / norm_ * (b * b + alpha_ * (dx * dx + dy * dy + dz * dz));
+        });
+      }
     });
     buildBlocks ();
     // TV (and conditioning) part of the Jacobi diagonal, block by block.
@@ -125,7 +106,6 @@ public:
             diag_[at (bl.c0[0] + i, bl.c0[1] + j, bl.c0[2] + k)] += (mu_ + beta_) * w_hat_ * t;
           }
     }
-    normals_ = &normals;
   }
 
   /// Fraction of the cells the level solves on (1 for the whole box).
@@ -188,13 +168,21 @@ public:
   /// E(c) = (1/N) sum f^2 + (alpha/N) sum |grad f - n|^2 (without TV).
   double dataEnergy (const std::vector<double>& c) const
   {
-    return detail::parallelSum<double> (static_cast<long> (n_), 1024, [&] (long b, long e) {
+    return detail::parallelSum<double> (static_cast<long> (cells_.size ()), 64, [&] (long b, long e) {
       double sum = 0.0;
-      for (long i = b; i < e; ++i)
+      for (long ci = b; ci < e; ++ci)
       {
-        Eigen::Vector3d g;
-        const double f = evalPoint (stencil (static_cast<std::size_t> (i)), c, g);
-        sum += f * f + alpha_ * (g - (*normals_)[i]).squaredNorm ();
+        const DataCell& cell = cells_[ci];
+        Rows rows;
+        rowsOf (cell.base, rows);
+        double xl[64];
+        gather (rows, c, xl);
+        for (int q = cell.first; q < cell.first + cell.count; ++q)
+        {
+          Eigen::Vector3d g;
+          const double f = evalLocal (stencil (cell, q), xl, g);
+          sum += f * f + alpha_ * (g - (*normals_)[order_[q]]).squaredNorm ();
+        }
       }
       return sum;
     }) / norm_;
@@ -224,17 +212,91 @@ private:
     }
   }
 
-  /// The basis functions of point i (cell, values, derivatives in space).
-  Stencil stencil (std::size_t i) const
+  /// The points of one cell of the level (order_[first .. first + count)) and its first
+  /// coefficient per axis.
+  struct DataCell
+  {
+    int base[3];
+    int first, count;
+  };
+
+  /// Sorts the points by cell, cells in tiles of kTile x kTile cells across (x, y) (columns along
+  /// z): tiles of one colour (the parities of the tile coordinates) share no coefficient, since
+  /// a cell reaches 4 coefficients per axis (kTile + 3 <= 2 kTile). Within a tile the cells run
+  /// in (x, y, z) order, so consecutive cells share coefficient rows.
+  void groupPoints (const std::vector<Eigen::Vector3d>& points)
+  {
+    const int* cells = s_.cells.data ();
+    const int tiles_y = (cells[1] + kTile - 1) / kTile;
+    std::vector<std::uint64_t> key (n_);
+    t_.resize (n_);
+    for (std::size_t i = 0; i < n_; ++i)
+    {
+      int c[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        double t;
+        c[a] = locate (points[i][a], s_.origin[a], s_.h, cells[a], t);
+        t_[i][a] = static_cast<float> (t);
+      }
+      const std::uint64_t tile = static_cast<std::uint64_t> (c[0] / kTile) * tiles_y + c[1] / kTile;
+      const std::uint64_t cell = (static_cast<std::uint64_t> (c[0]) * cells[1] + c[1]) * cells[2] + c[2];
+      key[i] = tile * static_cast<std::uint64_t> (cells[0]) * cells[1] * cells[2] + cell;
+    }
+    order_.resize (n_);
+    for (std::size_t i = 0; i < n_; ++i)
+      order_[i] = static_cast<int> (i);
+    std::sort (order_.begin (), order_.end (), [&] (int u, int v) { return key[u] < key[v]; });
+    // t_ in the sorted order.
+    std::vector<std::array<float, 3>> sorted (n_);
+    for (std::size_t q = 0; q < n_; ++q)
+      sorted[q] = t_[order_[q]];
+    t_.swap (sorted);
+    sorted = {};
+    const std::uint64_t n_cells = static_cast<std::uint64_t> (cells[0]) * cells[1] * cells[2];
+    cells_.clear ();
+    std::vector<int> tile_first;
+    std::vector<std::uint64_t> tile_id;
+    for (std::size_t q = 0; q < n_;)
+    {
+      const std::uint64_t k = key[order_[q]];
+      std::size_t e = q + 1;
+      while (e < n_ && key[order_[e]] == k)
+        ++e;
+      const std::uint64_t tile = k / n_cells, cell = k % n_cells;
+      if (tile_id.empty () || tile_id.back () != tile)
+      {
+        tile_id.push_back (tile);
+        tile_first.push_back (static_cast<int> (cells_.size ()));
+      }
+      DataCell dc;
+      dc.base[2] = static_cast<int> (cell % cells[2]);
+      dc.base[1] = static_cast<int> ((cell / cells[2]) % cells[1]);
+      dc.base[0] = static_cast<int> (cell / (static_cast<std::uint64_t> (cells[2]) * cells[1]));
+      dc.first = static_cast<int> (q);
+      dc.count = static_cast<int> (e - q);
+      cells_.push_back (dc);
+      q = e;
+    }
+    tile_first.push_back (static_cast<int> (cells_.size ()));
+    for (auto& list : tiles_by_colour_)
+      list.clear ();
+    for (std::size_t t = 0; t + 1 < tile_first.size (); ++t)
+    {
+      const int tx = static_cast<int> (tile_id[t] / tiles_y), ty = static_cast<int> (tile_id[t] % tiles_y);
+      tiles_by_colour_[(tx & 1) | ((ty & 1) << 1)].push_back ({tile_first[t], tile_first[t + 1]});
+    }
+  }
+
+  /// The basis functions of the q-th point (in order_) of \a cell: values, derivatives in space.
+  Stencil stencil (const DataCell& cell, int q) const
   {
     Stencil st;
-    const Eigen::Vector3d& x = (*points_)[i];
     for (int a = 0; a < 3; ++a)
     {
-      double t;
-      st.base[a] = locate (x[a], s_.origin[a], s_.h, s_.cells[a], t);
-      basisValues (t, st.w[a]);
-      basisDerivatives (t, st.d[a]);
+      st.base[a] = cell.base[a];
+      basisValues (t_[q][a], st.w[a]);
+      basisDerivatives (t_[q][a], st.d[a]);
       for (double& v : st.d[a])
         v /= s_.h;
     }
@@ -255,26 +317,28 @@ private:
       }
   }
 
-  /// Positions of a point's 64 coefficients, rows (a, b) of four along z.
+  /// Positions of a cell's 64 coefficients, rows (a, b) of four along z.
   struct Rows
   {
     std::size_t r[4][4][4];
   };
-  void rowsOf (const Stencil& st, Rows& rows) const
+  void rowsOf (const int* base, Rows& rows) const
   {
     for (int a = 0; a < 4; ++a)
       for (int b = 0; b < 4; ++b)
-        zrow (st.base[0] + a, st.base[1] + b, st.base[2], rows.r[a][b]);
+        zrow (base[0] + a, base[1] + b, base[2], rows.r[a][b]);
+  }
+  /// local[(a * 4 + b) * 4 + k] = c at rows.r[a][b][k].
+  static void gather (const Rows& rows, const std::vector<double>& c, double* local)
+  {
+    const std::size_t* r = &rows.r[0][0][0];
+    for (int i = 0; i < 64; ++i)
+      local[i] = c[r[i]];
   }
 
-  /// f and grad f at a point, by sum factorisation (z, then y, then x: 190 products, not 450).
-  double evalPoint (const Stencil& st, const std::vector<double>& c, Eigen::Vector3d& g) const
-  {
-    Rows rows;
-    rowsOf (st, rows);
-    return evalPoint (st, rows, c, g);
-  }
-  double evalPoint (const Stencil& st, const Rows& rows, const std::vector<double>& c, Eigen::Vector3d& g) const
+  /// f and grad f at a point from its cell's 64 coefficients (gather), by sum factorisation
+  /// (z, then y, then x: 190 products, not 450).
+  static double evalLocal (const Stencil& st, const double* local, Eigen::Vector3d& g)
   {
     double f = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
     for (int a = 0; a < 4; ++a)
@@ -282,8 +346,7 @@ private:
       double t00 = 0.0, t10 = 0.0, t01 = 0.0;
       for (int b = 0; b < 4; ++b)
       {
-        const std::size_t* r = rows.r[a][b];
-        const double row[4] = {c[r[0]], c[r[1]], c[r[2]], c[r[3]]};
+        const double* row = local + (a * 4 + b) * 4;
         const double s0 = st.w[2][0] * row[0] + st.w[2][1] * row[1] + st.w[2][2] * row[2] + st.w[2][3] * row[3];
         const double s1 = st.d[2][0] * row[0] + st.d[2][1] * row[1] + st.d[2][2] * row[2] + st.d[2][3] * row[3];
         t00 += st.w[1][b] * s0;
@@ -299,36 +362,30 @@ private:
     return f;
   }
 
-  /// y += cf * B + cg . D at the point's 64 coefficients (the transpose of evalPoint).
-  void scatterPoint (const Stencil& st, const Rows& rows, double cf, const Eigen::Vector3d& cg, std::vector<double>& y) const
+  /// local += cf * B + cg . D at the point's 64 coefficients (the transpose of evalLocal).
+  static void scatterLocal (const Stencil& st, double cf, const Eigen::Vector3d& cg, double* local)
   {
     for (int a = 0; a < 4; ++a)
     {
       const double ax = cf * st.w[0][a] + cg.x () * st.d[0][a], bx = cg.y () * st.w[0][a], cx = cg.z () * st.w[0][a];
       for (int b = 0; b < 4; ++b)
       {
-        const std::size_t* r = rows.r[a][b];
+        double* row = local + (a * 4 + b) * 4;
         const double u = ax * st.w[1][b] + bx * st.d[1][b], v = cx * st.w[1][b];
         for (int k = 0; k < 4; ++k)
-          y[r[k]] += u * st.w[2][k] + v * st.d[2][k];
+          row[k] += u * st.w[2][k] + v * st.d[2][k];
       }
     }
   }
 
-  /// body(i, stencil, scratch) for every point, slabs two apart in parallel (no write conflicts).
-  template <typename F> void scatterPoints (const F& body) const
+  /// body(cell) for every cell with points, tiles of one colour in parallel (no write conflicts).
+  template <typename F> void forCellsDisjoint (const F& body) const
   {
-    for (int phase = 0; phase < 2; ++phase)
-    {
-      const long half = (static_cast<long> (slabs_.size ()) + 1 - phase) / 2;
-      detail::parallelFor (half, [&] (long h) {
-        const std::size_t sl = static_cast<std::size_t> (2 * h + phase);
-        if (sl >= slabs_.size ())
-          return;
-        for (int i : slabs_[sl])
-          body (static_cast<std::size_t> (i), stencil (static_cast<std::size_t> (i)), nullptr);
+    for (const auto& list : tiles_by_colour_)
+      detail::parallelFor (static_cast<long> (list.size ()), [&] (long t) {
+        for (int ci = list[t].first; ci < list[t].second; ++ci)
+          body (cells_[ci]);
       }, 1);
-    }
   }
 
   /// y = A x = 2 H x + (mu + beta) w sum_d (kron) x for the level's energy. Only the coefficients
@@ -361,13 +418,23 @@ private:
         w.t[5][i] = k * (w.t[5][i] + w.t[6][i] + w.t[7][i]);
       scatterAdd (bl, w.t[5], y);
     });
-    // Data part, 2 H x.
-    scatterPoints ([&] (std::size_t, const Stencil& st, double*) {
+    // Data part, 2 H x, cell by cell: the cell's coefficients gathered once for its points.
+    const double cf = 2.0 / norm_, cg = 2.0 * alpha_ / norm_;
+    forCellsDisjoint ([&] (const DataCell& cell) {
       Rows rows;
-      rowsOf (st, rows);
-      Eigen::Vector3d g;
-      const double f = evalPoint (st, rows, x, g);
-      scatterPoint (st, rows, 2.0 / norm_ * f, 2.0 * alpha_ / norm_ * g, y);
+      rowsOf (cell.base, rows);
+      double xl[64], yl[64] = {};
+      gather (rows, x, xl);
+      for (int q = cell.first; q < cell.first + cell.count; ++q)
+      {
+        const Stencil st = stencil (cell, q);
+        Eigen::Vector3d g;
+        const double f = evalLocal (st, xl, g);
+        scatterLocal (st, cf * f, cg * g, yl);
+      }
+      const std::size_t* r = &rows.r[0][0][0];
+      for (int i = 0; i < 64; ++i)
+        y[r[i]] += yl[i];
     });
   }
 
@@ -664,8 +731,12 @@ private:
     std::sort (touched_list_.begin (), touched_list_.end ());
   }
 
-  const std::vector<Eigen::Vector3d>* points_ = nullptr;
-  std::vector<std::vector<int>> slabs_;
+  /// cells per tile side across (x, y) for the data term's parallel scatter (>= 3; see groupPoints)
+  static constexpr int kTile = 3;
+  std::vector<int> order_;                 ///< point indices, cell by cell
+  std::vector<std::array<float, 3>> t_;    ///< local coordinates in the cell of order_[q]
+  std::vector<DataCell> cells_;            ///< the cells with points, tile by tile
+  std::vector<std::pair<int, int>> tiles_by_colour_[4]; ///< cells_ ranges of the tiles, per colour
   std::vector<double> data_rhs_, diag_;
 };
 
