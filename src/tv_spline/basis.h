@@ -16,11 +16,13 @@ namespace detail {
 inline void
 basisValues (double t, double* b)
 {
+  // Products by 1/6, not divisions (the fit evaluates this for every point in every PCG iteration).
+  constexpr double sixth = 1.0 / 6.0;
   const double s = 1.0 - t, t2 = t * t, t3 = t2 * t;
-  b[0] = s * s * s / 6.0;
-  b[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0;
-  b[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0;
-  b[3] = t3 / 6.0;
+  b[0] = s * s * s * sixth;
+  b[1] = (3.0 * t3 - 6.0 * t2 + 4.0) * sixth;
+  b[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * sixth;
+  b[3] = t3 * sixth;
 }
 
 /// Derivatives with respect to t (divide by h for space).

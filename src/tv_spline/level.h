@@ -76,7 +76,9 @@ public:
     beta_ = kBeta;
 
     normals_ = &normals;
+    inv_h_ = 1.0 / s.h;
     groupPoints (points);
+    buildDenseCells ();
 
     // Right side of the data part, 2 g = (2 alpha / N) sum D^T n, and the Jacobi diagonal.
     data_rhs_.assign (s.coef.size (), 0.0);
@@ -218,6 +220,7 @@ private:
   {
     int base[3];
     int first, count;
+    int dense; ///< slot of the cell's matrix in dense_ (units of kPacked), -1: point by point
   };
 
   /// Sorts the points by cell, cells in tiles of kTile x kTile cells across (x, y) (columns along
@@ -275,6 +278,7 @@ private:
       dc.base[0] = static_cast<int> (cell / (static_cast<std::uint64_t> (cells[2]) * cells[1]));
       dc.first = static_cast<int> (q);
       dc.count = static_cast<int> (e - q);
+      dc.dense = -1;
       cells_.push_back (dc);
       q = e;
     }
@@ -298,7 +302,7 @@ private:
       basisValues (t_[q][a], st.w[a]);
       basisDerivatives (t_[q][a], st.d[a]);
       for (double& v : st.d[a])
-        v /= s_.h;
+        v *= inv_h_;
     }
     return st;
   }
@@ -378,6 +382,67 @@ private:
     }
   }
 
+  /// The data part of the operator of every cell with at least kDenseCellPoints points, as one
+  /// symmetric 64 x 64 matrix (upper triangle, packed): (2 / N) sum over its points of
+  /// B B^T + alpha (Dx Dx^T + Dy Dy^T + Dz Dz^T). A product with it costs what about 18 points
+  /// cost one by one, its assembly what 37 applications of one point do; coarse levels hold up to
+  /// hundreds of points a cell (clean elephant at 16 cells: 100 on average).
+  void buildDenseCells ()
+  {
+    std::vector<int> dense;
+    for (std::size_t ci = 0; ci < cells_.size (); ++ci)
+      if (cells_[ci].count >= kDenseCellPoints)
+      {
+        cells_[ci].dense = static_cast<int> (dense.size ());
+        dense.push_back (static_cast<int> (ci));
+      }
+    dense_.assign (dense.size () * kPacked, 0.0);
+    const double sb = 2.0 / norm_, sd = 2.0 * alpha_ / norm_;
+    detail::parallelFor (static_cast<long> (dense.size ()), [&] (long di) {
+      const DataCell& cell = cells_[dense[di]];
+      double* h = dense_.data () + static_cast<std::size_t> (di) * kPacked;
+      double v[4][64];
+      for (int q = cell.first; q < cell.first + cell.count; ++q)
+      {
+        const Stencil st = stencil (cell, q);
+        for (int a = 0; a < 4; ++a)
+          for (int b = 0; b < 4; ++b)
+            for (int k = 0; k < 4; ++k)
+            {
+              const int i = (a * 4 + b) * 4 + k;
+              v[0][i] = st.w[0][a] * st.w[1][b] * st.w[2][k];
+              v[1][i] = st.d[0][a] * st.w[1][b] * st.w[2][k];
+              v[2][i] = st.w[0][a] * st.d[1][b] * st.w[2][k];
+              v[3][i] = st.w[0][a] * st.w[1][b] * st.d[2][k];
+            }
+        std::size_t e = 0;
+        for (int i = 0; i < 64; ++i)
+        {
+          const double b0 = sb * v[0][i], b1 = sd * v[1][i], b2 = sd * v[2][i], b3 = sd * v[3][i];
+          for (int j = i; j < 64; ++j)
+            h[e++] += b0 * v[0][j] + b1 * v[1][j] + b2 * v[2][j] + b3 * v[3][j];
+        }
+      }
+    }, 1);
+  }
+
+  /// local_y += H local_x with a cell's packed symmetric matrix.
+  static void denseProduct (const double* h, const double* x, double* y)
+  {
+    for (int i = 0; i < 64; ++i)
+    {
+      double acc = h[0] * x[i];
+      const double xi = x[i];
+      for (int j = i + 1; j < 64; ++j)
+      {
+        acc += h[j - i] * x[j];
+        y[j] += h[j - i] * xi;
+      }
+      y[i] += acc;
+      h += 64 - i;
+    }
+  }
+
   /// body(cell) for every cell with points, tiles of one colour in parallel (no write conflicts).
   template <typename F> void forCellsDisjoint (const F& body) const
   {
@@ -425,13 +490,16 @@ private:
       rowsOf (cell.base, rows);
       double xl[64], yl[64] = {};
       gather (rows, x, xl);
-      for (int q = cell.first; q < cell.first + cell.count; ++q)
-      {
-        const Stencil st = stencil (cell, q);
-        Eigen::Vector3d g;
-        const double f = evalLocal (st, xl, g);
-        scatterLocal (st, cf * f, cg * g, yl);
-      }
+      if (cell.dense >= 0)
+        denseProduct (dense_.data () + static_cast<std::size_t> (cell.dense) * kPacked, xl, yl);
+      else
+        for (int q = cell.first; q < cell.first + cell.count; ++q)
+        {
+          const Stencil st = stencil (cell, q);
+          Eigen::Vector3d g;
+          const double f = evalLocal (st, xl, g);
+          scatterLocal (st, cf * f, cg * g, yl);
+        }
       const std::size_t* r = &rows.r[0][0][0];
       for (int i = 0; i < 64; ++i)
         y[r[i]] += yl[i];
@@ -571,6 +639,7 @@ private:
   double alpha_;
   const std::vector<Eigen::Vector3d>* normals_ = nullptr;
   double w_hat_ = 0.0, lambda_ = 0.0, mu_ = 0.0, beta_ = 0.0;
+  double inv_h_ = 1.0; ///< 1 / cell size
   /// 1-D Gauss, mass and stiffness matrices of a run of nc cells (the same for every run of nc
   /// cells: the knots are uniform).
   struct Axis
@@ -737,6 +806,10 @@ private:
   std::vector<std::array<float, 3>> t_;    ///< local coordinates in the cell of order_[q]
   std::vector<DataCell> cells_;            ///< the cells with points, tile by tile
   std::vector<std::pair<int, int>> tiles_by_colour_[4]; ///< cells_ ranges of the tiles, per colour
+  /// points in a cell from which its data term is one assembled matrix (buildDenseCells)
+  static constexpr int kDenseCellPoints = 32;
+  static constexpr int kPacked = 64 * 65 / 2; ///< entries of a packed symmetric 64 x 64 matrix
+  std::vector<double> dense_;              ///< the cells' matrices, kPacked per dense cell
   std::vector<double> data_rhs_, diag_;
 };
 
