@@ -373,7 +373,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
                  {"K", "neighbours of the PCA normals (default " + n (nd.k_neighbors) + ")"});
   parser.addNote ("TVSpline needs oriented normals: when the input has none (or -no_normals) they are estimated by PCA "
                   "(pcl::NormalEstimationOMP) and oriented outward by a coarse pcl::LevelSetPDE field (resolution " +
-                  n (nd.field_resolution) + "); normals the input has are used as given unless -orient_normals.");
+                  n (nd.field_resolution) + ", again at its automatic resolution when that one leaves more than 20 % of the "
+                  "points off its surface); normals the input has are used as given unless -orient_normals.");
 
   std::vector<std::string> files;
   std::string error;
@@ -780,7 +781,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
   if (source != NormalSource::input)
     o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
       << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "
-      << opt.normals.field_resolution << ", min agreement " << opt.normals.min_agreement << "\n";
+      << opt.normals.field_resolution << (opt.normals.refine_field ? " (automatic where it misses data)" : "")
+      << ", min agreement " << opt.normals.min_agreement << "\n";
   std::cout << o.str () << std::flush;
 }
 
@@ -825,7 +827,9 @@ pcl::PointCloud<pcl::PointNormal>::Ptr prepareNormals (const Options& opt, const
     std::ostringstream o;
     o << "normals:    " << (source == NormalSource::estimate ? "estimated" : "re-oriented") << " for "
       << r.output_points << " points (" << r.estimated << " by PCA), oriented: " << r.oriented_by_field
-      << " by the field, " << r.propagated << " propagated, " << r.unresolved << " unresolved; " << r.flipped
+      << " by the field (resolution " << r.field_resolution
+      << (r.field_refined ? ", automatic: the one at " + std::to_string (no.field_resolution) + " missed part of the data" : "")
+      << "), " << r.propagated << " propagated, " << r.unresolved << " unresolved; " << r.flipped
       << " flipped\n"
       << "            " << r.invalid_pca << " PCA normals zero or NaN (" << r.replaced_by_field
       << " set to the field gradient, " << r.dropped << " points dropped), " << r.non_finite_points

@@ -256,11 +256,13 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
     report.values.push_back ({"normals_flipped", static_cast<double> (orientation.flipped)});
     report.values.push_back ({"normals_unresolved", static_cast<double> (orientation.unresolved)});
     report.values.push_back ({"normals_seeded", static_cast<double> (orientation.seeded)}); // > 0: the field failed
+    report.values.push_back ({"normals_field_resolution", static_cast<double> (orientation.field_resolution)});
+    report.values.push_back ({"normals_field_coverage", orientation.field_coverage});
   }
   std::ostringstream s;
   s << (source == pcl_ext::NormalSource::input    ? "input normals"
-        : source == pcl_ext::NormalSource::orient ? "input normals, invalid ones estimated, all re-oriented by a LevelSetPDE field at 128"
-                                                  : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128")
+        : source == pcl_ext::NormalSource::orient ? "input normals, invalid ones estimated, all re-oriented by a LevelSetPDE field at 128 (automatic where it misses data)"
+                                                  : "normals estimated (k 16) and oriented by a LevelSetPDE field at 128 (automatic where it misses data)")
     << ", resolution " << (tvs.getResolution () > 0 ? std::to_string (tvs.getResolution ()) : "automatic (max " + std::to_string (tvs.getMaxResolution ()) + ")") << ", levels " << tvs.getLevels ()
     << ", refine levels " << tvs.getRefineLevels () << " (distance " << tvs.getRefineDistance () << " cells)"
     << ", iterations " << tvs.getIterationsCoarse () << "," << tvs.getIterationsFine ()

@@ -62,6 +62,8 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
     return fail (error, "normal estimation: threads must be >= 0");
   if (opts.field_resolution < 16 || opts.field_resolution > 1024)
     return fail (error, "normal orientation: field resolution must be in [16, 1024]");
+  if (!(opts.refine_field_coverage >= 0.0 && opts.refine_field_coverage <= 1.0))
+    return fail (error, "normal orientation: refine field coverage must be in [0, 1]");
   if (!(opts.min_agreement >= 0.0 && opts.min_agreement < 1.0))
     return fail (error, "normal orientation: min agreement must be in [0, 1)");
   if (xyz_in.empty ())
@@ -140,23 +142,50 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
 
   // 2. The coarse signed field (negative inside); it needs no normals.
   start = Clock::now ();
-  pcl::LevelSetPDE<pcl::PointXYZ> lsp;
-  lsp.setInputCloud (cloud);
-  lsp.setResolution (opts.field_resolution);
-  if (opts.field_levels > 0)
-    lsp.setLevels (opts.field_levels);
-  lsp.setUseNormals (false);
-  if (opts.progress)
-    lsp.setProgressCallback ([&report] (double f, const std::string&) { return report (0.1 + 0.8 * f); });
+  const auto run_field = [&] (pcl::LevelSetPDE<pcl::PointXYZ>& ls, int resolution, double from, double span,
+                              pcl::PolygonMesh& mesh) {
+    ls.setInputCloud (cloud);
+    ls.setResolution (resolution);
+    if (opts.field_levels > 0)
+      ls.setLevels (opts.field_levels);
+    ls.setUseNormals (false);
+    if (opts.progress)
+      ls.setProgressCallback ([&report, from, span] (double f, const std::string&) { return report (from + span * f); });
+    ls.reconstruct (mesh);
+    return !mesh.polygons.empty () && !ls.getImplicitField ().empty ();
+  };
+  pcl::LevelSetPDE<pcl::PointXYZ> lsp, fine;
   pcl::PolygonMesh coarse;
-  lsp.reconstruct (coarse);
-  res.field_seconds = secondsSince (start);
+  const bool have_field = run_field (lsp, opts.field_resolution, 0.1, 0.4, coarse);
   if (lsp.getLastResult ().cancelled)
     return cancelled ();
-  const bool have_field = !coarse.polygons.empty () && !lsp.getImplicitField ().empty ();
   if (!have_field)
     res.field_error = lsp.getLastError ().empty () ? std::string ("no surface") : lsp.getLastError ();
-  const pcl_ext::numerics::ImplicitField field = lsp.getImplicitField ();
+  const pcl::LevelSetPDE<pcl::PointXYZ>* used = &lsp;
+  res.field_resolution = have_field ? lsp.getUsedResolution () : 0;
+  res.field_coverage = have_field ? lsp.getLastResult ().sample_coverage : 0.0;
+  // 2b. A field whose surface leaves much of the data off it (refine_field_coverage: parts thinner
+  // than its cells pinched off) orients the points on those parts by propagation alone, across
+  // thin walls: run it again at the resolution the samples ask for (LevelSetPDE's automatic
+  // choice) and keep that field when its surface passes by more of the points.
+  if (opts.refine_field && have_field && res.field_coverage < opts.refine_field_coverage)
+  {
+    pcl::PolygonMesh mesh;
+    const bool ok = run_field (fine, 0, 0.5, 0.4, mesh);
+    if (fine.getLastResult ().cancelled)
+      return cancelled ();
+    res.refined_field_resolution = fine.getUsedResolution ();
+    res.refined_field_coverage = ok ? fine.getLastResult ().sample_coverage : 0.0;
+    if (ok && res.refined_field_coverage > res.field_coverage)
+    {
+      used = &fine;
+      res.field_resolution = res.refined_field_resolution;
+      res.field_coverage = res.refined_field_coverage;
+      res.field_refined = true;
+    }
+  }
+  res.field_seconds = secondsSince (start);
+  const pcl_ext::numerics::ImplicitField field = used->getImplicitField ();
 
   // 3. The field's verdict per point.
   start = Clock::now ();

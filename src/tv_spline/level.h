@@ -392,10 +392,20 @@ private:
     std::vector<int> dense;
     for (std::size_t ci = 0; ci < cells_.size (); ++ci)
       if (cells_[ci].count >= kDenseCellPoints)
-      {
-        cells_[ci].dense = static_cast<int> (dense.size ());
         dense.push_back (static_cast<int> (ci));
-      }
+    // Within kDenseBaseBytes + kDenseBytesPerPoint a point of the level, the fullest cells first
+    // (they gain most): 10^7 points at 128 cells would otherwise hold ~50 000 of them, 0.8 GB.
+    const std::size_t budget = static_cast<std::size_t> (kDenseBaseBytes + kDenseBytesPerPoint * static_cast<double> (n_)) /
+                               (kPacked * sizeof (double));
+    if (dense.size () > budget)
+    {
+      std::nth_element (dense.begin (), dense.begin () + static_cast<long> (budget), dense.end (),
+                        [&] (int u, int v) { return cells_[u].count > cells_[v].count; });
+      dense.resize (budget);
+      std::sort (dense.begin (), dense.end ());
+    }
+    for (std::size_t di = 0; di < dense.size (); ++di)
+      cells_[dense[di]].dense = static_cast<int> (di);
     dense_.assign (dense.size () * kPacked, 0.0);
     const double sb = 2.0 / norm_, sd = 2.0 * alpha_ / norm_;
     detail::parallelFor (static_cast<long> (dense.size ()), [&] (long di) {
@@ -808,6 +818,9 @@ private:
   std::vector<std::pair<int, int>> tiles_by_colour_[4]; ///< cells_ ranges of the tiles, per colour
   /// points in a cell from which its data term is one assembled matrix (buildDenseCells)
   static constexpr int kDenseCellPoints = 32;
+  /// memory of the level's cell matrices at most: 16 MB and 16 bytes a point (10^6 points: 32 MB)
+  static constexpr double kDenseBaseBytes = 16e6;
+  static constexpr double kDenseBytesPerPoint = 16.0;
   static constexpr int kPacked = 64 * 65 / 2; ///< entries of a packed symmetric 64 x 64 matrix
   std::vector<double> dense_;              ///< the cells' matrices, kPacked per dense cell
   std::vector<double> data_rhs_, diag_;

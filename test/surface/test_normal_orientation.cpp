@@ -2,6 +2,7 @@
 #include "shapes.h"
 
 #include <pcl_ext/surface/normal_orientation.h>
+#include <pcl_ext/surface/vertex_attributes.h> // kIncompleteCoverage
 
 #include <gtest/gtest.h>
 
@@ -32,6 +33,10 @@ constexpr int kTorusPoints = 6000;
 constexpr int kPlatePoints = 20000;
 constexpr double kPlateHalfThickness = 0.05; ///< 0.04 thick: about two spacings of 20 000 samples
 constexpr std::uint32_t kSeed = 7;
+constexpr int kFinPoints = 20000;
+constexpr double kFinSphereRadius = 0.5;
+constexpr double kFinHalfThickness = 0.03;   ///< 0.06 thick: one cell of a field at 32 over the fin's 1.8
+constexpr int kCoarseFieldResolution = 32;
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 struct Accuracy
@@ -127,6 +132,7 @@ TEST (NormalOrientation, PropagationDoesNotCrossAThinPlate)
   const t::Shape shape = t::box (Eigen::Vector3d (1.0, 1.0, kPlateHalfThickness));
   const auto truth = shape.sample (kPlatePoints, kSeed);
   pcl_ext::NormalOrientationOptions opts;
+  opts.refine_field = false; // the field at the samples' resolution holds the plate: 65 points propagated
   pcl::PointCloud<pcl::PointNormal> out;
   pcl_ext::NormalOrientationResult r;
   std::string error;
@@ -136,6 +142,37 @@ TEST (NormalOrientation, PropagationDoesNotCrossAThinPlate)
   EXPECT_GE (a.outward_share, kMinOutwardShare);
   std::cout << "[          ] plate: by field " << r.oriented_by_field
             << ", propagated " << r.propagated << ", outward " << 100.0 * a.outward_share << " %\n";
+}
+
+TEST (NormalOrientation, AFieldThatMissesAThinPartIsComputedAgainAtTheSamplesResolution)
+{
+  // A fin a cell thick at the field's resolution pinches off that field's surface, and its points
+  // would be oriented by propagation alone; at the resolution 20 000 samples ask for it is a few
+  // cells thick.
+  const t::Shape shape = t::sphereWithFin (kFinSphereRadius, Eigen::Vector3d (0.9, 0.6, kFinHalfThickness));
+  const auto truth = shape.sample (kFinPoints, kSeed);
+  const auto xyz = t::dropNormals (*truth);
+  pcl_ext::NormalOrientationOptions opts;
+  opts.field_resolution = kCoarseFieldResolution;
+  opts.refine_field = false;
+  pcl::PointCloud<pcl::PointNormal> coarse, refined;
+  pcl_ext::NormalOrientationResult r0, r1;
+  std::string error;
+  ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, coarse, opts, &r0), error)) << error;
+  EXPECT_EQ (r0.field_resolution, kCoarseFieldResolution);
+  EXPECT_LT (r0.field_coverage, opts.refine_field_coverage) << "the fin should pinch off at " << kCoarseFieldResolution;
+  EXPECT_FALSE (r0.field_refined);
+  EXPECT_EQ (r0.refined_field_resolution, 0);
+  opts.refine_field = true;
+  ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, refined, opts, &r1), error)) << error;
+  EXPECT_TRUE (r1.field_refined);
+  EXPECT_GT (r1.field_resolution, kCoarseFieldResolution);
+  EXPECT_GE (r1.field_coverage, pcl_ext::kIncompleteCoverage);
+  const Accuracy a0 = accuracy (coarse, *truth), a1 = accuracy (refined, *truth);
+  EXPECT_GE (a1.outward_share, kMinOutwardShare);
+  std::cout << "[          ] fin: field " << r0.field_resolution << " covers " << 100.0 * r0.field_coverage
+            << " %, outward " << 100.0 * a0.outward_share << " %; field " << r1.field_resolution << " covers "
+            << 100.0 * r1.field_coverage << " %, outward " << 100.0 * a1.outward_share << " %\n";
 }
 
 TEST (NormalOrientation, AnOpenScanIsOrientedWithoutAField)
@@ -296,6 +333,11 @@ TEST (NormalOrientation, BadInputIsRejected)
   error.clear ();
   EXPECT_FALSE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, out, bad_k, nullptr), error));
   EXPECT_FALSE (error.empty ());
+  pcl_ext::NormalOrientationOptions bad_coverage;
+  bad_coverage.refine_field_coverage = 1.5;
+  error.clear ();
+  EXPECT_FALSE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, out, bad_coverage, nullptr), error));
+  EXPECT_NE (error.find ("coverage"), std::string::npos) << error;
 
   // orientNormals leaves the cloud alone on failure.
   auto small = *t::sphere ().sample (5, kSeed);
