@@ -594,6 +594,8 @@ runNotes (const Run& run)
   }
   if (run.report.count ("simple_retry") && value ("simple_retry") > 0)
     notes += ", simple-erosion retry";
+  if (run.report.count ("unsmoothed_retry") && value ("unsmoothed_retry") > 0)
+    notes += ", unsmoothed retry";
   if (run.report.count ("kept_voxels") && value ("kept_voxels") > 0)
     notes += ", kept " + format ("%.0f", value ("kept_voxels")) + " voxels";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)

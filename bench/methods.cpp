@@ -131,6 +131,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"initial_euler", static_cast<double> (r.initial_euler)},
                    {"coarse_retry", r.coarse_retry ? 1.0 : 0.0},
                    {"simple_retry", r.simple_retry ? 1.0 : 0.0},
+                   {"unsmoothed_retry", r.unsmoothed_retry ? 1.0 : 0.0},
                    {"resolution", static_cast<double> (ls.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},
                    {"memory_before_mb", before / 1e6},

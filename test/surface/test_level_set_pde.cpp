@@ -364,6 +364,38 @@ TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
   EXPECT_LT (ea, 0.5 * eb) << "smoothing must at least halve the error";
 }
 
+TEST (LevelSetPDE, ASmoothingThatLosesAThinPartGivesWayToTheUnsmoothedInput)
+{
+  // A fin about one sample spacing thick: the noise estimate reads its two faces as noise, the
+  // automatic MLS smoothing flattens them into one sheet and the flow loses the fin (the corpus'
+  // sparse rotor and coupling); the unsmoothed input holds it, and is kept.
+  // 48 cells: the fin (0.03 thick, 0.8 voxels) holds unsmoothed; at 64 the flow punches holes in
+  // it between samples 1.3 voxels apart (chi -14), the retry is kept all the same.
+  constexpr int kRes = 48, kThinFinPoints = 6000;
+  constexpr double kFinHalf = 0.015; // about 0.4 of the spacing of 6 000 samples here (0.037)
+  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, kFinHalf));
+  const auto cloud = shape.sample (kThinFinPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> retried, smoothed;
+  smoothed.setUnsmoothedOnLostData (false);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, kRes, retried);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, kRes, smoothed);
+  ASSERT_FALSE (a.empty ()) << retried.getLastError ();
+  ASSERT_FALSE (b.empty ()) << smoothed.getLastError ();
+  EXPECT_GT (smoothed.getLastNoise ().ratio (), smoothed.getParameters ().noise_ratio);
+  EXPECT_TRUE (smoothed.getLastSmoothed ());
+  EXPECT_LT (smoothed.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage) << "the smoothing should lose the fin";
+  EXPECT_TRUE (retried.getLastResult ().unsmoothed_retry);
+  EXPECT_FALSE (retried.getLastSmoothed ());
+  EXPECT_GE (retried.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage);
+  expectClosedManifold (analyzeMesh (a), 0);
+  const auto& warnings = retried.getLastWarnings ();
+  EXPECT_TRUE (std::any_of (warnings.begin (), warnings.end (), [] (const std::string& w) {
+    return w.find ("unsmoothed") != std::string::npos;
+  }));
+  std::cout << "[          ] coverage smoothed " << smoothed.getLastResult ().sample_coverage << ", unsmoothed "
+            << retried.getLastResult ().sample_coverage << "; noise ratio " << smoothed.getLastNoise ().ratio () << "\n";
+}
+
 TEST (InputPreparation, ResampledNormalsAreOrientedByTheirSourcePoints)
 {
   // LevelSetPDE's MLS path: the smoothed cloud's PCA normals (either sign) take the side of the

@@ -184,6 +184,11 @@ struct LevelSetPDEParameters
   /** MLS search radius in multiples of max(spacing, 3 sigma). Default 2.5. (Below 2 the fit
     * follows the noise; doc/TUNING.md.) */
   double smoothing_radius = 2.5;
+  /** With the automatic smoothing (smoothing -1): when the smoothed input's surface passes within
+    * kCoverageVoxels voxels of fewer than kIncompleteCoverage of the points, the unsmoothed input
+    * is run too and its result kept when it passes by at least kIncompleteCoverage of them
+    * (unsmoothed_retry in the result). Default true (doc/TUNING.md "unsmoothed_on_lost_data"). */
+  bool unsmoothed_on_lost_data = true;
   /** Drop outliers before anything else (in the PCL glue, pcl_ext::detail::findOutliers: points
     * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
     * that strays neither decide the bounding box nor grow blobs. Default true. */
@@ -279,6 +284,10 @@ struct LevelSetPDEResult
     * coarse start (winding_finest = false) was run too and kept, having fewer components; the
     * statistics are then those of that run. */
   bool coarse_retry = false;
+  /** The input was smoothed for noise, its surface left part of the data off it, and the run on
+    * the unsmoothed input, passing by more of the points, was kept (unsmoothed_on_lost_data; the
+    * PCL class sets it and warns). */
+  bool unsmoothed_retry = false;
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)

@@ -123,6 +123,12 @@ public:
     * 1 always. */
   void setSmoothing (int mode) { params_.smoothing = mode; }
   int getSmoothing () const { return params_.smoothing; }
+  /** \brief With the automatic smoothing: when the smoothed input's surface leaves more than 5 %
+    * of the points off it, run the unsmoothed input too and keep it when its surface passes by
+    * at least 95 % of them (getLastResult ().unsmoothed_retry; getLastSmoothed () is then false).
+    * Default true. */
+  void setUnsmoothedOnLostData (bool on) { params_.unsmoothed_on_lost_data = on; }
+  bool getUnsmoothedOnLostData () const { return params_.unsmoothed_on_lost_data; }
   /** \brief Whether the last run smoothed the input, and the noise it measured. */
   bool getLastSmoothed () const { return smoothed_; }
   const pcl_ext::numerics::NoiseEstimate& getLastNoise () const { return noise_; }

@@ -128,8 +128,54 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     fail ("after smoothing: " + s.message);
     return false;
   }
-  const pcl_ext::numerics::PointIndex smooth_search (sin.points);
-  const bool ok = solve (sin, smooth_search, t0, mesh, frame, oriented_normals);
+  const std::vector<std::string> warnings_before = last_warnings_;
+  bool ok;
+  {
+    const pcl_ext::numerics::PointIndex smooth_search (sin.points);
+    ok = solve (sin, smooth_search, t0, mesh, frame, oriented_normals);
+  }
+  // The automatic smoothing flattens parts as thin as the noise it measured (blades, drum walls),
+  // and a noise estimate on sparse or thin-walled samples can be the spacing's, not noise: when
+  // its surface leaves part of the data off it (kIncompleteCoverage), the unsmoothed input is run
+  // too and kept when its surface does not (doc/TUNING.md "unsmoothed_on_lost_data"; one that
+  // still loses data may have lost it elsewhere: a thin fin holed between samples).
+  if (ok && params_.smoothing < 0 && params_.unsmoothed_on_lost_data && result_.sample_coverage < pcl_ext::kIncompleteCoverage &&
+      !result_.cancelled)
+  {
+    const double smoothed_coverage = result_.sample_coverage;
+    pcl_ext::numerics::LevelSetPDEResult smoothed_result = std::move (result_);
+    pcl_ext::numerics::IndexedMesh smoothed_mesh = std::move (mesh);
+    const pcl_ext::numerics::Frame smoothed_frame = frame;
+    const double smoothed_cell = attribute_cell_;
+    std::vector<std::string> smoothed_warnings = last_warnings_;
+    last_warnings_ = warnings_before;
+    smoothed_ = false;
+    result_ = pcl_ext::numerics::LevelSetPDEResult ();
+    mesh = pcl_ext::numerics::IndexedMesh ();
+    const bool raw = solve (in, search, t0, mesh, frame, in.normals);
+    if (result_.cancelled)
+      return false;
+    if (raw && result_.sample_coverage >= pcl_ext::kIncompleteCoverage)
+    {
+      result_.unsmoothed_retry = true;
+      std::ostringstream o;
+      o << "the input smoothed for noise (sigma / spacing " << std::setprecision (3) << noise.ratio ()
+        << ") gave a surface within 3 voxels of only " << 100.0 * smoothed_coverage
+        << " % of the points; the unsmoothed input's passes by " << 100.0 * result_.sample_coverage
+        << " %, and is kept (setSmoothing (1) keeps the smoothing)";
+      warn (o.str ());
+    }
+    else
+    {
+      result_ = std::move (smoothed_result);
+      mesh = std::move (smoothed_mesh);
+      frame = smoothed_frame;
+      attribute_cell_ = smoothed_cell;
+      last_warnings_ = std::move (smoothed_warnings);
+      last_error_.clear ();
+      smoothed_ = true;
+    }
+  }
   result_.outliers_removed = in.outliers;
   return ok;
 }
