@@ -782,7 +782,7 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
   if (source != NormalSource::input)
     o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
       << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "
-      << opt.normals.field_resolution << (opt.normals.refine_field ? " (automatic where it misses data)" : "")
+      << opt.normals.field_resolution << (opt.normals.refine_field_coverage > 0.0 ? " (automatic where it misses data)" : "")
       << ", min agreement " << opt.normals.min_agreement << "\n";
   std::cout << o.str () << std::flush;
 }

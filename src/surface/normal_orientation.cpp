@@ -168,7 +168,7 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
   // than its cells pinched off) orients the points on those parts by propagation alone, across
   // thin walls: run it again at the resolution the samples ask for (LevelSetPDE's automatic
   // choice) and keep that field when its surface passes by more of the points.
-  if (opts.refine_field && have_field && res.field_coverage < opts.refine_field_coverage)
+  if (have_field && res.field_coverage < opts.refine_field_coverage)
   {
     pcl::PolygonMesh mesh;
     const bool ok = run_field (fine, 0, 0.5, 0.4, mesh);

@@ -132,7 +132,7 @@ TEST (NormalOrientation, PropagationDoesNotCrossAThinPlate)
   const t::Shape shape = t::box (Eigen::Vector3d (1.0, 1.0, kPlateHalfThickness));
   const auto truth = shape.sample (kPlatePoints, kSeed);
   pcl_ext::NormalOrientationOptions opts;
-  opts.refine_field = false; // the field at the samples' resolution holds the plate: 65 points propagated
+  opts.refine_field_coverage = 0.0; // the field at the samples' resolution holds the plate: 65 points propagated
   pcl::PointCloud<pcl::PointNormal> out;
   pcl_ext::NormalOrientationResult r;
   std::string error;
@@ -154,16 +154,17 @@ TEST (NormalOrientation, AFieldThatMissesAThinPartIsComputedAgainAtTheSamplesRes
   const auto xyz = t::dropNormals (*truth);
   pcl_ext::NormalOrientationOptions opts;
   opts.field_resolution = kCoarseFieldResolution;
-  opts.refine_field = false;
+  const double refine_below = opts.refine_field_coverage;
+  opts.refine_field_coverage = 0.0;
   pcl::PointCloud<pcl::PointNormal> coarse, refined;
   pcl_ext::NormalOrientationResult r0, r1;
   std::string error;
   ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, coarse, opts, &r0), error)) << error;
   EXPECT_EQ (r0.field_resolution, kCoarseFieldResolution);
-  EXPECT_LT (r0.field_coverage, opts.refine_field_coverage) << "the fin should pinch off at " << kCoarseFieldResolution;
+  EXPECT_LT (r0.field_coverage, refine_below) << "the fin should pinch off at " << kCoarseFieldResolution;
   EXPECT_FALSE (r0.field_refined);
   EXPECT_EQ (r0.refined_field_resolution, 0);
-  opts.refine_field = true;
+  opts.refine_field_coverage = refine_below;
   ASSERT_TRUE (succeeded (pcl_ext::estimateOrientedNormals (*xyz, refined, opts, &r1), error)) << error;
   EXPECT_TRUE (r1.field_refined);
   EXPECT_GT (r1.field_resolution, kCoarseFieldResolution);

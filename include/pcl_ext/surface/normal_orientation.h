@@ -31,13 +31,11 @@ struct NormalOrientationOptions
     * misses thin parts: on the 50 000-point elephant without normals 26 785 of the orientations
     * came from propagation and TVSpline returned chi -64; at 128, 11 301 and chi -4 as the truth.) */
   int field_resolution = 128;
-  /** When the field's surface passes within 3 of its voxels of fewer than refine_field_coverage
-    * of the points (most of a part thinner than its cells pinched off, and the points on it would
-    * be oriented by propagation alone, across thin walls), compute it again at pcl::LevelSetPDE's
+  /** When the field's surface passes within 3 of its voxels of fewer than this share of the
+    * points (most of a part thinner than its cells pinched off, and the points on it would be
+    * oriented by propagation alone, across thin walls), compute it again at pcl::LevelSetPDE's
     * automatic resolution (the cells the samples ask for) and use that field when its surface
-    * passes by more of the points. Default true. */
-  bool refine_field = true;
-  /** Default 0.8, [0, 1]. Chosen on the corpus' 16 inputs without normals (TVSpline; doc/TUNING.md
+    * passes by more of the points; 0: never. Default 0.8, [0, 1]. Chosen on the corpus' 16 inputs without normals (TVSpline; doc/TUNING.md
     * "refine_field_coverage"): five are under 95 % at 128 (rotor 58.8 %, dino 87.3, elephant 89.7,
     * triceratops 90.9, couplingdown 92.9); refining all five lifts the rotor's F@1% from 0.875 to
     * 0.985 (its automatic field, 248, covers 98.3 %) but turns dino and triceratops wrong (chi -2
@@ -74,7 +72,7 @@ struct NormalOrientationResult
   std::size_t flipped = 0;           ///< normals reversed (by the field or by propagation)
   int field_resolution = 0;          ///< resolution of the field used (0: no field)
   double field_coverage = 0.0;       ///< share of the points its surface passes by (LevelSetPDE's sample_coverage)
-  bool field_refined = false;        ///< the field at the automatic resolution was used (refine_field)
+  bool field_refined = false;        ///< the field at the automatic resolution was used (refine_field_coverage)
   int refined_field_resolution = 0;  ///< resolution of the second field, when one was computed
   double refined_field_coverage = 0.0; ///< its coverage (0 when it failed)
   double field_seconds = 0.0;        ///< the level set(s)
@@ -89,7 +87,7 @@ struct NormalOrientationResult
   *    inside. A normal is flipped when its dot product with the central-difference gradient of f
   *    is negative; the field decides only where the point lies inside the field's band, |grad f|
   *    is not degenerate and the normal agrees with the gradient up to \a opts.min_agreement.
-  *    With \a opts.refine_field, a field whose surface leaves more than 20 % of the points off it
+  *    A field whose surface leaves more than 20 % (\a opts.refine_field_coverage) of the points off it
   *    is computed again at the automatic resolution and replaced when that one passes by more.
   * 3. The remaining points take the orientation of their decided neighbours, propagated along the
   *    k-nearest-neighbour graph in order of decreasing |n_i . n_j| (a maximum spanning forest
