@@ -113,6 +113,7 @@ pcl_ext_add_library(surface
   src/surface/input_preparation.cpp
   src/surface/normal_orientation.cpp
   src/surface/mls_smoothing.cpp
+  src/surface/oriented_mls.cpp
 )
 target_include_directories(pcl_ext_surface SYSTEM PUBLIC $<BUILD_INTERFACE:${PCL_INCLUDE_DIRS}>)
 # PCL's NormalEstimationOMP and MovingLeastSquares are compiled here from PCL's own template

@@ -594,6 +594,10 @@ runNotes (const Run& run)
   }
   if (run.report.count ("simple_retry") && value ("simple_retry") > 0)
     notes += ", simple-erosion retry";
+  if (run.report.count ("normals_estimated") && value ("normals_estimated") > 0)
+    notes += ", normals oriented by a field";
+  if (run.report.count ("smoothed") && value ("smoothed") > 0)
+    notes += ", smoothed (noise " + format ("%.2f", value ("noise_ratio")) + " spacings)";
   if (run.report.count ("unsmoothed_retry") && value ("unsmoothed_retry") > 0)
     notes += ", unsmoothed retry";
   if (run.report.count ("kept_voxels") && value ("kept_voxels") > 0)

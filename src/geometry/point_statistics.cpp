@@ -53,8 +53,12 @@ nearestSpacing (const std::vector<Eigen::Vector3d>& points, const NeighborSearch
 }
 
 NoiseEstimate
-estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int k, int samples)
+estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search, int k, int samples,
+               const std::vector<Eigen::Vector3d>* normals)
 {
+  if (normals && normals->size () != points.size ())
+    normals = nullptr;
+  const double same_sheet = std::cos (60.0 * M_PI / 180.0);
   NoiseEstimate est;
   const long n = static_cast<long> (points.size ());
   if (n < k || k < 4)
@@ -69,21 +73,28 @@ estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch&
     search.knn (points[i], k, idx, sqd);
     if (idx.size () < 4)
       return;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-    for (int j : idx)
-      mean += points[j];
-    mean /= static_cast<double> (idx.size ());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
     double d = 0.0;
     for (std::size_t a = 0; a < idx.size (); ++a)
-    {
-      cov += (points[idx[a]] - mean) * (points[idx[a]] - mean).transpose ();
       d += std::sqrt (sqd[a]);
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-    es.computeDirect (cov / static_cast<double> (idx.size ()));
-    sigma[s] = std::sqrt (std::max (0.0, es.eigenvalues ()[0]));
     spacing[s] = d / static_cast<double> (idx.size () - 1);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+    int used = 0;
+    for (int j : idx)
+      if (!normals || (*normals)[j].dot ((*normals)[i]) >= same_sheet)
+      {
+        mean += points[j];
+        ++used;
+      }
+    if (used < 4)
+      return; // too few on the point's side to measure: sigma 0 there
+    mean /= static_cast<double> (used);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+    for (int j : idx)
+      if (!normals || (*normals)[j].dot ((*normals)[i]) >= same_sheet)
+        cov += (points[j] - mean) * (points[j] - mean).transpose ();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect (cov / static_cast<double> (used));
+    sigma[s] = std::sqrt (std::max (0.0, es.eigenvalues ()[0]));
   }, 64);
   std::nth_element (spacing.begin (), spacing.begin () + m / 2, spacing.end ());
   std::nth_element (sigma.begin (), sigma.begin () + m / 2, sigma.end ());

@@ -963,7 +963,7 @@ solveAtResolution (const RbfDistance& rbf, const LevelSetPDEParameters& p, Level
   // surface: an open scan (w ~ 1/2 over the opening, so less of the volume is decisive) rather
   // than normals oriented at random, whose winding number encloses nothing to flow from. Run
   // from the winding number all the same; the caller warns.
-  if (result.refused_winding_decisive > 0.0)
+  if (result.refused_winding_decisive > 0.0 && p.force_undecisive_winding)
   {
     LevelSetPDEParameters any = p;
     any.winding_decisive = 0.0;

@@ -386,31 +386,6 @@ findNormalOutliers (const std::vector<Eigen::Vector3d>& points, const std::vecto
   return count.load ();
 }
 
-std::vector<Eigen::Vector3d>
-orientBySource (const PreparedInput& smoothed, const PreparedInput& input, const pcl::Indices& corresponding)
-{
-  std::vector<Eigen::Vector3d> oriented;
-  if (input.normals.empty () || smoothed.normals.size () != smoothed.points.size () ||
-      smoothed.original.size () != smoothed.points.size ())
-    return oriented;
-  oriented = smoothed.normals;
-  for (std::size_t i = 0; i < oriented.size (); ++i)
-  {
-    const int j = smoothed.original[i]; // the resampled point this prepared point holds
-    if (j < 0 || static_cast<std::size_t> (j) >= corresponding.size ())
-      return {};
-    const pcl::index_t source = corresponding[j];
-    if (source < 0 || static_cast<std::size_t> (source) >= input.compact.size ())
-      return {};
-    const int c = input.compact[source];
-    if (c < 0 || input.normals[c].squaredNorm () == 0.0)
-      return {};
-    if (oriented[i].dot (input.normals[c]) < 0.0)
-      oriented[i] = -oriented[i];
-  }
-  return oriented;
-}
-
 } // namespace detail
 
 } // namespace pcl_ext

@@ -149,6 +149,7 @@ estimateAndOrient (const pcl::PointCloud<pcl::PointXYZ>& xyz_in, std::vector<Eig
     if (opts.field_levels > 0)
       ls.setLevels (opts.field_levels);
     ls.setUseNormals (false);
+    ls.setOrientMissingNormals (false); // the field is what orients them
     if (opts.progress)
       ls.setProgressCallback ([&report, from, span] (double f, const std::string&) { return report (from + span * f); });
     ls.reconstruct (mesh);

@@ -3,7 +3,9 @@
 
 #include <pcl_ext/geometry/mesh_topology.h>
 #include <pcl_ext/surface/level_set_pde.h>
+#include <pcl_ext/geometry/point_index.h>
 #include <pcl_ext/surface/input_preparation.h>
+#include <pcl_ext/surface/mls_smoothing.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 #include <pcl_ext/surface/vertex_attributes.h>
 
@@ -244,15 +246,21 @@ TEST (LevelSetPDE, RemovedCapsAreClosed)
   const IndexedMesh mesh = run<pcl::PointNormal> (cloud, res, lsp);
   const MeshTopology topo = analyzeMesh (mesh);
   expectClosedManifold (topo, 0);
-  // Oriented normals: the winding number keeps the flood out, no closing is needed; without
-  // normals the closing search must find a radius that bridges the holes.
+  // Oriented normals: the winding number keeps the flood out, no closing is needed. Without
+  // normals, by default the same with PCA normals oriented by a coarse field; with that off, the
+  // closing search must find a radius that bridges the holes.
   EXPECT_TRUE (lsp.getLevelStatistics ().front ().winding_number);
   {
-    pcl::LevelSetPDE<pcl::PointXYZ> xyz;
+    pcl::LevelSetPDE<pcl::PointXYZ> xyz, closing;
+    closing.setOrientMissingNormals (false);
     const IndexedMesh m = run<pcl::PointXYZ> (t::dropNormals (*cloud), res, xyz);
+    const IndexedMesh c = run<pcl::PointXYZ> (t::dropNormals (*cloud), res, closing);
     expectClosedManifold (analyzeMesh (m), 0);
-    EXPECT_FALSE (xyz.getLevelStatistics ().front ().winding_number);
-    EXPECT_GT (xyz.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
+    expectClosedManifold (analyzeMesh (c), 0);
+    EXPECT_TRUE (xyz.getLastResult ().normals_estimated);
+    EXPECT_TRUE (xyz.getLevelStatistics ().front ().winding_number);
+    EXPECT_FALSE (closing.getLevelStatistics ().front ().winding_number);
+    EXPECT_GT (closing.getLevelStatistics ().front ().closing_radius, 0) << "the holes needed a closing";
   }
   EXPECT_GT (lsp.getLastResult ().faired_vertices, 0u);
   for (const auto& v : mesh.vertices)
@@ -371,19 +379,23 @@ TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
 
 TEST (LevelSetPDE, ASmoothingThatLosesAThinPartGivesWayToTheUnsmoothedInput)
 {
-  // A fin about one sample spacing thick: the noise estimate reads its two faces as noise, the
-  // automatic MLS smoothing flattens them into one sheet and the flow loses the fin (the corpus'
-  // sparse rotor and coupling); the unsmoothed input holds it, and is kept.
+  // A fin about one sample spacing thick, without normals: the noise estimate reads its two faces
+  // as noise, the automatic MLS smoothing flattens them into one sheet and the flow loses the fin
+  // (the corpus' sparse rotor and coupling); the unsmoothed input holds it, and is kept. (With
+  // oriented normals the estimate measures each face on its own and does not smoothe: checked
+  // last.)
   // 48 cells: the fin (0.03 thick, 0.8 voxels) holds unsmoothed; at 64 the flow punches holes in
   // it between samples 1.3 voxels apart (chi -14), the retry is kept all the same.
   constexpr int kRes = 48, kThinFinPoints = 6000;
   constexpr double kFinHalf = 0.015; // about 0.4 of the spacing of 6 000 samples here (0.037)
   const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, kFinHalf));
-  const auto cloud = shape.sample (kThinFinPoints, kSeed);
-  pcl::LevelSetPDE<pcl::PointNormal> retried, smoothed;
+  const auto oriented = shape.sample (kThinFinPoints, kSeed);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  pcl::copyPointCloud (*oriented, *cloud);
+  pcl::LevelSetPDE<pcl::PointXYZ> retried, smoothed;
   smoothed.setUnsmoothedOnLostData (false);
-  const IndexedMesh a = run<pcl::PointNormal> (cloud, kRes, retried);
-  const IndexedMesh b = run<pcl::PointNormal> (cloud, kRes, smoothed);
+  const IndexedMesh a = run<pcl::PointXYZ> (cloud, kRes, retried);
+  const IndexedMesh b = run<pcl::PointXYZ> (cloud, kRes, smoothed);
   ASSERT_FALSE (a.empty ()) << retried.getLastError ();
   ASSERT_FALSE (b.empty ()) << smoothed.getLastError ();
   EXPECT_GT (smoothed.getLastNoise ().ratio (), smoothed.getParameters ().noise_ratio);
@@ -392,64 +404,108 @@ TEST (LevelSetPDE, ASmoothingThatLosesAThinPartGivesWayToTheUnsmoothedInput)
   EXPECT_TRUE (retried.getLastResult ().unsmoothed_retry);
   EXPECT_FALSE (retried.getLastSmoothed ());
   EXPECT_GE (retried.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage);
-  expectClosedManifold (analyzeMesh (a), 0);
+  // Watertight and manifold; without normals (the tagging start) the flow opens one hole in the
+  // 0.8-voxel fin between samples (chi 0, measured), so the genus is not asserted here.
+  const MeshTopology ta = analyzeMesh (a);
+  EXPECT_EQ (ta.components, 1u);
+  EXPECT_EQ (ta.boundary_edges, 0u);
+  EXPECT_EQ (ta.non_manifold_edges, 0u);
+  EXPECT_EQ (ta.non_manifold_vertices, 0u);
   const auto& warnings = retried.getLastWarnings ();
   EXPECT_TRUE (std::any_of (warnings.begin (), warnings.end (), [] (const std::string& w) {
     return w.find ("unsmoothed") != std::string::npos;
   }));
   std::cout << "[          ] coverage smoothed " << smoothed.getLastResult ().sample_coverage << ", unsmoothed "
             << retried.getLastResult ().sample_coverage << "; noise ratio " << smoothed.getLastNoise ().ratio () << "\n";
+
+  pcl::LevelSetPDE<pcl::PointNormal> with_normals;
+  const IndexedMesh c = run<pcl::PointNormal> (oriented, kRes, with_normals);
+  ASSERT_FALSE (c.empty ()) << with_normals.getLastError ();
+  EXPECT_LT (with_normals.getLastNoise ().ratio (), with_normals.getParameters ().noise_ratio) << "each face on its own";
+  EXPECT_FALSE (with_normals.getLastSmoothed ());
+  EXPECT_GE (with_normals.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage);
+  expectClosedManifold (analyzeMesh (c), 0);
 }
 
-TEST (InputPreparation, ResampledNormalsAreOrientedByTheirSourcePoints)
+TEST (InputPreparation, OrientedSmoothingKeepsTwoFacingSheetsApart)
 {
-  // LevelSetPDE's MLS path: the smoothed cloud's PCA normals (either sign) take the side of the
-  // given normal of the input point each came from. Both prepared sets are in their own Morton
-  // order, so the pairing must go through the prepared point's resampled index and that point's
-  // source (pairing by position in the arrays instead broke the corpus' noise variant, 4 of 16).
-  // Here the input is shuffled, the "resampled" cloud is it reversed, each point moved by up to a
-  // quarter of the spacing (so the two Morton orders differ) and every normal inward.
-  const auto cloud = t::sphere ().sample (2000, kSeed);
-  std::mt19937 rng (kSeed + 3);
-  std::shuffle (cloud->points.begin (), cloud->points.end (), rng);
-  std::uniform_real_distribution<float> jitter (-0.02f, 0.02f); // the spacing is about 0.08
-  pcl::Indices all (cloud->size ());
-  for (std::size_t i = 0; i < all.size (); ++i)
-    all[i] = static_cast<pcl::index_t> (i);
-  pcl_ext::detail::PreparedInput in;
-  pcl_ext::detail::prepareInput (*cloud, all, true, in);
-  ASSERT_EQ (in.points.size (), cloud->size ());
-
-  pcl::PointCloud<pcl::PointNormal> resampled;
-  pcl::Indices corresponding;
-  for (std::size_t k = cloud->size (); k-- > 0;)
+  // Two noisy parallel plates kGap apart with facing normals (the gap under a chin, between two
+  // blades), closer than the smoothing radius that their noise asks for. Smoothed sheet by sheet
+  // (the oriented normals tell them apart), each lands on its own plane; PCL's MLS over all
+  // neighbours, on the same points and radius, draws them together (what this replaces).
+  constexpr int kSide = 60;                  // samples per side of each unit plate
+  constexpr double kSigma = 0.006;           // noise along z (spacing 1 / 60)
+  constexpr double kGap = 0.03;              // 5 sigma: less than the radius below
+  constexpr double kRadius = 2.5 * 3.0 * kSigma; // LevelSetPDE's smoothing_radius * 3 sigma
+  constexpr double kMaxResidualSigma = 0.5;  // RMS distance to its own plane after, in sigma
+  constexpr double kMaxNormalDegrees = 20.0; // smoothed normal against the plate's
+  std::mt19937 rng (kSeed);
+  std::normal_distribution<double> noise (0.0, kSigma);
+  std::uniform_real_distribution<double> jitter (-0.3 / kSide, 0.3 / kSide);
+  std::vector<Eigen::Vector3d> points, normals;
+  std::vector<int> sheet;
+  for (int s = 0; s < 2; ++s)
+    for (int i = 0; i < kSide; ++i)
+      for (int j = 0; j < kSide; ++j)
+      {
+        points.emplace_back ((i + 0.5) / kSide + jitter (rng), (j + 0.5) / kSide + jitter (rng), s * kGap + noise (rng));
+        normals.emplace_back (0.0, 0.0, s == 0 ? 1.0 : -1.0);
+        sheet.push_back (s);
+      }
+  // Statistics over the plates' interiors (a radius from their edges).
+  auto interior = [&] (const Eigen::Vector3d& p) {
+    return p.x () > kRadius && p.x () < 1.0 - kRadius && p.y () > kRadius && p.y () < 1.0 - kRadius;
+  };
+  const pcl_ext::numerics::PointIndex search (points);
+  std::vector<Eigen::Vector3d> smoothed, smoothed_normals;
+  pcl_ext::detail::smoothOrientedByMLS (points, normals, search, kRadius, smoothed, smoothed_normals);
+  ASSERT_EQ (smoothed.size (), points.size ());
+  ASSERT_EQ (smoothed_normals.size (), points.size ());
+  double sq[2] = {0.0, 0.0}, sq_before[2] = {0.0, 0.0};
+  int count[2] = {0, 0};
+  double worst_degrees = 0.0;
+  for (std::size_t i = 0; i < points.size (); ++i)
   {
-    pcl::PointNormal p = (*cloud)[k];
-    p.x += jitter (rng);
-    p.y += jitter (rng);
-    p.z += jitter (rng);
-    p.normal_x = -p.normal_x;
-    p.normal_y = -p.normal_y;
-    p.normal_z = -p.normal_z;
-    resampled.push_back (p);
-    corresponding.push_back (static_cast<pcl::index_t> (k));
+    if (!interior (points[i]))
+      continue;
+    const int s = sheet[i];
+    sq[s] += std::pow (smoothed[i].z () - s * kGap, 2);
+    sq_before[s] += std::pow (points[i].z () - s * kGap, 2);
+    ++count[s];
+    worst_degrees = std::max (worst_degrees, std::acos (std::min (1.0, smoothed_normals[i].dot (normals[i]))) * 180.0 / M_PI);
   }
-  pcl_ext::detail::PreparedInput sin;
-  pcl_ext::detail::prepareInput (resampled, all, true, sin);
-  ASSERT_EQ (sin.points.size (), resampled.size ());
+  for (int s = 0; s < 2; ++s)
+  {
+    ASSERT_GT (count[s], 0);
+    EXPECT_NEAR (std::sqrt (sq_before[s] / count[s]), kSigma, 0.2 * kSigma) << "the input's noise";
+    EXPECT_LT (std::sqrt (sq[s] / count[s]), kMaxResidualSigma * kSigma) << "sheet " << s << " on its own plane";
+  }
+  EXPECT_LT (worst_degrees, kMaxNormalDegrees);
 
-  const std::vector<Eigen::Vector3d> oriented = pcl_ext::detail::orientBySource (sin, in, corresponding);
-  ASSERT_EQ (oriented.size (), sin.points.size ());
-  std::size_t outward = 0;
-  for (std::size_t i = 0; i < oriented.size (); ++i)
-    outward += oriented[i].dot (sin.frame.toWorld (sin.points[i])) > 0.0; // the sphere is at the origin
-  EXPECT_EQ (outward, oriented.size ()) << "every resampled normal takes its source's side";
-
-  pcl::Indices short_map (corresponding.begin (), corresponding.end () - 1);
-  EXPECT_TRUE (pcl_ext::detail::orientBySource (sin, in, short_map).empty ()) << "a point without a source";
-  pcl_ext::detail::PreparedInput no_normals = in;
-  no_normals.normals.clear ();
-  EXPECT_TRUE (pcl_ext::detail::orientBySource (sin, no_normals, corresponding).empty ()) << "no given normals";
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  pcl::Indices all;
+  for (const Eigen::Vector3d& p : points)
+  {
+    all.push_back (static_cast<pcl::index_t> (cloud->size ()));
+    cloud->push_back (pcl::PointXYZ (static_cast<float> (p.x ()), static_cast<float> (p.y ()), static_cast<float> (p.z ())));
+  }
+  pcl::PointCloud<pcl::PointNormal> mls;
+  pcl::Indices corresponding;
+  pcl_ext::detail::smoothByMLS (cloud, all, kRadius, mls, corresponding);
+  ASSERT_EQ (corresponding.size (), mls.size ());
+  double mean[2] = {0.0, 0.0};
+  int n[2] = {0, 0};
+  for (std::size_t i = 0; i < mls.size (); ++i)
+  {
+    const int src = corresponding[i];
+    if (!interior (points[src]))
+      continue;
+    mean[sheet[src]] += mls[i].z;
+    ++n[sheet[src]];
+  }
+  ASSERT_GT (n[0], 0);
+  ASSERT_GT (n[1], 0);
+  EXPECT_LT (mean[1] / n[1] - mean[0] / n[0], 0.5 * kGap) << "PCL's MLS closes most of the gap (the test's premise)";
 }
 
 TEST (LevelSetPDE, CleanInputIsNotSmoothed)
@@ -567,10 +623,13 @@ TEST (LevelSetPDE, SparseSamplesClampTheResolutionAndSaySo)
 {
   // Issue 11: 200 points of a sphere vanished at resolution 256 (128 worked). When a finer level
   // loses the surface a coarser one held, the run falls back to a coarser finest level and warns.
+  // (The tagging and closing start's fallback: without normals the default now orients PCA
+  // normals and starts from their winding number, which holds the sphere at 128.)
   const t::Shape shape = t::sphere ();
   const auto cloud = t::dropNormals (*shape.sample (kSparsePoints, kSeed));
   const int res = 128;
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setOrientMissingNormals (false);
   const IndexedMesh mesh = run<pcl::PointXYZ> (cloud, res, lsp);
   const MeshTopology topo = analyzeMesh (mesh);
   expectClosedManifold (topo, 0);
@@ -618,7 +677,8 @@ TEST (LevelSetPDE, AnOpenScanWithNormalsStartsFromItsWindingNumber)
         worst = std::max (worst, std::abs (v.norm () - 1.0));
     EXPECT_LT (worst, kMaxErrorVoxels * h) << "resolution " << res << ": the surface on the data";
 
-    pcl::LevelSetPDE<pcl::PointXYZ> plain;
+    pcl::LevelSetPDE<pcl::PointXYZ> plain; // no normals and none estimated: no winding number
+    plain.setOrientMissingNormals (false);
     const IndexedMesh without = run<pcl::PointXYZ> (t::dropNormals (*open), res, plain);
     EXPECT_FALSE (plain.getLastResult ().winding_forced);
     if (!without.empty ())
@@ -862,7 +922,11 @@ TEST (LevelSetPDE, ASurfaceThatLeavesPartOfTheDataOffItSaysSo)
     p.normal_y = p.normal_z = 0.f;
     both->push_back (p);
   }
+  // Without normals and with the tagging and closing start (orient_missing_normals off: PCA
+  // normals oriented by the coarse field wrap the disc in a thin closed sheet, and all the data
+  // is then on the surface).
   pcl::LevelSetPDE<pcl::PointXYZ> lsp;
+  lsp.setOrientMissingNormals (false);
   const IndexedMesh m = run<pcl::PointXYZ> (t::dropNormals (*both), kRes, lsp);
   ASSERT_FALSE (m.empty ()) << lsp.getLastError ();
   const double coverage = lsp.getLastResult ().sample_coverage;
@@ -873,4 +937,36 @@ TEST (LevelSetPDE, ASurfaceThatLeavesPartOfTheDataOffItSaysSo)
   for (const std::string& w : lsp.getLastWarnings ())
     warned = warned || w.find ("part of the data is not on it") != std::string::npos;
   EXPECT_TRUE (warned);
+}
+
+TEST (LevelSetPDE, WithoutNormalsThePCANormalsAreOrientedAndTheirWindingNumberStarts)
+{
+  // Two unit spheres kGapVoxels voxels apart, no normals. The tagging and closing start (the one
+  // there was before orient_missing_normals) bridges the gap; the winding number of PCA normals
+  // oriented by the coarse field keeps the two apart. (Measured at 64 cells: gap 2.5 voxels.)
+  constexpr double kGapVoxels = 2.5;
+  constexpr int kRes = 64;
+  const double gap = kGapVoxels * 4.0 / (kRes - kGapVoxels);
+  const auto a = t::sphere ().sample (kPoints, kSeed);
+  const auto b = t::sphere ().sample (kPoints, kSeed + 1);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+  pcl::copyPointCloud (*a, *cloud);
+  for (const pcl::PointNormal& q : *b)
+    cloud->push_back (pcl::PointXYZ (q.x + static_cast<float> (2.0 + gap), q.y, q.z));
+  pcl::LevelSetPDE<pcl::PointXYZ> oriented, closing;
+  closing.setOrientMissingNormals (false);
+  const IndexedMesh mo = run<pcl::PointXYZ> (cloud, kRes, oriented);
+  const IndexedMesh mc = run<pcl::PointXYZ> (cloud, kRes, closing);
+  ASSERT_FALSE (mo.empty ()) << oriented.getLastError ();
+  ASSERT_FALSE (mc.empty ()) << closing.getLastError ();
+  EXPECT_TRUE (oriented.getLastResult ().normals_estimated);
+  ASSERT_FALSE (oriented.getLastResult ().levels.empty ());
+  EXPECT_TRUE (oriented.getLastResult ().levels.front ().winding_number);
+  EXPECT_FALSE (closing.getLastResult ().normals_estimated);
+  const MeshTopology to = analyzeMesh (mo), tc = analyzeMesh (mc);
+  EXPECT_EQ (to.components, 2u);
+  EXPECT_EQ (to.euler, 4);
+  EXPECT_EQ (to.boundary_edges, 0u);
+  EXPECT_EQ (to.non_manifold_edges, 0u);
+  EXPECT_EQ (tc.components, 1u) << "the closing start fuses them (the test's premise)";
 }

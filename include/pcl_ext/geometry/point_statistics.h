@@ -24,9 +24,12 @@ struct NoiseEstimate
 
 /** \brief Estimate spacing and noise on up to \a samples evenly spread points, k neighbours each.
   * On a smooth clean surface sigma / spacing is a few hundredths (curvature only); noise of the
-  * order of the spacing gives a ratio of the order of 0.5. */
+  * order of the spacing gives a ratio of the order of 0.5. With oriented \a normals (one per
+  * point, or null), sigma is measured over the neighbours whose normals lie within 60 degrees of
+  * the point's only: the two sides of a wall thinner than the neighbourhood (a sparse blade) are
+  * then not read as noise. */
 NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
-                             int k = 16, int samples = 2000);
+                             int k = 16, int samples = 2000, const std::vector<Eigen::Vector3d>* normals = nullptr);
 
 /** \brief Unit normal of the least-squares plane through \a points[\a indices] (the eigenvector of
   * the smallest eigenvalue of their covariance; either sign). */

@@ -189,6 +189,19 @@ struct LevelSetPDEParameters
     * is run too and its result kept when it passes by at least kIncompleteCoverage of them
     * (unsmoothed_retry in the result). Default true (doc/TUNING.md "unsmoothed_on_lost_data"). */
   bool unsmoothed_on_lost_data = true;
+  /** Without usable oriented normals (none given, or given ones of random signs, or
+    * setUseNormals (false)), estimate PCA normals and orient them by a coarse field
+    * (pcl_ext::estimateOrientedNormals, its defaults: a LevelSetPDE at 128 cells without normals,
+    * this option off there), so that the start is the winding number's and not the tagging and
+    * closing's (normals_estimated in the result). Default true (doc/TUNING.md
+    * "orient_missing_normals"). */
+  bool orient_missing_normals = true;
+  /** When the normals' winding number was refused as not decisive and the tagging start lost the
+    * surface (an open scan), run from the winding number all the same (winding_forced in the
+    * result). Default true; the PCL class turns it off on normals it estimated itself
+    * (orient_missing_normals): an open sheet without normals stays an error that names the
+    * collapse (its forced start was a slab with handles: the LiDAR tile of cli.height_field). */
+  bool force_undecisive_winding = true;
   /** Drop outliers before anything else (in the PCL glue, pcl_ext::detail::findOutliers: points
     * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
     * that strays neither decide the bounding box nor grow blobs. Default true. */
@@ -288,6 +301,10 @@ struct LevelSetPDEResult
     * the unsmoothed input, passing by more of the points, was kept (unsmoothed_on_lost_data; the
     * PCL class sets it and warns). */
   bool unsmoothed_retry = false;
+  /** The input had no usable oriented normals and the run used PCA normals oriented by a coarse
+    * field (orient_missing_normals; the PCL class sets it). */
+  bool normals_estimated = false;
+  double orientation_seconds = 0.0; ///< estimating and orienting them (in rbf_seconds too)
   std::size_t faired_vertices = 0;    ///< vertices placed by the fairing of the unsupported surface
   double fairing_seconds = 0.0;
   std::size_t outliers_removed = 0;   ///< input points dropped as outliers (remove_outliers)

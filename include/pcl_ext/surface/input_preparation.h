@@ -168,14 +168,5 @@ prepareInput (const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices,
   spatialOrder (out);
 }
 
-/** \brief The normals of \a smoothed (prepared from a resampled cloud, e.g. PCL's MLS output)
-  * turned to the side of the given normals of the input points they came from: corresponding[j]
-  * is the index in the user's cloud of the resampled cloud's point j, \a input the prepared user
-  * cloud. Both prepared sets are in their own (Morton) order: the point smoothed.points[i] is
-  * resampled point smoothed.original[i]. Returns an empty vector when a source has no normal or
-  * was dropped, or the sizes do not match. */
-std::vector<Eigen::Vector3d> orientBySource (const PreparedInput& smoothed, const PreparedInput& input,
-                                             const pcl::Indices& corresponding);
-
 } // namespace detail
 } // namespace pcl_ext

@@ -129,6 +129,11 @@ public:
     * Default true. */
   void setUnsmoothedOnLostData (bool on) { params_.unsmoothed_on_lost_data = on; }
   bool getUnsmoothedOnLostData () const { return params_.unsmoothed_on_lost_data; }
+  /** \brief Without usable oriented normals, estimate PCA normals and orient them by a coarse
+    * field (pcl_ext::estimateOrientedNormals) to start from their winding number instead of the
+    * tagging and closing (getLastResult ().normals_estimated). Default true. */
+  void setOrientMissingNormals (bool on) { params_.orient_missing_normals = on; }
+  bool getOrientMissingNormals () const { return params_.orient_missing_normals; }
   /** \brief Whether the last run smoothed the input, and the noise it measured. */
   bool getLastSmoothed () const { return smoothed_; }
   const pcl_ext::numerics::NoiseEstimate& getLastNoise () const { return noise_; }
@@ -197,6 +202,7 @@ private:
   ProgressCallback progress_;
   pcl_ext::numerics::LevelSetPDEResult result_;
   bool smoothed_ = false;
+  bool normals_estimated_ = false; ///< the last run's normals came from estimateOrientedNormals
   pcl_ext::numerics::NoiseEstimate noise_;
 };
 

@@ -7,6 +7,7 @@
 #include <pcl_ext/surface/reconstruction_common.h>
 #include <pcl_ext/surface/level_set_pde.h>
 #include <pcl_ext/surface/mls_smoothing.h>
+#include <pcl_ext/surface/normal_orientation.h>
 #include <pcl_ext/surface/pcl_mesh.h>
 
 #include <pcl/common/io.h>
@@ -87,7 +88,52 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
       in.normals.clear ();
     }
   }
-  const pcl_ext::numerics::NoiseEstimate noise = pcl_ext::numerics::estimateNoise (in.points, search);
+  // With oriented normals, each sheet's noise on its own (a sparse thin wall's two sides are not
+  // noise; point_statistics.h).
+  // No usable oriented normals: PCA normals oriented by a coarse field, for the winding-number
+  // start (orient_missing_normals; the tagging and closing start fills handles and splits thin
+  // parts that the winding number keeps: doc/TUNING.md).
+  normals_estimated_ = false;
+  double orientation_seconds = 0.0;
+  if (in.normals.empty () && params_.orient_missing_normals)
+  {
+    const auto t_orient = std::chrono::steady_clock::now ();
+    pcl::PointCloud<pcl::PointXYZ> xyz;
+    xyz.resize (in.points.size ());
+    for (std::size_t i = 0; i < in.points.size (); ++i)
+    {
+      const PointT& q = (*input_)[in.original[i]];
+      xyz[i] = pcl::PointXYZ (q.x, q.y, q.z);
+    }
+    pcl_ext::NormalOrientationOptions opts;
+    bool cancelled = false;
+    if (progress_)
+      opts.progress = [this, &cancelled] (double, const std::string& phase) {
+        cancelled = cancelled || !progress_ (0.0, "orienting normals: " + phase);
+        return !cancelled;
+      };
+    pcl::PointCloud<pcl::PointNormal> oriented;
+    pcl_ext::NormalOrientationResult orientation;
+    const pcl_ext::numerics::Status st = pcl_ext::estimateOrientedNormals (xyz, oriented, opts, &orientation);
+    if (st.ok && oriented.size () == in.points.size ())
+    {
+      in.normals.resize (in.points.size ());
+      for (std::size_t i = 0; i < oriented.size (); ++i)
+        in.normals[i] = Eigen::Vector3d (oriented[i].normal_x, oriented[i].normal_y, oriented[i].normal_z).normalized ();
+      normals_estimated_ = true;
+    }
+    else if (cancelled)
+    {
+      result_.cancelled = true;
+      pcl_ext::detail::reportSolveFailure (getClassName (), true, st.message, last_error_);
+      return false;
+    }
+    else
+      warn ("orienting estimated normals failed (" + st.message + "); the tagging and closing start is used");
+    orientation_seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t_orient).count ();
+  }
+  const pcl_ext::numerics::NoiseEstimate noise =
+      pcl_ext::numerics::estimateNoise (in.points, search, 16, 2000, in.normals.empty () ? nullptr : &in.normals);
   noise_ = noise;
   smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
   // Oriented normals for the winding-number initialisation: the input's, when it has them (empty
@@ -96,11 +142,29 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   {
     const bool ok = solve (in, search, t0, mesh, frame, in.normals);
     result_.outliers_removed = in.outliers;
+    result_.normals_estimated = normals_estimated_;
+    result_.orientation_seconds = orientation_seconds;
     return ok;
   }
 
   // Noise of the order of the spacing: the interpolating RBF would follow it (the surface settles
-  // on the noise's outer layer), so the points are first projected by PCL's MLS.
+  // on the noise's outer layer), so the points are first projected by moving least squares.
+  const double smoothing_radius = params_.smoothing_radius * std::max (noise.spacing, 3.0 * noise.sigma);
+  pcl_ext::detail::PreparedInput sin;
+  std::vector<Eigen::Vector3d> oriented_normals;
+  if (!in.normals.empty ())
+  {
+    // Oriented normals: each sheet smoothed on its own (mls_smoothing.h: PCL's MLS averages two
+    // sheets closer than its radius into one).
+    sin.frame = in.frame;
+    sin.original = in.original;
+    sin.compact = in.compact;
+    sin.outliers = in.outliers;
+    pcl_ext::detail::smoothOrientedByMLS (in.points, in.normals, search, smoothing_radius, sin.points, sin.normals);
+    oriented_normals = sin.normals;
+  }
+  else
+  {
   // (on the coordinates alone: one MLS instantiation serves every point type; mls_smoothing.h)
   auto xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
   xyz->resize (input_->size ());
@@ -111,18 +175,13 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   auto smooth = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
   pcl::Indices corresponding;
   pcl_ext::detail::smoothByMLS (xyz, pcl::Indices (in.original.begin (), in.original.end ()),
-                                params_.smoothing_radius * std::max (noise.spacing, 3.0 * noise.sigma) * in.frame.scale,
-                                *smooth, corresponding);
+                                smoothing_radius * in.frame.scale, *smooth, corresponding);
   xyz.reset ();
-  pcl_ext::detail::PreparedInput sin;
   pcl::Indices all (smooth->size ());
   for (std::size_t i = 0; i < all.size (); ++i)
     all[i] = static_cast<pcl::index_t> (i);
   pcl_ext::detail::prepareInput (*smooth, all, true, sin);
-  // MLS normals are PCA normals of either sign: orient each by the input normal of its point.
-  std::vector<Eigen::Vector3d> oriented_normals;
-  if (corresponding.size () == smooth->size () && sin.points.size () == smooth->size ())
-    oriented_normals = pcl_ext::detail::orientBySource (sin, in, corresponding);
+  }
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin, 10); !s.ok)
   {
     fail ("after smoothing: " + s.message);
@@ -177,6 +236,8 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
     }
   }
   result_.outliers_removed = in.outliers;
+  result_.normals_estimated = normals_estimated_;
+  result_.orientation_seconds = orientation_seconds;
   return ok;
 }
 
@@ -210,6 +271,8 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   }
   const double rbf_seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   pcl_ext::numerics::LevelSetPDEParameters params = params_;
+  if (normals_estimated_)
+    params.force_undecisive_winding = false;
   if (smoothed_ && !params_.compensate_smoothed_input)
     params.curvature_compensation = false;
   if (smoothed_)
@@ -221,7 +284,7 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
   // The data projection fits the samples' normals too: with PCA normals (none given) it did worse
   // than the RBF's zero set on the corpus, and smoothed input's surface is the MLS points'.
   if (params.data_projection < 0)
-    params.data_projection = (smoothed_ || in.normals.empty ()) ? 0 : 1;
+    params.data_projection = (smoothed_ || in.normals.empty () || normals_estimated_) ? 0 : 1;
   if (pcl_ext::numerics::Status s = pcl_ext::numerics::solveLevelSetPDE (rbf, params, result_, flow_progress, oriented_normals);
       !s.ok)
   {
