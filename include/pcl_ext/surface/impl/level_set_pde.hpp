@@ -88,8 +88,6 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
       in.normals.clear ();
     }
   }
-  // With oriented normals, each sheet's noise on its own (a sparse thin wall's two sides are not
-  // noise; point_statistics.h).
   // No usable oriented normals: PCA normals oriented by a coarse field, for the winding-number
   // start (orient_missing_normals; the tagging and closing start fills handles and splits thin
   // parts that the winding number keeps: doc/TUNING.md).
@@ -132,12 +130,14 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
       warn ("orienting estimated normals failed (" + st.message + "); the tagging and closing start is used");
     orientation_seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t_orient).count ();
   }
+  // With oriented normals, each sheet's noise on its own (a sparse thin wall's two sides are not
+  // noise; point_statistics.h).
   const pcl_ext::numerics::NoiseEstimate noise =
       pcl_ext::numerics::estimateNoise (in.points, search, 16, 2000, in.normals.empty () ? nullptr : &in.normals);
   noise_ = noise;
   smoothed_ = params_.smoothing > 0 || (params_.smoothing < 0 && noise.ratio () > params_.noise_ratio);
-  // Oriented normals for the winding-number initialisation: the input's, when it has them (empty
-  // otherwise).
+  // Oriented normals for the winding-number initialisation: the input's or the estimated ones
+  // (empty when there are none).
   if (!smoothed_)
   {
     const bool ok = solve (in, search, t0, mesh, frame, in.normals);
@@ -165,22 +165,22 @@ pcl::LevelSetPDE<PointT>::run (pcl_ext::numerics::IndexedMesh& mesh, pcl_ext::nu
   }
   else
   {
-  // (on the coordinates alone: one MLS instantiation serves every point type; mls_smoothing.h)
-  auto xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
-  xyz->resize (input_->size ());
-  xyz->width = input_->width;
-  xyz->height = input_->height;
-  for (std::size_t i = 0; i < input_->size (); ++i)
-    (*xyz)[i] = pcl::PointXYZ ((*input_)[i].x, (*input_)[i].y, (*input_)[i].z);
-  auto smooth = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
-  pcl::Indices corresponding;
-  pcl_ext::detail::smoothByMLS (xyz, pcl::Indices (in.original.begin (), in.original.end ()),
-                                smoothing_radius * in.frame.scale, *smooth, corresponding);
-  xyz.reset ();
-  pcl::Indices all (smooth->size ());
-  for (std::size_t i = 0; i < all.size (); ++i)
-    all[i] = static_cast<pcl::index_t> (i);
-  pcl_ext::detail::prepareInput (*smooth, all, true, sin);
+    // (on the coordinates alone: one MLS instantiation serves every point type; mls_smoothing.h)
+    auto xyz = std::make_shared<pcl::PointCloud<pcl::PointXYZ>> ();
+    xyz->resize (input_->size ());
+    xyz->width = input_->width;
+    xyz->height = input_->height;
+    for (std::size_t i = 0; i < input_->size (); ++i)
+      (*xyz)[i] = pcl::PointXYZ ((*input_)[i].x, (*input_)[i].y, (*input_)[i].z);
+    auto smooth = std::make_shared<pcl::PointCloud<pcl::PointNormal>> ();
+    pcl::Indices corresponding;
+    pcl_ext::detail::smoothByMLS (xyz, pcl::Indices (in.original.begin (), in.original.end ()),
+                                  smoothing_radius * in.frame.scale, *smooth, corresponding);
+    xyz.reset ();
+    pcl::Indices all (smooth->size ());
+    for (std::size_t i = 0; i < all.size (); ++i)
+      all[i] = static_cast<pcl::index_t> (i);
+    pcl_ext::detail::prepareInput (*smooth, all, true, sin);
   }
   if (pcl_ext::numerics::Status s = pcl_ext::detail::checkGeometry (sin, 10); !s.ok)
   {
