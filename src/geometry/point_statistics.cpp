@@ -58,7 +58,7 @@ estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch&
 {
   if (normals && normals->size () != points.size ())
     normals = nullptr;
-  const double same_sheet = std::cos (60.0 * M_PI / 180.0);
+  const double same_sheet = std::cos (kSameSheetDegrees * M_PI / 180.0);
   NoiseEstimate est;
   const long n = static_cast<long> (points.size ());
   if (n < k || k < 4)

@@ -19,7 +19,7 @@ smoothOrientedByMLS (const std::vector<Eigen::Vector3d>& points, const std::vect
   smoothed_normals = normals;
   if (normals.size () != n || !(radius > 0.0))
     return;
-  const double min_dot = std::cos (kSameSheetDegrees * M_PI / 180.0);
+  const double min_dot = std::cos (numerics::kSameSheetDegrees * M_PI / 180.0);
   const double inv_r2 = 1.0 / (radius * radius);
   // The quadric's basis in (u, v) / radius, O(1) within the radius: the conditioning test then
   // compares like with like.

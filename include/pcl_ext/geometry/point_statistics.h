@@ -22,10 +22,15 @@ struct NoiseEstimate
   double ratio () const { return spacing > 0.0 ? sigma / spacing : 0.0; }
 };
 
+/** Two samples lie on the same sheet (for the oriented noise estimate and LevelSetPDE's
+  * sheet-by-sheet smoothing) when their normals differ by at most this. The corpus' noisy normals
+  * lie within 15 degrees of the truth, a thin part's two sides within 180. */
+constexpr double kSameSheetDegrees = 60.0;
+
 /** \brief Estimate spacing and noise on up to \a samples evenly spread points, k neighbours each.
   * On a smooth clean surface sigma / spacing is a few hundredths (curvature only); noise of the
   * order of the spacing gives a ratio of the order of 0.5. With oriented \a normals (one per
-  * point, or null), sigma is measured over the neighbours whose normals lie within 60 degrees of
+  * point, or null), sigma is measured over the neighbours whose normals lie within kSameSheetDegrees of
   * the point's only: the two sides of a wall thinner than the neighbourhood (a sparse blade) are
   * then not read as noise. */
 NoiseEstimate estimateNoise (const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,

@@ -12,6 +12,7 @@
 #include <pcl/types.h>
 
 #include <pcl_ext/core/types.h>
+#include <pcl_ext/geometry/point_statistics.h>
 
 #include <Eigen/Core>
 
@@ -31,14 +32,13 @@ void smoothByMLS (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const p
 /** \brief Moving least squares on oriented samples, one sheet at a time: each point is projected
   * onto the weighted quadric (order 2, as PCL's MLS here; Gaussian weights exp(-d^2 / radius^2),
   * PCL's default) fitted to its neighbours within \a radius whose normals lie within
-  * kSameSheetDegrees of its own, heights along their weighted mean normal m; its normal becomes
+  * numerics::kSameSheetDegrees (point_statistics.h) of its own, heights along their weighted mean normal m; its normal becomes
   * the quadric's. PCL's MLS fits all neighbours: two sheets closer than its radius (a thin
   * blade's sides, the gap under a chin) are averaged into one, and the blade or gap is gone
   * before the reconstruction starts (issue 21). \a points and \a normals in the unit frame
   * (normals oriented, unit length), \a search over \a points. Fewer than kMinSameSheet such
   * neighbours: the point stays; a quadric fit conditioned worse than kMinConditioning (in the
   * basis scaled by the radius) or moving the point by a radius or more: their weighted plane. */
-constexpr double kSameSheetDegrees = 60.0;
 constexpr int kMinSameSheet = 3;
 constexpr double kMinConditioning = 1e-6;
 void smoothOrientedByMLS (const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
