@@ -93,6 +93,7 @@ pcl_ext_add_library(numerics
   src/level_set_pde/winding_interior.cpp
   src/level_set_pde/digital_topology.cpp
   src/level_set_pde/closing_interior.cpp
+  src/level_set_pde/punched_walls.cpp
   src/level_set_pde/solver.cpp
   src/tv_spline/solver.cpp
   src/tv_spline/hierarchy.cpp

@@ -736,6 +736,7 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
               << r.initial_euler << "; "
               << r.removed_components << " small bubbles removed"
               << (r.simple_retry ? "; the flow split the surface, added handles or cut handles the points show, the run eroding through simple points only was kept" : "")
+              << (r.restored_walls > 0 ? "; " + std::to_string (r.restored_walls) + " hole(s) the flow punched through thin walls put back" : std::string ())
               << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
               << (r.unsmoothed_retry ? "; the smoothed input's surface left data off it, the unsmoothed input's was kept" : "")
               << (r.normals_estimated ? "; started from the winding number of PCA normals oriented by a coarse field" : "")

@@ -594,6 +594,9 @@ runNotes (const Run& run)
   }
   if (run.report.count ("simple_retry") && value ("simple_retry") > 0)
     notes += ", simple-erosion retry";
+  if (run.report.count ("restored_walls") && value ("restored_walls") > 0)
+    notes += ", " + format ("%.0f", value ("restored_walls")) + " punched wall(s) restored (" +
+             format ("%.0f", value ("restored_wall_voxels")) + " voxels)";
   if (run.report.count ("normals_estimated") && value ("normals_estimated") > 0)
     notes += ", normals oriented by a field";
   if (run.report.count ("smoothed") && value ("smoothed") > 0)

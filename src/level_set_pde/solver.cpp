@@ -18,6 +18,7 @@
 #include <pcl_ext/core/parallel.h>
 #include "level_set_pde/closing_interior.h"
 #include "level_set_pde/digital_topology.h"
+#include "level_set_pde/punched_walls.h"
 #include "grid/level_grid.h"
 #include "level_set_pde/winding_interior.h"
 
@@ -33,6 +34,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <queue>
 
 namespace pcl_ext {
@@ -157,6 +159,10 @@ private:
 
   const RbfDistance& rbf_;
   openvdb::math::Transform::Ptr xform_;
+public:
+  /// Voxel size of the grid the cache is for.
+  double voxelSize () const { return xform_->voxelSize ()[0]; }
+private:
   Int32Grid::Ptr dk_;
 };
 
@@ -517,7 +523,9 @@ namespace {
 /** One run of the level schedule of \a p (solveLevelSetPDE adds the fall-back of a finer level). */
 Status
 solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
-             const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+             const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals,
+             FloatGrid::Ptr* final_grid = nullptr, const detail::WindingInterior* start = nullptr,
+             bool grid_only = false, std::shared_ptr<DistanceCache> start_cache = nullptr)
 {
   openvdb::initialize ();
   result.vanished_resolution = 0;
@@ -533,6 +541,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   result.components = 0;
   result.coarse_retry = false;
   result.simple_retry = false;
+  result.restored_walls = 0;
+  result.restored_wall_voxels = 0;
   result.faired_vertices = 0;
   result.fairing_seconds = 0.0;
   if (Status s = validate (p); !s.ok)
@@ -552,9 +562,16 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   // Inside/outside by the winding number of the oriented samples (only when every sample has a
   // usable normal: a partial set would leave holes in the dipole sheet), on the voxels of the
   // finest level (winding_finest: then that level alone runs) or of the coarsest.
+  // (A rerun of the same schedule, \a start given, reuses the first run's.)
   detail::WindingInterior winding_interior;
   double winding_seconds = 0.0;
-  if (p.winding_decisive <= 1.0 && p.fixed_closing_radius < 0 && !oriented_normals.empty () &&
+  if (start)
+  {
+    winding_interior = *start;
+    if (winding_interior.mask && p.winding_finest)
+      res = {res.back ()};
+  }
+  else if (p.winding_decisive <= 1.0 && p.fixed_closing_radius < 0 && !oriented_normals.empty () &&
       oriented_normals.size () == rbf.points ().size ())
   {
     const auto t_winding = Clock::now ();
@@ -591,6 +608,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   double done = 0.0;
 
   FloatGrid::Ptr u;
+  std::shared_ptr<DistanceCache> last_cache; // the last level's
   float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
   for (std::size_t l = 0; l < res.size (); ++l)
   {
@@ -654,7 +672,12 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
     stats.start_seconds += secondsSince (t_level);
 
-    DistanceCache cache (rbf, xform);
+    // (A rerun on the same single level reuses the first run's distances: they depend on the
+    // voxel only.)
+    if (!(l == 0 && res.size () == 1 && start_cache && start_cache->voxelSize () == h))
+      start_cache = std::make_shared<DistanceCache> (rbf, xform);
+    last_cache = start_cache;
+    DistanceCache& cache = *start_cache;
     const StepSettings settings{h, p.time_step * h, p.epsilon, p.min_weight * h, p.max_hole_fill * h,
                                 p.curvature_compensation};
     // A winding-number start lies within tag_threshold of the data (no closing to travel back
@@ -740,6 +763,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     result.levels.push_back (stats);
   }
   result.flow_seconds = secondsSince (t_flow);
+  if (final_grid)
+    *final_grid = u;
+  if (grid_only)
+    return Status::success ();
 
   if (!report (0.9, "mesh"))
     return Status::failure ("cancelled");
@@ -809,34 +836,77 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   // through simple points only, and keep it if it has fewer components, or as many and fewer
   // handles. (Only then: with every run so, the spurious bridges of a start stay too.)
   const bool tunnelled = may_retry_simple && result.components <= result.initial_components && flow_handles > start_handles;
-  if ((split || tunnelled) && may_retry_simple)
+  // A free flow that cut handles of its start either removed the start's spurious bridges (no
+  // data on them) or cut handles the samples show, whose samples it left off the surface; and it
+  // may have punched a thin wall as well, so that the count alone does not show it.
+  const bool cut = may_retry_simple && !split && result.components <= result.initial_components && flow_handles < start_handles;
+  const double cover = kCoverageVoxels / res.back ();
+  const double free_coverage = cut && p.simple_erosion_on_lost_data ? sampleCoverage (rbf.points (), result.mesh.vertices, cover) : 1.0;
+  const bool lost_data = cut && p.simple_erosion_on_lost_data && free_coverage < 1.0 - kLostDataGain;
+  if (may_retry_simple && (split || tunnelled || (cut && (lost_data || p.restore_punched_walls))))
   {
     LevelSetPDEParameters simple = p;
     simple.simple_erosion = true;
-    Status status;
-    if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, true, status))
-      return status;
-  }
-  // A free flow that cut handles of its start either removed the start's spurious bridges (no
-  // data on them) or cut handles the samples show, whose samples it left off the surface: on
-  // exact data (simple_erosion_on_lost_data), run that level through simple points and keep it
-  // if it passes by kLostDataGain more of the samples.
-  else if (may_retry_simple && p.simple_erosion_on_lost_data && result.components <= result.initial_components &&
-           flow_handles < start_handles)
-  {
-    const double cover = kCoverageVoxels / res.back ();
-    const double free_coverage = sampleCoverage (rbf.points (), result.mesh.vertices, cover);
-    if (free_coverage < 1.0 - kLostDataGain)
+    LevelSetPDEResult alt;
+    FloatGrid::Ptr simple_u;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.05 * f, "simple erosion: " + phase); };
+    // Only the grid when no more than the walls can come of it.
+    const bool grid_only = cut && !lost_data;
+    const Status s = solveLevels (rbf, simple, alt, tail, oriented_normals, &simple_u, &winding_interior, grid_only, last_cache);
+    if (alt.cancelled)
     {
-      LevelSetPDEParameters simple = p;
-      simple.simple_erosion = true;
-      Status status;
-      if (retry (simple, &LevelSetPDEResult::simple_retry, 0.05, "simple erosion: ", false, true, status,
-                 [&] (const LevelSetPDEResult& alt) {
-                   return sampleCoverage (rbf.points (), alt.mesh.vertices, cover) >= free_coverage + kLostDataGain;
-                 }))
-        return status;
+      result.cancelled = true;
+      return Status::failure ("cancelled");
     }
+    const bool alt_ok = s.ok && !grid_only && alt.components <= result.components;
+    const long alt_handles = alt_ok ? handles (alt.mesh, alt.components) : 0;
+    auto keepAlt = [&] () {
+      alt.flow_seconds += result.flow_seconds; // the time of both runs
+      alt.simple_retry = true;
+      result = std::move (alt);
+      return s;
+    };
+    // On exact data (simple_erosion_on_lost_data), a flow that cut handles and lost samples: the
+    // run through simple points is kept if it passes by kLostDataGain more of them.
+    if (lost_data && alt_ok && sampleCoverage (rbf.points (), alt.mesh.vertices, cover) >= free_coverage + kLostDataGain)
+      return keepAlt ();
+    // The free flow's result with the holes it punched through thin walls put back: the free
+    // flow's cuts of spurious bridges stay, which the simple run keeps.
+    bool walls_kept = false;
+    if (p.restore_punched_walls && simple_u && !split && (tunnelled || cut))
+    {
+      FloatGrid::Ptr merged = u->deepCopy ();
+      const detail::RestoredWalls rw = detail::restorePunchedWalls (
+          *merged, *simple_u,
+          [&rbf] (const openvdb::Vec3d& x) { return rbf.distance (Eigen::Vector3d (x.x (), x.y (), x.z ())); },
+          kPunchedWallVoxels / res.back ());
+      if (rw.plugs > 0)
+      {
+        IndexedMesh mesh;
+        meshNarrowBand (*merged, mesh);
+        const std::size_t removed = removeSmallComponents (mesh, 2.0 / res.back ());
+        std::vector<int> label;
+        const std::size_t components = mesh.empty () ? 0 : labelComponents (mesh, label);
+        const long merged_handles = components > 0 ? handles (mesh, components) : 0;
+        if (components > 0 && components <= result.components && merged_handles < flow_handles &&
+            (!tunnelled || !alt_ok || (components <= alt.components && merged_handles <= alt_handles)))
+        {
+          result.mesh = std::move (mesh);
+          result.components = components;
+          result.removed_components = removed;
+          result.restored_walls = rw.plugs;
+          result.restored_wall_voxels = rw.voxels;
+          result.flow_seconds += alt.flow_seconds;
+          u = merged;
+          walls_kept = true;
+        }
+      }
+    }
+    if (!walls_kept && (split || tunnelled) && alt_ok &&
+        (alt.components < result.components || alt_handles < flow_handles))
+      return keepAlt ();
   }
   // The finest-level start keeps handles and gaps a few voxels wide, but where the flow on that
   // one level splits the surface (a thin part of sparse data pinched off, a bubble of the start)

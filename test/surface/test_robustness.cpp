@@ -483,13 +483,16 @@ TEST (LevelSetPDE, CloseParallelSheetsStayApart)
   EXPECT_EQ (topo.euler, 4); // two spheres
 }
 
-TEST (LevelSetPDE, AHolePunchedByTheFlowIsUndoneByErodingThroughSimplePoints)
+TEST (LevelSetPDE, AHolePunchedByTheFlowIsPutBackOrUndoneByErodingThroughSimplePoints)
 {
   // A cup whose well has a floor kFloorVoxels thick at 48 cells: the winding number's start holds
   // the floor (one component, genus 0), and the free flow punches it (a handle, chi 0 or less;
   // without the retry the result must show it). With the retry (the default) the level runs
-  // again eroding through simple points only, which cannot open a tunnel: one closed genus-0
-  // surface holding the cup's volume, the retry reported.
+  // again eroding through simple points only, which cannot open a tunnel, and the hole, a cluster
+  // that run kept and whose adding back closes a tunnel, in the floor the samples show on both
+  // faces, is put back into the free flow's result (restore_punched_walls): one closed genus-0
+  // surface holding the cup's volume, the restored wall reported. Without restore_punched_walls
+  // the simple run itself is kept, with the same topology.
   constexpr double kFloorVoxels = 1.1, kVolumeRelTol = 0.03;
   constexpr int kRes = 48, kCupPoints = 30000;
   const t::Shape shape = t::cup (kFloorVoxels * 1.2 / kRes); // the cup spans 1.2
@@ -506,11 +509,25 @@ TEST (LevelSetPDE, AHolePunchedByTheFlowIsUndoneByErodingThroughSimplePoints)
     EXPECT_LT (topo.euler, 2) << "the floor is no longer punched: pick a thinner one to keep testing the retry";
     EXPECT_FALSE (r.simple_retry);
   }
+  {
+    pcl::LevelSetPDE<pcl::PointNormal> lsp;
+    const IndexedMesh m = reconstructAt (lsp, cloud, kRes);
+    ASSERT_FALSE (m.triangles.empty ()) << lsp.getLastError ();
+    EXPECT_GT (lsp.getLastResult ().restored_walls, 0u);
+    EXPECT_FALSE (lsp.getLastResult ().simple_retry);
+    const auto topo = analyzeMesh (m);
+    t::expectClosedManifold (topo, 0);
+    EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
+  }
   pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  auto p = lsp.getParameters ();
+  p.restore_punched_walls = false;
+  lsp.setParameters (p);
   pcl_ext::numerics::MeshTopology topo;
   expectSimpleRetryKept (lsp, cloud, kRes, topo);
   if (HasFatalFailure ())
     return;
+  EXPECT_EQ (lsp.getLastResult ().restored_walls, 0u);
   t::expectClosedManifold (topo, 0);
   EXPECT_NEAR (topo.signed_volume, shape.volume, kVolumeRelTol * shape.volume);
 }

@@ -142,6 +142,17 @@ struct LevelSetPDEParameters
     * corpus' noisy dinosaur: 98.2 % free and right, 100.0 % through simple points with 36 spurious
     * handles). Default true (doc/TUNING.md "simple_erosion_on_lost_data"). */
   bool simple_erosion_on_lost_data = true;
+  /** When the free flow from the winding number changed its start's handles (more or fewer, no
+    * more components), run that level again with simple_erosion and put back into the free flow's
+    * result the holes it punched through thin walls: the clusters of voxels the simple run kept
+    * inside and the free flow eroded whose adding back closes tunnels (the cubical complex's Euler
+    * characteristic rises) and that lie on average within kPunchedWallVoxels of the data (a wall the samples
+    * show on both faces; a membrane across an opening lies away from them). The free flow's cuts
+    * of the start's spurious bridges stay (adding a bridge back opens a tunnel). Kept when the
+    * result has no more components and fewer handles than the free flow's (and, after a flow that
+    * added handles, no more than the simple run's); restored_walls in the result. Default true
+    * (doc/TUNING.md "restore_punched_walls"). */
+  bool restore_punched_walls = true;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -293,6 +304,9 @@ struct LevelSetPDEResult
     * (simple_erosion_on_lost_data), and the run with simple_erosion (simple_erosion_retry) was
     * kept. */
   bool simple_retry = false;
+  /** Holes punched by the free flow through thin walls that were put back (restore_punched_walls)
+    * and their voxels; 0 when none was. */
+  std::size_t restored_walls = 0, restored_wall_voxels = 0;
   /** The winding number's finest-level start split the surface (components > initial), so the
     * coarse start (winding_finest = false) was run too and kept, having fewer components; the
     * statistics are then those of that run. */
@@ -332,6 +346,13 @@ struct LevelSetPDEResult
   * variant's 4 000 carries after its 7-neighbour averaging spreads it. On the corpus the gains
   * were 0.70 % (elephant-sparse: its handles) and <= 0 elsewhere. */
 constexpr double kLostDataGain = 0.002;
+
+/** restore_punched_walls: the voxels of a hole put back lie on average within this many finest
+  * voxels of the data (the RBF distance). Across a wall t voxels thick between its two sampled
+  * faces the mean is about t / 4; over a membrane spanning an opening of radius r, about r / 3.
+  * The four holes the corpus' noisy rotor, coupling and rotor without normals had punched: 1.00
+  * to 1.17 (their largest 2.0 - 2.4). */
+constexpr double kPunchedWallVoxels = 1.5;
 
 /** \brief Run the whole LevelSetPDE method on a built distance field (unit frame).
   * \note Based on Franchini, Morigi, Sgallari, NMTMA 3(4) 2010; see doc/LEVEL_SET_PDE.md. */
