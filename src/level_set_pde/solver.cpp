@@ -88,6 +88,9 @@ public:
   static float distanceVoxels (int32_t v) { return unpackHalf (static_cast<uint16_t> (static_cast<uint32_t> (v) & 0xffffu)); }
   static float curvatureVoxels (int32_t v) { return unpackHalf (static_cast<uint16_t> (static_cast<uint32_t> (v) >> 16)); }
 
+  /// Voxel size of the grid the cache is for.
+  double voxelSize () const { return xform_->voxelSize ()[0]; }
+
   /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
   void ensure (const FloatGrid& u)
   {
@@ -159,10 +162,6 @@ private:
 
   const RbfDistance& rbf_;
   openvdb::math::Transform::Ptr xform_;
-public:
-  /// Voxel size of the grid the cache is for.
-  double voxelSize () const { return xform_->voxelSize ()[0]; }
-private:
   Int32Grid::Ptr dk_;
 };
 
@@ -796,38 +795,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   const long start_handles = static_cast<long> (result.initial_components) - result.initial_euler / 2;
   // (One more pass over the mesh, only where the retry below may run.)
   const long flow_handles = may_retry_simple ? handles (result.mesh, result.components) : 0;
-  // A rerun with other parameters after a split, kept if it has fewer components (with
-  // \a by_handles also if it has as many and fewer handles): returns true when it was kept or
-  // cancelled (*status then says which), false to go on with this result.
-  // (\a keep, when given, decides instead of the counts.)
-  auto retry = [&] (const LevelSetPDEParameters& q, bool LevelSetPDEResult::*flag, double share,
-                    const std::string& label, bool whole, bool by_handles, Status& status,
-                    const std::function<bool (const LevelSetPDEResult&)>& keep = {}) {
-    LevelSetPDEResult alt;
-    ProgressCallback tail;
-    if (progress)
-      tail = [&progress, share, label] (double f, const std::string& phase) {
-        return progress (0.9 + share * f, label + phase);
-      };
-    const Status s = whole ? solveLevelSetPDE (rbf, q, alt, tail, oriented_normals)
-                           : solveLevels (rbf, q, alt, tail, oriented_normals);
-    if (alt.cancelled)
-    {
-      result.cancelled = true;
-      status = Status::failure ("cancelled");
-      return true;
-    }
-    if (!s.ok || alt.components > result.components)
-      return false;
-    if (keep ? !keep (alt)
-             : alt.components == result.components && (!by_handles || handles (alt.mesh, alt.components) >= flow_handles))
-      return false;
-    alt.flow_seconds += result.flow_seconds; // the time of both runs
-    alt.*flag = true;
-    result = std::move (alt);
-    status = s;
-    return true;
-  };
   const bool split = winding && result.components > result.initial_components;
   // Free erosion of the winding number's start may cut handles (that is how the start's spurious
   // bridges go), but a flow that split the surface (a thin part pinched off: the rotor's drum
@@ -917,9 +884,23 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   {
     LevelSetPDEParameters coarse = p;
     coarse.winding_finest = false;
-    Status status;
-    if (retry (coarse, &LevelSetPDEResult::coarse_retry, 0.09, "retry: ", true, false, status))
-      return status;
+    LevelSetPDEResult alt;
+    ProgressCallback tail;
+    if (progress)
+      tail = [&progress] (double f, const std::string& phase) { return progress (0.9 + 0.09 * f, "retry: " + phase); };
+    const Status s = solveLevelSetPDE (rbf, coarse, alt, tail, oriented_normals);
+    if (alt.cancelled)
+    {
+      result.cancelled = true;
+      return Status::failure ("cancelled");
+    }
+    if (s.ok && alt.components < result.components)
+    {
+      alt.flow_seconds += result.flow_seconds; // the time of both runs
+      alt.coarse_retry = true;
+      result = std::move (alt);
+      return s;
+    }
   }
 
   if (p.project_vertices && p.projection_iterations > 0)
