@@ -597,6 +597,8 @@ runNotes (const Run& run)
   if (run.report.count ("restored_walls") && value ("restored_walls") > 0)
     notes += ", " + format ("%.0f", value ("restored_walls")) + " punched wall(s) restored (" +
              format ("%.0f", value ("restored_wall_voxels")) + " voxels)";
+  if (run.report.count ("raised_resolution") && value ("raised_resolution") > 0)
+    notes += ", resolution raised for thin parts to " + format ("%.0f", value ("raised_resolution"));
   if (run.report.count ("normals_estimated") && value ("normals_estimated") > 0)
     notes += ", normals oriented by a field";
   if (run.report.count ("smoothed") && value ("smoothed") > 0)

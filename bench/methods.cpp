@@ -133,6 +133,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"simple_retry", r.simple_retry ? 1.0 : 0.0},
                    {"restored_walls", static_cast<double> (r.restored_walls)},
                    {"restored_wall_voxels", static_cast<double> (r.restored_wall_voxels)},
+                   {"raised_resolution", static_cast<double> (r.raised_resolution)},
                    {"unsmoothed_retry", r.unsmoothed_retry ? 1.0 : 0.0},
                    {"smoothed", ls.getLastSmoothed () ? 1.0 : 0.0},
                    {"normals_estimated", r.normals_estimated ? 1.0 : 0.0},

@@ -411,6 +411,12 @@ interfaceMotion (const BandSystem& sys, const Band& band, const FloatGrid& befor
 /// level run) are not counted as parts (LevelSetPDEResult::initial_components).
 constexpr double kInitialPartVoxels = 4.0;
 
+/// Raising an automatic resolution for a winding number that encloses no volume (parts thinner
+/// than its plane layer): each grid this much finer (rounded to a multiple of 8 cells, at least
+/// 8 more), at most this many grids, up to LevelSetPDEParameters::max_thin_raise times the chosen.
+constexpr double kRaiseFactor = 1.1;
+constexpr int kRaiseAttempts = 4;
+
 
 } // namespace
 
@@ -514,6 +520,8 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("data projection must be -1 (automatic), 0 or 1");
   if (!(p.fairing_distance >= 1.0 && p.fairing_distance <= 100.0))
     return Status::failure ("fairing distance must be in [1, 100]");
+  if (!(p.max_thin_raise >= 0.0 && p.max_thin_raise <= 4.0))
+    return Status::failure ("max thin raise must be in [0, 4]");
   return Status::success ();
 }
 
@@ -524,13 +532,15 @@ Status
 solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
              const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals,
              FloatGrid::Ptr* final_grid = nullptr, const detail::WindingInterior* start = nullptr,
-             bool grid_only = false, std::shared_ptr<DistanceCache> start_cache = nullptr)
+             bool grid_only = false, std::shared_ptr<DistanceCache> start_cache = nullptr,
+             int raise_limit = 0)
 {
   openvdb::initialize ();
   result.vanished_resolution = 0;
   result.clamped_resolution = 0;
   result.refused_winding_decisive = 0.0;
   result.winding_forced = false;
+  result.raised_resolution = 0;
   result.levels.clear ();
   result.mesh.clear ();
   result.cancelled = false;
@@ -567,8 +577,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   if (start)
   {
     winding_interior = *start;
+    // On the start's own voxels (a raised resolution's, raise_limit).
     if (winding_interior.mask && p.winding_finest)
-      res = {res.back ()};
+      res = {static_cast<int> (std::lround (1.0 / winding_interior.mask->voxelSize ()[0]))};
   }
   else if (p.winding_decisive <= 1.0 && p.fixed_closing_radius < 0 && !oriented_normals.empty () &&
       oriented_normals.size () == rbf.points ().size ())
@@ -592,6 +603,30 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       auto xform = openvdb::math::Transform::createLinearTransform (1.0 / tag_res);
       winding_interior = detail::windingInterior (winding, rbf.points (), unit, rbf.search (), *xform, p.tag_threshold, pad,
                                                   p.winding_decisive);
+      // Decisive, but no volume beyond the layer the planes decide (3 voxels): the parts are
+      // thinner than about 6 cells of this grid, not open or wrongly oriented (turbine-sparse at
+      // 88 cells, then lost by the tagging start). Finer cells see their inside: up to
+      // raise_limit (an automatic resolution's bound), at most kRaiseAttempts grids.
+      if (p.winding_finest && raise_limit > tag_res && !winding_interior.mask &&
+          winding_interior.decisive >= p.winding_decisive && !winding_interior.encloses)
+      {
+        int r = tag_res;
+        for (int attempt = 0; attempt < kRaiseAttempts && !winding_interior.mask; ++attempt)
+        {
+          r = std::max (r + 8, static_cast<int> (std::lround (r * kRaiseFactor / 8.0)) * 8);
+          if (r > raise_limit)
+            break;
+          const auto finer = openvdb::math::Transform::createLinearTransform (1.0 / r);
+          detail::WindingInterior w = detail::windingInterior (winding, rbf.points (), unit, rbf.search (), *finer,
+                                                               p.tag_threshold, pad, p.winding_decisive);
+          if (w.mask)
+          {
+            winding_interior = std::move (w);
+            result.raised_resolution = r;
+            res = {r};
+          }
+        }
+      }
       if (winding_interior.mask && p.winding_finest)
         res = {res.back ()};
       if (!winding_interior.mask) // refused (> 0 marks it, even when nothing was decisive)
@@ -1005,9 +1040,10 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
 /** The run at a given resolution (p.resolution > 0) with its fall-backs. */
 Status
 solveAtResolution (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDEResult& result,
-                   const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals)
+                   const ProgressCallback& progress, const std::vector<Eigen::Vector3d>& oriented_normals,
+                   int raise_limit)
 {
-  const Status s = solveLevels (rbf, p, result, progress, oriented_normals);
+  const Status s = solveLevels (rbf, p, result, progress, oriented_normals, nullptr, nullptr, false, nullptr, raise_limit);
   if (s.ok || result.cancelled || result.vanished_resolution == 0)
     return s;
   // The normals' winding number was refused as not decisive and the other start lost the
@@ -1122,10 +1158,22 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, L
     return Status::failure (memoryRefusal (estimate, p.resolution, limit, p.max_memory > 0, fit,
                                            fit > 0 ? estimateLevelSetPDEBytes (n, spacing, fit) : 0.0));
   }
-  const Status s = solveAtResolution (rbf, p, result, progress, oriented_normals);
+  // An automatic resolution may be raised for parts thinner than the winding number's plane
+  // layer (raised_resolution), as far as max_thin_raise, the rule's maximum and the memory allow.
+  int raise_limit = 0;
+  if (choice.resolution > 0 && p.max_thin_raise > 1.0)
+  {
+    raise_limit = std::min (static_cast<int> (p.resolution * p.max_thin_raise), p.auto_resolution.max_resolution);
+    while (raise_limit > p.resolution && limit > 0 && estimateLevelSetPDEBytes (n, spacing, raise_limit) > static_cast<double> (limit))
+      raise_limit -= 8;
+  }
+  const Status s = solveAtResolution (rbf, p, result, progress, oriented_normals, raise_limit);
   result.resolution_choice = choice;
-  result.resolution = result.clamped_resolution > 0 ? result.clamped_resolution : s.ok ? p.resolution : 0;
-  result.estimated_bytes = estimate;
+  result.resolution = result.clamped_resolution > 0 ? result.clamped_resolution
+                      : !s.ok                      ? 0
+                      : result.raised_resolution > 0 ? result.raised_resolution
+                                                     : p.resolution;
+  result.estimated_bytes = result.raised_resolution > 0 ? estimateLevelSetPDEBytes (n, spacing, result.raised_resolution) : estimate;
   result.memory_limit = static_cast<double> (limit);
   return s;
 }

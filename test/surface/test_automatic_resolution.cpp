@@ -80,6 +80,50 @@ TEST (AutomaticResolution, TwoSpheresANarrowGapApartStayTwo)
   EXPECT_EQ (components (fused), 1u) << "at " << choice.density_resolution / 2;
 }
 
+TEST (AutomaticResolution, APlateThinnerThanTheWindingLayerRaisesTheCells)
+{
+  // A square plate 2 x 2 x 0.06 with 10 000 samples: the samples' spacing caps the cells at 136,
+  // the plate 4.1 of them thick, so that the normals' winding number encloses no volume beyond the
+  // 3 voxels next to the samples that their planes decide, and is refused; the tagging start
+  // then loses the plate (measured: it vanishes). With the raise (max_thin_raise, the default) the
+  // winding number is computed again on finer grids until it encloses (168 cells here), and the
+  // run goes there: one closed genus-0 plate of the plate's volume, the raise reported and warned.
+  constexpr double kPlateHalf = 0.03, kPlateVolumeTol = 0.05;
+  constexpr int kPlatePoints = 10000;
+  const t::Shape plate = t::box (Eigen::Vector3d (1.0, 1.0, kPlateHalf));
+  const auto cloud = plate.sample (kPlatePoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> lsp;
+  lsp.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  lsp.reconstruct (mesh);
+  ASSERT_FALSE (mesh.polygons.empty ()) << lsp.getLastError ();
+  const auto& r = lsp.getLastResult ();
+  const int chosen = r.resolution_choice.resolution;
+  EXPECT_GT (r.raised_resolution, chosen) << r.resolution_choice.describe ();
+  EXPECT_LE (r.raised_resolution, lsp.getMaxThinRaise () * chosen);
+  EXPECT_EQ (lsp.getUsedResolution (), r.raised_resolution);
+  ASSERT_FALSE (r.levels.empty ());
+  EXPECT_TRUE (r.levels.front ().winding_number);
+  bool warned = false;
+  for (const std::string& w : lsp.getLastWarnings ())
+    warned = warned || w.find ("resolution raised") != std::string::npos;
+  EXPECT_TRUE (warned);
+  IndexedMesh m;
+  pcl_ext::fromPolygonMesh (mesh, m);
+  const auto topo = pcl_ext::numerics::analyzeMesh (m);
+  t::expectClosedManifold (topo, 0);
+  EXPECT_NEAR (topo.signed_volume, plate.volume, kPlateVolumeTol * plate.volume);
+
+  pcl::LevelSetPDE<pcl::PointNormal> fixed;
+  fixed.setInputCloud (cloud);
+  fixed.setMaxThinRaise (0.0);
+  pcl::PolygonMesh lost;
+  fixed.reconstruct (lost);
+  EXPECT_EQ (fixed.getLastResult ().raised_resolution, 0);
+  EXPECT_TRUE (lost.polygons.empty () || components (lost) != 1u)
+    << "the plate no longer defeats the start without the winding number: pick a thinner one to keep testing the raise";
+}
+
 namespace {
 
 /** Reconstruct \a n samples of the unit sphere with \a method at its automatic resolution and

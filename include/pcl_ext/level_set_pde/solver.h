@@ -153,6 +153,15 @@ struct LevelSetPDEParameters
     * added handles, no more than the simple run's); restored_walls in the result. Default true
     * (doc/TUNING.md "restore_punched_walls"). */
   bool restore_punched_walls = true;
+  /** With an automatic resolution: when the normals' winding number is decisive but encloses no
+    * volume beyond the 3 voxels next to the samples that their tangent planes decide (parts
+    * thinner than about 6 cells, not an open scan or scrambled normals) it is computed again on
+    * finer grids (each about a tenth finer, at most four) up to this many times the chosen resolution
+    * (and the rule's max_resolution and the memory limit), and the run goes on the first grid
+    * where it encloses (raised_resolution in the result; the PCL class warns) instead of from the
+    * tagging start, which loses such parts. <= 1: never. Default 1.5 (doc/TUNING.md
+    * "max_thin_raise"). */
+  double max_thin_raise = 1.5;
   /** Compensate the curvature of the data (-g kappa_F |grad u|): keeps thin parts. Default true. */
   bool curvature_compensation = true;
   /** Keep the compensation on input that was smoothed because it is noisy (see smoothing).
@@ -282,8 +291,8 @@ struct LevelSetPDEResult
   /** The automatic choice (resolution 0 in the parameters); resolution_choice.resolution is 0
     * when the resolution was given. */
   ResolutionChoice resolution_choice;
-  /** estimateLevelSetPDEBytes at the first resolution tried, and the limit it was checked against
-    * (0: none known). */
+  /** estimateLevelSetPDEBytes at the first resolution tried (at the raised one when it was
+    * raised: raised_resolution), and the limit it was checked against (0: none known). */
   double estimated_bytes = 0.0, memory_limit = 0.0;
   ImplicitField field;             ///< final u (unit frame; frame set by the caller)
   IndexedMesh mesh;                ///< zero level set, unit frame, outward, projected if asked
@@ -337,6 +346,9 @@ struct LevelSetPDEResult
     * number all the same (\a winding_forced; the PCL class warns), before any resolution clamp. */
   double refused_winding_decisive = 0.0;
   bool winding_forced = false;
+  /** The finest resolution the run was raised to because the winding number enclosed no volume
+    * at the chosen one (max_thin_raise); 0 when it was not. */
+  int raised_resolution = 0;
   bool cancelled = false;
 };
 

@@ -134,6 +134,11 @@ public:
     * tagging and closing (getLastResult ().normals_estimated). Default true. */
   void setOrientMissingNormals (bool on) { params_.orient_missing_normals = on; }
   bool getOrientMissingNormals () const { return params_.orient_missing_normals; }
+  /** With an automatic resolution, raise it up to \a factor times the chosen when the normals'
+    * winding number encloses no volume there (parts thinner than about 6 cells; <= 1: never;
+    * default 1.5; Parameters::max_thin_raise). */
+  void setMaxThinRaise (double factor) { params_.max_thin_raise = factor; }
+  double getMaxThinRaise () const { return params_.max_thin_raise; }
   /** \brief Whether the last run smoothed the input, and the noise it measured. */
   bool getLastSmoothed () const { return smoothed_; }
   const pcl_ext::numerics::NoiseEstimate& getLastNoise () const { return noise_; }

@@ -338,6 +338,11 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
       << "): an open scan, whose opening is now filled (trim it), or inconsistently oriented normals";
     warn (o.str ());
   }
+  if (result_.raised_resolution > 0)
+    warn ("resolution raised from " + std::to_string (std::max (16, result_.resolution_choice.resolution)) + " to " +
+          std::to_string (result_.raised_resolution) +
+          ": at the chosen cells the normals' winding number enclosed no volume beyond the 3 voxels next to the "
+          "samples (parts thinner than about 6 cells), and the start without it loses such parts");
   if (result_.clamped_resolution > 0)
   {
     warn ("resolution clamped to " + std::to_string (result_.clamped_resolution) +
