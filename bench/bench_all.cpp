@@ -607,6 +607,8 @@ runNotes (const Run& run)
     notes += ", unsmoothed retry";
   if (run.report.count ("kept_voxels") && value ("kept_voxels") > 0)
     notes += ", kept " + format ("%.0f", value ("kept_voxels")) + " voxels";
+  if (run.report.count ("unjoined_voxels") && value ("unjoined_voxels") > 0)
+    notes += ", " + format ("%.0f", value ("unjoined_voxels")) + " joining growth(s) refused";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
   if (run.report.count ("thin_cavities") && value ("thin_cavities") > 0)

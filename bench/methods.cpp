@@ -149,10 +149,14 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   {
     report.values.push_back ({"winding_number", r.levels.front ().winding_number ? 1.0 : 0.0});
     report.values.push_back ({"closing_radius", static_cast<double> (r.levels.front ().closing_radius)});
-    std::size_t kept = 0;
+    std::size_t kept = 0, unjoined = 0;
     for (const auto& level : r.levels)
+    {
       kept += level.kept_voxels;
+      unjoined += level.unjoined_voxels;
+    }
     report.values.push_back ({"kept_voxels", static_cast<double> (kept)});
+    report.values.push_back ({"unjoined_voxels", static_cast<double> (unjoined)});
   }
   std::ostringstream s;
   s << "resolution " << (ls.getResolution () > 0 ? std::to_string (ls.getResolution ()) : "automatic (max " + std::to_string (ls.getMaxResolution ()) + ")") << ", levels " << ls.getLevels () << ", winding number on the "
@@ -160,7 +164,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     << ls.getParameters ().max_steps_coarse_winding << ", erosion "
     << (ls.getParameters ().simple_erosion ? "through simple points only"
         : ls.getParameters ().simple_erosion_retry ? "free, through simple points only after a split" : "free")
-    << ", "
+    << (ls.getParameters ().grow_without_joining ? ", growth without joining" : ", free growth") << ", "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
   report.settings = s.str ();
 }

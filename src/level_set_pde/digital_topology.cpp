@@ -94,6 +94,13 @@ isSimplePoint (const Neighbourhood& inside)
   return components (outside, t.in18, t.face, t.adj6) == 1;
 }
 
+bool
+joinsOnePart (const Neighbourhood& inside)
+{
+  const Tables& t = tables ();
+  return components (inside, t.all, t.all, t.adj26) == 1 && components (inside, t.in18, t.face, t.adj6) == 1;
+}
+
 } // namespace detail
 } // namespace numerics
 } // namespace pcl_ext

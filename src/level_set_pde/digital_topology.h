@@ -22,6 +22,12 @@ using Neighbourhood = std::array<bool, 27>;
   * Recognition Letters 15, 1994). */
 bool isSimplePoint (const Neighbourhood& inside);
 
+/** \brief Whether adding the centre voxel to the set touches exactly one of its parts, read with
+  * either connectivity (T26 = 1 of the set among the 26 neighbours and T6 = 1 among the 18, the
+  * components 6-adjacent to the centre): it then neither merges two parts nor opens a tunnel nor
+  * starts a new part, but may close a tunnel (the complement's topological number is not asked). */
+bool joinsOnePart (const Neighbourhood& inside);
+
 } // namespace detail
 } // namespace numerics
 } // namespace pcl_ext

@@ -332,22 +332,43 @@ constexpr double kKeptInsideVoxels = 0.25;
 /// earlier ones left): the flow may grow the inside freely (close handles, merge parts) but not
 /// erode through it (split a thin part, punch a hole in a thin wall, cut a handle). The refused
 /// ones keep u = max(u, -\a keep). Counts the erosions tested and accepted (\a eroded) and
-/// refused (\a kept).
+/// refused (\a kept). With \a grow_without_joining, a voxel the step moves from outside to inside
+/// does so only where it touches one part of the inside (detail::joinsOnePart); the refused ones
+/// keep u = min(u, \a keep) and are counted in \a unjoined.
 void
 update (FloatGrid& u, const Band& band, const std::vector<float>& x, bool simple_erosion, float keep,
-        std::size_t& eroded, std::size_t& kept)
+        std::size_t& eroded, std::size_t& kept, bool grow_without_joining, std::size_t& unjoined)
 {
   auto acc = u.getAccessor ();
-  std::vector<std::pair<Coord, float>> erode;
+  std::vector<std::pair<Coord, float>> erode, dilate;
   for (long leaf = 0; leaf < band.leaves (); ++leaf)
     for (long r = band.leaf_first[leaf]; r < band.leaf_first[leaf + 1]; ++r)
     {
       const Coord c = band.coord (leaf, r);
       if (simple_erosion && x[r] >= 0.f && acc.getValue (c) < 0.f)
         erode.emplace_back (c, x[r]);
+      else if (grow_without_joining && x[r] < 0.f && acc.getValue (c) >= 0.f)
+        dilate.emplace_back (c, x[r]);
       else
         acc.setValueOnly (c, x[r]);
     }
+  // Growth that touches one part only (in tree order, each on the set the earlier ones left): the
+  // flow may close tunnels but not fuse two surfaces a gap apart (a handle, or a merge of parts).
+  for (const auto& [c, value] : dilate)
+  {
+    detail::Neighbourhood in;
+    for (int k = 0, m = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i, ++m)
+          in[m] = acc.getValue (c.offsetBy (i - 1, j - 1, k - 1)) < 0.f;
+    if (detail::joinsOnePart (in))
+      acc.setValueOnly (c, value);
+    else
+    {
+      acc.setValueOnly (c, std::min (acc.getValue (c), keep));
+      ++unjoined;
+    }
+  }
   // Simple with either pairing of connectivities (the inside 26- and the outside 6-connected, and
   // the reverse): marching cubes meshes voxels that touch only at an edge or a corner as joined or
   // apart depending on the values, so an erosion must change the topology under neither.
@@ -745,7 +766,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       // that level's flow may not erode through them. (A closing's start lies up to R voxels
       // out and the flow must travel through everything to the data.)
       update (*u, *band, x, p.simple_erosion && l == 0 && stats.winding_number, static_cast<float> (kKeptInsideVoxels * h),
-              stats.eroded_voxels, stats.kept_voxels);
+              stats.eroded_voxels, stats.kept_voxels, p.grow_without_joining && l == 0 && stats.winding_number,
+              stats.unjoined_voxels);
       stats.steps = step + 1;
       stats.band_width = bw;
       stats.band_voxels = x.size ();

@@ -54,6 +54,25 @@ TEST (DigitalTopology, ErosionThroughThinPartsIsNotSimple)
   EXPECT_FALSE (isSimplePoint (where ([] (int, int, int) { return true; })));
 }
 
+TEST (DigitalTopology, GrowthJoinsOnePartOnly)
+{
+  using pcl_ext::numerics::detail::joinsOnePart;
+  // Growing a flat surface by one voxel, or a rod by its tip: one part touched.
+  EXPECT_TRUE (joinsOnePart (where ([] (int, int, int k) { return k <= -1; })));
+  EXPECT_TRUE (joinsOnePart (where ([] (int i, int j, int k) { return i == -1 && j == 0 && k == 0; })));
+  // The last voxel of a ring's plug (the ring around it in its plane): it closes a tunnel, and
+  // touches one part; growth may do that (it is how the start's spurious handles close).
+  EXPECT_TRUE (joinsOnePart (where ([] (int i, int j, int k) { return k == 0 && (i != 0 || j != 0); })));
+  // Two surfaces one voxel apart (the layers above and below): growing into the gap fuses them.
+  EXPECT_FALSE (joinsOnePart (where ([] (int, int, int k) { return k != 0; })));
+  // The two ends of a C, one voxel apart: joining them makes a handle.
+  EXPECT_FALSE (joinsOnePart (where ([] (int i, int j, int k) { return i != 0 && j == 0 && k == 0; })));
+  // Nothing inside around it (a new part), or only an edge neighbour (apart when read
+  // 6-connected, as marching cubes may mesh it).
+  EXPECT_FALSE (joinsOnePart (where ([] (int, int, int) { return false; })));
+  EXPECT_FALSE (joinsOnePart (where ([] (int i, int j, int k) { return i == 1 && j == 1 && k == 0; })));
+}
+
 // ---------------------------------------------------------------------------------------------
 // The holes a free flow punched through thin walls (punched_walls.h).
 

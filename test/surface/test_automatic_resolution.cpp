@@ -68,16 +68,26 @@ TEST (AutomaticResolution, TwoSpheresANarrowGapApartStayTwo)
   EXPECT_EQ (components (mesh), 2u) << "at " << lsp.getUsedResolution () << ": " << choice.describe () << "; initial "
                                     << r.initial_components << ", coarse retry " << r.coarse_retry << ", levels "
                                     << r.levels.size () << ", winding " << (!r.levels.empty () && r.levels[0].winding_number);
-  // The gap is narrow enough to matter: at half the density's cells (the gap under 2 cells) the
-  // flow fuses the two. (At the density's own cells, 3.4 cells across, they stayed two here,
-  // while 24 000 samples 0.021 apart fused at 3.9: the flow's limit is near 4 cells, not sharp.)
+  // The gap is narrow enough to matter: at half the density's cells (the gap under 2 cells) a
+  // flow that grows freely fuses the two (at the density's own cells, 3.4 cells across, they
+  // stayed two, while 24 000 samples 0.021 apart fused at 3.9: that flow's limit is near 4 cells);
+  // growing without joining (the default) it keeps them two, the joins it refused reported.
   pcl::LevelSetPDE<pcl::PointNormal> coarse;
   coarse.setInputCloud (cloud);
   coarse.setResolution (choice.density_resolution / 2);
+  pcl::PolygonMesh apart;
+  coarse.reconstruct (apart);
+  ASSERT_FALSE (apart.polygons.empty ()) << coarse.getLastError ();
+  ASSERT_EQ (coarse.getLastResult ().initial_components, 2u) << "the start fused them: a wider gap is needed";
+  EXPECT_EQ (components (apart), 2u) << "at " << choice.density_resolution / 2;
+  ASSERT_FALSE (coarse.getLastResult ().levels.empty ());
+  EXPECT_GT (coarse.getLastResult ().levels.front ().unjoined_voxels, 0u);
+  coarse.setGrowWithoutJoining (false);
   pcl::PolygonMesh fused;
   coarse.reconstruct (fused);
   ASSERT_FALSE (fused.polygons.empty ()) << coarse.getLastError ();
-  EXPECT_EQ (components (fused), 1u) << "at " << choice.density_resolution / 2;
+  EXPECT_EQ (components (fused), 1u) << "at " << choice.density_resolution / 2
+                                     << ": the free growth no longer fuses them, so this no longer tests the refusal";
 }
 
 TEST (AutomaticResolution, APlateThinnerThanTheWindingLayerRaisesTheCells)

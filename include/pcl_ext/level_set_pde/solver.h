@@ -123,6 +123,13 @@ struct LevelSetPDEParameters
     * far from the data. Default false: always on, it also keeps the spurious bridges a start has
     * (a sphere with a fin 1 - 1.2 voxels thick at 48 cells: a handle; doc/TUNING.md). */
   bool simple_erosion = false;
+  /** On the level the winding number started, the flow may grow the inside only where the new
+    * voxel touches one part of it (joinsOnePart: its inside neighbours one component with either
+    * connectivity): it still closes the start's tunnels (its spurious handles, most of which go
+    * that way) and fills, but does not fuse two surfaces a gap thinner than a voxel apart (the
+    * sparse homer's chin and chest: a handle; two parts: a merge). A refused voxel stays outside,
+    * at most kKeptInsideVoxels from the surface. Default true (doc/TUNING.md "grow_without_joining"). */
+  bool grow_without_joining = true;
   /** When the free flow from the winding number split the surface (more components than its
     * start) or, with no more components, left it more handles than its start had (sum of genera,
     * components - chi / 2), run that level again with simple_erosion and keep the result if it
@@ -259,6 +266,9 @@ struct LevelStatistics
   /** With simple_erosion: the erosions (inside to outside) the simple-point test accepted and
     * refused, summed over the steps. */
   std::size_t eroded_voxels = 0, kept_voxels = 0;
+  /** With grow_without_joining: the growths (outside to inside) refused because the voxel
+    * touched two parts of the inside, summed over the steps. */
+  std::size_t unjoined_voxels = 0;
   double seconds = 0.0;          ///< wall time of the level
   /** Wall time of its phases (seconds, summed over the steps): the start (first level: winding
     * number or tagging, the initial level set and its components; finer levels: the rebuild from

@@ -139,6 +139,11 @@ public:
     * default 1.5; Parameters::max_thin_raise). */
   void setMaxThinRaise (double factor) { params_.max_thin_raise = factor; }
   double getMaxThinRaise () const { return params_.max_thin_raise; }
+  /** \brief Let the flow from the winding number grow the inside only where a voxel touches one
+    * part of it: it closes tunnels but does not fuse surfaces a sub-voxel gap apart (default true;
+    * Parameters::grow_without_joining). */
+  void setGrowWithoutJoining (bool on) { params_.grow_without_joining = on; }
+  bool getGrowWithoutJoining () const { return params_.grow_without_joining; }
   /** \brief Whether the last run smoothed the input, and the noise it measured. */
   bool getLastSmoothed () const { return smoothed_; }
   const pcl_ext::numerics::NoiseEstimate& getLastNoise () const { return noise_; }
