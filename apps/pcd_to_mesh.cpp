@@ -236,6 +236,15 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) +
                         ", tvspline automatic: at least 3, the coarsest at most 32 cells; 2 at 32-63, 1 below)"});
+  int refine_levels = 0;
+  double refine_distance = 0.0;
+  parser.addInt ("-refine_levels", refine_levels,
+                 {"N", "local refinement levels after the uniform ones, cells half as large around the samples the "
+                       "finer level left off its surface (levelset [0, 1], default " + n (p.refine_levels) +
+                       "; tvspline [0, 4], default " + n (tv.refine_levels) + "; 0: uniform cells only)"});
+  parser.addDouble ("-refine_distance", refine_distance,
+                    {"D", "a sample farther than D cells from the level's surface asks for a finer level around it "
+                          "(default levelset " + n (p.refine_distance) + ", tvspline " + n (tv.refine_distance) + ")"});
   parser.addSwitch ("-no_normals", no_normals, "ignore the input's normals (tvspline: estimate and orient new ones)");
   parser.addSwitch ("-no_projection", no_projection,
                     "no final projection of the vertices onto the surface (default " + onOff (p.project_vertices) +
@@ -353,12 +362,6 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addIntPair ("-iterations", tv.iterations_coarse, tv.iterations_fine,
                      {"C,F", "split Bregman iterations, coarsest level and finer levels (default " +
                                  n (tv.iterations_coarse) + "," + n (tv.iterations_fine) + ")"});
-  parser.addInt ("-refine_levels", tv.refine_levels,
-                 {"N", "local refinement levels after the uniform ones, [0, 4] (default " + n (tv.refine_levels) +
-                         "; 0: uniform cells only)"});
-  parser.addDouble ("-refine_distance", tv.refine_distance,
-                    {"D", "a sample farther than D cells from the level's surface asks for a finer level around it "
-                          "(default " + n (tv.refine_distance) + ")"});
   parser.addInt ("-sampling", tv.sampling,
                  {"S", "mesh voxels per spline cell of the finest uniform level, [1, 8] (default " + n (tv.sampling) + ")"});
   parser.addInt ("-data_projection", tv.data_projection,
@@ -416,6 +419,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.max_memory = memoryBytes (max_memory);
     if (parser.given ("-levels"))
       p.levels = levels;
+    if (parser.given ("-refine_levels"))
+      p.refine_levels = refine_levels;
+    if (parser.given ("-refine_distance"))
+      p.refine_distance = refine_distance;
     if (no_curvature)
       p.curvature_compensation = false;
     if (no_projection)
@@ -440,6 +447,10 @@ bool parseArguments (int argc, char** argv, Options& opt)
       tv.max_memory = memoryBytes (max_memory);
     if (parser.given ("-levels"))
       tv.levels = levels;
+    if (parser.given ("-refine_levels"))
+      tv.refine_levels = refine_levels;
+    if (parser.given ("-refine_distance"))
+      tv.refine_distance = refine_distance;
     if (no_projection)
     {
       tv.projection_iterations = 0;
@@ -639,7 +650,8 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
     << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
     << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
-    << ", redistance_interval " << p.redistance_interval << "\n";
+    << ", redistance_interval " << p.redistance_interval << ", refine " << p.refine_levels << " (distance "
+    << p.refine_distance << " voxels)\n";
   std::cout << o.str () << std::flush;
 }
 
@@ -651,8 +663,8 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
   for (std::size_t i = 0; i < levels.size (); ++i)
   {
     const auto& s = levels[i];
-    o << "  " << std::setw (5) << i << std::setw (5) << s.resolution << std::setw (7) << s.steps
-      << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
+    o << "  " << std::setw (5) << (s.refined ? "r" + std::to_string (i) : std::to_string (i)) << std::setw (5) << s.resolution
+      << std::setw (7) << s.steps << std::setw (11) << (s.converged ? "yes" : "no") << std::setw (9) << s.solver_iterations
       << std::setw (14) << std::setprecision (3) << std::scientific << s.max_solver_residual
       << std::fixed << std::setprecision (4) << std::setw (12) << s.interface_motion
       << std::defaultfloat << std::setw (13) << s.band_voxels
@@ -665,7 +677,10 @@ void printLevelStatistics (const std::vector<pcl_ext::numerics::LevelStatistics>
     const auto& s = levels[i];
     o << "  level " << i << " [s]: start " << std::fixed << std::setprecision (3) << s.start_seconds << ", cache "
       << s.cache_seconds << ", assemble " << s.assemble_seconds << ", pcg " << s.solve_seconds << ", redistance "
-      << s.redistance_seconds << std::defaultfloat << "\n";
+      << s.redistance_seconds << std::defaultfloat;
+    if (s.refined)
+      o << " (refinement: " << s.refine_samples << " samples asked, region " << s.region_voxels << " voxels)";
+    o << "\n";
   }
   std::cout << o.str () << std::flush;
 }

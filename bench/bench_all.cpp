@@ -607,6 +607,10 @@ runNotes (const Run& run)
     notes += ", unsmoothed retry";
   if (run.report.count ("kept_voxels") && value ("kept_voxels") > 0)
     notes += ", kept " + format ("%.0f", value ("kept_voxels")) + " voxels";
+  if (run.report.count ("refined_resolution") && value ("refined_resolution") > 0)
+    notes += ", refined to " + format ("%.0f", value ("refined_resolution")) + " around " +
+             format ("%.0f", value ("refine_samples")) + " samples (" +
+             format ("%.0f", value ("refine_added_voxels")) + " voxels added, " + format ("%.1f", value ("phase_refine_seconds")) + " s)";
   if (run.report.count ("unjoined_voxels") && value ("unjoined_voxels") > 0)
     notes += ", " + format ("%.0f", value ("unjoined_voxels")) + " joining growth(s) refused";
   if (run.report.count ("unsupported_components") && value ("unsupported_components") > 0)

@@ -112,6 +112,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     p.winding_finest = false;
     ls.setParameters (p);
   }
+  if (options.refine_levels >= 0)
+    ls.setRefineLevels (options.refine_levels);
   // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
   ls.setInputCloud (convert<PointT> (input));
   const double before = static_cast<double> (pcl_ext::numerics::currentResidentBytes ());
@@ -134,6 +136,7 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"restored_walls", static_cast<double> (r.restored_walls)},
                    {"restored_wall_voxels", static_cast<double> (r.restored_wall_voxels)},
                    {"raised_resolution", static_cast<double> (r.raised_resolution)},
+                   {"refined_resolution", static_cast<double> (r.refined_resolution)},
                    {"unsmoothed_retry", r.unsmoothed_retry ? 1.0 : 0.0},
                    {"smoothed", ls.getLastSmoothed () ? 1.0 : 0.0},
                    {"normals_estimated", r.normals_estimated ? 1.0 : 0.0},
@@ -154,6 +157,13 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     {
       kept += level.kept_voxels;
       unjoined += level.unjoined_voxels;
+      if (level.refined)
+      {
+        report.values.push_back ({"refine_samples", static_cast<double> (level.refine_samples)});
+        report.values.push_back ({"refine_region_voxels", static_cast<double> (level.region_voxels)});
+        report.values.push_back ({"phase_refine_seconds", level.seconds});
+        report.values.push_back ({"refine_added_voxels", static_cast<double> (level.added_voxels)});
+      }
     }
     report.values.push_back ({"kept_voxels", static_cast<double> (kept)});
     report.values.push_back ({"unjoined_voxels", static_cast<double> (unjoined)});
@@ -164,7 +174,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
     << ls.getParameters ().max_steps_coarse_winding << ", erosion "
     << (ls.getParameters ().simple_erosion ? "through simple points only"
         : ls.getParameters ().simple_erosion_retry ? "free, through simple points only after a split" : "free")
-    << (ls.getParameters ().grow_without_joining ? ", growth without joining" : ", free growth") << ", "
+    << (ls.getParameters ().grow_without_joining ? ", growth without joining" : ", free growth")
+    << ", refine levels " << ls.getParameters ().refine_levels << " (distance " << ls.getParameters ().refine_distance << " voxels), "
     << pcl::getFieldsList (input) << " input, class defaults otherwise";
   report.settings = s.str ();
 }
@@ -319,6 +330,10 @@ methods ()
      "pcl::LevelSetPDE as levelset, the winding number's start in a band 3 voxels wide each side (band_width 3, "
      "the default before 2c8a03a; default 2)",
      runWith<&MethodOptions::band_width, 3, runLevelSet>},
+    {"levelset_refine", false, true,
+     "pcl::LevelSetPDE as levelset, with one local refinement level around the samples the finest level left off "
+     "its surface (setRefineLevels (1); default 0)",
+     runWith<&MethodOptions::refine_levels, 1, runLevelSet>},
     {"tvspline", false, false,
      "pcl::TVSpline<pcl::PointNormal>, class defaults (automatic resolution); without normals, PCL normals oriented by "
      "a coarse LevelSetPDE field as in pcd_to_mesh",

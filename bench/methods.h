@@ -25,7 +25,7 @@ struct MethodOptions
   int depth = -1;      ///< octree depth (poisson)
   int winding_steps = -1; ///< levelset: max_steps_coarse_winding (-1: the class default; a sweep)
   int winding_coarse = -1; ///< levelset: > 0 sets winding_finest = false (the runner-up of that default)
-  int refine_levels = -1; ///< tvspline: local refinement levels (-1: the class default)
+  int refine_levels = -1; ///< tvspline, levelset: local refinement levels (-1: the class default)
   /** levelset: 0 lets the flow erode through any voxel, even after a split (no simple_erosion_retry:
     * the runner-up of that default); 1 erodes through simple points only, always (simple_erosion). */
   int simple_erosion = -1;

@@ -23,6 +23,8 @@
 #include "level_set_pde/winding_interior.h"
 
 #include <openvdb/math/Half.h>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -35,7 +37,9 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <iomanip>
 #include <queue>
+#include <sstream>
 
 namespace pcl_ext {
 namespace numerics {
@@ -91,11 +95,14 @@ public:
   /// Voxel size of the grid the cache is for.
   double voxelSize () const { return xform_->voxelSize ()[0]; }
 
-  /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band.
-  void ensure (const FloatGrid& u)
+  /// Make sure d is known on the band of \a u and its 26-neighbour ring, kappa on the band (with
+  /// \a within, on the band's voxels in it only).
+  void ensure (const FloatGrid& u, const openvdb::MaskGrid* within = nullptr)
   {
     openvdb::MaskGrid mask;
     mask.tree ().topologyUnion (u.tree ());
+    if (within)
+      mask.tree ().topologyIntersection (within->tree ());
     openvdb::tools::dilateActiveValues (mask.tree (), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                         openvdb::tools::IGNORE_TILES);
     const double h = xform_->voxelSize ()[0];
@@ -178,11 +185,14 @@ struct Band
   std::vector<Coord> leaf_origin;  ///< per leaf, its first voxel (coordinates & ~7)
   std::vector<uint16_t> offset;    ///< per row, (x & 7) << 6 | (y & 7) << 3 | (z & 7)
 
-  Band (const FloatGrid& u, std::vector<int32_t>& nbr)
+  /// The active voxels of \a u (with \a within, those in it only: the others are Dirichlet data).
+  Band (const FloatGrid& u, std::vector<int32_t>& nbr, const openvdb::MaskGrid* within = nullptr)
   {
     Int32Grid::Ptr index = Int32Grid::create (-1);
     index->tree ().topologyUnion (u.tree ());
     index->tree ().voxelizeActiveTiles ();
+    if (within)
+      index->tree ().topologyIntersection (within->tree ());
     offset.reserve (index->activeVoxelCount ());
     int32_t id = 0;
     for (auto it = index->tree ().beginValueOn (); it; ++it)
@@ -438,6 +448,157 @@ constexpr double kInitialPartVoxels = 4.0;
 constexpr double kRaiseFactor = 1.1;
 constexpr int kRaiseAttempts = 4;
 
+/// Local refinement (refine_levels): samples averaged over themselves and their nearest others
+/// (noise), a sample asks when its average lies farther than refine_distance voxels from the
+/// level's surface (|u| / |grad u|) and at least kRefineAskingNeighbours of those neighbours ask
+/// too (single strays do not); a level needs max(kRefineMinSamples, kRefineMinShare N) of them.
+constexpr int kRefineNeighbours = 8;
+constexpr int kRefineAskingNeighbours = 3;
+constexpr std::size_t kRefineMinSamples = 16;
+constexpr double kRefineMinShare = 0.001;
+/// The refined region: the fine voxels within this many coarse voxels of an asking sample, in
+/// whole 8^3 leaves.
+constexpr int kRefineMarginVoxels = 3;
+
+/// The voxels of the fine winding-number inside \a inside (on the refinement region) that the
+/// coarse level's surface \a u lost: the components (6-connected) of its voxels outside u that
+/// reach farther than one coarse voxel from u's surface. (The rest - the layer within a voxel
+/// outside, the shell around each sample - is the start's offset, which the coarse flow already
+/// removed; added back it grows bumps and arches between samples.)
+openvdb::MaskGrid::Ptr
+lostParts (const openvdb::MaskGrid& inside, const FloatGrid& u)
+{
+  const double h = u.transform ().voxelSize ()[0];
+  const openvdb::math::Transform& fine = inside.transform ();
+  auto uacc = u.getConstAccessor ();
+  openvdb::tools::GridSampler<FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> at (uacc, u.transform ());
+  auto outside = openvdb::MaskGrid::create ();
+  outside->setTransform (fine.copy ());
+  auto oacc = outside->getAccessor ();
+  std::vector<Coord> far;
+  for (auto it = inside.tree ().cbeginValueOn (); it; ++it)
+  {
+    const Coord c = it.getCoord ();
+    const float v = at.wsSample (fine.indexToWorld (c));
+    if (v > 0.f)
+    {
+      oacc.setValueOn (c);
+      if (v > h)
+        far.push_back (c);
+    }
+  }
+  auto kept = openvdb::MaskGrid::create ();
+  kept->setTransform (fine.copy ());
+  auto kacc = kept->getAccessor ();
+  std::vector<Coord> queue;
+  for (const Coord& seed : far)
+  {
+    if (kacc.isValueOn (seed))
+      continue;
+    kacc.setValueOn (seed);
+    queue.assign (1, seed);
+    while (!queue.empty ())
+    {
+      const Coord c = queue.back ();
+      queue.pop_back ();
+      for (int z = 0; z < 6; ++z)
+      {
+        const Coord q = c.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]);
+        if (oacc.isValueOn (q) && !kacc.isValueOn (q))
+        {
+          kacc.setValueOn (q);
+          queue.push_back (q);
+        }
+      }
+    }
+  }
+  return kept;
+}
+
+/// The region of the fine transform \a fine (voxels half the size of \a u's) around the samples
+/// \a u's surface left off (see kRefineNeighbours); null when too few ask.
+openvdb::MaskGrid::Ptr
+refineRegion (const FloatGrid& u, const std::vector<Eigen::Vector3d>& points, const NeighborSearch& search,
+              double distance, const openvdb::math::Transform& fine, double max_cells_per_spacing, std::size_t& asking,
+              double& spacing)
+{
+  const long n = static_cast<long> (points.size ());
+  const double h = u.transform ().voxelSize ()[0];
+  std::vector<int> nbrs (static_cast<std::size_t> (n) * kRefineNeighbours, -1);
+  std::vector<char> far (n, 0);
+  std::vector<double> nearest (n, 0.0);
+  detail::parallelChunks (n, 512, [&] (long b, long e) {
+    auto acc = u.getConstAccessor ();
+    openvdb::tools::GridSampler<FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> at (acc, u.transform ());
+    std::vector<int> idx;
+    std::vector<double> sqd;
+    for (long i = b; i < e; ++i)
+    {
+      search.knn (points[i], kRefineNeighbours, idx, sqd);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+      for (std::size_t j = 0; j < idx.size (); ++j)
+      {
+        mean += points[idx[j]];
+        nbrs[i * kRefineNeighbours + j] = idx[j];
+      }
+      mean /= static_cast<double> (std::max<std::size_t> (1, idx.size ()));
+      for (std::size_t j = 0; j < idx.size (); ++j)
+        if (idx[j] != i)
+        {
+          nearest[i] = std::sqrt (sqd[j]);
+          break;
+        }
+      auto val = [&] (double dx, double dy, double dz) {
+        return static_cast<double> (at.wsSample (openvdb::Vec3d (mean.x () + dx, mean.y () + dy, mean.z () + dz)));
+      };
+      const double v = val (0, 0, 0);
+      const Eigen::Vector3d g (val (h, 0, 0) - val (-h, 0, 0), val (0, h, 0) - val (0, -h, 0), val (0, 0, h) - val (0, 0, -h));
+      far[i] = std::abs (v) / std::max (0.5 * g.norm () / h, 0.1) > distance * h;
+    }
+  });
+  std::vector<long> asked;
+  for (long i = 0; i < n; ++i)
+  {
+    if (!far[i])
+      continue;
+    int count = 0;
+    for (int j = 0; j < kRefineNeighbours; ++j)
+    {
+      const int q = nbrs[i * kRefineNeighbours + j];
+      count += q >= 0 && q != i && far[q];
+    }
+    if (count >= kRefineAskingNeighbours)
+      asked.push_back (i);
+  }
+  asking = asked.size ();
+  spacing = 0.0;
+  if (asking < std::max (kRefineMinSamples, static_cast<std::size_t> (kRefineMinShare * n)))
+    return nullptr;
+  // Never finer than the asking samples' own spacing allows (their median nearest distance, times
+  // max_cells_per_spacing cells): on cells much smaller than the spacing the flow pulls the
+  // surface through between the samples (the corpus' thin rotor blades at twice their cells, where
+  // the sampling is uniform: dozens of handles). Where the samples are denser than on average, or
+  // the resolution was set coarser than the density, the finer cells are theirs.
+  std::vector<double> d;
+  d.reserve (asked.size ());
+  for (long i : asked)
+    d.push_back (nearest[i]);
+  std::nth_element (d.begin (), d.begin () + d.size () / 2, d.end ());
+  spacing = d[d.size () / 2];
+  if (fine.voxelSize ()[0] * max_cells_per_spacing < spacing)
+    return nullptr;
+  auto region = openvdb::MaskGrid::create ();
+  region->setTransform (fine.copy ());
+  auto acc = region->getAccessor ();
+  for (long i : asked)
+    acc.setValueOn (fine.worldToIndexCellCentered (openvdb::Vec3d (points[i].x (), points[i].y (), points[i].z ())));
+  const int margin = static_cast<int> (std::lround (kRefineMarginVoxels * h / fine.voxelSize ()[0]));
+  openvdb::tools::dilateActiveValues (region->tree (), margin, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+  for (auto leaf = region->tree ().beginLeaf (); leaf; ++leaf)
+    leaf->setValuesOn ();
+  return region;
+}
+
 
 } // namespace
 
@@ -543,6 +704,10 @@ validate (const LevelSetPDEParameters& p)
     return Status::failure ("fairing distance must be in [1, 100]");
   if (!(p.max_thin_raise >= 0.0 && p.max_thin_raise <= 4.0))
     return Status::failure ("max thin raise must be in [0, 4]");
+  if (p.refine_levels < 0 || p.refine_levels > 1)
+    return Status::failure ("refine levels must be 0 or 1");
+  if (!(p.refine_distance >= 0.25 && p.refine_distance <= 8.0))
+    return Status::failure ("refine distance must be in [0.25, 8] voxels");
   return Status::success ();
 }
 
@@ -562,6 +727,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   result.refused_winding_decisive = 0.0;
   result.winding_forced = false;
   result.raised_resolution = 0;
+  result.refined_resolution = 0;
+  result.refine_skipped.clear ();
   result.levels.clear ();
   result.mesh.clear ();
   result.cancelled = false;
@@ -960,6 +1127,126 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
   }
 
+  // Local refinement (refine_levels; doc/LEVEL_SET_PDE.md section 4): one level of cells half as
+  // large around the samples the finest level left off its surface, the rest of the fine grid
+  // the finest level's surface resampled (Dirichlet data for the region's flow), meshed as one
+  // grid: no crack or T-junction at the region's edge.
+  const int fine_res = 2 * res.back ();
+  const std::size_t refine_limit = p.refine_levels > 0 ? memoryLimit (p.max_memory) : 0;
+  const bool refine_fits = refine_limit == 0 ||
+      estimateLevelSetPDEBytes (rbf.points ().size (), rbf.meanSpacing (), fine_res) <= static_cast<double> (refine_limit);
+  if (p.refine_levels > 0 && !refine_fits)
+    result.refine_skipped = "cells half as large (" + std::to_string (fine_res) + ") do not fit the memory limit";
+  if (p.refine_levels > 0 && refine_fits)
+  {
+    const auto t_refine = Clock::now ();
+    LevelStatistics stats;
+    stats.resolution = fine_res;
+    stats.refined = true;
+    const double hf = 1.0 / fine_res;
+    auto fx = openvdb::math::Transform::createLinearTransform (hf);
+    openvdb::MaskGrid::Ptr region =
+        refineRegion (*u, rbf.points (), rbf.search (), p.refine_distance, *fx, p.auto_resolution.max_cells_per_spacing,
+                      stats.refine_samples, stats.refine_spacing);
+    if (!region && stats.refine_spacing > 0.0)
+    {
+      std::ostringstream why;
+      why << stats.refine_samples << " samples asked for cells half as large (" << fine_res << "), but they lie "
+          << std::setprecision (2) << stats.refine_spacing * fine_res
+          << " of those cells apart: too sparse for cells smaller than their spacing over "
+          << p.auto_resolution.max_cells_per_spacing << " (auto_resolution.max_cells_per_spacing)";
+      result.refine_skipped = why.str ();
+    }
+    if (region)
+    {
+      if (!report (0.9, "refine " + std::to_string (fine_res)))
+        return Status::failure ("cancelled");
+      stats.region_voxels = region->activeVoxelCount ();
+      const float bw = static_cast<float> (p.fine_band_width);
+      FloatGrid::Ptr uf = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, fx.get ());
+      const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
+      // The winding number's inside at the fine voxels of the region, added to the resampled
+      // surface: what the finest level lost (a part under its cells) is in it again.
+      if (uf && winding && oriented_normals.size () == rbf.points ().size ())
+      {
+        std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
+        for (std::size_t i = 0; i < unit.size (); ++i)
+          unit[i] = oriented_normals[i].normalized ();
+        WindingNumber wn;
+        wn.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
+        detail::WindingInterior wi =
+            detail::windingInterior (wn, rbf.points (), unit, rbf.search (), *fx, p.tag_threshold, 0, 0.0, region.get ());
+        if (wi.mask)
+          wi.mask->tree ().voxelizeActiveTiles ();
+        openvdb::MaskGrid::Ptr added = wi.mask ? lostParts (*wi.mask, *u) : nullptr;
+        if (added && added->activeVoxelCount () > 0)
+        {
+          stats.added_voxels = added->activeVoxelCount ();
+          FloatGrid::Ptr w = openvdb::tools::topologyToLevelSet (*added, static_cast<int> (std::ceil (bw)), 0, 0, 0);
+          if (w && w->activeVoxelCount () > 0)
+          {
+            w->setTransform (fx->copy ());
+            openvdb::tools::csgUnion (*uf, *w);
+          }
+        }
+      }
+      stats.start_seconds = secondsSince (t_refine);
+      if (uf && uf->activeVoxelCount () > 0)
+      {
+        DistanceCache cache (rbf, fx);
+        const StepSettings settings{hf, p.time_step * hf, p.epsilon, p.min_weight * hf, p.max_hole_fill * hf,
+                                    p.curvature_compensation};
+        BandSystem sys;
+        std::vector<float> x;
+        auto t_phase = Clock::now ();
+        Band band (*uf, sys.nbr, region.get ());
+        cache.ensure (*uf, region.get ());
+        stats.cache_seconds += secondsSince (t_phase);
+        for (int step = 0; step < p.max_steps_fine && band.size () > 0; ++step)
+        {
+          t_phase = Clock::now ();
+          stats.energy.push_back (assemble (*uf, band, cache, settings, sys, x));
+          stats.assemble_seconds += secondsSince (t_phase);
+          t_phase = Clock::now ();
+          const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+          stats.solve_seconds += secondsSince (t_phase);
+          stats.solver_iterations += rep.iterations;
+          stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
+          stats.interface_motion = interfaceMotion (sys, band, *uf, x, hf);
+          update (*uf, band, x, false, static_cast<float> (kKeptInsideVoxels * hf), stats.eroded_voxels, stats.kept_voxels,
+                  p.grow_without_joining && winding, stats.unjoined_voxels);
+          stats.steps = step + 1;
+          stats.band_width = bw;
+          stats.band_voxels = x.size ();
+          if (stats.interface_motion < p.tolerance)
+          {
+            stats.converged = true;
+            break;
+          }
+        }
+        t_phase = Clock::now ();
+        IndexedMesh mesh;
+        meshNarrowBand (*uf, mesh);
+        const std::size_t removed = removeSmallComponents (mesh, 2.0 * hf);
+        result.mesh_seconds += secondsSince (t_phase);
+        if (!mesh.empty ())
+        {
+          std::vector<int> label;
+          result.components = labelComponents (mesh, label);
+          result.mesh = std::move (mesh);
+          result.removed_components = removed;
+          result.refined_resolution = fine_res;
+          u = uf;
+          res.push_back (fine_res);
+          final_bw = bw;
+        }
+      }
+      stats.seconds = secondsSince (t_refine);
+      result.flow_seconds += stats.seconds;
+      result.levels.push_back (stats);
+    }
+  }
+
   if (p.project_vertices && p.projection_iterations > 0)
   {
     if (!report (0.95, "project"))
@@ -1195,7 +1482,9 @@ solveLevelSetPDE (const RbfDistance& rbf, const LevelSetPDEParameters& params, L
                       : !s.ok                      ? 0
                       : result.raised_resolution > 0 ? result.raised_resolution
                                                      : p.resolution;
-  result.estimated_bytes = result.raised_resolution > 0 ? estimateLevelSetPDEBytes (n, spacing, result.raised_resolution) : estimate;
+  result.estimated_bytes = result.refined_resolution > 0 ? estimateLevelSetPDEBytes (n, spacing, result.refined_resolution)
+                           : result.raised_resolution > 0 ? estimateLevelSetPDEBytes (n, spacing, result.raised_resolution)
+                                                          : estimate;
   result.memory_limit = static_cast<double> (limit);
   return s;
 }

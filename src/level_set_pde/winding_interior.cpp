@@ -37,7 +37,8 @@ constexpr int kMixedVotes = 2;
 WindingInterior
 windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d>& points,
                  const std::vector<Eigen::Vector3d>& normals, const NeighborSearch& search,
-                 const openvdb::math::Transform& xform, double shell, int pad, double min_decisive)
+                 const openvdb::math::Transform& xform, double shell, int pad, double min_decisive,
+                 const openvdb::MaskGrid* within)
 {
   WindingInterior out;
   if (winding.empty () || points.empty ())
@@ -58,6 +59,29 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
     hi[a] = static_cast<int> (std::ceil (bmax[a] / h)) + pad;
     extent = std::max (extent, hi[a] - lo[a] + 1);
   }
+  if (within)
+  {
+    const openvdb::CoordBBox box = within->evalActiveVoxelBoundingBox ();
+    if (box.empty ())
+      return out;
+    lo = box.min ();
+    hi = box.max ();
+    extent = 1;
+    for (int a = 0; a < 3; ++a)
+      extent = std::max (extent, hi[a] - lo[a] + 1);
+  }
+  // Does the cell (o, s) touch a leaf of within? (Its leaves are whole: one probe per leaf.)
+  auto touches = [&] (const Coord& o, int s) {
+    if (!within)
+      return true;
+    const Coord a = o & ~7, b = o.offsetBy (s - 1) & ~7;
+    for (int x = a[0]; x <= b[0]; x += 8)
+      for (int y = a[1]; y <= b[1]; y += 8)
+        for (int z = a[2]; z <= b[2]; z += 8)
+          if (within->tree ().probeConstLeaf (Coord (x, y, z)))
+            return true;
+    return false;
+  };
   int root = 8;
   while (root < extent)
     root *= 2;
@@ -136,6 +160,8 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
     {
       const Coord& o = cells[i];
       const Probe& pr = probe[i];
+      if (!touches (o, s))
+        continue;
       const bool far = pr.w >= 0.0;
       if (far && (pr.w < 0.25 || pr.w > 0.75))
       {
@@ -242,7 +268,9 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
   }
   out.decisive = decisive + undecided > 0.0 ? decisive / (decisive + undecided) : 0.0;
   out.encloses = out.free_interior >= 0.02 * static_cast<double> (out.shell_voxels);
-  if (out.decisive >= min_decisive && out.encloses)
+  if (within)
+    mask->tree ().topologyIntersection (within->tree ());
+  if (within || (out.decisive >= min_decisive && out.encloses))
     out.mask = mask;
   return out;
 }

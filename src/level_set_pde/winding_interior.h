@@ -40,11 +40,16 @@ struct WindingInterior
   * voxels. The work follows the surface (and the caps over holes), not the box.
   * The mask is returned when at least \a min_decisive of the volume away from the data is
   * decisive (consistently oriented normals) and w encloses real volume (voxels beyond the layer
-  * the planes decide, at least 2 % of the shell); otherwise mask is null and the caller falls back to another tagging. */
+  * the planes decide, at least 2 % of the shell); otherwise mask is null and the caller falls back to another tagging.
+  *
+  * With \a within (a mask on the voxels of \a xform, whole 8^3 leaves), only the voxels of its
+  * leaves are decided (the octree spans its box and splits no cell that touches none of its
+  * leaves), and the mask is returned whatever the statistics say (local refinement: the caller
+  * already trusts the winding number). */
 WindingInterior windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d>& points,
                                  const std::vector<Eigen::Vector3d>& normals, const NeighborSearch& search,
                                  const openvdb::math::Transform& xform, double shell, int pad,
-                                 double min_decisive);
+                                 double min_decisive, const openvdb::MaskGrid* within = nullptr);
 
 } // namespace detail
 } // namespace numerics

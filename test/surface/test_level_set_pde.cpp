@@ -355,6 +355,56 @@ TEST (LevelSetPDE, ErosionThroughSimplePointsKeepsAThinFinAndTheSurfaceOnTheData
   expectClosedManifold (analyzeMesh (b), 0);
 }
 
+TEST (LevelSetPDE, RefinementAroundAThinFinIsLocalKeepsTheFinAndIsWatertight)
+{
+  // A fin kFinVoxels thick through a sphere at kRes cells: the finest level loses most of it (the
+  // test above: under 2 voxels both flows do), its samples ask for the refinement level, which
+  // runs on a region around them only (at most kRegionShare of the fine grid's cells), brings
+  // the fin back (coverage at least kIncompleteCoverage) and gives one closed manifold surface
+  // of genus 0 across the region's edge. Without refine_levels the same run loses the fin.
+  constexpr double kFinVoxels = 1.5, kRegionShare = 0.25;
+  constexpr int kRes = 64, kFinPoints = 40000;
+  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
+  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const auto cloud = shape.sample (kFinPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> uniform, refined;
+  refined.setRefineLevels (1);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, kRes, uniform);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, kRes, refined);
+  ASSERT_FALSE (a.empty ()) << uniform.getLastError ();
+  ASSERT_FALSE (b.empty ()) << refined.getLastError ();
+  EXPECT_EQ (uniform.getLastResult ().refined_resolution, 0);
+  EXPECT_LT (uniform.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage) << "the uniform grid keeps the fin";
+  const auto& r = refined.getLastResult ();
+  ASSERT_EQ (r.refined_resolution, 2 * kRes);
+  ASSERT_FALSE (r.levels.empty ());
+  const auto& level = r.levels.back ();
+  EXPECT_TRUE (level.refined);
+  EXPECT_GT (level.refine_samples, 0u);
+  EXPECT_GT (level.added_voxels, 0u) << "the fin the finest level lost is not added back";
+  EXPECT_GT (level.steps, 0);
+  const double fine_cells = std::pow (2.0 * kRes, 3);
+  EXPECT_LT (static_cast<double> (level.region_voxels), kRegionShare * fine_cells);
+  EXPECT_LT (static_cast<double> (level.band_voxels), static_cast<double> (level.region_voxels));
+  EXPECT_GE (r.sample_coverage, pcl_ext::kIncompleteCoverage) << "the refinement lost the fin";
+  expectClosedManifold (analyzeMesh (b), 0);
+  // The same fin sampled kSparseFinPoints times: the samples lie farther apart than the fine
+  // cells, which they do not support (the flow would fall through between them); the run says so
+  // and keeps the finest level's mesh.
+  constexpr int kSparseFinPoints = 3000;
+  pcl::LevelSetPDE<pcl::PointNormal> sparse;
+  sparse.setRefineLevels (1);
+  const IndexedMesh c = run<pcl::PointNormal> (shape.sample (kSparseFinPoints, kSeed), kRes, sparse);
+  ASSERT_FALSE (c.empty ()) << sparse.getLastError ();
+  EXPECT_EQ (sparse.getLastResult ().refined_resolution, 0);
+  EXPECT_NE (sparse.getLastResult ().refine_skipped.find ("too sparse"), std::string::npos) << sparse.getLastResult ().refine_skipped;
+  const auto& sw = sparse.getLastWarnings ();
+  EXPECT_TRUE (std::any_of (sw.begin (), sw.end (), [] (const std::string& w) { return w.find ("no local refinement") != std::string::npos; }));
+  std::cout << "[          ] coverage uniform " << uniform.getLastResult ().sample_coverage << ", refined "
+            << r.sample_coverage << "; region " << level.region_voxels << " of " << fine_cells << " fine cells, "
+            << level.refine_samples << " samples asked, band " << level.band_voxels << "\n";
+}
+
 TEST (LevelSetPDE, NoisyInputIsSmoothedFirst)
 {
   // Noise of half the sample spacing: detected, smoothed by MLS, and the surface lands on the

@@ -233,6 +233,24 @@ struct LevelSetPDEParameters
     * in clusters of fewer than max(10, 0.2 %) points when linked at 3 median 8-NN distances), so
     * that strays neither decide the bounding box nor grow blobs. Default true. */
   bool remove_outliers = true;
+  /** Local refinement (issue 21 item 2): after the finest level, this many levels (0 or 1) of
+    * cells half as large, solved only around the samples the finest level left off its surface
+    * (their average with their 7 nearest farther than refine_distance voxels from it, and at least
+    * 3 of those neighbours so too; at least max(16, 0.1 %) of the samples), in whole 8^3 leaves
+    * within 3 coarse voxels of them: there the parts of the winding number's inside at the fine
+    * voxels that reach more than a coarse voxel outside the finest level's surface (what it lost
+    * under its cells) are added to it and the flow runs max_steps_fine steps, the rest of the
+    * fine grid being that surface resampled (Dirichlet data); the mesh is taken from the one fine
+    * grid (no crack at the region's edge, 4x the triangles elsewhere). Skipped when the fine
+    * cells would be smaller than the asking samples' spacing allows (their median nearest
+    * distance over auto_resolution.max_cells_per_spacing: an automatic resolution on uniformly
+    * spaced samples leaves no room) or estimateLevelSetPDEBytes at twice the resolution exceeds
+    * the memory limit. Default 0
+    * (doc/TUNING.md "refine_levels"). */
+  int refine_levels = 0;
+  /** refine_levels: a sample asks for finer cells farther than this many finest voxels from the
+    * surface. Default 1.0. */
+  double refine_distance = 1.0;
   /** Memory the run may add, in bytes: above it (estimateLevelSetPDEBytes at the chosen
     * resolution) the run is refused before the flow, with the estimate and the resolution that
     * would fit. Default 0: what the system has available (availableMemoryBytes). */
@@ -277,6 +295,15 @@ struct LevelStatistics
   double start_seconds = 0.0, cache_seconds = 0.0, assemble_seconds = 0.0, solve_seconds = 0.0,
          redistance_seconds = 0.0;
   std::vector<double> energy;    ///< discrete energy sum_T g_T |grad u_T|_eps |T| before each step and after the last
+  /** A local refinement level (refine_levels): its samples that asked and the fine voxels of its
+    * region (the flow ran on the band voxels in it only). */
+  bool refined = false;
+  std::size_t refine_samples = 0, region_voxels = 0;
+  /** Refinement: fine voxels of the winding number's inside added to the coarse surface (the
+    * parts it lost: reaching farther than one coarse voxel outside it). */
+  std::size_t added_voxels = 0;
+  /** Refinement: median nearest-sample distance of the asking samples (unit frame). */
+  double refine_spacing = 0.0;
 };
 
 /** \brief When the level-set surface vanishes at a resolution whose cells are this many times
@@ -359,6 +386,13 @@ struct LevelSetPDEResult
   /** The finest resolution the run was raised to because the winding number enclosed no volume
     * at the chosen one (max_thin_raise); 0 when it was not. */
   int raised_resolution = 0;
+  /** The resolution of the local refinement level the mesh was taken from (refine_levels); 0
+    * when none ran (too few samples asked, or the memory limit). */
+  int refined_resolution = 0;
+  /** Why refine_levels asked for and did not run (samples too sparse for the finer cells, the
+    * memory limit); empty when it ran or no sample asked. (estimated_bytes is at the refined
+    * resolution when it ran.) */
+  std::string refine_skipped;
   bool cancelled = false;
 };
 

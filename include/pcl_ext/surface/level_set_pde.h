@@ -139,6 +139,15 @@ public:
     * default 1.5; Parameters::max_thin_raise). */
   void setMaxThinRaise (double factor) { params_.max_thin_raise = factor; }
   double getMaxThinRaise () const { return params_.max_thin_raise; }
+  /** \brief Local refinement: after the finest level, \a n (0 or 1) levels of cells half as large
+    * around the samples that level left off its surface, the mesh taken from the one fine grid
+    * (default 0; Parameters::refine_levels, getLastResult ().refined_resolution). */
+  void setRefineLevels (int n) { params_.refine_levels = n; }
+  int getRefineLevels () const { return params_.refine_levels; }
+  /** A sample farther than \a voxels finest voxels from the surface asks for the refinement
+    * (default 1; Parameters::refine_distance). */
+  void setRefineDistance (double voxels) { params_.refine_distance = voxels; }
+  double getRefineDistance () const { return params_.refine_distance; }
   /** \brief Let the flow from the winding number grow the inside only where a voxel touches one
     * part of it: it closes tunnels but does not fuse surfaces a sub-voxel gap apart (default true;
     * Parameters::grow_without_joining). */

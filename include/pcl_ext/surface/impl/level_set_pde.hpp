@@ -343,6 +343,8 @@ pcl::LevelSetPDE<PointT>::solve (const pcl_ext::detail::PreparedInput& in,
           std::to_string (result_.raised_resolution) +
           ": at the chosen cells the normals' winding number enclosed no volume beyond the 3 voxels next to the "
           "samples (parts thinner than about 6 cells), and the start without it loses such parts");
+  if (!result_.refine_skipped.empty ())
+    warn ("no local refinement: " + result_.refine_skipped);
   if (result_.clamped_resolution > 0)
   {
     warn ("resolution clamped to " + std::to_string (result_.clamped_resolution) +
