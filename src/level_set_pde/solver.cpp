@@ -24,6 +24,7 @@
 
 #include <openvdb/math/Half.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/GridTransformer.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -462,7 +463,7 @@ constexpr int kRefineMarginVoxels = 3;
 
 /// The voxels of the fine winding-number inside \a inside (on the refinement region) that the
 /// coarse level's surface \a u lost: the components (6-connected) of its voxels outside u that
-/// reach farther than one coarse voxel from u's surface. (The rest - the layer within a voxel
+/// reach farther than one coarse voxel from u's surface and touch u's inside. (The rest - the layer within a voxel
 /// outside, the shell around each sample - is the start's offset, which the coarse flow already
 /// removed; added back it grows bumps and arches between samples.)
 openvdb::MaskGrid::Ptr
@@ -487,30 +488,46 @@ lostParts (const openvdb::MaskGrid& inside, const FloatGrid& u)
         far.push_back (c);
     }
   }
+  // A component is added only where it touches u's inside (a face neighbour with u <= 0): one
+  // that does not would be a new part, and the fine winding inside of a part thinner than its
+  // plane layer comes in fragments (rotor-clean at 128 cells: 4 more components, 27 bubbles).
   auto kept = openvdb::MaskGrid::create ();
   kept->setTransform (fine.copy ());
   auto kacc = kept->getAccessor ();
-  std::vector<Coord> queue;
+  openvdb::MaskGrid seen;
+  auto sacc = seen.getAccessor ();
+  std::vector<Coord> queue, part;
   for (const Coord& seed : far)
   {
-    if (kacc.isValueOn (seed))
+    if (sacc.isValueOn (seed))
       continue;
-    kacc.setValueOn (seed);
+    sacc.setValueOn (seed);
     queue.assign (1, seed);
+    part.clear ();
+    bool touches = false;
     while (!queue.empty ())
     {
       const Coord c = queue.back ();
       queue.pop_back ();
+      part.push_back (c);
       for (int z = 0; z < 6; ++z)
       {
         const Coord q = c.offsetBy (kFaceOffsets[z][0], kFaceOffsets[z][1], kFaceOffsets[z][2]);
-        if (oacc.isValueOn (q) && !kacc.isValueOn (q))
+        if (oacc.isValueOn (q))
         {
-          kacc.setValueOn (q);
-          queue.push_back (q);
+          if (!sacc.isValueOn (q))
+          {
+            sacc.setValueOn (q);
+            queue.push_back (q);
+          }
         }
+        else if (!touches && at.wsSample (fine.indexToWorld (q)) <= 0.f)
+          touches = true;
       }
     }
+    if (touches)
+      for (const Coord& c : part)
+        kacc.setValueOn (c);
   }
   return kept;
 }
@@ -1163,7 +1180,18 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         return Status::failure ("cancelled");
       stats.region_voxels = region->activeVoxelCount ();
       const float bw = static_cast<float> (p.fine_band_width);
-      FloatGrid::Ptr uf = openvdb::tools::levelSetRebuild (*u, 0.f, bw, bw, fx.get ());
+      // The finest level's u interpolated (trilinear) at the fine voxels, not rebuilt through its
+      // mesh: a part thinner than a fine voxel between its sampled faces (the coarse flow keeps
+      // such parts by its values) has no fine voxel centre inside it, and a rebuild would lose it
+      // (rotor-clean at 128 cells: 6 components and 64 bubbles before any fine step). The band
+      // stays the coarse one's, 2 coarse voxels = 4 fine voxels each side.
+      FloatGrid::Ptr uf = FloatGrid::create (u->background ());
+      uf->setTransform (fx->copy ());
+      uf->setGridClass (openvdb::GRID_LEVEL_SET);
+      {
+        openvdb::util::NullInterrupter interrupter;
+        openvdb::tools::doResampleToMatch<openvdb::tools::BoxSampler> (*u, *uf, interrupter);
+      }
       const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
       // The winding number's inside at the fine voxels of the region, added to the resampled
       // surface: what the finest level lost (a part under its cells) is in it again.
@@ -1213,8 +1241,12 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
           stats.solver_iterations += rep.iterations;
           stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
           stats.interface_motion = interfaceMotion (sys, band, *uf, x, hf);
-          update (*uf, band, x, false, static_cast<float> (kKeptInsideVoxels * hf), stats.eroded_voxels, stats.kept_voxels,
-                  p.grow_without_joining && winding, stats.unjoined_voxels);
+          // Eroding through simple points only, growing without joining: the refinement puts back
+          // what the finest level lost and moves the surface onto the data, but changes no
+          // topology the finest level decided (at 128 cells, rotor-clean's flow split a blade
+          // off when the fine level eroded freely).
+          update (*uf, band, x, true, static_cast<float> (kKeptInsideVoxels * hf), stats.eroded_voxels, stats.kept_voxels,
+                  true, stats.unjoined_voxels);
           stats.steps = step + 1;
           stats.band_width = bw;
           stats.band_voxels = x.size ();
@@ -1229,10 +1261,28 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         meshNarrowBand (*uf, mesh);
         const std::size_t removed = removeSmallComponents (mesh, 2.0 * hf);
         result.mesh_seconds += secondsSince (t_phase);
+        std::size_t components = 0;
         if (!mesh.empty ())
         {
           std::vector<int> label;
-          result.components = labelComponents (mesh, label);
+          components = labelComponents (mesh, label);
+        }
+        // The refinement may put parts back and close handles, never add either: a refined mesh
+        // with more components or handles than the finest level's is not kept (rotor-clean at 128
+        // cells: 1 -> 5 components, though the fine flow erodes through simple points only).
+        const long coarse_handles = static_cast<long> (result.components) - eulerCharacteristic (result.mesh) / 2;
+        if (!mesh.empty () && (components > result.components || static_cast<long> (components) - eulerCharacteristic (mesh) / 2 > coarse_handles))
+        {
+          std::ostringstream why;
+          why << "the refined surface (" << fine_res << ") had " << components << " component(s) and "
+              << static_cast<long> (components) - eulerCharacteristic (mesh) / 2 << " handle(s) against the finest level's "
+              << result.components << " and " << coarse_handles << "; kept the finest level's";
+          result.refine_skipped = why.str ();
+          mesh.clear ();
+        }
+        if (!mesh.empty ())
+        {
+          result.components = components;
           result.mesh = std::move (mesh);
           result.removed_components = removed;
           result.refined_resolution = fine_res;

@@ -238,10 +238,12 @@ struct LevelSetPDEParameters
     * (their average with their 7 nearest farther than refine_distance voxels from it, and at least
     * 3 of those neighbours so too; at least max(16, 0.1 %) of the samples), in whole 8^3 leaves
     * within 3 coarse voxels of them: there the parts of the winding number's inside at the fine
-    * voxels that reach more than a coarse voxel outside the finest level's surface (what it lost
-    * under its cells) are added to it and the flow runs max_steps_fine steps, the rest of the
-    * fine grid being that surface resampled (Dirichlet data); the mesh is taken from the one fine
-    * grid (no crack at the region's edge, 4x the triangles elsewhere). Skipped when the fine
+    * voxels that reach more than a coarse voxel outside the finest level's surface and touch its
+    * inside (what it lost under its cells) are added to it and the flow runs max_steps_fine
+    * steps (eroding through simple points, growing without joining), the rest of the fine grid
+    * being that level's u interpolated (Dirichlet data); the mesh is taken from the one fine grid
+    * (no crack at the region's edge, 4x the triangles elsewhere) and kept only with no more
+    * components and handles than the finest level's (else refine_skipped says why). Skipped when the fine
     * cells would be smaller than the asking samples' spacing allows (their median nearest
     * distance over auto_resolution.max_cells_per_spacing: an automatic resolution on uniformly
     * spaced samples leaves no room) or estimateLevelSetPDEBytes at twice the resolution exceeds

@@ -141,7 +141,8 @@ public:
   double getMaxThinRaise () const { return params_.max_thin_raise; }
   /** \brief Local refinement: after the finest level, \a n (0 or 1) levels of cells half as large
     * around the samples that level left off its surface, the mesh taken from the one fine grid
-    * (default 0; Parameters::refine_levels, getLastResult ().refined_resolution). */
+    * and kept only with no more components or handles (default 0; Parameters::refine_levels,
+    * getLastResult ().refined_resolution; a warning says why it did not run or was not kept). */
   void setRefineLevels (int n) { params_.refine_levels = n; }
   int getRefineLevels () const { return params_.refine_levels; }
   /** A sample farther than \a voxels finest voxels from the surface asks for the refinement
