@@ -617,6 +617,162 @@ refineRegion (const FloatGrid& u, const std::vector<Eigen::Vector3d>& points, co
 }
 
 
+/// Handles of a mesh of \a components components: the sum of their genera, c - chi / 2.
+long
+handleCount (const IndexedMesh& mesh, std::size_t components)
+{
+  return static_cast<long> (components) - eulerCharacteristic (mesh) / 2;
+}
+
+/// Local refinement (refine_levels; doc/LEVEL_SET_PDE.md section 4) of the finest level's \a u,
+/// whose mesh and components \a result holds: one level of cells half as large around the samples
+/// that surface left off (refineRegion), the rest of the fine grid u interpolated (Dirichlet data
+/// for the region's flow), meshed as one grid: no crack or T-junction at the region's edge.
+/// Returns the fine grid when its mesh was kept (result's mesh, components, removed_components,
+/// refined_resolution set), else null (result.refine_skipped says why when samples asked); the
+/// level's statistics are appended to result.levels when it ran.
+FloatGrid::Ptr
+refineFinestLevel (const RbfDistance& rbf, const LevelSetPDEParameters& p, const FloatGrid& u,
+                   const std::vector<Eigen::Vector3d>& oriented_normals, LevelSetPDEResult& result)
+{
+  const double h = u.transform ().voxelSize ()[0];
+  const int fine_res = 2 * static_cast<int> (std::lround (1.0 / h));
+  const std::size_t limit = memoryLimit (p.max_memory);
+  if (limit > 0 && estimateLevelSetPDEBytes (rbf.points ().size (), rbf.meanSpacing (), fine_res) > static_cast<double> (limit))
+  {
+    result.refine_skipped = "cells half as large (" + std::to_string (fine_res) + ") do not fit the memory limit";
+    return nullptr;
+  }
+  const auto t_refine = Clock::now ();
+  LevelStatistics stats;
+  stats.resolution = fine_res;
+  stats.refined = true;
+  const double hf = 1.0 / fine_res;
+  auto fx = openvdb::math::Transform::createLinearTransform (hf);
+  openvdb::MaskGrid::Ptr region = refineRegion (u, rbf.points (), rbf.search (), p.refine_distance, *fx,
+                                                p.auto_resolution.max_cells_per_spacing, stats.refine_samples,
+                                                stats.refine_spacing);
+  if (!region)
+  {
+    if (stats.refine_spacing > 0.0)
+    {
+      std::ostringstream why;
+      why << stats.refine_samples << " samples asked for cells half as large (" << fine_res << "), but they lie "
+          << std::setprecision (2) << stats.refine_spacing * fine_res
+          << " of those cells apart: too sparse for cells smaller than their spacing over "
+          << p.auto_resolution.max_cells_per_spacing << " (auto_resolution.max_cells_per_spacing)";
+      result.refine_skipped = why.str ();
+    }
+    return nullptr;
+  }
+  stats.region_voxels = region->activeVoxelCount ();
+  const float bw = static_cast<float> (p.fine_band_width);
+  // u interpolated (trilinear) at the fine voxels, not rebuilt through its mesh: a part thinner
+  // than a fine voxel between its sampled faces (the coarse flow keeps such parts by its values)
+  // has no fine voxel centre inside it, and a rebuild loses it (rotor-clean at 128 cells: 6
+  // components and 64 bubbles before any fine step). The band stays the coarse one's, 2 coarse
+  // voxels = 4 fine voxels each side.
+  FloatGrid::Ptr uf = FloatGrid::create (u.background ());
+  uf->setTransform (fx->copy ());
+  uf->setGridClass (openvdb::GRID_LEVEL_SET);
+  {
+    openvdb::util::NullInterrupter interrupter;
+    openvdb::tools::doResampleToMatch<openvdb::tools::BoxSampler> (u, *uf, interrupter);
+  }
+  // The winding number's inside at the fine voxels of the region, where u lost it (lostParts): a
+  // part under the finest level's cells is in the surface again.
+  const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
+  if (winding && oriented_normals.size () == rbf.points ().size ())
+  {
+    std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
+    for (std::size_t i = 0; i < unit.size (); ++i)
+      unit[i] = oriented_normals[i].normalized ();
+    WindingNumber wn;
+    wn.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
+    detail::WindingInterior wi =
+        detail::windingInterior (wn, rbf.points (), unit, rbf.search (), *fx, p.tag_threshold, 0, 0.0, region.get ());
+    if (wi.mask)
+    {
+      wi.mask->tree ().voxelizeActiveTiles ();
+      openvdb::MaskGrid::Ptr added = lostParts (*wi.mask, u);
+      stats.added_voxels = added->activeVoxelCount ();
+      if (stats.added_voxels > 0)
+      {
+        FloatGrid::Ptr w = openvdb::tools::topologyToLevelSet (*added, static_cast<int> (std::ceil (bw)), 0, 0, 0);
+        if (w && w->activeVoxelCount () > 0)
+        {
+          w->setTransform (fx->copy ());
+          openvdb::tools::csgUnion (*uf, *w);
+        }
+      }
+    }
+  }
+  stats.start_seconds = secondsSince (t_refine);
+  DistanceCache cache (rbf, fx);
+  const StepSettings settings{hf, p.time_step * hf, p.epsilon, p.min_weight * hf, p.max_hole_fill * hf,
+                              p.curvature_compensation};
+  BandSystem sys;
+  std::vector<float> x;
+  auto t_phase = Clock::now ();
+  Band band (*uf, sys.nbr, region.get ());
+  cache.ensure (*uf, region.get ());
+  stats.cache_seconds += secondsSince (t_phase);
+  for (int step = 0; step < p.max_steps_fine && band.size () > 0; ++step)
+  {
+    t_phase = Clock::now ();
+    stats.energy.push_back (assemble (*uf, band, cache, settings, sys, x));
+    stats.assemble_seconds += secondsSince (t_phase);
+    t_phase = Clock::now ();
+    const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+    stats.solve_seconds += secondsSince (t_phase);
+    stats.solver_iterations += rep.iterations;
+    stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
+    stats.interface_motion = interfaceMotion (sys, band, *uf, x, hf);
+    // Eroding through simple points only and growing without joining: the voxels' topology is
+    // the finest level's but for the parts put back (the check on the mesh below catches what
+    // marching cubes joins or splits by values).
+    update (*uf, band, x, true, static_cast<float> (kKeptInsideVoxels * hf), stats.eroded_voxels, stats.kept_voxels,
+            true, stats.unjoined_voxels);
+    stats.steps = step + 1;
+    stats.band_width = bw;
+    stats.band_voxels = x.size ();
+    if (stats.interface_motion < p.tolerance)
+    {
+      stats.converged = true;
+      break;
+    }
+  }
+  t_phase = Clock::now ();
+  IndexedMesh mesh;
+  meshNarrowBand (*uf, mesh);
+  const std::size_t removed = removeSmallComponents (mesh, 2.0 * hf);
+  result.mesh_seconds += secondsSince (t_phase);
+  std::vector<int> label;
+  const std::size_t components = mesh.empty () ? 0 : labelComponents (mesh, label);
+  stats.seconds = secondsSince (t_refine);
+  result.flow_seconds += stats.seconds;
+  result.levels.push_back (stats);
+  // The refinement may put parts back and close handles, never add either: a refined mesh with
+  // more components or handles than the finest level's is not kept (rotor-clean at 128 cells: 1
+  // -> 5 components with the start rebuilt, 1 -> 3 handles interpolated).
+  const long coarse_handles = handleCount (result.mesh, result.components);
+  const long fine_handles = components > 0 ? handleCount (mesh, components) : 0;
+  if (mesh.empty () || components > result.components || fine_handles > coarse_handles)
+  {
+    std::ostringstream why;
+    why << "the refined surface (" << fine_res << ") had " << components << " component(s) and " << fine_handles
+        << " handle(s) against the finest level's " << result.components << " and " << coarse_handles
+        << "; kept the finest level's";
+    result.refine_skipped = why.str ();
+    return nullptr;
+  }
+  result.components = components;
+  result.mesh = std::move (mesh);
+  result.removed_components = removed;
+  result.refined_resolution = fine_res;
+  return uf;
+}
+
 } // namespace
 
 std::string
@@ -1028,9 +1184,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     result.components = labelComponents (result.mesh, label);
   }
   // Handles of a mesh of c components: the sum of their genera, c - chi / 2.
-  auto handles = [] (const IndexedMesh& mesh, std::size_t components) {
-    return static_cast<long> (components) - eulerCharacteristic (mesh) / 2;
-  };
+  const auto handles = handleCount;
   const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
   const bool may_retry_simple = winding && p.simple_erosion_retry && !p.simple_erosion;
   const long start_handles = static_cast<long> (result.initial_components) - result.initial_euler / 2;
@@ -1144,156 +1298,16 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
   }
 
-  // Local refinement (refine_levels; doc/LEVEL_SET_PDE.md section 4): one level of cells half as
-  // large around the samples the finest level left off its surface, the rest of the fine grid
-  // the finest level's surface resampled (Dirichlet data for the region's flow), meshed as one
-  // grid: no crack or T-junction at the region's edge.
-  const int fine_res = 2 * res.back ();
-  const std::size_t refine_limit = p.refine_levels > 0 ? memoryLimit (p.max_memory) : 0;
-  const bool refine_fits = refine_limit == 0 ||
-      estimateLevelSetPDEBytes (rbf.points ().size (), rbf.meanSpacing (), fine_res) <= static_cast<double> (refine_limit);
-  if (p.refine_levels > 0 && !refine_fits)
-    result.refine_skipped = "cells half as large (" + std::to_string (fine_res) + ") do not fit the memory limit";
-  if (p.refine_levels > 0 && refine_fits)
+  // Local refinement (refine_levels; doc/LEVEL_SET_PDE.md section 4).
+  if (p.refine_levels > 0)
   {
-    const auto t_refine = Clock::now ();
-    LevelStatistics stats;
-    stats.resolution = fine_res;
-    stats.refined = true;
-    const double hf = 1.0 / fine_res;
-    auto fx = openvdb::math::Transform::createLinearTransform (hf);
-    openvdb::MaskGrid::Ptr region =
-        refineRegion (*u, rbf.points (), rbf.search (), p.refine_distance, *fx, p.auto_resolution.max_cells_per_spacing,
-                      stats.refine_samples, stats.refine_spacing);
-    if (!region && stats.refine_spacing > 0.0)
+    if (!report (0.9, "refine " + std::to_string (2 * res.back ())))
+      return Status::failure ("cancelled");
+    if (FloatGrid::Ptr fine = refineFinestLevel (rbf, p, *u, oriented_normals, result))
     {
-      std::ostringstream why;
-      why << stats.refine_samples << " samples asked for cells half as large (" << fine_res << "), but they lie "
-          << std::setprecision (2) << stats.refine_spacing * fine_res
-          << " of those cells apart: too sparse for cells smaller than their spacing over "
-          << p.auto_resolution.max_cells_per_spacing << " (auto_resolution.max_cells_per_spacing)";
-      result.refine_skipped = why.str ();
-    }
-    if (region)
-    {
-      if (!report (0.9, "refine " + std::to_string (fine_res)))
-        return Status::failure ("cancelled");
-      stats.region_voxels = region->activeVoxelCount ();
-      const float bw = static_cast<float> (p.fine_band_width);
-      // The finest level's u interpolated (trilinear) at the fine voxels, not rebuilt through its
-      // mesh: a part thinner than a fine voxel between its sampled faces (the coarse flow keeps
-      // such parts by its values) has no fine voxel centre inside it, and a rebuild would lose it
-      // (rotor-clean at 128 cells: 6 components and 64 bubbles before any fine step). The band
-      // stays the coarse one's, 2 coarse voxels = 4 fine voxels each side.
-      FloatGrid::Ptr uf = FloatGrid::create (u->background ());
-      uf->setTransform (fx->copy ());
-      uf->setGridClass (openvdb::GRID_LEVEL_SET);
-      {
-        openvdb::util::NullInterrupter interrupter;
-        openvdb::tools::doResampleToMatch<openvdb::tools::BoxSampler> (*u, *uf, interrupter);
-      }
-      const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
-      // The winding number's inside at the fine voxels of the region, added to the resampled
-      // surface: what the finest level lost (a part under its cells) is in it again.
-      if (uf && winding && oriented_normals.size () == rbf.points ().size ())
-      {
-        std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
-        for (std::size_t i = 0; i < unit.size (); ++i)
-          unit[i] = oriented_normals[i].normalized ();
-        WindingNumber wn;
-        wn.build (rbf.points (), unit, WindingNumber::pointAreas (rbf.points (), rbf.search ()));
-        detail::WindingInterior wi =
-            detail::windingInterior (wn, rbf.points (), unit, rbf.search (), *fx, p.tag_threshold, 0, 0.0, region.get ());
-        if (wi.mask)
-          wi.mask->tree ().voxelizeActiveTiles ();
-        openvdb::MaskGrid::Ptr added = wi.mask ? lostParts (*wi.mask, *u) : nullptr;
-        if (added && added->activeVoxelCount () > 0)
-        {
-          stats.added_voxels = added->activeVoxelCount ();
-          FloatGrid::Ptr w = openvdb::tools::topologyToLevelSet (*added, static_cast<int> (std::ceil (bw)), 0, 0, 0);
-          if (w && w->activeVoxelCount () > 0)
-          {
-            w->setTransform (fx->copy ());
-            openvdb::tools::csgUnion (*uf, *w);
-          }
-        }
-      }
-      stats.start_seconds = secondsSince (t_refine);
-      if (uf && uf->activeVoxelCount () > 0)
-      {
-        DistanceCache cache (rbf, fx);
-        const StepSettings settings{hf, p.time_step * hf, p.epsilon, p.min_weight * hf, p.max_hole_fill * hf,
-                                    p.curvature_compensation};
-        BandSystem sys;
-        std::vector<float> x;
-        auto t_phase = Clock::now ();
-        Band band (*uf, sys.nbr, region.get ());
-        cache.ensure (*uf, region.get ());
-        stats.cache_seconds += secondsSince (t_phase);
-        for (int step = 0; step < p.max_steps_fine && band.size () > 0; ++step)
-        {
-          t_phase = Clock::now ();
-          stats.energy.push_back (assemble (*uf, band, cache, settings, sys, x));
-          stats.assemble_seconds += secondsSince (t_phase);
-          t_phase = Clock::now ();
-          const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
-          stats.solve_seconds += secondsSince (t_phase);
-          stats.solver_iterations += rep.iterations;
-          stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
-          stats.interface_motion = interfaceMotion (sys, band, *uf, x, hf);
-          // Eroding through simple points only, growing without joining: the refinement puts back
-          // what the finest level lost and moves the surface onto the data, but changes no
-          // topology the finest level decided (at 128 cells, rotor-clean's flow split a blade
-          // off when the fine level eroded freely).
-          update (*uf, band, x, true, static_cast<float> (kKeptInsideVoxels * hf), stats.eroded_voxels, stats.kept_voxels,
-                  true, stats.unjoined_voxels);
-          stats.steps = step + 1;
-          stats.band_width = bw;
-          stats.band_voxels = x.size ();
-          if (stats.interface_motion < p.tolerance)
-          {
-            stats.converged = true;
-            break;
-          }
-        }
-        t_phase = Clock::now ();
-        IndexedMesh mesh;
-        meshNarrowBand (*uf, mesh);
-        const std::size_t removed = removeSmallComponents (mesh, 2.0 * hf);
-        result.mesh_seconds += secondsSince (t_phase);
-        std::size_t components = 0;
-        if (!mesh.empty ())
-        {
-          std::vector<int> label;
-          components = labelComponents (mesh, label);
-        }
-        // The refinement may put parts back and close handles, never add either: a refined mesh
-        // with more components or handles than the finest level's is not kept (rotor-clean at 128
-        // cells: 1 -> 5 components, though the fine flow erodes through simple points only).
-        const long coarse_handles = static_cast<long> (result.components) - eulerCharacteristic (result.mesh) / 2;
-        if (!mesh.empty () && (components > result.components || static_cast<long> (components) - eulerCharacteristic (mesh) / 2 > coarse_handles))
-        {
-          std::ostringstream why;
-          why << "the refined surface (" << fine_res << ") had " << components << " component(s) and "
-              << static_cast<long> (components) - eulerCharacteristic (mesh) / 2 << " handle(s) against the finest level's "
-              << result.components << " and " << coarse_handles << "; kept the finest level's";
-          result.refine_skipped = why.str ();
-          mesh.clear ();
-        }
-        if (!mesh.empty ())
-        {
-          result.components = components;
-          result.mesh = std::move (mesh);
-          result.removed_components = removed;
-          result.refined_resolution = fine_res;
-          u = uf;
-          res.push_back (fine_res);
-          final_bw = bw;
-        }
-      }
-      stats.seconds = secondsSince (t_refine);
-      result.flow_seconds += stats.seconds;
-      result.levels.push_back (stats);
+      u = fine;
+      res.push_back (result.refined_resolution);
+      final_bw = static_cast<float> (p.fine_band_width);
     }
   }
 
