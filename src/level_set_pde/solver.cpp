@@ -439,6 +439,23 @@ interfaceMotion (const BandSystem& sys, const Band& band, const FloatGrid& befor
   return count > 0 ? std::sqrt (sum / count) / h : 0.0;
 }
 
+/// One semi-implicit step's system on \a band: assembled (its energy appended to \a stats),
+/// solved by PCG into \a x, and the interface motion it makes measured; \a u is not updated.
+void
+solveStep (const FloatGrid& u, const Band& band, const DistanceCache& cache, const StepSettings& settings,
+           const LevelSetPDEParameters& p, BandSystem& sys, std::vector<float>& x, LevelStatistics& stats)
+{
+  auto t_phase = Clock::now ();
+  stats.energy.push_back (assemble (u, band, cache, settings, sys, x));
+  stats.assemble_seconds += secondsSince (t_phase);
+  t_phase = Clock::now ();
+  const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
+  stats.solve_seconds += secondsSince (t_phase);
+  stats.solver_iterations += rep.iterations;
+  stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
+  stats.interface_motion = interfaceMotion (sys, band, u, x, settings.h);
+}
+
 /// Components of the initial surface smaller than this along every axis (voxels of the first
 /// level run) are not counted as parts (LevelSetPDEResult::initial_components).
 constexpr double kInitialPartVoxels = 4.0;
@@ -719,15 +736,7 @@ refineFinestLevel (const RbfDistance& rbf, const LevelSetPDEParameters& p, const
   stats.cache_seconds += secondsSince (t_phase);
   for (int step = 0; step < p.max_steps_fine && band.size () > 0; ++step)
   {
-    t_phase = Clock::now ();
-    stats.energy.push_back (assemble (*uf, band, cache, settings, sys, x));
-    stats.assemble_seconds += secondsSince (t_phase);
-    t_phase = Clock::now ();
-    const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
-    stats.solve_seconds += secondsSince (t_phase);
-    stats.solver_iterations += rep.iterations;
-    stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
-    stats.interface_motion = interfaceMotion (sys, band, *uf, x, hf);
+    solveStep (*uf, band, cache, settings, p, sys, x, stats);
     // Eroding through simple points only and growing without joining: the voxels' topology is
     // the finest level's but for the parts put back (the check on the mesh below catches what
     // marching cubes joins or splits by values).
@@ -1093,15 +1102,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         cache.ensure (*u);
       }
       stats.cache_seconds += secondsSince (t_phase);
-      t_phase = Clock::now ();
-      stats.energy.push_back (assemble (*u, *band, cache, settings, sys, x));
-      stats.assemble_seconds += secondsSince (t_phase);
-      t_phase = Clock::now ();
-      const SolverReport rep = solvePCG (sys, x, p.solver_tolerance, p.solver_max_iterations);
-      stats.solve_seconds += secondsSince (t_phase);
-      stats.solver_iterations += rep.iterations;
-      stats.max_solver_residual = std::max (stats.max_solver_residual, rep.relative_residual);
-      stats.interface_motion = interfaceMotion (sys, *band, *u, x, h);
+      solveStep (*u, *band, cache, settings, p, sys, x, stats);
       // The winding number's start already holds the shape's thin parts and handles near the data:
       // that level's flow may not erode through them. (A closing's start lies up to R voxels
       // out and the flow must travel through everything to the data.)
