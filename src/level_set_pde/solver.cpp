@@ -1184,13 +1184,11 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     std::vector<int> label;
     result.components = labelComponents (result.mesh, label);
   }
-  // Handles of a mesh of c components: the sum of their genera, c - chi / 2.
-  const auto handles = handleCount;
   const bool winding = !result.levels.empty () && result.levels.front ().winding_number;
   const bool may_retry_simple = winding && p.simple_erosion_retry && !p.simple_erosion;
   const long start_handles = static_cast<long> (result.initial_components) - result.initial_euler / 2;
   // (One more pass over the mesh, only where the retry below may run.)
-  const long flow_handles = may_retry_simple ? handles (result.mesh, result.components) : 0;
+  const long flow_handles = may_retry_simple ? handleCount (result.mesh, result.components) : 0;
   const bool split = winding && result.components > result.initial_components;
   // Free erosion of the winding number's start may cut handles (that is how the start's spurious
   // bridges go), but a flow that split the surface (a thin part pinched off: the rotor's drum
@@ -1224,7 +1222,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       return Status::failure ("cancelled");
     }
     const bool alt_ok = s.ok && !grid_only && alt.components <= result.components;
-    const long alt_handles = alt_ok ? handles (alt.mesh, alt.components) : 0;
+    const long alt_handles = alt_ok ? handleCount (alt.mesh, alt.components) : 0;
     auto keepAlt = [&] () {
       alt.flow_seconds += result.flow_seconds; // the time of both runs
       alt.simple_retry = true;
@@ -1252,7 +1250,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         const std::size_t removed = removeSmallComponents (mesh, 2.0 / res.back ());
         std::vector<int> label;
         const std::size_t components = mesh.empty () ? 0 : labelComponents (mesh, label);
-        const long merged_handles = components > 0 ? handles (mesh, components) : 0;
+        const long merged_handles = components > 0 ? handleCount (mesh, components) : 0;
         if (components > 0 && components <= result.components && merged_handles < flow_handles &&
             (!tunnelled || !alt_ok || (components <= alt.components && merged_handles <= alt_handles)))
         {

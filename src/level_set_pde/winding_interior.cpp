@@ -19,6 +19,7 @@ struct Probe
 {
   double d = 0.0; ///< distance of the cell centre to the nearest sample, voxels
   double w = -1.0; ///< |w| at the centre (< 0: not evaluated)
+  bool outside = false; ///< touches no leaf of the region (windingInterior's within): not visited
 };
 
 /// Voxels within this distance of a sample (in voxels) are classified by their nearest samples'
@@ -134,6 +135,11 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
         const double off = 0.5 * (s - 1);
         const Eigen::Vector3d c ((o[0] + off) * h, (o[1] + off) * h, (o[2] + off) * h);
         Probe& pr = probe[i];
+        if (!touches (o, s))
+        {
+          pr.outside = true;
+          continue;
+        }
         // A few more neighbours than needed, ranked again by the exact unit-frame distances
         // (ties broken by index): the search may rank in float world coordinates, and the
         // result must not depend on where the data sit.
@@ -160,7 +166,7 @@ windingInterior (const WindingNumber& winding, const std::vector<Eigen::Vector3d
     {
       const Coord& o = cells[i];
       const Probe& pr = probe[i];
-      if (!touches (o, s))
+      if (pr.outside)
         continue;
       const bool far = pr.w >= 0.0;
       if (far && (pr.w < 0.25 || pr.w > 0.75))
