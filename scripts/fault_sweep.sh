@@ -335,7 +335,10 @@ fi
 for sig in INT TERM; do
   "$tool" sphere.xyz sig.ply -resolution 256 >out.txt 2>err.txt &
   pid=$!
-  sleep 1.5
+  # After its first progress line (the handler is set by then; a loaded machine's sanitizer build
+  # can take over a second to start, and an earlier signal met bash's SIG_IGN or the default).
+  for _ in $(seq 1 600); do grep -a -q 'progress' err.txt && break; sleep 0.1; done
+  sleep 0.5
   kill -s $sig $pid
   wait $pid
   rc=$?
@@ -346,13 +349,16 @@ for sig in INT TERM; do
   fi
 done
 # SIGINT while the RBF patches are built (issue 11: no cancel point there; 200 000 points with
-# k = 64 take about a minute): rc 130 within a second.
+# k = 64 take about a minute): rc 130 within a second. The points carry their normals (the unit
+# sphere's are its points): without them the normal orientation comes first (25 s under the
+# sanitizers here, more on a loaded machine), and a signal sent before 'rbf patches' showed tested
+# that phase instead (CI once failed this case so).
 awk 'BEGIN { pi = atan2(0, -1); g = pi * (3 - sqrt(5)); n = 200000;
-  for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z);
-    printf "%.7f %.7f %.7f\n", r * cos(g * i), r * sin(g * i), z } }' >big.xyz
+  for (i = 0; i < n; ++i) { z = 1 - 2 * (i + 0.5) / n; r = sqrt(1 - z * z); x = r * cos(g * i); y = r * sin(g * i);
+    printf "%.7f %.7f %.7f %.7f %.7f %.7f\n", x, y, z, x, y, z } }' >big.xyz
 "$tool" big.xyz big.ply -k 64 -resolution 32 >out.txt 2>err.txt &
 pid=$!
-for _ in $(seq 1 100); do grep -a -q 'rbf patches' err.txt && break; sleep 0.1; done
+for _ in $(seq 1 600); do grep -a -q 'rbf patches' err.txt && break; sleep 0.1; done
 sleep 1
 kill -s INT $pid
 start=$(date +%s%N)
