@@ -387,21 +387,47 @@ RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::ve
   detail::parallelFor (static_cast<long> (starts.size ()) - 1, [&] (long b) {
     thread_local std::vector<int> cand;
     thread_local std::vector<double> cand_d2;
+    thread_local std::vector<std::pair<double, int>> by_centre;
     thread_local std::vector<std::pair<double, int>> local;
     thread_local std::vector<int> idx;
     thread_local std::vector<double> sqd;
     const auto& key = keyed[starts[b]].first;
     const Eigen::Vector3d centre ((key[0] + 0.5) * block, (key[1] + 0.5) * block, (key[2] + 0.5) * block);
     search_->radius (centre, radius, cand, cand_d2);
+    // The candidates by their distance to the cube's centre c, once per cube: a point x of the
+    // cube is at least |p - c| - |x - c| from p, so x's scan stops once that bound passes its k-th
+    // nearest (the same k nearest, in the same (distance, index) order, as sorting them all).
+    by_centre.resize (cand.size ());
+    for (std::size_t a = 0; a < cand.size (); ++a)
+      by_centre[a] = {std::sqrt (cand_d2[a]), cand[a]};
+    std::sort (by_centre.begin (), by_centre.end ());
+    const std::size_t take = std::min<std::size_t> (static_cast<std::size_t> (k), cand.size ());
     for (long m = starts[b]; m < starts[b + 1]; ++m)
     {
       const long i = keyed[m].second;
       const Eigen::Vector3d& ref = reference.empty () ? zero : reference[i];
+      const double rx = (x[i] - centre).norm ();
       local.clear ();
-      for (std::size_t a = 0; a < cand.size (); ++a)
-        local.emplace_back (((*points_)[cand[a]] - x[i]).squaredNorm (), cand[a]);
-      const std::size_t take = std::min<std::size_t> (k, local.size ());
-      std::partial_sort (local.begin (), local.begin () + take, local.end ());
+      for (const auto& [dc, id] : by_centre)
+      {
+        if (take == 0)
+          break;
+        if (local.size () == take)
+        {
+          // The margin covers the rounding of the bound (relative 1e-15 against 1e-9).
+          const double lb = dc - rx;
+          if (lb > 0.0 && lb * lb > local.back ().first * (1.0 + 1e-9))
+            break;
+        }
+        const std::pair<double, int> e (((*points_)[id] - x[i]).squaredNorm (), id);
+        if (local.size () == take)
+        {
+          if (!(e < local.back ()))
+            continue;
+          local.pop_back ();
+        }
+        local.insert (std::upper_bound (local.begin (), local.end (), e), e);
+      }
       // Every sample nearer than `reach` to x is a candidate; beyond it the answer could be wrong.
       if (take == 0 || std::sqrt (local[0].first) > reach)
       {
