@@ -50,17 +50,21 @@ labelComponents (const IndexedMesh& mesh, std::vector<int>& label)
   return static_cast<std::size_t> (count);
 }
 
+namespace {
+
+/// chi of the triangles of \a mesh whose component (\a label) is not dropped (all without \a drop).
 long
-eulerCharacteristic (const IndexedMesh& mesh)
+eulerOfKept (const IndexedMesh& mesh, const std::vector<int>* label, const std::vector<char>* drop)
 {
   // Each undirected edge once, as (min, max) in 64 bits: sorted, the distinct keys are E.
   std::vector<std::uint64_t> keys;
   keys.reserve (3 * mesh.triangles.size ());
   std::vector<char> used (mesh.vertices.size (), 0);
   long faces = 0;
-  for (const auto& t : mesh.triangles)
+  for (std::size_t i = 0; i < mesh.triangles.size (); ++i)
   {
-    if (degenerate (t))
+    const auto& t = mesh.triangles[i];
+    if (degenerate (t) || (drop && (*drop)[(*label)[i]]))
       continue;
     ++faces;
     for (int k = 0; k < 3; ++k)
@@ -74,6 +78,46 @@ eulerCharacteristic (const IndexedMesh& mesh)
   const long edges = static_cast<long> (std::unique (keys.begin (), keys.end ()) - keys.begin ());
   const long vertices = static_cast<long> (std::count (used.begin (), used.end (), 1));
   return vertices - edges + faces;
+}
+
+/// Per component (labelComponents' labels, \a n of them): its bounding box is smaller than
+/// \a extent along every axis.
+std::vector<char>
+smallComponents (const IndexedMesh& mesh, const std::vector<int>& label, std::size_t n, double extent)
+{
+  const double inf = std::numeric_limits<double>::infinity ();
+  std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
+  for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
+    for (int c = 0; c < 3; ++c)
+    {
+      const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
+      lo[label[t]] = lo[label[t]].cwiseMin (v);
+      hi[label[t]] = hi[label[t]].cwiseMax (v);
+    }
+  std::vector<char> drop (n, 0);
+  for (std::size_t k = 0; k < n; ++k)
+    drop[k] = (hi[k] - lo[k]).maxCoeff () < extent;
+  return drop;
+}
+
+} // namespace
+
+long
+eulerCharacteristic (const IndexedMesh& mesh)
+{
+  return eulerOfKept (mesh, nullptr, nullptr);
+}
+
+std::pair<std::size_t, long>
+componentsAndEulerWithoutSmall (const IndexedMesh& mesh, double extent)
+{
+  std::vector<int> label;
+  const std::size_t n = labelComponents (mesh, label);
+  if (n <= 1) // removeSmallComponents keeps a single component, however small
+    return {n, eulerOfKept (mesh, nullptr, nullptr)};
+  const std::vector<char> drop = smallComponents (mesh, label, n, extent);
+  const std::size_t kept = static_cast<std::size_t> (std::count (drop.begin (), drop.end (), 0));
+  return {kept, eulerOfKept (mesh, &label, &drop)};
 }
 
 MeshTopology
@@ -214,19 +258,7 @@ std::size_t
 removeSmallComponents (IndexedMesh& mesh, double extent)
 {
   return removeSelected (mesh, [&] (const std::vector<int>& label, std::size_t n) {
-    const double inf = std::numeric_limits<double>::infinity ();
-    std::vector<Eigen::Vector3d> lo (n, Eigen::Vector3d::Constant (inf)), hi (n, Eigen::Vector3d::Constant (-inf));
-    for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
-      for (int c = 0; c < 3; ++c)
-      {
-        const Eigen::Vector3d& v = mesh.vertices[mesh.triangles[t][c]];
-        lo[label[t]] = lo[label[t]].cwiseMin (v);
-        hi[label[t]] = hi[label[t]].cwiseMax (v);
-      }
-    std::vector<char> drop (n, 0);
-    for (std::size_t k = 0; k < n; ++k)
-      drop[k] = (hi[k] - lo[k]).maxCoeff () < extent;
-    return drop;
+    return smallComponents (mesh, label, n, extent);
   });
 }
 

@@ -1061,10 +1061,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
         // the flow removes them.
         IndexedMesh initial;
         meshNarrowBand (*u, initial);
-        removeSmallComponents (initial, kInitialPartVoxels * h);
-        std::vector<int> label;
-        result.initial_components = labelComponents (initial, label);
-        result.initial_euler = eulerCharacteristic (initial);
+        const auto [parts, chi] = componentsAndEulerWithoutSmall (initial, kInitialPartVoxels * h);
+        result.initial_components = parts;
+        result.initial_euler = chi;
       }
     }
     else

@@ -199,6 +199,54 @@ TEST (MeshTopology, SmallComponentsAreRemovedAndVerticesCompacted)
   EXPECT_EQ (m.triangles.size (), 4u);
 }
 
+TEST (MeshTopology, ComponentsAndEulerWithoutSmallPartsMatchRemovingThem)
+{
+  // A torus of 4 x 4 quads (chi 0, about 6 across), two tetrahedra scaled to 0.1 (chi 2 each) and
+  // a unit one (chi 2), a degenerate triangle: the counts after removeSmallComponents, without
+  // building its mesh, at thresholds that drop nothing, the small parts, all but the torus, and
+  // all (then nothing is left); a small part alone is kept, as removeSmallComponents keeps it.
+  IndexedMesh m;
+  const int n = 4;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+    {
+      const double a = 2.0 * M_PI * i / n, b = 2.0 * M_PI * j / n;
+      m.vertices.emplace_back ((2.0 + std::cos (b)) * std::cos (a), (2.0 + std::cos (b)) * std::sin (a), std::sin (b));
+      const int v00 = i * n + j, v10 = ((i + 1) % n) * n + j, v01 = i * n + (j + 1) % n, v11 = ((i + 1) % n) * n + (j + 1) % n;
+      m.triangles.emplace_back (v00, v10, v11);
+      m.triangles.emplace_back (v00, v11, v01);
+    }
+  auto add = [&m] (const Eigen::Vector3d& at, double scale) {
+    IndexedMesh t = tetrahedron ();
+    for (Eigen::Vector3d& v : t.vertices)
+      v = at + scale * v;
+    append (m, t);
+  };
+  add (Eigen::Vector3d (10, 0, 0), 0.1);
+  add (Eigen::Vector3d (0, 10, 0), 0.1);
+  add (Eigen::Vector3d (0, 0, 10), 1.0);
+  m.triangles.emplace_back (0, 0, 1);
+  struct Case { double extent; std::size_t parts; long chi; };
+  for (const Case& c : {Case {0.01, 4, 6}, Case {0.5, 2, 2}, Case {2.0, 1, 0}, Case {100.0, 0, 0}})
+  {
+    IndexedMesh removed = m;
+    removeSmallComponents (removed, c.extent);
+    std::vector<int> label;
+    const std::size_t parts = labelComponents (removed, label);
+    const long chi = eulerCharacteristic (removed);
+    EXPECT_EQ (parts, c.parts) << c.extent;
+    EXPECT_EQ (chi, c.chi) << c.extent;
+    const auto [fused_parts, fused_chi] = componentsAndEulerWithoutSmall (m, c.extent);
+    EXPECT_EQ (fused_parts, parts) << c.extent;
+    EXPECT_EQ (fused_chi, chi) << c.extent;
+  }
+  IndexedMesh lone;
+  append (lone, tetrahedron ());
+  for (Eigen::Vector3d& v : lone.vertices)
+    v *= 0.1;
+  EXPECT_EQ (componentsAndEulerWithoutSmall (lone, 0.5), (std::pair<std::size_t, long> (1, 2)));
+}
+
 TEST (MeshTopology, ThinCavitiesAreFilledThickOnesAndThinSolidsKept)
 {
   // A box of half extent 2 holding a flat void 0.1 thick, tilted 30 degrees (its bounding box is

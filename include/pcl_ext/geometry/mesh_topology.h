@@ -4,6 +4,8 @@
 #include <pcl_ext/core/types.h>
 
 #include <cstddef>
+#include <utility>
+#include <vector>
 
 namespace pcl_ext {
 namespace numerics {
@@ -46,6 +48,11 @@ std::size_t removeComponents (IndexedMesh& mesh, const std::vector<int>& triangl
 /** \brief Remove the components whose bounding box is smaller than \a extent along every axis,
   * and the vertices no triangle uses any more; returns the number of components removed. */
 std::size_t removeSmallComponents (IndexedMesh& mesh, double extent);
+
+/** \brief The components and chi of \a mesh after removeSmallComponents (mesh, extent): the
+  * numbers labelComponents and eulerCharacteristic give on its result, without building it (the
+  * flow's start counts them on a mesh it then drops). */
+std::pair<std::size_t, long> componentsAndEulerWithoutSmall (const IndexedMesh& mesh, double extent);
 
 /** \brief Remove the thin cavities: components of an outward-oriented closed mesh with negative
   * signed volume V (a closed surface around a void, inside another component) whose mean
