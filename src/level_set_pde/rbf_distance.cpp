@@ -6,11 +6,13 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace pcl_ext {
@@ -368,12 +370,26 @@ RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::ve
   out.assign (n, RbfSample{});
   if (n == 0)
     return;
-  // Sort the points by cube so that every cube is one contiguous run.
-  std::vector<std::pair<std::array<int, 3>, long>> keyed (n);
+  // Sort the points by cube so that every cube is one contiguous run: its three indices packed in
+  // 21 bits each, offset by the smallest (a cube's result depends on that cube only, so the order
+  // of the runs does not matter; 2^21 cubes of 4 voxels span far more than any grid).
+  std::array<int, 3> lo {std::numeric_limits<int>::max (), std::numeric_limits<int>::max (), std::numeric_limits<int>::max ()};
+  std::vector<std::array<int, 3>> cube (n);
   for (long i = 0; i < n; ++i)
-    keyed[i] = {{static_cast<int> (std::floor (x[i].x () / block)), static_cast<int> (std::floor (x[i].y () / block)),
-                 static_cast<int> (std::floor (x[i].z () / block))}, i};
-  std::sort (keyed.begin (), keyed.end ());
+    for (int a = 0; a < 3; ++a)
+    {
+      cube[i][a] = static_cast<int> (std::floor (x[i][a] / block));
+      lo[a] = std::min (lo[a], cube[i][a]);
+    }
+  std::vector<std::pair<std::uint64_t, long>> keyed (n);
+  for (long i = 0; i < n; ++i)
+  {
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a)
+      key = (key << 21) | (static_cast<std::uint64_t> (cube[i][a] - lo[a]) & 0x1fffffu);
+    keyed[i] = {key, i};
+  }
+  tbb::parallel_sort (keyed.begin (), keyed.end ());
   std::vector<long> starts;
   for (long i = 0; i < n; ++i)
     if (i == 0 || keyed[i].first != keyed[i - 1].first)
@@ -391,7 +407,7 @@ RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::ve
     thread_local std::vector<std::pair<double, int>> local;
     thread_local std::vector<int> idx;
     thread_local std::vector<double> sqd;
-    const auto& key = keyed[starts[b]].first;
+    const auto& key = cube[keyed[starts[b]].second];
     const Eigen::Vector3d centre ((key[0] + 0.5) * block, (key[1] + 0.5) * block, (key[2] + 0.5) * block);
     search_->radius (centre, radius, cand, cand_d2);
     // The candidates by their distance to the cube's centre c, once per cube: a point x of the
