@@ -69,6 +69,23 @@ boxMesh (const Eigen::Vector3d& c, const Eigen::Vector3d& half, const Eigen::Mat
   return m;
 }
 
+/// A torus (radii 2 and 1) of n x n quads, two triangles each: chi 0.
+IndexedMesh
+quadTorus (int n)
+{
+  IndexedMesh torus;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+    {
+      const double a = 2.0 * M_PI * i / n, b = 2.0 * M_PI * j / n;
+      torus.vertices.emplace_back ((2.0 + std::cos (b)) * std::cos (a), (2.0 + std::cos (b)) * std::sin (a), std::sin (b));
+      const int v00 = i * n + j, v10 = ((i + 1) % n) * n + j, v01 = i * n + (j + 1) % n, v11 = ((i + 1) % n) * n + (j + 1) % n;
+      torus.triangles.emplace_back (v00, v10, v11);
+      torus.triangles.emplace_back (v00, v11, v01);
+    }
+  return torus;
+}
+
 void
 append (IndexedMesh& to, const IndexedMesh& from)
 {
@@ -158,18 +175,7 @@ TEST (MeshTopology, EulerCharacteristicAgreesWithTheFullAnalysis)
   extra.vertices.emplace_back (9, 9, 9);
   extra.triangles.emplace_back (0, 0, 1);
   cases.emplace_back (extra, 2);
-  IndexedMesh torus;
-  const int n = 4;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-    {
-      const double a = 2.0 * M_PI * i / n, b = 2.0 * M_PI * j / n;
-      torus.vertices.emplace_back ((2.0 + std::cos (b)) * std::cos (a), (2.0 + std::cos (b)) * std::sin (a), std::sin (b));
-      const int v00 = i * n + j, v10 = ((i + 1) % n) * n + j, v01 = i * n + (j + 1) % n, v11 = ((i + 1) % n) * n + (j + 1) % n;
-      torus.triangles.emplace_back (v00, v10, v11);
-      torus.triangles.emplace_back (v00, v11, v01);
-    }
-  cases.emplace_back (torus, 0);
+  cases.emplace_back (quadTorus (4), 0);
   cases.emplace_back (heightGrid (6, [] (double x, double y) { return x * y; }), 1);
   for (const auto& [mesh, chi] : cases)
   {
@@ -205,17 +211,7 @@ TEST (MeshTopology, ComponentsAndEulerWithoutSmallPartsMatchRemovingThem)
   // a unit one (chi 2), a degenerate triangle: the counts after removeSmallComponents, without
   // building its mesh, at thresholds that drop nothing, the small parts, all but the torus, and
   // all (then nothing is left); a small part alone is kept, as removeSmallComponents keeps it.
-  IndexedMesh m;
-  const int n = 4;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-    {
-      const double a = 2.0 * M_PI * i / n, b = 2.0 * M_PI * j / n;
-      m.vertices.emplace_back ((2.0 + std::cos (b)) * std::cos (a), (2.0 + std::cos (b)) * std::sin (a), std::sin (b));
-      const int v00 = i * n + j, v10 = ((i + 1) % n) * n + j, v01 = i * n + (j + 1) % n, v11 = ((i + 1) % n) * n + (j + 1) % n;
-      m.triangles.emplace_back (v00, v10, v11);
-      m.triangles.emplace_back (v00, v11, v01);
-    }
+  IndexedMesh m = quadTorus (4);
   auto add = [&m] (const Eigen::Vector3d& at, double scale) {
     IndexedMesh t = tetrahedron ();
     for (Eigen::Vector3d& v : t.vertices)
