@@ -424,10 +424,9 @@ RbfDistance::evaluateBatch (const std::vector<Eigen::Vector3d>& x, const std::ve
       const Eigen::Vector3d& ref = reference.empty () ? zero : reference[i];
       const double rx = (x[i] - centre).norm ();
       local.clear ();
-      for (const auto& [dc, id] : by_centre)
+      for (std::size_t a = 0; take > 0 && a < by_centre.size (); ++a)
       {
-        if (take == 0)
-          break;
+        const auto& [dc, id] = by_centre[a];
         if (local.size () == take)
         {
           // The margin covers the rounding of the bound (relative 1e-15 against 1e-9).
