@@ -87,6 +87,7 @@ pcl_ext_add_library(numerics
   src/geometry/sample_coverage.cpp
   src/grid/implicit_field.cpp
   src/grid/field_boolean.cpp
+  src/grid/handle_carving.cpp
   src/grid/vertex_projection.cpp
   src/level_set_pde/rbf_distance.cpp
   src/level_set_pde/co_volume.cpp

@@ -216,7 +216,7 @@ bool parseArguments (int argc, char** argv, Options& opt)
   std::string method = "levelset";
   int resolution = 0, max_resolution = 0, max_memory = 0, levels = 0;
   bool no_normals = false, no_curvature = false, no_projection = false, no_fairing = false, keep_sheets = false,
-       keep_cavities = false, keep_outliers = false, winding_coarse = false;
+       keep_cavities = false, keep_handles = false, keep_outliers = false, winding_coarse = false;
   // One table: each flag is registered once, under the method it belongs to ("" = both), with
   // its help; the defaults shown are the classes' own (opt.params and opt.tv hold them here).
   const pcl_ext::NormalOrientationOptions nd;
@@ -370,6 +370,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-keep_cavities", keep_cavities,
                     "keep closed cavities thinner on average than a spline cell (default: filled, a gap sealed at its rim)");
+  parser.addSwitch ("-keep_handles", keep_handles,
+                    "keep handles grown through space the samples say is outside (default: cut, a bridge across a narrow gap)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
   parser.addInt ("-normal_k", opt.normals.k_neighbors,
@@ -460,6 +462,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       tv.remove_unsupported = false;
     if (keep_cavities)
       tv.fill_thin_cavities = false;
+    if (keep_handles)
+      tv.cut_unsupported_handles = false;
     if (keep_outliers)
       tv.remove_outliers = false;
     if (no_normals && opt.orient_normals)
@@ -908,6 +912,8 @@ pcl::PolygonMesh computeTVSpline (const pcl::PointCloud<pcl::PointNormal>::Ptr& 
       << " %) of the points within " << opt.tv.support_distance << " cells nearest to them), " << r.removed_components << " of them removed"
       << (opt.tv.remove_unsupported ? "" : " (-keep_sheets)") << "; " << r.small_components
       << " small bubbles removed, " << r.thin_cavities << " thin cavities filled\n";
+    o << "handles: " << r.handle_regions << " regions inside the fit and outside by the samples' normals next to unsupported surface, "
+      << r.carved_handle_regions << " carved out (" << r.handles_cut << " handles cut)" << (opt.tv.cut_unsupported_handles ? "" : " (-keep_handles)") << "\n";
     o << "data projection: " << r.data_projected_vertices << " vertices moved onto the samples' surface";
     if (opt.tv.data_projection < 0)
       o << " (noise / spacing " << formatNumber (r.noise_ratio)

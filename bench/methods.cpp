@@ -258,6 +258,8 @@ runTVSpline (const pcl::PCLPointCloud2& input, bool has_normals, const MethodOpt
                    {"unsupported_components", static_cast<double> (r.unsupported_components)},
                    {"removed_components", static_cast<double> (r.removed_components)},
                    {"thin_cavities", static_cast<double> (r.thin_cavities)},
+                   {"handle_regions", static_cast<double> (r.handle_regions)},
+                   {"handles_cut", static_cast<double> (r.handles_cut)},
                    {"outliers_removed", static_cast<double> (r.outliers_removed)},
                    {"resolution", static_cast<double> (tvs.getUsedResolution ())},
                    {"memory_estimate_mb", r.estimated_bytes / 1e6},

@@ -208,20 +208,40 @@ analyzeMesh (const IndexedMesh& mesh)
 }
 
 std::size_t
-removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label, const std::vector<char>& drop)
+removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label, const std::vector<char>& drop,
+                  IndexedMesh* removed_parts)
 {
   std::size_t removed = 0;
   for (char d : drop)
     removed += d != 0;
   if (removed == 0 || triangle_label.size () != mesh.triangles.size ())
     return 0;
-  std::vector<int> remap (mesh.vertices.size (), -1);
+  std::vector<int> remap (mesh.vertices.size (), -1), removed_remap;
+  if (removed_parts)
+    removed_remap.assign (mesh.vertices.size (), -1);
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Eigen::Vector3i> triangles;
   for (std::size_t t = 0; t < mesh.triangles.size (); ++t)
   {
     if (drop[triangle_label[t]])
+    {
+      if (removed_parts)
+      {
+        Eigen::Vector3i tri;
+        for (int c = 0; c < 3; ++c)
+        {
+          int& r = removed_remap[mesh.triangles[t][c]];
+          if (r < 0)
+          {
+            r = static_cast<int> (removed_parts->vertices.size ());
+            removed_parts->vertices.push_back (mesh.vertices[mesh.triangles[t][c]]);
+          }
+          tri[c] = r;
+        }
+        removed_parts->triangles.push_back (tri);
+      }
       continue;
+    }
     Eigen::Vector3i tri;
     for (int c = 0; c < 3; ++c)
     {
@@ -245,21 +265,21 @@ namespace {
 /// Remove the components \a select (label, count) -> drop flags picks, when there are several.
 template <typename Select>
 std::size_t
-removeSelected (IndexedMesh& mesh, const Select& select)
+removeSelected (IndexedMesh& mesh, const Select& select, IndexedMesh* removed_parts = nullptr)
 {
   std::vector<int> label;
   const std::size_t n = labelComponents (mesh, label);
-  return n <= 1 ? 0 : removeComponents (mesh, label, select (label, n));
+  return n <= 1 ? 0 : removeComponents (mesh, label, select (label, n), removed_parts);
 }
 
 } // namespace
 
 std::size_t
-removeSmallComponents (IndexedMesh& mesh, double extent)
+removeSmallComponents (IndexedMesh& mesh, double extent, IndexedMesh* removed_parts)
 {
-  return removeSelected (mesh, [&] (const std::vector<int>& label, std::size_t n) {
-    return smallComponents (mesh, label, n, extent);
-  });
+  return removeSelected (
+      mesh, [&] (const std::vector<int>& label, std::size_t n) { return smallComponents (mesh, label, n, extent); },
+      removed_parts);
 }
 
 std::vector<char>

@@ -7,6 +7,7 @@
 #include <pcl_ext/tv_spline/solver.h>
 
 #include <pcl_ext/core/memory.h>
+#include <pcl_ext/grid/handle_carving.h>
 #include <pcl_ext/grid/vertex_projection.h>
 
 #include <pcl_ext/core/parallel.h>
@@ -73,6 +74,13 @@ constexpr double kRefineCreaseCos = 0.7;
 /// A refined level fits with the finest uniform level's alpha and this many times its lambda
 /// (doc/TUNING.md "refine_levels": 4 and 16 times the level's own weights were tried).
 constexpr double kRefineTVFactor = 4.0;
+/// cut_unsupported_handles (carveUnsupportedHandles), in cells of the uniform finest level: a
+/// vertex with no sample within about this is unsupported; a voxel's side is read from samples
+/// within this reach; it is outside by the samples above this mean distance to their tangent planes.
+constexpr double kHandleUnsupportedCells = 1.0;
+constexpr double kHandleReachCells = 2.0;
+constexpr double kHandleMarginCells = 0.1;
+constexpr double kHandleGrowCells = 0.5;
 /// The automatic levels' coarsest level has at most this many cells (levelsFor).
 constexpr int kAutoCoarsestCells = 32;
 /// ... and, below 64 finest cells, at least this many (2 levels at 32 - 56 instead of 3).
@@ -500,7 +508,10 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
 
   // Bubbles under two spline cells (of the uniform finest level) across are below what the spline
   // resolves (noise leaves a few next to the surface).
-  result.small_components = removeSmallComponents (result.mesh, 2.0 * h_uniform);
+  // What is removed from the mesh is erased from the grid too (eraseComponentsFromGrid): the
+  // field the class returns is the mesh's, and the handle carving below remeshes parts of it.
+  IndexedMesh removed_parts;
+  result.small_components = removeSmallComponents (result.mesh, 2.0 * h_uniform, &removed_parts);
   // Spurious sheets and outlier bubbles: components too few input points support.
   {
     std::vector<int> label;
@@ -532,13 +543,31 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
       for (std::size_t k = 0; k < n; ++k)
         drop[k] = drop[k] || unsupported[k];
     if (remove_sheets || result.thin_cavities > 0)
-      removeComponents (result.mesh, label, drop);
+      removeComponents (result.mesh, label, drop, &removed_parts);
     if (remove_sheets)
       result.removed_components = result.unsupported_components;
     TVSplineLevelStatistics& finest = result.levels.back ();
     finest.components = n - result.thin_cavities;
     finest.unsupported_components = result.unsupported_components;
     finest.removed_components = result.removed_components;
+  }
+  eraseComponentsFromGrid (*grid, result.mesh, removed_parts);
+  removed_parts.clear ();
+  // Handles through space the samples say is outside (a bridge across a narrow gap).
+  std::vector<char> carved_vertex;
+  if (p.cut_unsupported_handles)
+  {
+    HandleCarvingParameters hp;
+    hp.unsupported_distance = kHandleUnsupportedCells * h_uniform;
+    hp.reach = kHandleReachCells * h_uniform;
+    hp.margin = kHandleMarginCells * h_uniform;
+    hp.small_extent = 2.0 * h_uniform; // removeSmallComponents' extent above
+    hp.grow_tolerance = kHandleGrowCells * h_uniform;
+    HandleCarvingResult hc = carveUnsupportedHandles (*grid, result.mesh, points, *fit_normals, search, hp);
+    result.handle_regions = hc.regions;
+    result.carved_handle_regions = hc.carved_regions;
+    result.handles_cut = hc.handles_removed;
+    carved_vertex = std::move (hc.carved_vertex);
   }
   result.mesh_seconds = secondsSince (t_mesh);
 
@@ -554,6 +583,11 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
                        detail::parallelFor (static_cast<long> (v.size ()), [&] (long i) {
                          if (!active[i])
                            return;
+                         if (!carved_vertex.empty () && carved_vertex[i])
+                         {
+                           active[i] = 0; // on a carved region: placed by the samples, not by f = 0
+                           return;
+                         }
                          Eigen::Vector3d g;
                          const double f = hierarchy.evaluate (v[i], &g);
                          const double g2 = g.squaredNorm ();

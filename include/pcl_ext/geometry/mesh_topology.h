@@ -41,13 +41,15 @@ long eulerCharacteristic (const IndexedMesh& mesh);
 std::size_t labelComponents (const IndexedMesh& mesh, std::vector<int>& triangle_label);
 
 /** \brief Remove the components k with drop[k] (labels from labelComponents) and the vertices no
-  * triangle uses any more; returns the number of components removed. */
+  * triangle uses any more; returns the number of components removed. With \a removed_parts, the
+  * removed triangles (and their vertices) are appended to it. */
 std::size_t removeComponents (IndexedMesh& mesh, const std::vector<int>& triangle_label,
-                              const std::vector<char>& drop);
+                              const std::vector<char>& drop, IndexedMesh* removed_parts = nullptr);
 
 /** \brief Remove the components whose bounding box is smaller than \a extent along every axis,
-  * and the vertices no triangle uses any more; returns the number of components removed. */
-std::size_t removeSmallComponents (IndexedMesh& mesh, double extent);
+  * and the vertices no triangle uses any more; returns the number of components removed (appended
+  * to \a removed_parts when given). */
+std::size_t removeSmallComponents (IndexedMesh& mesh, double extent, IndexedMesh* removed_parts = nullptr);
 
 /** \brief The components and chi of \a mesh after removeSmallComponents (mesh, extent): the
   * numbers labelComponents and eulerCharacteristic give on its result, without building it (the

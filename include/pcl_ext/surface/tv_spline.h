@@ -104,6 +104,10 @@ public:
     * fill_thin_cavities: a gap sealed at its rim). Default true. */
   void setFillThinCavities (bool on) { params_.fill_thin_cavities = on; }
   bool getFillThinCavities () const { return params_.fill_thin_cavities; }
+  /** \brief Cut handles grown through space the samples' normals say is outside (TVSplineParameters::
+    * cut_unsupported_handles: a bridge across a gap under a cell wide). Default true. */
+  void setCutUnsupportedHandles (bool on) { params_.cut_unsupported_handles = on; }
+  bool getCutUnsupportedHandles () const { return params_.cut_unsupported_handles; }
   /** \brief Drop outliers (isolated points and tiny clusters, pcl_ext::detail::findOutliers)
     * before the fit; the count is getLastResult ().outliers_removed. Default true. */
   void setRemoveOutliers (bool on) { params_.remove_outliers = on; }

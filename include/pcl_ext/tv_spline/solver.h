@@ -257,6 +257,12 @@ struct TVSplineParameters
     * 0.3 cells thick, 3.4 long, 43 of its 4 000 samples nearest to it). Scans see surfaces from
     * outside; false keeps such voids (volume data with real thin cavities). Default true. */
   bool fill_thin_cavities = true;
+  /** Cut the handles the fit grew through space the samples say is outside (carveUnsupportedHandles:
+    * a bridge between two walls a gap under a cell wide separates, whose surface no sample
+    * within kHandleUnsupportedCells cells supports; its voxels are set outside where the mean signed
+    * distance to their 8 nearest samples' tangent planes is above kHandleMarginCells cells, kept only
+    * where that raises the mesh's chi without splitting a component). Default true. */
+  bool cut_unsupported_handles = true;
   /** Count components and unsupported ones at the coarser levels too (per-level statistics).
     * Default true. */
   bool level_diagnostics = true;
@@ -332,6 +338,10 @@ struct TVSplineResult
     * filled (fill_thin_cavities): a gap the spline sealed at its rim, not a void it resolves. The
     * PCL class warns. */
   std::size_t thin_cavities = 0;
+  /** cut_unsupported_handles: the regions inside f and outside by the samples next to unsupported
+    * surface, how many were carved out, and the handles that removed (chi rose by twice that). */
+  std::size_t handle_regions = 0, carved_handle_regions = 0;
+  long handles_cut = 0;
   /** Of the pairs (point, one of its 8 nearest neighbours) with nearly parallel normal lines
     * (|cos| > 0.7), the fraction whose normals point opposite ways: ~0 for consistently oriented
     * normals (thin parts aside), ~0.5 for randomly flipped ones (orientationDisagreement).
