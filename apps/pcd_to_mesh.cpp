@@ -799,7 +799,8 @@ void printTVSplineParameters (const Options& opt, const LoadedCloud& in)
     << p.sampling << ", projection " << p.projection_iterations << " iterations, data projection "
     << (p.data_projection < 0 ? "auto" : p.data_projection > 0 ? "on" : "off") << ", support_distance "
     << p.support_distance << ", unsupported components " << (p.remove_unsupported ? "removed" : "kept")
-    << ", thin cavities " << (p.fill_thin_cavities ? "filled" : "kept") << "\n";
+    << ", thin cavities " << (p.fill_thin_cavities ? "filled" : "kept") << ", unsupported handles "
+    << (p.cut_unsupported_handles ? "cut" : "kept") << "\n";
   if (source != NormalSource::input)
     o << "            normals: PCA k " << opt.normals.k_neighbors << " (pcl::NormalEstimationOMP, "
       << opt.normals.threads << " threads), orientation by a pcl::LevelSetPDE of resolution "

@@ -212,25 +212,11 @@ restore (openvdb::FloatGrid::Accessor& acc, const std::vector<SavedVoxel>& saved
 } // namespace
 
 std::size_t
-eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& kept, const IndexedMesh& removed)
+eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& removed)
 {
   if (removed.empty ())
     return 0;
   const openvdb::math::Transform& xf = grid.transform ();
-  // The cells the kept mesh passes through: a region next to one of them is bounded by kept surface.
-  openvdb::MaskGrid::Ptr kept_cells = openvdb::MaskGrid::create ();
-  {
-    auto kacc = kept_cells->getAccessor ();
-    for (const Eigen::Vector3d& p : kept.vertices)
-      kacc.setValueOn (Coord::floor (xf.worldToIndex (openvdb::Vec3d (p.x (), p.y (), p.z ()))));
-  }
-  auto kacc = kept_cells->getConstAccessor ();
-  auto touchesKept = [&] (const Coord& c) {
-    for (int d = 0; d < 8; ++d)
-      if (kacc.isValueOn (c.offsetBy (-(d >> 2), -((d >> 1) & 1), -(d & 1))))
-        return true;
-    return false;
-  };
   const float bg = grid.background ();
   std::vector<int> label;
   const std::size_t n = labelComponents (removed, label);
@@ -248,6 +234,9 @@ eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& kept, cons
     const openvdb::Vec3d q = xf.worldToIndex (openvdb::Vec3d (removed.vertices[v].x (), removed.vertices[v].y (), removed.vertices[v].z ()));
     index_vertices[v] = Eigen::Vector3d (q.x (), q.y (), q.z ());
   }
+  std::unordered_set<std::uint64_t> removed_cells;
+  for (const Eigen::Vector3d& q : index_vertices)
+    removed_cells.insert (key (Coord::floor (openvdb::Vec3d (q.x (), q.y (), q.z ()))));
   // Vertical rays a hair off the voxel centres' lines (the mesh's vertices can lie on them).
   constexpr double kRayX = 1.37e-4, kRayY = 2.91e-4;
   openvdb::FloatGrid::Accessor acc = grid.getAccessor ();
@@ -337,9 +326,32 @@ eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& kept, cons
           queue.push_back (d);
         }
       }
-    // A region the kept mesh bounds too is not the component's alone (the gap between a removed
-    // shell and the kept part it surrounds): left as it is.
-    if (queue.empty () || std::any_of (queue.begin (), queue.end (), touchesKept))
+    // A region a kept surface bounds too (the gap between a removed shell and the kept part it
+    // surrounds) is left as it is. A sign change of the region is a removed surface's where one of
+    // the four cells around the changing edge holds a removed vertex.
+    bool foreign = false;
+    for (std::size_t q = 0; q < queue.size () && !foreign; ++q)
+      for (int axis = 0; axis < 3 && !foreign; ++axis)
+        for (int dir = -1; dir <= 1 && !foreign; dir += 2)
+        {
+          Coord d = queue[q];
+          d[axis] += dir;
+          if ((acc.getValue (d) < 0.0f) == blob)
+            continue; // no sign change
+          Coord edge_lo = queue[q];
+          edge_lo[axis] = std::min (queue[q][axis], d[axis]);
+          const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+          bool own = false;
+          for (int c = 0; c < 4 && !own; ++c)
+          {
+            Coord cell = edge_lo;
+            cell[u] -= c & 1;
+            cell[w] -= c >> 1;
+            own = removed_cells.count (key (cell)) > 0;
+          }
+          foreign = !own;
+        }
+    if (queue.empty () || foreign)
       continue;
     for (const Coord& c : queue)
       acc.setValueOff (c, blob ? bg : -bg);

@@ -551,7 +551,7 @@ solveAtResolution (const std::vector<Eigen::Vector3d>& points, const std::vector
     finest.unsupported_components = result.unsupported_components;
     finest.removed_components = result.removed_components;
   }
-  eraseComponentsFromGrid (*grid, result.mesh, removed_parts);
+  eraseComponentsFromGrid (*grid, removed_parts);
   removed_parts.clear ();
   // Handles through space the samples say is outside (a bridge across a narrow gap).
   std::vector<char> carved_vertex;

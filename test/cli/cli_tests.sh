@@ -540,12 +540,14 @@ case_tvspline_sphere() {
   [[ ! -s out.txt && ! -s err.txt ]] || fail "-quiet printed something"
   expect_nonempty_ply sphere2.ply
   run_tool "$pcd_to_mesh" sphere.xyz sphere3.ply -method tvspline -resolution 32 -alpha 0.004 -lambda 0 -keep_sheets \
-           -keep_cavities
-  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets -keep_cavities: exit code $rc"; }
+           -keep_cavities -keep_handles
+  [[ $rc -eq 0 ]] || { cat err.txt >&2; fail "pcd_to_mesh -alpha -lambda -keep_sheets -keep_cavities -keep_handles: exit code $rc"; }
   expect_nonempty_ply sphere3.ply
   grep -q 'alpha 0.004, lambda 0, ' out.txt || { cat out.txt; fail "given alpha/lambda not printed"; }
   grep -q 'unsupported components kept' out.txt || fail "-keep_sheets not printed"
   grep -q 'thin cavities kept' out.txt || fail "-keep_cavities not printed"
+  grep -q 'unsupported handles kept' out.txt || fail "-keep_handles not printed"
+  grep -q '^handles: .* (0 handles cut) (-keep_handles)' out.txt || { cat out.txt; fail "the handle carving's counts not printed"; }
   grep -q ' 0 thin cavities filled' out.txt || { cat out.txt; fail "the filled cavities not counted"; }
 }
 

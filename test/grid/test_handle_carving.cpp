@@ -224,7 +224,7 @@ TEST (HandleCarving, ComponentsRemovedFromTheMeshAreErasedFromTheGrid)
   EXPECT_EQ (pcl_ext::numerics::removeComponents (mesh, label, drop, &removed), 4u);
   // The shell's outer side, the void and the small ball are erased; the shell's inner side bounds
   // the gap around the kept ball, which stays (the shell's erasure opens it to the outside).
-  EXPECT_EQ (pcl_ext::numerics::eraseComponentsFromGrid (*grid, mesh, removed), 3u);
+  EXPECT_EQ (pcl_ext::numerics::eraseComponentsFromGrid (*grid, removed), 3u);
   IndexedMesh remeshed;
   pcl_ext::numerics::meshNarrowBand (*grid, remeshed);
   EXPECT_EQ (remeshed.vertices.size (), mesh.vertices.size ());

@@ -51,13 +51,14 @@ struct HandleCarvingResult
   std::vector<char> carved_vertex;
 };
 
-/** \brief Make \a grid agree with \a kept, a mesh of its zero set from which the closed components
+/** \brief Make \a grid agree with a mesh of its zero set from which the closed components
   * \a removed were taken (removeComponents' removed_parts): the region each encloses (its voxels of
   * the enclosed sign inside it by ray parity, 6-connected) gets the sign around it -- a blob's inside
   * voxels set outside, a void's outside voxels set inside -- so that a remesh of the grid, or its
-  * field, does not bring it back. A region the kept mesh bounds too (the gap between a removed
-  * shell and the kept part inside it) is left. Returns how many regions were erased. */
-std::size_t eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& kept, const IndexedMesh& removed);
+  * field, does not bring it back. A region a kept surface bounds too (a sign change of the region
+  * with no removed vertex in the cells around it: the gap between a removed shell and the kept
+  * part inside it) is left. Returns how many regions were erased. */
+std::size_t eraseComponentsFromGrid (openvdb::FloatGrid& grid, const IndexedMesh& removed);
 
 /** \brief Cut the handles a field grew through space its samples say is outside.
   *
