@@ -451,7 +451,7 @@ carveUnsupportedHandles (openvdb::FloatGrid& grid, IndexedMesh& mesh, const std:
   // voxel's may be negative), at most the band.
   auto carvedValue = [&] (const Coord& c) {
     const float s = side (c);
-    return std::clamp (std::isnan (s) ? bg : s, static_cast<float> (0.25 * voxel), bg);
+    return std::min (bg, std::max (std::isnan (s) ? bg : s, static_cast<float> (0.25 * voxel)));
   };
 
   // 3. Regions: 26-connected voxels inside the field and outside by the samples, from the seeds
