@@ -236,6 +236,9 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) +
                         ", tvspline automatic: at least 3, the coarsest at most 32 cells; 2 at 32-63, 1 below)"});
+  parser.addSwitch ("-keep_handles", keep_handles,
+                    "keep handles grown through space the samples' oriented normals say is outside (default: cut, a "
+                    "bridge across a narrow gap)");
   int refine_levels = 0;
   double refine_distance = 0.0;
   parser.addInt ("-refine_levels", refine_levels,
@@ -370,8 +373,6 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-keep_cavities", keep_cavities,
                     "keep closed cavities thinner on average than a spline cell (default: filled, a gap sealed at its rim)");
-  parser.addSwitch ("-keep_handles", keep_handles,
-                    "keep handles grown through space the samples say is outside (default: cut, a bridge across a narrow gap)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
   parser.addInt ("-normal_k", opt.normals.k_neighbors,
@@ -431,6 +432,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.project_vertices = false;
     if (no_fairing)
       p.fair_unsupported = false;
+    if (keep_handles)
+      p.cut_unsupported_handles = false;
     if (winding_coarse)
       p.winding_finest = false;
     if (keep_outliers)
@@ -756,10 +759,14 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
               << r.removed_components << " small bubbles removed"
               << (r.simple_retry ? "; the flow split the surface, added handles or cut handles the points show, the run eroding through simple points only was kept" : "")
               << (r.restored_walls > 0 ? "; " + std::to_string (r.restored_walls) + " hole(s) the flow punched through thin walls put back" : std::string ())
+              << (r.restored_lost_samples > 0 ? "; an eroded lip put back under " + std::to_string (r.restored_lost_samples) + " samples" : std::string ())
               << (r.coarse_retry ? "; the finest-level start split the surface, the coarse start was kept" : "")
               << (r.unsmoothed_retry ? "; the smoothed input's surface left data off it, the unsmoothed input's was kept" : "")
               << (r.normals_estimated ? "; started from the winding number of PCA normals oriented by a coarse field" : "")
               << ")\n";
+    std::cout << "handles: " << r.handle_regions << " regions inside the flow's surface and outside by the samples' normals next to unsupported surface, "
+              << r.carved_handle_regions << " carved out (" << r.handles_cut << " handles cut)"
+              << (opt.params.cut_unsupported_handles ? "" : " (-keep_handles)") << "\n";
     std::cout << coverageLine (r.sample_coverage) << std::flush;
   }
   return mesh;

@@ -617,6 +617,8 @@ runNotes (const Run& run)
     notes += std::string (notes.empty () ? "" : ", ") + "sheets " + format ("%.0f", value ("unsupported_components"));
   if (run.report.count ("thin_cavities") && value ("thin_cavities") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "cavities filled " + format ("%.0f", value ("thin_cavities"));
+  if (run.report.count ("restored_lost_samples") && value ("restored_lost_samples") > 0)
+    notes += std::string (notes.empty () ? "" : ", ") + "lip samples restored " + format ("%.0f", value ("restored_lost_samples"));
   if (run.report.count ("handles_cut") && value ("handles_cut") > 0)
     notes += std::string (notes.empty () ? "" : ", ") + "handles cut " + format ("%.0f", value ("handles_cut"));
   if (run.report.count ("resolution") && value ("resolution") > 0)
