@@ -236,9 +236,6 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addInt ("-levels", levels,
                  {"N", "coarse-to-fine levels (default levelset " + n (p.levels) +
                         ", tvspline automatic: at least 3, the coarsest at most 32 cells; 2 at 32-63, 1 below)"});
-  parser.addSwitch ("-keep_handles", keep_handles,
-                    "keep handles grown through space the samples' oriented normals say is outside (default: cut, a "
-                    "bridge across a narrow gap)");
   int refine_levels = 0;
   double refine_distance = 0.0;
   parser.addInt ("-refine_levels", refine_levels,
@@ -373,6 +370,8 @@ bool parseArguments (int argc, char** argv, Options& opt)
   parser.addSwitch ("-keep_sheets", keep_sheets, "keep the mesh components no input point supports (default: removed)");
   parser.addSwitch ("-keep_cavities", keep_cavities,
                     "keep closed cavities thinner on average than a spline cell (default: filled, a gap sealed at its rim)");
+  parser.addSwitch ("-keep_handles", keep_handles,
+                    "keep handles grown through space the samples say is outside (default: cut, a bridge across a narrow gap)");
   parser.addSwitch ("-orient_normals", opt.orient_normals,
                     "re-orient the input's normals (directions kept, invalid ones estimated)");
   parser.addInt ("-normal_k", opt.normals.k_neighbors,
@@ -432,8 +431,6 @@ bool parseArguments (int argc, char** argv, Options& opt)
       p.project_vertices = false;
     if (no_fairing)
       p.fair_unsupported = false;
-    if (keep_handles)
-      p.cut_unsupported_handles = false;
     if (winding_coarse)
       p.winding_finest = false;
     if (keep_outliers)
@@ -654,7 +651,8 @@ void printParameters (const Options& opt, const LoadedCloud& in)
     << ", closing_radius " << (p.fixed_closing_radius < 0 ? std::string ("auto") : std::to_string (p.fixed_closing_radius))
     << ", k " << p.rbf.k_neighbors << ", curvature " << onOff (p.curvature_compensation)
     << ", projection " << onOff (p.project_vertices) << ", fairing " << onOff (p.fair_unsupported) << ", smoothing "
-    << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << "\n"
+    << (p.smoothing < 0 ? std::string ("auto") : onOff (p.smoothing > 0)) << ", eroded lips "
+    << (p.restore_lost_samples ? "restored" : "left") << "\n"
     << "            min_coarse_resolution " << p.min_coarse_resolution << ", solver_tolerance "
     << p.solver_tolerance << ", solver_max_iterations " << p.solver_max_iterations
     << ", redistance_interval " << p.redistance_interval << ", refine " << p.refine_levels << " (distance "
@@ -764,9 +762,6 @@ pcl::PolygonMesh compute (const typename pcl::PointCloud<PointT>::Ptr& cloud, co
               << (r.unsmoothed_retry ? "; the smoothed input's surface left data off it, the unsmoothed input's was kept" : "")
               << (r.normals_estimated ? "; started from the winding number of PCA normals oriented by a coarse field" : "")
               << ")\n";
-    std::cout << "handles: " << r.handle_regions << " regions inside the flow's surface and outside by the samples' normals next to unsupported surface, "
-              << r.carved_handle_regions << " carved out (" << r.handles_cut << " handles cut)"
-              << (opt.params.cut_unsupported_handles ? "" : " (-keep_handles)") << "\n";
     std::cout << coverageLine (r.sample_coverage) << std::flush;
   }
   return mesh;

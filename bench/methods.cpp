@@ -114,8 +114,8 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
   }
   if (options.refine_levels >= 0)
     ls.setRefineLevels (options.refine_levels);
-  if (options.cut_handles >= 0)
-    ls.setCutUnsupportedHandles (options.cut_handles == 1);
+  if (options.restore_lips >= 0)
+    ls.setRestoreLostSamples (options.restore_lips == 1);
   // No setSearchMethod: the class builds its KdTree on the finite points (a given tree is re-fed).
   ls.setInputCloud (convert<PointT> (input));
   const double before = static_cast<double> (pcl_ext::numerics::currentResidentBytes ());
@@ -138,8 +138,6 @@ runLevelSetTyped (const pcl::PCLPointCloud2& input, const MethodOptions& options
                    {"restored_walls", static_cast<double> (r.restored_walls)},
                    {"restored_wall_voxels", static_cast<double> (r.restored_wall_voxels)},
                    {"restored_lost_samples", static_cast<double> (r.restored_lost_samples)},
-                   {"handle_regions", static_cast<double> (r.handle_regions)},
-                   {"handles_cut", static_cast<double> (r.handles_cut)},
                    {"raised_resolution", static_cast<double> (r.raised_resolution)},
                    {"refined_resolution", static_cast<double> (r.refined_resolution)},
                    {"unsmoothed_retry", r.unsmoothed_retry ? 1.0 : 0.0},
@@ -337,10 +335,10 @@ methods ()
      "pcl::LevelSetPDE as levelset, the winding number's start in a band 3 voxels wide each side (band_width 3, "
      "the default before 2c8a03a; default 2)",
      runWith<&MethodOptions::band_width, 3, runLevelSet>},
-    {"levelset_keep_handles", false, true,
-     "pcl::LevelSetPDE as levelset, the handles through space the samples call outside kept "
-     "(setCutUnsupportedHandles (false); default true)",
-     runWith<&MethodOptions::cut_handles, 0, runLevelSet>},
+    {"levelset_eroded_lips", false, true,
+     "pcl::LevelSetPDE as levelset, what the winding level's later steps eroded from thin lips left eroded "
+     "(setRestoreLostSamples (false); default true)",
+     runWith<&MethodOptions::restore_lips, 0, runLevelSet>},
     {"levelset_refine", false, true,
      "pcl::LevelSetPDE as levelset, with one local refinement level around the samples the finest level left off "
      "its surface (setRefineLevels (1); default 0)",

@@ -33,7 +33,7 @@ struct MethodOptions
   int tv_sampling = 0; ///< tvspline: mesh voxels per spline cell (0: the class default)
   int tv_data_projection = -2; ///< tvspline: setDataProjection (-1, 0, 1; -2: the class default)
   double band_width = 0.0; ///< levelset: band_width, the winding start's band half width in voxels (0: the class default; a sweep)
-  int cut_handles = -1; ///< levelset, tvspline: setCutUnsupportedHandles (0 / 1; -1: the class default)
+  int restore_lips = -1; ///< levelset: setRestoreLostSamples (0 / 1; -1: the class default)
 };
 
 /** \brief What a run reports besides its mesh ("key value" lines on stdout). */

@@ -14,7 +14,6 @@
 #include <pcl_ext/geometry/mesh_topology.h>
 #include <pcl_ext/geometry/sample_coverage.h>
 #include <pcl_ext/geometry/winding_number.h>
-#include <pcl_ext/grid/handle_carving.h>
 
 #include <pcl_ext/core/parallel.h>
 #include "level_set_pde/closing_interior.h"
@@ -62,17 +61,6 @@ constexpr double kLevelSetBytesPerSurfaceCell = 620.0;
 /// The data projection moves a vertex only when a sample lies within this many spacings of it
 /// (farther: a filled hole, left to the fairing).
 constexpr double kDataProjectionSupport = 2.0;
-/// cut_unsupported_handles (carveUnsupportedHandles): a vertex is unsupported with no sample
-/// within u = max(kHandleUnsupportedVoxels finest voxels, kHandleUnsupportedSpacings mean nearest
-/// spacings); a voxel's side is read from samples within kHandleReach u, it is outside by them
-/// above kHandleMargin u, and a region grows through voxels at most kHandleGrow u inside. (TVSpline's
-/// 1 / 2 / 0.1 / 0.5 cells, its cells being about 3 of LevelSetPDE's voxels and 2 spacings at the
-/// corpus' 50 000 samples.)
-constexpr double kHandleUnsupportedVoxels = 3.0;
-constexpr double kHandleUnsupportedSpacings = 2.0;
-constexpr double kHandleReach = 2.0;
-constexpr double kHandleMargin = 0.1;
-constexpr double kHandleGrow = 0.5;
 
 
 using openvdb::Coord;
@@ -657,15 +645,25 @@ constexpr int kLipSteps = 2;
 constexpr double kLostSampleVoxels = 0.5;
 constexpr std::size_t kLostGroupSamples = 4;
 
-/** Put back into \a u the parts of \a early (the same level's surface after kLipSteps steps)
-  * that the later steps eroded, where that changes no topology and restores data: the
-  * 26-connected clusters of voxels inside \a early and outside \a u that touch u's inside, whose
-  * adding back changes the Euler characteristic of u's inside by 0 (neither the plug of a hole
-  * nor a bridge the flow cut: a lip or rim eroded from its edge) and that hold at least
-  * kLostGroupSamples samples u leaves outside it by more than kLostSampleVoxels. Written as
-  * min(u, early) over each cluster and its 26 neighbours. Returns the samples put back. */
+/** A voxel's value before restoreErodedLips wrote it. */
+struct VoxelUndo
+{
+  openvdb::Coord c;
+  float value;
+  bool on;
+};
+
+/** Put back into \a u the parts of \a early (the inside voxels of the same level's surface
+  * after kLipSteps steps) that the later steps eroded, where that changes no topology and
+  * restores data: the 26-connected clusters of voxels inside \a early and outside \a u that
+  * touch u's inside, whose adding back changes the Euler characteristic of u's inside by 0
+  * (neither the plug of a hole nor a bridge the flow cut: a lip or rim eroded from its edge) and
+  * that hold at least kLostGroupSamples samples u leaves outside it by more than
+  * kLostSampleVoxels. Their voxels are set half a voxel inside (the vertices' projection onto the
+  * data places the surface); \a undo gets what they held. Returns the samples put back. */
 std::size_t
-restoreErodedLips (FloatGrid& u, const FloatGrid& early, const std::vector<Eigen::Vector3d>& points)
+restoreErodedLips (FloatGrid& u, const openvdb::MaskGrid& early, const std::vector<Eigen::Vector3d>& points,
+                   std::vector<VoxelUndo>& undo)
 {
   const double h = u.voxelSize ()[0];
   const openvdb::math::Transform& xf = u.transform ();
@@ -685,12 +683,11 @@ restoreErodedLips (FloatGrid& u, const FloatGrid& early, const std::vector<Eigen
   if (lost.size () == 0)
     return 0;
   FloatGrid::Accessor uacc = u.getAccessor ();
-  const FloatGrid::ConstAccessor eacc = early.getConstAccessor ();
   openvdb::MaskGrid difference;
   openvdb::MaskGrid::Accessor dacc = difference.getAccessor ();
   std::vector<openvdb::Coord> seeds;
   for (auto it = early.cbeginValueOn (); it; ++it)
-    if (it.isVoxelValue () && *it < 0.f && uacc.getValue (it.getCoord ()) >= 0.f)
+    if (it.isVoxelValue () && uacc.getValue (it.getCoord ()) >= 0.f)
     {
       dacc.setValueOn (it.getCoord ());
       seeds.push_back (it.getCoord ());
@@ -762,15 +759,13 @@ restoreErodedLips (FloatGrid& u, const FloatGrid& early, const std::vector<Eigen
     kept.push_back (&clusters[k]);
   }
   // Written after every cluster was tested against u's inside as the flow left it.
+  const float value = static_cast<float> (-0.5 * h);
   for (const auto* c : kept)
     for (const openvdb::Coord& v : *c)
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-          {
-            const openvdb::Coord n = v.offsetBy (dx, dy, dz);
-            uacc.setValueOn (n, std::min (uacc.getValue (n), eacc.getValue (n)));
-          }
+    {
+      undo.push_back ({v, uacc.getValue (v), uacc.isValueOn (v)});
+      uacc.setValueOn (v, value);
+    }
   return restored;
 }
 
@@ -1062,9 +1057,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   result.simple_retry = false;
   result.restored_walls = 0;
   result.restored_wall_voxels = 0;
-  result.handle_regions = 0;
-  result.carved_handle_regions = 0;
-  result.handles_cut = 0;
   result.restored_lost_samples = 0;
   result.faired_vertices = 0;
   result.fairing_seconds = 0.0;
@@ -1156,7 +1148,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   double done = 0.0;
 
   FloatGrid::Ptr u;
-  FloatGrid::Ptr early; // restore_lost_samples: the finest winding-number level after kLipSteps steps
+  openvdb::MaskGrid::Ptr early; // restore_lost_samples: inside the finest winding-number level after kLipSteps steps
   std::shared_ptr<DistanceCache> last_cache; // the last level's
   float final_bw = static_cast<float> (p.band_width); // the finest level's base band, for the field
   for (std::size_t l = 0; l < res.size (); ++l)
@@ -1255,7 +1247,14 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
               stats.unjoined_voxels);
       stats.steps = step + 1;
       if (p.restore_lost_samples && l + 1 == res.size () && stats.winding_number && step + 1 == kLipSteps && max_steps > kLipSteps)
-        early = u->deepCopy ();
+      {
+        early = openvdb::MaskGrid::create (false);
+        early->setTransform (u->transform ().copy ());
+        openvdb::MaskGrid::Accessor mask = early->getAccessor ();
+        for (auto it = u->cbeginValueOn (); it; ++it)
+          if (it.isVoxelValue () && *it < 0.f)
+            mask.setValueOn (it.getCoord ());
+      }
       stats.band_width = bw;
       stats.band_voxels = x.size ();
       if ((step + 1) % p.redistance_interval == 0 && step + 1 < max_steps)
@@ -1316,10 +1315,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   const auto t_mesh = Clock::now ();
   meshNarrowBand (*u, result.mesh);
   // Bubbles smaller than the grid can resolve (two voxels across) are artefacts of the flow, not
-  // parts of the shape: a thin part that pinches off leaves a few triangles behind. (Kept, to be
-  // erased from the grid before the handle carving.)
-  IndexedMesh removed_parts;
-  result.removed_components = removeSmallComponents (result.mesh, 2.0 / res.back (), &removed_parts);
+  // parts of the shape: a thin part that pinches off leaves a few triangles behind.
+  result.removed_components = removeSmallComponents (result.mesh, 2.0 / res.back ());
   result.mesh_seconds = secondsSince (t_mesh);
   if (result.mesh.empty ())
   {
@@ -1370,8 +1367,7 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
       return Status::failure ("cancelled");
     }
     const bool alt_ok = s.ok && !grid_only && alt.components <= result.components;
-    // (As the flow left them: the handles alt's carving cut are not the flow's.)
-    const long alt_handles = alt_ok ? handleCount (alt.mesh, alt.components) + alt.handles_cut : 0;
+    const long alt_handles = alt_ok ? handleCount (alt.mesh, alt.components) : 0;
     auto keepAlt = [&] () {
       alt.flow_seconds += result.flow_seconds; // the time of both runs
       alt.simple_retry = true;
@@ -1394,9 +1390,9 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
           kPunchedWallVoxels / res.back ());
       if (rw.plugs > 0)
       {
-        IndexedMesh mesh, merged_removed;
+        IndexedMesh mesh;
         meshNarrowBand (*merged, mesh);
-        const std::size_t removed = removeSmallComponents (mesh, 2.0 / res.back (), &merged_removed);
+        const std::size_t removed = removeSmallComponents (mesh, 2.0 / res.back ());
         std::vector<int> label;
         const std::size_t components = mesh.empty () ? 0 : labelComponents (mesh, label);
         const long merged_handles = components > 0 ? handleCount (mesh, components) : 0;
@@ -1409,7 +1405,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
           result.restored_walls = rw.plugs;
           result.restored_wall_voxels = rw.voxels;
           result.flow_seconds += alt.flow_seconds;
-          removed_parts = std::move (merged_removed);
           u = merged;
           walls_kept = true;
         }
@@ -1454,27 +1449,38 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
   if (p.restore_lost_samples && early && early->transform () == u->transform ())
   {
     const auto t_lost = Clock::now ();
-    FloatGrid::Ptr v = u->deepCopy ();
-    const std::size_t put = restoreErodedLips (*v, *early, rbf.points ());
+    std::vector<VoxelUndo> undo;
+    const std::size_t put = restoreErodedLips (*u, *early, rbf.points (), undo);
+    early.reset ();
     if (put > 0)
     {
-      IndexedMesh mesh, removed;
-      meshNarrowBand (*v, mesh);
-      const std::size_t small = removeSmallComponents (mesh, 2.0 / res.back (), &removed);
+      // (The old mesh is rebuilt from the grid put back when the new one is refused, instead of
+      // holding both.)
+      const long chi = eulerCharacteristic (result.mesh);
+      result.mesh.clear ();
+      meshNarrowBand (*u, result.mesh);
+      const std::size_t small = removeSmallComponents (result.mesh, 2.0 / res.back ());
       std::vector<int> label;
-      const std::size_t components = mesh.empty () ? 0 : labelComponents (mesh, label);
-      if (components > 0 && components <= result.components && eulerCharacteristic (mesh) >= eulerCharacteristic (result.mesh))
+      const std::size_t components = result.mesh.empty () ? 0 : labelComponents (result.mesh, label);
+      if (components > 0 && components <= result.components && eulerCharacteristic (result.mesh) >= chi)
       {
-        result.mesh = std::move (mesh);
         result.components = components;
         result.removed_components = small;
         result.restored_lost_samples = put;
-        removed_parts = std::move (removed);
-        u = v;
+      }
+      else
+      {
+        FloatGrid::Accessor acc = u->getAccessor ();
+        for (auto it = undo.rbegin (); it != undo.rend (); ++it)
+          it->on ? acc.setValueOn (it->c, it->value) : acc.setValueOff (it->c, it->value);
+        result.mesh.clear ();
+        meshNarrowBand (*u, result.mesh);
+        removeSmallComponents (result.mesh, 2.0 / res.back ());
       }
     }
     result.mesh_seconds += secondsSince (t_lost);
   }
+  early.reset ();
 
   // Local refinement (refine_levels; doc/LEVEL_SET_PDE.md section 4).
   if (p.refine_levels > 0)
@@ -1489,44 +1495,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     }
   }
 
-  // Handles through space the samples' oriented normals call outside, next to surface no sample
-  // supports (a bridge the flow left across a gap under a few voxels wide; doc/LEVEL_SET_PDE.md
-  // section 6): cut, the mesh rebuilt around each cut only. Needs oriented normals; a refined
-  // level's mesh is left as it is.
-  std::vector<char> carved_vertex;
-  if (p.cut_unsupported_handles && result.refined_resolution == 0 && oriented_normals.size () == rbf.points ().size ())
-  {
-    const auto t_carve = Clock::now ();
-    eraseComponentsFromGrid (*u, removed_parts);
-    std::vector<Eigen::Vector3d> unit (oriented_normals.size ());
-    for (std::size_t i = 0; i < unit.size (); ++i)
-    {
-      const double len = oriented_normals[i].norm ();
-      unit[i] = len > 0.0 && std::isfinite (len) ? Eigen::Vector3d (oriented_normals[i] / len) : Eigen::Vector3d::Zero ();
-    }
-    const double h = 1.0 / res.back ();
-    const double unsupported = std::max (kHandleUnsupportedVoxels * h, kHandleUnsupportedSpacings * rbf.meanSpacing ());
-    HandleCarvingParameters hp;
-    hp.unsupported_distance = unsupported;
-    hp.reach = kHandleReach * unsupported;
-    hp.margin = kHandleMargin * unsupported;
-    hp.grow_tolerance = kHandleGrow * unsupported;
-    hp.small_extent = 2.0 * h; // removeSmallComponents' extent above
-    HandleCarvingResult hc = carveUnsupportedHandles (*u, result.mesh, rbf.points (), unit, rbf.search (), hp);
-    result.handle_regions = hc.regions;
-    result.carved_handle_regions = hc.carved_regions;
-    result.handles_cut = hc.handles_removed;
-    carved_vertex = std::move (hc.carved_vertex);
-    result.mesh_seconds += secondsSince (t_carve);
-  }
-  removed_parts.clear ();
-  // The carved vertices are placed by the samples' side, not by the RBF's zero set: the
-  // projections below leave them where they are.
-  std::vector<Eigen::Vector3d> carved_at;
-  for (std::size_t i = 0; i < carved_vertex.size (); ++i)
-    if (carved_vertex[i])
-      carved_at.push_back (result.mesh.vertices[i]);
-
   if (p.project_vertices && p.projection_iterations > 0)
   {
     if (!report (0.95, "project"))
@@ -1539,8 +1507,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     // A vertex whose last Newton step was under kConvergedStepVoxels is done: the next step would
     // be of the order of its square (times the curvature, in voxels), below a thousandth of a voxel.
     std::vector<char> converged (result.mesh.vertices.size (), 0);
-    for (std::size_t i = 0; i < carved_vertex.size (); ++i)
-      converged[i] = carved_vertex[i];
     // Vertices without data support (holes) stay where the flow put them; large jumps mean the
     // Newton iteration left the patch: clamped.
     projectVertices (result.mesh.vertices, p.projection_iterations, p.max_projection * h,
@@ -1595,9 +1561,6 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
     q.support = std::max (kDataProjectionSupport * nearestSpacing (rbf.points (), rbf.search ()), h);
     q.limit = h;
     result.data_projected_vertices = projectOntoSamples (result.mesh.vertices, reference, rbf.points (), normals, rbf.search (), q);
-    for (std::size_t i = 0, k = 0; i < carved_vertex.size (); ++i)
-      if (carved_vertex[i])
-        result.mesh.vertices[i] = carved_at[k++];
     result.data_projection_seconds = secondsSince (t_data);
   }
   if (p.fair_unsupported)

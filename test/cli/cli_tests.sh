@@ -218,6 +218,7 @@ case_valid_sphere() {
   expect_success sphere.ply sphere.xyz sphere.ply -resolution 32
   expect_nonempty_ply sphere.ply
   grep -q 'pcl::PointXYZ' out.txt || fail "xyz without normals not loaded as pcl::PointXYZ"
+  grep -q 'eroded lips restored' out.txt || fail "the lip restoration setting not printed"
 }
 
 case_valid_bunny() {

@@ -355,6 +355,35 @@ TEST (LevelSetPDE, ErosionThroughSimplePointsKeepsAThinFinAndTheSurfaceOnTheData
   expectClosedManifold (analyzeMesh (b), 0);
 }
 
+TEST (LevelSetPDE, AThinFinErodedFromItsEdgeIsPutBack)
+{
+  // A sphere with a fin kFinVoxels thick through it: the winding number's start holds the fin,
+  // and the flow's later steps erode it from its edge inwards (no topology changes, so no retry
+  // sees it: without restore_lost_samples the surface passes by 59 % of the points, measured).
+  // What they eroded where samples are left off is put back from the surface after 2 steps: the
+  // surface passes by the fin's samples again (kIncompleteCoverage; 100 % measured), the mesh is
+  // still one closed genus-0 piece, and its vertices stay on the shape (mean within
+  // kFinMeanErrorVoxels; 0.010 measured, 0.012 without).
+  constexpr double kFinVoxels = 2.0, kFinMeanErrorVoxels = 0.1;
+  constexpr int kRes = 64, kFinPoints = 40000;
+  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
+  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const auto cloud = shape.sample (kFinPoints, kSeed);
+  pcl::LevelSetPDE<pcl::PointNormal> restored, eroded;
+  eroded.setRestoreLostSamples (false);
+  const IndexedMesh a = run<pcl::PointNormal> (cloud, kRes, restored);
+  const IndexedMesh b = run<pcl::PointNormal> (cloud, kRes, eroded);
+  ASSERT_FALSE (a.empty ()) << restored.getLastError ();
+  ASSERT_FALSE (b.empty ()) << eroded.getLastError ();
+  EXPECT_LT (eroded.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage) << "the premise: the steps erode the fin";
+  EXPECT_EQ (eroded.getLastResult ().restored_lost_samples, 0u);
+  EXPECT_GT (restored.getLastResult ().restored_lost_samples, 0u);
+  EXPECT_GE (restored.getLastResult ().sample_coverage, pcl_ext::kIncompleteCoverage) << "the fin is off the surface";
+  expectClosedManifold (analyzeMesh (a), 0);
+  expectClosedManifold (analyzeMesh (b), 0);
+  EXPECT_LT (t::surfaceError (a, shape).mean, kFinMeanErrorVoxels * h);
+}
+
 TEST (LevelSetPDE, RefinementAroundAThinFinIsLocalKeepsTheFinAndIsWatertight)
 {
   // A fin kFinVoxels thick through a sphere at kRes cells: the finest level loses most of it (the

@@ -160,14 +160,6 @@ struct LevelSetPDEParameters
     * added handles, no more than the simple run's); restored_walls in the result. Default true
     * (doc/TUNING.md "restore_punched_walls"). */
   bool restore_punched_walls = true;
-  /** Cut the handles the flow left through space the samples' oriented normals call outside,
-    * next to surface no sample supports (a bridge across a gap a few voxels wide):
-    * carveUnsupportedHandles on the final grid (the components removeSmallComponents took erased
-    * from it first), each cut kept only where it raises the mesh's chi without splitting a
-    * component; handle_regions / carved_handle_regions / handles_cut in the result. Needs oriented
-    * normals (the input's or the estimated ones); not after a local refinement. Default true
-    * (doc/TUNING.md "cut_unsupported_handles"). */
-  bool cut_unsupported_handles = true;
   /** Put back what the winding-number level's later steps eroded from a thin lip or rim (from
     * its edge: no topology changes, so no retry restores it) where samples are left off the
     * surface: the clusters of voxels inside that level's surface after 2 steps and outside the
@@ -371,11 +363,6 @@ struct LevelSetPDEResult
   /** Holes punched by the free flow through thin walls that were put back (restore_punched_walls)
     * and their voxels; 0 when none was. */
   std::size_t restored_walls = 0, restored_wall_voxels = 0;
-  /** cut_unsupported_handles: the regions inside the flow's surface and outside by the samples
-    * next to unsupported vertices, those carved out, and the handles that cut (chi rose by twice
-    * handles_cut). */
-  std::size_t handle_regions = 0, carved_handle_regions = 0;
-  long handles_cut = 0;
   /** restore_lost_samples: the samples put back (0 when none were, or the result was refused). */
   std::size_t restored_lost_samples = 0;
   /** The winding number's finest-level start split the surface (components > initial), so the

@@ -177,11 +177,11 @@ public:
   /** \brief Fair the surface far from the data (holes) bi-harmonically. Default true. */
   void setFairUnsupported (bool on) { params_.fair_unsupported = on; }
   bool getFairUnsupported () const { return params_.fair_unsupported; }
-  /** \brief Cut the handles the flow left through space the samples' oriented normals call
-    * outside, next to surface no sample supports (LevelSetPDEParameters::cut_unsupported_handles:
-    * a bridge across a gap a few voxels wide). Default true. */
-  void setCutUnsupportedHandles (bool on) { params_.cut_unsupported_handles = on; }
-  bool getCutUnsupportedHandles () const { return params_.cut_unsupported_handles; }
+  /** \brief Put back what the winding-number level's later steps eroded from a thin lip or rim
+    * where samples are left off the surface (LevelSetPDEParameters::restore_lost_samples).
+    * Default true. */
+  void setRestoreLostSamples (bool on) { params_.restore_lost_samples = on; }
+  bool getRestoreLostSamples () const { return params_.restore_lost_samples; }
   /** \brief Drop outliers (isolated points and tiny clusters, pcl_ext::detail::findOutliers)
     * before the reconstruction; the count is getLastResult ().outliers_removed. Default true. */
   void setRemoveOutliers (bool on) { params_.remove_outliers = on; }
