@@ -638,9 +638,10 @@ refineRegion (const FloatGrid& u, const std::vector<Eigen::Vector3d>& points, co
 /// restore_lost_samples: the winding-number level's surface is kept after this many steps; a
 /// sample is lost when the final surface passed it by more than kLostSampleVoxels finest voxels
 /// on its outside; a part eroded after those steps is put back when at least kLostGroupSamples
-/// lost samples lie in it or next to it. (Found on the corpus' rotor-sparse, whose drum rim,
-/// 1.3 voxels thick, the 4 steps erode: 1 voxel and 8 samples put back a third of what 0.5 and
-/// 4 do.)
+/// lost samples lie in it or next to it. (Chosen on the corpus' rotor-sparse, whose drum rim,
+/// 1.3 voxels thick, the 4 steps erode: with 1 voxel and 8 samples the share of its truth within
+/// 1 % of the diagonal of the mesh rose from 0.886 to 0.919, with 0.5 and 4 to 0.934, by a
+/// debugging script; the corpus-wide score is doc/TUNING.md "restore_lost_samples".)
 constexpr int kLipSteps = 2;
 constexpr double kLostSampleVoxels = 0.5;
 constexpr std::size_t kLostGroupSamples = 4;
@@ -672,7 +673,8 @@ restoreErodedLips (FloatGrid& u, const openvdb::MaskGrid& early, const std::vect
   {
     std::vector<char> is_lost (points.size (), 0);
     detail::parallelChunks (static_cast<long> (points.size ()), 1024, [&] (long b, long e) {
-      openvdb::tools::GridSampler<FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler (u.getConstAccessor (), xf);
+      const FloatGrid::ConstAccessor acc = u.getConstAccessor (); // (the sampler keeps a reference)
+      openvdb::tools::GridSampler<FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler (acc, xf);
       for (long i = b; i < e; ++i)
         is_lost[i] = sampler.wsSample (openvdb::Vec3d (points[i].x (), points[i].y (), points[i].z ())) > kLostSampleVoxels * h;
     });

@@ -164,9 +164,9 @@ struct LevelSetPDEParameters
     * its edge: no topology changes, so no retry restores it) where samples are left off the
     * surface: the clusters of voxels inside that level's surface after 2 steps and outside the
     * final one that touch its inside, whose adding back changes no topology and that hold at
-    * least 4 samples the final surface leaves half a voxel or more outside; the mesh rebuilt and
-    * kept when it has no more components and no more handles (restored_lost_samples in the
-    * result). Default true (doc/TUNING.md "restore_lost_samples"). */
+    * least 4 samples the final surface leaves half a voxel or more outside, set half a voxel
+    * inside; the mesh rebuilt and kept when it has no more components and no more handles (else
+    * the grid is put back; restored_lost_samples in the result). Default true (doc/TUNING.md "restore_lost_samples"). */
   bool restore_lost_samples = true;
   /** With an automatic resolution: when the normals' winding number is decisive but encloses no
     * volume beyond the 3 voxels next to the samples that their tangent planes decide (parts
