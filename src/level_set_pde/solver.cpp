@@ -1446,8 +1446,8 @@ solveLevels (const RbfDistance& rbf, const LevelSetPDEParameters& p, LevelSetPDE
 
   // Parts the winding-number level's later steps eroded from a thin lip or rim (its edge: no
   // topology changes, so no retry above restores them), where samples are left off the surface,
-  // are put back from its surface after kLipSteps steps; kept when the mesh has no more
-  // components and no more handles (doc/LEVEL_SET_PDE.md section 7).
+  // are put back where that level's inside was after kLipSteps steps; kept when the mesh has no
+  // more components and no more handles (doc/LEVEL_SET_PDE.md section 7 item 8).
   if (p.restore_lost_samples && early && early->transform () == u->transform ())
   {
     const auto t_lost = Clock::now ();
