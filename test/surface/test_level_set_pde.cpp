@@ -317,6 +317,25 @@ TEST (LevelSetPDE, ANarrowSlotIsOpenOrFilledNeverClosedOverACavity)
   }
 }
 
+namespace {
+
+/// The voxel of a sphere with a fin through it at \a resolution cells (the fin spans the box: 1.8
+/// along x and y).
+double
+finVoxel (int resolution)
+{
+  return 1.8 / resolution;
+}
+
+/// A sphere of radius 0.5 with a fin \a thickness thick through it, spanning the box.
+t::Shape
+finThrough (double thickness)
+{
+  return t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * thickness));
+}
+
+} // namespace
+
 TEST (LevelSetPDE, ErosionThroughSimplePointsKeepsAThinFinAndTheSurfaceOnTheData)
 {
   // A sphere with a fin kFinVoxels thick through it (its start, from the winding number, has
@@ -331,8 +350,8 @@ TEST (LevelSetPDE, ErosionThroughSimplePointsKeepsAThinFinAndTheSurfaceOnTheData
   // also smoothed and the fin gone, 46 %, which the error and genus checks alone did not see).
   constexpr double kFinVoxels = 2.2, kFinMeanErrorVoxels = 0.25;
   constexpr int kRes = 64, kFinPoints = 40000;
-  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
-  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const double h = finVoxel (kRes);
+  const t::Shape shape = finThrough (kFinVoxels * h);
   const auto cloud = shape.sample (kFinPoints, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> simple, free;
   auto p = simple.getParameters ();
@@ -366,8 +385,8 @@ TEST (LevelSetPDE, AThinFinErodedFromItsEdgeIsPutBack)
   // kFinMeanErrorVoxels; 0.010 measured, 0.012 without).
   constexpr double kFinVoxels = 2.0, kFinMeanErrorVoxels = 0.1;
   constexpr int kRes = 64, kFinPoints = 40000;
-  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
-  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const double h = finVoxel (kRes);
+  const t::Shape shape = finThrough (kFinVoxels * h);
   const auto cloud = shape.sample (kFinPoints, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> restored, eroded;
   eroded.setRestoreLostSamples (false);
@@ -393,8 +412,8 @@ TEST (LevelSetPDE, RefinementAroundAThinFinIsLocalKeepsTheFinAndIsWatertight)
   // of genus 0 across the region's edge. Without refine_levels the same run loses the fin.
   constexpr double kFinVoxels = 1.5, kRegionShare = 0.25;
   constexpr int kRes = 64, kFinPoints = 40000;
-  const double h = 1.8 / kRes; // the fin spans the box: 1.8 along x and y
-  const t::Shape shape = t::sphereWithFin (0.5, Eigen::Vector3d (0.9, 0.9, 0.5 * kFinVoxels * h));
+  const double h = finVoxel (kRes);
+  const t::Shape shape = finThrough (kFinVoxels * h);
   const auto cloud = shape.sample (kFinPoints, kSeed);
   pcl::LevelSetPDE<pcl::PointNormal> uniform, refined;
   refined.setRefineLevels (1);
